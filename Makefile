@@ -1,0 +1,28 @@
+# Two commands do all the set-up: `make demo` and `make test` each create .venv and install
+# the pinned dependencies (constraints.txt) when they are missing or out of date.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-stamp
+PYTEST_WORKERS ?= 2
+
+.PHONY: install demo test bench clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml constraints.txt
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[test]'
+	touch $@
+
+demo: $(STAMP)
+	$(BIN)/python examples/demo.py
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -n $(PYTEST_WORKERS)
+
+bench: $(STAMP)
+	$(BIN)/python -m humanoid_crawl_env.bench
+
+clean:
+	rm -rf $(VENV) results .pytest_cache

@@ -1,0 +1,302 @@
+"""The humanoid's proportions, and the URDF built from them (paper §2.1).
+
+The paper gives the body only as "16 capsules connected with hinge or hinge-2 joints"
+(§2.1, Fig. 2) and "equal strength at every joint" (§4). Everything numeric here is our
+choice, taken from a standard anthropometric table:
+
+    D. A. Winter, *Biomechanics and Motor Control of Human Movement*, 4th ed. (Wiley, 2009),
+    Fig. 4.1 (segment lengths as fractions of body height H) and Table 4.1 (segment masses
+    as fractions of body mass M, after Dempster 1955).
+
+for a person of H = 1.75 m and M = 70 kg. Capsule radii are rounded from typical limb
+circumferences; they are not in Winter's table.
+
+Frame: z up, the humanoid faces +x, its left is +y. The mirror plane is y = 0.
+
+A hinge-2 joint (neck, waist, shoulders, hips) is two revolute joints through a light
+"cross" link of ``CROSS_LINK_MASS`` kg with no collision shape; its mass is taken off the
+chest so the whole body weighs exactly M. So the URDF holds 15 capsule bodies + 6 cross
+links = 21 links, and 8 + 2 x 6 = 20 revolute joints, one motor each.
+
+``python -m humanoid_crawl_env.anthropometry`` rewrites ``assets/humanoid.urdf``; a test
+checks the shipped file matches this module.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+HEIGHT_M = 1.75
+MASS_KG = 70.0
+CROSS_LINK_MASS = 0.05
+"""kg of each hinge-2's light cross link (taken off the chest); small next to any segment."""
+
+URDF_PATH = Path(__file__).parent / "assets" / "humanoid.urdf"
+
+# Winter (2009) Table 4.1: segment mass / body mass.
+MASS_FRACTION = {
+    "head": 0.081,  # head and neck
+    "chest": 0.355,  # thorax 0.216 + abdomen 0.139
+    "pelvis": 0.142,
+    "upper_arm": 0.028,
+    "forearm": 0.016,
+    "hand": 0.006,
+    "thigh": 0.100,
+    "shank": 0.0465,
+    "foot": 0.0145,
+}
+
+# Winter (2009) Fig. 4.1: segment length / body height.
+LENGTH_FRACTION = {
+    "upper_arm": 0.186,
+    "forearm": 0.146,
+    "hand": 0.108,
+    "thigh": 0.245,
+    "shank": 0.246,
+    "foot": 0.152,
+    "ankle_height": 0.039,
+    "hip_height": 0.530,
+    "shoulder_height": 0.818,
+    "shoulder_width": 0.259,
+}
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """A capsule in its link's frame: cylinder ``length`` (m) plus two hemispheres."""
+
+    radius: float
+    length: float
+    centre: tuple[float, float, float]
+    axis: str  # "x", "y" or "z": the capsule's long axis in the link frame
+
+
+@dataclass(frozen=True)
+class Segment:
+    name: str
+    mass: float  # kg
+    capsules: tuple[Capsule, ...]
+    colour: tuple[float, float, float, float]
+
+
+def _limb(length: float, radius: float) -> Capsule:
+    """A capsule hanging from its joint (link origin) straight down, spanning ``length`` m."""
+    return Capsule(radius, max(length - 2 * radius, 0.0), (0.0, 0.0, -length / 2), "z")
+
+
+def _segments() -> dict[str, Segment]:
+    H, M = HEIGHT_M, MASS_KG
+    L = {k: v * H for k, v in LENGTH_FRACTION.items()}
+    m = {k: v * M for k, v in MASS_FRACTION.items()}
+    skin, shirt, trousers = (0.93, 0.76, 0.62, 1), (0.25, 0.45, 0.75, 1), (0.2, 0.2, 0.25, 1)
+    foot_r = 0.035
+    segs = [
+        Segment("pelvis", m["pelvis"], (Capsule(0.10, 0.14, (0.0, 0.0, 0.04), "y"),), trousers),
+        Segment(
+            "chest",
+            m["chest"] - 6 * CROSS_LINK_MASS,
+            # thorax (upright) and shoulder girdle (across): the body with two capsules.
+            (Capsule(0.13, 0.14, (0.0, 0.0, 0.17), "z"), Capsule(0.06, 0.29, (0.0, 0.0, 0.40), "y")),
+            shirt,
+        ),
+        Segment("head", m["head"], (Capsule(0.10, 0.06, (0.0, 0.0, 0.14), "z"),), skin),
+    ]
+    for side in ("left", "right"):
+        segs += [
+            Segment(f"{side}_upper_arm", m["upper_arm"], (_limb(L["upper_arm"], 0.045),), shirt),
+            Segment(f"{side}_forearm", m["forearm"], (_limb(L["forearm"], 0.038),), skin),
+            Segment(f"{side}_hand", m["hand"], (_limb(L["hand"], 0.03),), skin),
+            Segment(f"{side}_thigh", m["thigh"], (_limb(L["thigh"], 0.075),), trousers),
+            Segment(f"{side}_shank", m["shank"], (_limb(L["shank"], 0.05),), trousers),
+            Segment(
+                f"{side}_foot",
+                m["foot"],
+                # along +x, a quarter of its length behind the ankle, sole on the ground.
+                (Capsule(foot_r, L["foot"] - 2 * foot_r,
+                         (L["foot"] / 2 - L["foot"] / 4, 0.0, -(L["ankle_height"] - foot_r)), "x"),),
+                (0.1, 0.1, 0.1, 1),
+            ),
+        ]
+    return {s.name: s for s in segs}
+
+
+SEGMENTS = _segments()
+
+WAIST_ABOVE_HIP = 0.10  # m, waist joint above the hip-joint line
+NECK_ABOVE_WAIST = 0.45  # m
+SHOULDER_ABOVE_WAIST = LENGTH_FRACTION["shoulder_height"] * HEIGHT_M - (
+    LENGTH_FRACTION["hip_height"] * HEIGHT_M + WAIST_ABOVE_HIP
+)
+SHOULDER_HALF_WIDTH = 0.20  # m, close to Winter's biacromial width 0.259 H / 2 = 0.227 m
+HIP_HALF_WIDTH = 0.09  # m, hip-joint centres
+STANDING_PELVIS_HEIGHT = LENGTH_FRACTION["hip_height"] * HEIGHT_M
+"""m, height of the pelvis link origin (the hip-joint line) when standing on the ground."""
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One revolute degree of freedom: its name, unit axis in the parent frame, limits (rad)."""
+
+    name: str
+    axis: tuple[float, float, float]
+    lower: float
+    upper: float
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A hinge (one Axis) or hinge-2 (two Axes, the second carried by the first)."""
+
+    name: str
+    parent: str
+    child: str
+    origin: tuple[float, float, float]  # in the parent link frame
+    axes: tuple[Axis, ...]
+
+    @property
+    def kind(self) -> str:
+        return "hinge-2" if len(self.axes) == 2 else "hinge"
+
+
+def _deg(lo: float, hi: float) -> tuple[float, float]:
+    return math.radians(lo), math.radians(hi)
+
+
+def _joints() -> list[Joint]:
+    """The 14 joints, in PyBullet's link order (depth first from the pelvis). Axes are chosen so that positive means flexion/abduction on both sides:
+    pitch axes are the same on left and right, roll axes are mirrored (+x left, -x right),
+    so one value on a left/right pair is a mirror-symmetric torque."""
+    H = HEIGHT_M
+    Ly = {k: v * H for k, v in LENGTH_FRACTION.items()}
+    X, Y, NY = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, -1.0, 0.0)
+    joints = [
+        Joint("waist", "pelvis", "chest", (0.0, 0.0, WAIST_ABOVE_HIP),
+              (Axis("waist_flexion", Y, *_deg(-30, 90)), Axis("waist_lateral", X, *_deg(-35, 35)))),
+        Joint("neck", "chest", "head", (0.0, 0.0, NECK_ABOVE_WAIST),
+              (Axis("neck_flexion", Y, *_deg(-50, 60)), Axis("neck_lateral", X, *_deg(-40, 40)))),
+    ]
+    sides = (("left", 1.0), ("right", -1.0))
+    for side, s in sides:
+        SX = (s, 0.0, 0.0)  # abduction: away from the mid-plane on either side
+        joints += [
+            Joint(f"{side}_shoulder", "chest", f"{side}_upper_arm",
+                  (0.0, s * SHOULDER_HALF_WIDTH, SHOULDER_ABOVE_WAIST),
+                  (Axis(f"{side}_shoulder_flexion", NY, *_deg(-50, 180)),
+                   Axis(f"{side}_shoulder_abduction", SX, *_deg(-30, 170)))),
+            Joint(f"{side}_elbow", f"{side}_upper_arm", f"{side}_forearm", (0.0, 0.0, -Ly["upper_arm"]),
+                  (Axis(f"{side}_elbow_flexion", NY, *_deg(0, 150)),)),
+            Joint(f"{side}_wrist", f"{side}_forearm", f"{side}_hand", (0.0, 0.0, -Ly["forearm"]),
+                  (Axis(f"{side}_wrist_flexion", NY, *_deg(-80, 80)),)),
+        ]
+    for side, s in sides:
+        SX = (s, 0.0, 0.0)
+        joints += [
+            Joint(f"{side}_hip", "pelvis", f"{side}_thigh", (0.0, s * HIP_HALF_WIDTH, 0.0),
+                  (Axis(f"{side}_hip_flexion", NY, *_deg(-30, 120)),
+                   Axis(f"{side}_hip_abduction", SX, *_deg(-30, 50)))),
+            Joint(f"{side}_knee", f"{side}_thigh", f"{side}_shank", (0.0, 0.0, -Ly["thigh"]),
+                  (Axis(f"{side}_knee_flexion", Y, *_deg(0, 150)),)),
+            Joint(f"{side}_ankle", f"{side}_shank", f"{side}_foot", (0.0, 0.0, -Ly["shank"]),
+                  (Axis(f"{side}_ankle_dorsiflexion", NY, *_deg(-50, 30)),)),
+        ]
+    return joints
+
+
+JOINTS = _joints()
+
+
+def capsule_inertia(mass: float, c: Capsule) -> tuple[float, float, float]:
+    """Principal moments (kg m^2) of a solid capsule about its centre, in link axes x, y, z."""
+    r, h = c.radius, c.length
+    v_cyl, v_caps = math.pi * r * r * h, 4.0 / 3.0 * math.pi * r**3
+    m_cyl = mass * v_cyl / (v_cyl + v_caps)
+    m_hemi = (mass - m_cyl) / 2
+    along = m_cyl * r * r / 2 + 2 * m_hemi * 2 * r * r / 5
+    across = m_cyl * (r * r / 4 + h * h / 12) + 2 * m_hemi * (2 * r * r / 5 + h * h / 4 + 3 * h * r / 8)
+    return tuple(along if a == c.axis else across for a in "xyz")  # type: ignore[return-value]
+
+
+def _capsule_volume(c: Capsule) -> float:
+    return math.pi * c.radius**2 * c.length + 4.0 / 3.0 * math.pi * c.radius**3
+
+
+def segment_inertial(seg: Segment) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Centre of mass (m) and principal moments (kg m^2) about it; capsule masses split by
+    volume and combined by the parallel-axis theorem (capsule centres differ along one axis)."""
+    vols = [_capsule_volume(c) for c in seg.capsules]
+    masses = [seg.mass * v / sum(vols) for v in vols]
+    com = tuple(sum(m * c.centre[i] for m, c in zip(masses, seg.capsules)) / seg.mass for i in range(3))
+    moments = [0.0, 0.0, 0.0]
+    for m, c in zip(masses, seg.capsules):
+        own = capsule_inertia(m, c)
+        d = [c.centre[i] - com[i] for i in range(3)]
+        for i in range(3):
+            moments[i] += own[i] + m * (sum(x * x for x in d) - d[i] * d[i])
+    return com, tuple(moments)  # type: ignore[return-value]
+
+
+_RPY = {"x": "0 1.5707963267948966 0", "y": "1.5707963267948966 0 0", "z": "0 0 0"}
+
+
+def _f(*xs: float) -> str:
+    return " ".join(f"{x:.6g}" for x in xs)
+
+
+def _link_xml(seg: Segment) -> str:
+    com, (ixx, iyy, izz) = segment_inertial(seg)
+    shapes = []
+    for c in seg.capsules:
+        geom = f'<geometry><capsule radius="{c.radius:.6g}" length="{c.length:.6g}"/></geometry>'
+        origin = f'<origin xyz="{_f(*c.centre)}" rpy="{_RPY[c.axis]}"/>'
+        shapes.append(f"    <collision>{origin}{geom}</collision>")
+        shapes.append(
+            f'    <visual>{origin}{geom}<material name="{seg.name}"><color rgba="{_f(*seg.colour)}"/>'
+            "</material></visual>"
+        )
+    return (
+        f'  <link name="{seg.name}">\n'
+        f'    <inertial><origin xyz="{_f(*com)}"/><mass value="{seg.mass:.6g}"/>'
+        f'<inertia ixx="{ixx:.6g}" iyy="{iyy:.6g}" izz="{izz:.6g}" ixy="0" ixz="0" iyz="0"/></inertial>\n'
+        + "\n".join(shapes)
+        + "\n  </link>\n"
+    )
+
+
+def _cross_link_xml(name: str) -> str:
+    i = 1e-5
+    return (
+        f'  <link name="{name}"><inertial><mass value="{CROSS_LINK_MASS}"/>'
+        f'<inertia ixx="{i}" iyy="{i}" izz="{i}" ixy="0" ixz="0" iyz="0"/></inertial></link>\n'
+    )
+
+
+def _revolute_xml(name: str, parent: str, child: str, origin: tuple[float, float, float], ax: Axis) -> str:
+    return (
+        f'  <joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="{_f(*origin)}"/><axis xyz="{_f(*ax.axis)}"/>'
+        f'<limit lower="{ax.lower:.6g}" upper="{ax.upper:.6g}" effort="1000" velocity="100"/></joint>\n'
+    )
+
+
+def build_urdf() -> str:
+    """The humanoid as URDF text; motors are the revolute joints, named after their Axis."""
+    parts = ['<?xml version="1.0"?>\n<!-- generated by humanoid_crawl_env/anthropometry.py -->\n'
+             '<robot name="humanoid_crawl">\n', _link_xml(SEGMENTS["pelvis"])]
+    for j in JOINTS:
+        parts.append(_link_xml(SEGMENTS[j.child]))
+        if j.kind == "hinge":
+            parts.append(_revolute_xml(j.axes[0].name, j.parent, j.child, j.origin, j.axes[0]))
+        else:
+            cross = f"{j.name}_cross"
+            parts.append(_cross_link_xml(cross))
+            parts.append(_revolute_xml(j.axes[0].name, j.parent, cross, j.origin, j.axes[0]))
+            parts.append(_revolute_xml(j.axes[1].name, cross, j.child, (0.0, 0.0, 0.0), j.axes[1]))
+    parts.append("</robot>\n")
+    return "".join(parts)
+
+
+if __name__ == "__main__":
+    URDF_PATH.write_text(build_urdf())
+    print(f"wrote {URDF_PATH}")

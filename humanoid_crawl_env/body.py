@@ -1,0 +1,190 @@
+"""The humanoid in a PyBullet world: its motor table, torques, state and centre of mass (§2.1).
+
+``MOTORS`` is the joint table every other part of the project builds on: one row per
+torque motor (20), in action order, with its joint, axis, limits and mirror partner.
+Axes are chosen so that the *same value* on a left/right pair is a mirror-symmetric
+torque (see :mod:`humanoid_crawl_env.anthropometry`); on the mid-line joints (waist,
+neck) the pitch axis is its own mirror and the lateral axis its own mirror with a
+minus sign. So for any action ``a``, ``a[MIRROR_INDEX] * MIRROR_SIGN`` is the action
+that makes the mirror-image motion.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Union
+
+import numpy as np
+import pybullet as p
+import pybullet_data
+
+from .anthropometry import JOINTS, SEGMENTS, STANDING_PELVIS_HEIGHT, URDF_PATH
+
+
+@dataclass(frozen=True)
+class Motor:
+    """One torque-controlled degree of freedom (a revolute joint of the URDF)."""
+
+    index: int
+    """Position in the action vector and PyBullet joint index."""
+    name: str
+    joint: str
+    """The paper's joint it belongs to (a hinge, or one axis of a hinge-2)."""
+    kind: str
+    """``"hinge"`` or ``"hinge-2"``."""
+    axis: tuple[float, float, float]
+    """Unit axis in the parent link frame (z up, facing +x, left is +y)."""
+    lower: float
+    """Joint limit, rad."""
+    upper: float
+    """Joint limit, rad."""
+    mirror: str
+    """Name of the left/right partner; a mid-line motor is its own partner."""
+    mirror_sign: int
+    """+1 if the partner's value equal to this one's mirrors the torque, -1 if it must be negated."""
+
+
+def _mirror_name(name: str) -> str:
+    if name.startswith("left_"):
+        return "right_" + name[5:]
+    if name.startswith("right_"):
+        return "left_" + name[6:]
+    return name
+
+
+def _motors() -> tuple[Motor, ...]:
+    motors = []
+    for joint in JOINTS:
+        for ax in joint.axes:
+            mirror = _mirror_name(ax.name)
+            # A mid-line motor about x (lateral bend) reverses under the mirror y -> -y.
+            sign = -1 if mirror == ax.name and ax.axis[1] == 0.0 else 1
+            motors.append(Motor(len(motors), ax.name, joint.name, joint.kind, ax.axis,
+                                ax.lower, ax.upper, mirror, sign))
+    return tuple(motors)
+
+
+MOTORS: tuple[Motor, ...] = _motors()
+MOTOR_NAMES: tuple[str, ...] = tuple(m.name for m in MOTORS)
+NUM_MOTORS = len(MOTORS)
+MIRROR_INDEX = np.array([MOTOR_NAMES.index(m.mirror) for m in MOTORS])
+MIRROR_SIGN = np.array([m.mirror_sign for m in MOTORS], dtype=np.float64)
+HINGE2_FIRST_MOTORS = tuple(MOTOR_NAMES.index(j.axes[0].name) for j in JOINTS if j.kind == "hinge-2")
+"""Index of each hinge-2's first motor; the second is the next index, on its child link."""
+LOWER_LIMITS = np.array([m.lower for m in MOTORS])
+UPPER_LIMITS = np.array([m.upper for m in MOTORS])
+
+
+def mirror_action(action: np.ndarray) -> np.ndarray:
+    """The action that drives the mirror image (left <-> right) of the motion ``action`` drives."""
+    return np.asarray(action)[..., MIRROR_INDEX] * MIRROR_SIGN
+
+
+DEFAULT_STRENGTH = 100.0
+"""N·m at every motor. The paper gives none (§4 only says equal at every joint). 100 N·m is
+about a human hip or knee's working torque, enough to lift the 35 kg upper body about the
+waist (~85 N·m) from lying, so crawling and rolling are within reach."""
+
+StrengthSpec = Union[float, Sequence[float], Mapping[str, float]]
+
+
+def strengths(spec: StrengthSpec) -> np.ndarray:
+    """Per-motor maximum torque (N·m) from one number (equal strength, §4), a sequence of 20,
+    or a mapping from motor or joint names to N·m (motors not named keep ``DEFAULT_STRENGTH``)."""
+    if isinstance(spec, Mapping):
+        out = np.full(NUM_MOTORS, DEFAULT_STRENGTH)
+        joint_names = sorted({m.joint for m in MOTORS})
+        for key, value in spec.items():
+            hit = [m.index for m in MOTORS if key in (m.name, m.joint)]
+            if not hit:
+                raise ValueError(f"joint_strength: unknown joint or motor {key!r}; "
+                                 f"accepted joints: {joint_names}, or motors: {list(MOTOR_NAMES)}")
+            out[hit] = float(value)
+    else:
+        arr = np.asarray(spec, dtype=np.float64)
+        if arr.shape not in ((), (NUM_MOTORS,)):
+            raise ValueError(f"joint_strength must be one number, {NUM_MOTORS} numbers or a "
+                             f"name -> N·m mapping; got an array of shape {arr.shape}")
+        out = np.broadcast_to(arr, (NUM_MOTORS,)).copy()
+    if not np.all(np.isfinite(out)) or np.any(out < 0):
+        raise ValueError(f"joint_strength must be finite and >= 0 N·m; got {out.tolist()}")
+    return out
+
+
+class Humanoid:
+    """The URDF humanoid and a friction plane, loaded into one PyBullet client."""
+
+    def __init__(self, client: int, *, friction: float, self_collision: bool = True) -> None:
+        self.client = client
+        c = {"physicsClientId": client}
+        self.plane = p.loadURDF(str(pybullet_data.getDataPath() + "/plane.urdf"), **c)
+        flags = p.URDF_USE_INERTIA_FROM_FILE
+        if self_collision:
+            flags |= p.URDF_USE_SELF_COLLISION | p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
+        self.body = p.loadURDF(str(URDF_PATH), [0, 0, STANDING_PELVIS_HEIGHT + 0.005],
+                               flags=flags, **c)
+        n = p.getNumJoints(self.body, **c)
+        names = tuple(p.getJointInfo(self.body, i, **c)[1].decode() for i in range(n))
+        if names != MOTOR_NAMES:  # the URDF and the table must agree, index by index
+            raise RuntimeError(f"URDF joints {names} do not match the motor table {MOTOR_NAMES}")
+        self.link_names = tuple(p.getJointInfo(self.body, i, **c)[12].decode() for i in range(n))
+        # Bullet multiplies the two bodies' friction coefficients: 1.0 on the body makes
+        # `friction` the effective coefficient of every body-plane contact.
+        p.changeDynamics(self.plane, -1, lateralFriction=friction, **c)
+        for link in range(-1, n):
+            p.changeDynamics(self.body, link, lateralFriction=1.0, **c)
+        if self_collision:
+            # A hinge-2's cross link has no shape, so parent and child of a hinge-2 are not
+            # "parent" to Bullet; their capsules meet at the joint and must not collide.
+            for first in HINGE2_FIRST_MOTORS:
+                parent = p.getJointInfo(self.body, first, **c)[16]
+                p.setCollisionFilterPair(self.body, self.body, parent, first + 1, 0, **c)
+        # Switch off the default velocity motors, or they brake every joint (DESIGN.md).
+        self.joint_indices = list(range(n))
+        p.setJointMotorControlArray(self.body, self.joint_indices, p.VELOCITY_CONTROL,
+                                    forces=[0.0] * n, **c)
+        self.link_masses = np.array(
+            [p.getDynamicsInfo(self.body, i, **c)[0] for i in range(-1, n)], dtype=np.float64
+        )
+        self.total_mass = float(self.link_masses.sum())
+        self._mass_fractions = (self.link_masses / self.total_mass).tolist()  # pelvis, links 0..19
+
+    def read_state(self, forward_kinematics: bool = False) -> tuple[list[float], tuple[float, float, float]]:
+        """The body's state in one pass, kept lean because it runs after every control step.
+
+        Returns ``(kinematics, com)``: ``kinematics`` is the list of 20 joint angles (rad),
+        20 joint velocities (rad/s), the pelvis quaternion (x, y, z, w), linear velocity (m/s)
+        and angular velocity (rad/s); ``com`` is the whole-body centre of mass (m),
+        mass-weighted over the pelvis and all 20 links. ``forward_kinematics`` must be True
+        after the state was set by hand (reset) rather than by a physics step.
+        """
+        c, body, joints = self.client, self.body, self.joint_indices
+        states = p.getJointStates(body, joints, physicsClientId=c)
+        links = p.getLinkStates(body, joints, computeForwardKinematics=int(forward_kinematics),
+                                physicsClientId=c)
+        pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=c)
+        lin, ang = p.getBaseVelocity(body, physicsClientId=c)
+        m = self._mass_fractions
+        x, y, z = m[0] * pos[0], m[0] * pos[1], m[0] * pos[2]
+        for mi, link in zip(m[1:], links):
+            lx, ly, lz = link[0]
+            x += mi * lx
+            y += mi * ly
+            z += mi * lz
+        kinematics = [s[0] for s in states]
+        kinematics += [s[1] for s in states]
+        kinematics += orn
+        kinematics += lin
+        kinematics += ang
+        return kinematics, (x, y, z)
+
+    def link_com_positions(self) -> np.ndarray:
+        """(21, 3) centre-of-mass positions (m) of the pelvis and every link, in link order."""
+        c = self.client
+        links = p.getLinkStates(self.body, self.joint_indices, computeForwardKinematics=1, physicsClientId=c)
+        base = p.getBasePositionAndOrientation(self.body, physicsClientId=c)[0]
+        return np.array([base] + [s[0] for s in links])
+
+
+SEGMENT_NAMES = tuple(SEGMENTS)

@@ -1,0 +1,70 @@
+"""The paper's measures of one trial, kept step by step: pure functions and a small tally (§2.4, §3).
+
+Units: metres, seconds, newton-metres (N·m) of torque, and energy as the paper defines it,
+"summing the torque applied at each joint every timestep" (§3), i.e. the sum over physics
+steps and motors of |torque| x dt, in N·m·s. (This is torque impulse, not joules; it is the
+paper's measure and is kept under its name.)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+DEFAULT_START_TIME = 2.0
+"""s. The start point is the centre of mass's planar position at this time, "to reduce the
+effect of the initial fall" (§2.4)."""
+
+DEFAULT_EFFICIENCY_K = 1000.0
+"""N·m·s added to the energy in ``distance / (energy + k)`` (§3). The paper gives no value.
+It must be large enough that lying still, where the body still settles a few centimetres
+after t = 2 s at almost no energy, scores below a real gait: with 1000 N·m·s, a 5 cm drift
+at zero energy scores 5e-5 m/(N·m·s), while a gait of 3 m for ~13,000 N·m·s (20 motors at a
+third of 100 N·m for 20 s) scores about 2e-4."""
+
+
+def step_energy(torques: np.ndarray, dt: float, substeps: int) -> float:
+    """Energy (N·m·s) of holding ``torques`` (N·m, one per motor) for ``substeps`` physics steps of ``dt`` s."""
+    return float(np.abs(torques).sum()) * dt * substeps
+
+
+def efficiency(distance: float, energy: float, k: float = DEFAULT_EFFICIENCY_K) -> float:
+    """The paper's efficiency fitness, distance / (energy + k), in m per N·m·s (§3)."""
+    return distance / (energy + k)
+
+
+@dataclass
+class EpisodeTally:
+    """Distance, energy and efficiency of one trial so far.
+
+    Call :meth:`record` after every control step with the elapsed time, the whole-body
+    centre of mass's planar position and the step's energy. Before ``start_time`` the
+    distance is 0; at the first step at or after it the start point is fixed; after it the
+    distance is the planar displacement of the centre of mass from the start point.
+    """
+
+    start_time: float = DEFAULT_START_TIME
+    k: float = DEFAULT_EFFICIENCY_K
+    time: float = 0.0
+    energy: float = 0.0
+    distance: float = 0.0
+    start_point: np.ndarray | None = field(default=None)
+
+    def record(self, time: float, com_xy: np.ndarray, energy: float) -> float:
+        """Add one control step; return the progress in distance it made (m, may be negative)."""
+        self.time = time
+        self.energy += energy
+        if self.start_point is None:
+            if time >= self.start_time:
+                self.start_point = np.array(com_xy[:2], dtype=np.float64)
+            return 0.0
+        distance = math.hypot(com_xy[0] - self.start_point[0], com_xy[1] - self.start_point[1])
+        progress = distance - self.distance
+        self.distance = distance
+        return progress
+
+    @property
+    def efficiency(self) -> float:
+        return efficiency(self.distance, self.energy, self.k)
