@@ -154,14 +154,19 @@ class OpenLoopController(Controller):
     def from_dict(cls, d: Mapping[str, Any]) -> OpenLoopController: ...
 
 
+def controller_document(controller: OpenLoopController, problem: Problem,
+                        extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The JSON document of a controller: schema version, kind, the controller, the problem it was made for."""
+    return {"schema_version": SCHEMA_VERSION, "kind": controller.kind,
+            "controller": controller.to_dict(), "problem": problem.to_dict(), **(extra or {})}
+
+
 def save_controller(path: str | Path, controller: OpenLoopController, problem: Problem,
                     extra: Mapping[str, Any] | None = None) -> None:
-    """Write ``controller`` as JSON: schema version, kind, the controller, and the problem it was made for."""
+    """Write ``controller`` to ``path`` as JSON (atomically); :func:`load_controller` reads it back."""
     from .results import write_json
 
-    doc = {"schema_version": SCHEMA_VERSION, "kind": controller.kind,
-           "controller": controller.to_dict(), "problem": problem.to_dict(), **(extra or {})}
-    write_json(Path(path), doc)
+    write_json(Path(path), controller_document(controller, problem, extra))
 
 
 def load_controller(path: str | Path) -> tuple[Controller, Problem]:
@@ -262,7 +267,12 @@ class AskTellOptimizer(ABC):
 
     name: ClassVar[str]
     description: ClassVar[str]
+    """One line for ``humanoid-crawl list``."""
     Config: ClassVar[type[OptimizerConfig]]
+    PRESETS: ClassVar[dict[str, dict[str, Any]]] = {}
+    """Named config overrides, chosen as ``name:preset`` (e.g. ``ga:annealed``)."""
+    SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {}
+    """Config overrides that keep a run tiny (used by the conformance test and smoke budgets)."""
 
     def __init__(self, config: OptimizerConfig, problem: Problem, seed: int) -> None:
         self.config, self.problem, self.seed = config, problem, seed
@@ -322,6 +332,8 @@ class Trainer(ABC):
     name: ClassVar[str]
     description: ClassVar[str]
     Config: ClassVar[type[OptimizerConfig]]
+    PRESETS: ClassVar[dict[str, dict[str, Any]]] = {}
+    SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {}
 
     def __init__(self, config: OptimizerConfig, problem: Problem, seed: int) -> None:
         self.config, self.problem, self.seed = config, problem, seed
@@ -337,4 +349,21 @@ def config_from_dict(config_cls: type[OptimizerConfig], values: Mapping[str, Any
     unknown = sorted(set(values) - fields)
     if unknown:
         raise ValueError(f"unknown option(s) {unknown} for {config_cls.__name__}; accepted: {sorted(fields)}")
+    types = {f.name: str(f.type) for f in dataclasses.fields(config_cls)}
+    for key, value in values.items():
+        if not _fits(types[key], value):
+            raise ValueError(f"{config_cls.__name__}.{key} must be {types[key]}; got {value!r}")
     return config_cls(**values)
+
+
+_SIMPLE = {"int": (int,), "float": (int, float), "bool": (bool,), "str": (str,), "None": (type(None),)}
+
+
+def _fits(annotation: str, value: Any) -> bool:
+    """Whether ``value`` fits a simple annotation such as ``int``, ``float | None``; others pass."""
+    parts = [a.strip() for a in annotation.split("|")]
+    if not all(a in _SIMPLE for a in parts):
+        return True
+    if isinstance(value, bool) and "bool" not in parts:
+        return False
+    return any(isinstance(value, _SIMPLE[a]) for a in parts)

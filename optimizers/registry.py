@@ -77,7 +77,9 @@ def get(name: str) -> OptimizerClass:
     if name not in sources:
         raise ValueError(f"unknown optimizer {name!r}; available: {', '.join(available())}")
     module, _, attr = sources[name].partition(":")
-    cls = getattr(importlib.import_module(module), attr)
+    cls = getattr(importlib.import_module(module), attr, None)
+    if cls is None:
+        raise ImportError(f"optimizer {name!r}: {module} has no {attr!r}")
     if not (isinstance(cls, type) and issubclass(cls, (AskTellOptimizer, Trainer))):
         raise TypeError(f"{sources[name]} (optimizer {name!r}) is neither an AskTellOptimizer nor a Trainer")
     cls.name = name

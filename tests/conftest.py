@@ -26,3 +26,20 @@ def rollout(env, steps: int, seed: int = 0):
         rewards.append(reward)
         infos.append(info)
     return np.array(observations), np.array(rewards), infos
+
+
+# -- harness fixtures ------------------------------------------------------------------------------
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+if str(EXAMPLES) not in sys.path:
+    sys.path.insert(0, str(EXAMPLES))
+
+
+@pytest.fixture
+def tiny_problem():
+    """A 2 s trial whose start point is taken at 0.5 s: small enough for many trials in a test."""
+    from optimizers import Problem
+
+    return Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})

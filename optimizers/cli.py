@@ -1,0 +1,248 @@
+"""``humanoid-crawl``: list optimisers, run one, compare several, replay a gait, plot runs, benchmark.
+
+Every option can also come from a TOML file (``--config FILE``) whose keys are the long
+option names with underscores (flags given on the command line win), e.g.::
+
+    optimizers = ["ga:integral", "cma", "ppo"]
+    seeds = 3
+    budget = "quick"
+    fitness = "efficiency"
+    [env_kwargs]
+    friction = 0.8
+    [options.cma]
+    popsize = 100
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from . import registry
+from .api import BUDGET_PRESETS, FITNESSES, Budget, Problem
+
+EPILOG = """examples:
+  humanoid-crawl list
+  humanoid-crawl run ga:annealed --budget smoke --seed 0 --out results/ga
+  humanoid-crawl compare ga cma ppo --budget quick --seeds 3 --out results/compare
+  humanoid-crawl replay results/compare/ga-seed0/best.json --gif gait.gif
+  humanoid-crawl plot results/compare/*-seed* --out curves.png
+budgets (simulated seconds): """ + ", ".join(f"{k}={v:g}" for k, v in BUDGET_PRESETS.items())
+
+
+def _key_value(text: str) -> tuple[str, Any]:
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    try:
+        return key, json.loads(value)
+    except json.JSONDecodeError:
+        return key, value
+
+
+def _add_problem_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("problem and budget (the same for every optimiser)")
+    g.add_argument("--budget", help=f"simulated seconds per run, or a preset: {', '.join(BUDGET_PRESETS)} "
+                                    "(default smoke)")
+    g.add_argument("--fitness", choices=FITNESSES, help="paper §2.4 (default efficiency)")
+    g.add_argument("--episode-seconds", type=float, help="simulated seconds per trial (default 20, §2.3)")
+    g.add_argument("--env-kw", action="append", type=_key_value, default=[], metavar="KEY=VALUE",
+                   help="environment keyword, e.g. friction=0.5 (repeatable)")
+    g = p.add_argument_group("where trials run")
+    g.add_argument("--evaluator", choices=("serial", "process", "ray"), help="default process")
+    g.add_argument("--workers", type=int, help="worker processes / Ray actors (default: one per core)")
+    g.add_argument("--ray-address", help="join this Ray cluster (implies --evaluator ray); default: a local Ray")
+    p.add_argument("--option", action="append", type=_key_value, default=[], metavar="KEY=VALUE",
+                   help="optimiser config field, e.g. population_size=50 (repeatable; for compare: "
+                        "ENTRY.KEY=VALUE, e.g. cma.popsize=100)")
+    p.add_argument("--config", type=Path, help="TOML file of options (flags win)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="humanoid-crawl", formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG,
+        description="Evolve and compare locomotion controllers for the HumanoidCrawl-v0 humanoid "
+                    "(Rosen 2008) on one environment, one budget, one final evaluation.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    sub.add_parser("list", help="optimisers by name, with one-line descriptions")
+
+    p = sub.add_parser("run", help="one optimiser, one seed, into a run folder (resumes if interrupted)")
+    p.add_argument("optimizer", help="name, optionally with a preset: ga, ga:annealed, cma, ppo, ...")
+    p.add_argument("--seed", type=int, help="default 0")
+    p.add_argument("--out", type=Path, help="run folder (default results/<optimizer>-seed<seed>)")
+    _add_problem_options(p)
+
+    p = sub.add_parser("compare", help="several optimisers x seeds; final evaluation, table, plot")
+    p.add_argument("optimizers", nargs="*", help="names, optionally with presets (or `optimizers` in --config)")
+    p.add_argument("--seeds", type=int, help="number of seeds, 0 .. N-1 (default 3)")
+    p.add_argument("--out", type=Path, help="output folder (default results/compare)")
+    p.add_argument("--final-episodes", type=int, help="trials per final evaluation (default 1: the env is deterministic)")
+    _add_problem_options(p)
+
+    p = sub.add_parser("replay", help="play a saved controller: GUI, or --gif / --mp4")
+    p.add_argument("controller", type=Path, help="a best.json")
+    p.add_argument("--gif", type=Path, help="write an animated GIF instead of opening the GUI")
+    p.add_argument("--mp4", type=Path, help="write an MP4 instead of opening the GUI")
+    p.add_argument("--fps", type=int, default=15, help="frames per second of the GIF/MP4 (default 15)")
+
+    p = sub.add_parser("plot", help="fitness curves of run folders")
+    p.add_argument("runs", nargs="+", type=Path, help="run folders")
+    p.add_argument("--out", type=Path, default=Path("curves.png"))
+
+    p = sub.add_parser("bench", help="speed: env vs raw physics, evaluators, GA")
+    p.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per env timing")
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--trials", type=int, default=24, help="trials of 20 s per evaluator timing")
+    return parser
+
+
+def _settings(args: argparse.Namespace) -> dict[str, Any]:
+    """TOML values overlaid by the flags that were given."""
+    settings: dict[str, Any] = {}
+    if getattr(args, "config", None):
+        try:
+            settings = tomllib.loads(args.config.read_text())
+        except FileNotFoundError:
+            raise ValueError(f"config file not found: {args.config}") from None
+        except tomllib.TOMLDecodeError as e:
+            raise ValueError(f"config file {args.config} is not valid TOML: {e}") from None
+    for key in ("budget", "fitness", "episode_seconds", "evaluator", "workers", "ray_address", "seeds",
+                "out", "final_episodes", "seed"):
+        value = getattr(args, key, None)
+        if value is not None:
+            settings[key] = value
+    if getattr(args, "optimizers", None):
+        settings["optimizers"] = args.optimizers
+    settings["env_kwargs"] = {**settings.get("env_kwargs", {}), **dict(args.env_kw)}
+    return settings
+
+
+def _problem(settings: dict[str, Any]) -> Problem:
+    return Problem(env_kwargs=settings["env_kwargs"], fitness=settings.get("fitness", "efficiency"),
+                   episode_seconds=float(settings.get("episode_seconds", 20.0)))
+
+
+def _evaluator(settings: dict[str, Any]) -> dict[str, Any]:
+    kind = settings.get("evaluator", "ray" if settings.get("ray_address") else "process")
+    return {"evaluator": kind, "workers": settings.get("workers"), "ray_address": settings.get("ray_address")}
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    names = registry.available()
+    width = max(map(len, names))
+    for name in names:
+        try:
+            cls = registry.get(name)
+            line = registry.describe(name)
+            presets = sorted(getattr(cls, "PRESETS", {}))
+            if presets:
+                line += f"  [presets: {', '.join(presets)}]"
+        except ImportError as e:
+            line = f"(cannot be imported: {e})"
+        print(f"{name:{width}s}  {line}")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .harness import run
+
+    s = _settings(args)
+    seed = int(s.get("seed", 0))
+    out = Path(s.get("out") or f"results/{args.optimizer.replace(':', '-')}-seed{seed}")
+    options = {**s.get("options", {}).get(args.optimizer, {}), **dict(args.option)}
+    result = run(args.optimizer, _problem(s), Budget.parse(s.get("budget", "smoke")), seed, out,
+                 options=options, progress=not args.no_progress, **_evaluator(s))
+    best = result.best or {}
+    print(f"{result.label} seed {seed}: best {best.get('fitness', float('nan')):.4g} "
+          f"(distance {best.get('distance', float('nan')):.3f} m, energy {best.get('energy', float('nan')):.0f} N·m·s) "
+          f"after {result.sim_seconds_used:.0f} sim s, {result.wall_seconds:.0f} s wall; files in {out}")
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from .harness import compare
+
+    s = _settings(args)
+    entries = s.get("optimizers") or []
+    if not entries:
+        raise ValueError("name at least one optimizer (e.g. `compare ga cma ppo`); see `humanoid-crawl list`")
+    options: dict[str, dict[str, Any]] = {k: dict(v) for k, v in s.get("options", {}).items()}
+    for key, value in args.option:
+        entry, dot, field = key.rpartition(".")
+        if not dot:
+            raise ValueError(f"compare options name their optimizer: ENTRY.KEY=VALUE, got {key!r}")
+        options.setdefault(entry, {})[field] = value
+    unknown = sorted(set(options) - set(entries))
+    if unknown:
+        raise ValueError(f"options given for {unknown}, which are not compared ({entries})")
+    seeds = int(s.get("seeds", 3))
+    if seeds < 1:
+        raise ValueError(f"--seeds must be >= 1; got {seeds}")
+    out = Path(s.get("out") or "results/compare")
+    comparison = compare(entries, _problem(s), Budget.parse(s.get("budget", "smoke")), list(range(seeds)), out,
+                         options=options, final_episodes=int(s.get("final_episodes", 1)),
+                         progress=not args.no_progress, **_evaluator(s))
+    print((out / "summary.md").read_text(), end="")
+    print(f"table: {out / 'summary.md'} and .csv; curves: {out / 'curves.png'}; runs in {out}/")
+    if comparison.failed:
+        names = ", ".join(r.run_dir.name for r in comparison.failed)
+        print(f"humanoid-crawl: {len(comparison.failed)} run(s) failed: {names} (see failed.txt in each)",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    from .replay import replay
+
+    if args.gif and args.mp4:
+        raise ValueError("choose one of --gif and --mp4")
+    measures = replay(args.controller, gif=args.gif, mp4=args.mp4, fps=args.fps)
+    print(f"distance {measures['distance']:.3f} m, energy {measures['energy']:.0f} N·m·s, "
+          f"efficiency {measures['efficiency']:.4g} m/(N·m·s)" + (f"; wrote {args.gif or args.mp4}"
+                                                                   if args.gif or args.mp4 else ""))
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from .report import plot_curves
+
+    missing = [str(r) for r in args.runs if not (r / "curve.jsonl").exists()]
+    if missing:
+        raise ValueError(f"not run folders (no curve.jsonl): {', '.join(missing)}")
+    plot_curves(args.runs, args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import main as bench_main
+
+    bench_main(seconds=args.seconds, repeats=args.repeats, trials=args.trials)
+    return 0
+
+
+COMMANDS = {"list": cmd_list, "run": cmd_run, "compare": cmd_compare, "replay": cmd_replay,
+            "plot": cmd_plot, "bench": cmd_bench}
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return COMMANDS[args.command](args)
+    except (ValueError, TypeError, FileNotFoundError, RuntimeError) as e:
+        print(f"humanoid-crawl: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("humanoid-crawl: interrupted; rerun the same command to resume", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,435 @@
+"""The shared harness: run one optimiser on one seed, compare many, evaluate every best once more.
+
+A run folder holds::
+
+    run.json          everything needed to reproduce the run (optimiser, preset, options, config, problem, budget, seed)
+    curve.jsonl       one line per generation: simulated and wall seconds, best-so-far, batch best and median, plugin stats
+    best.json         the best controller (JSON; a trainer's manifest pointing at its policy files)
+    checkpoint.pkl    the whole state after the last generation (the optimiser's pickle + the harness's counters)
+    result.json       written last: status, best result, budget used, wall time
+    failed.txt        only if the optimiser raised: the traceback
+
+Every file is written atomically. A killed ask/tell run resumes from ``checkpoint.pkl`` and
+ends with exactly the result of an uninterrupted run: the state is saved after each
+``tell``, and a generation cut short is simply asked again, identically, from that state.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import pickle
+import statistics
+import sys
+import time
+import traceback
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from . import registry
+from .api import (SCHEMA_VERSION, AskTellOptimizer, Budget, Controller, EpisodeResult, Problem, Trainer,
+                  TrainingContext, config_from_dict, controller_document, load_controller, rollout)
+from .evaluation import Evaluator, SerialEvaluator, make_evaluator
+from .results import read_jsonl, write_bytes, write_json, write_jsonl
+
+CHECKPOINT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One optimiser (with an optional preset and option overrides) on one seed, problem and budget."""
+
+    optimizer: str
+    problem: Problem
+    budget: Budget
+    seed: int
+    preset: str | None = None
+    options: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        return self.optimizer + (f":{self.preset}" if self.preset else "")
+
+    def optimizer_class(self) -> type[AskTellOptimizer] | type[Trainer]:
+        return registry.get(self.optimizer)
+
+    def config(self):
+        cls = self.optimizer_class()
+        presets: Mapping[str, Mapping[str, Any]] = getattr(cls, "PRESETS", {})
+        if self.preset is not None and self.preset not in presets:
+            raise ValueError(f"unknown preset {self.preset!r} for optimizer {self.optimizer!r}; "
+                             f"available: {sorted(presets) or 'none'}")
+        values = {**presets.get(self.preset, {}), **dict(self.options)}
+        return config_from_dict(cls.Config, values)
+
+    def to_dict(self) -> dict[str, Any]:
+        config = self.config()
+        return {"optimizer": self.optimizer, "preset": self.preset, "options": dict(self.options),
+                "config": _jsonable(dataclasses.asdict(config)), "problem": self.problem.to_dict(),
+                "budget_sim_seconds": self.budget.sim_seconds, "seed": self.seed}
+
+
+def parse_entry(entry: str) -> tuple[str, str | None]:
+    """``"ga:annealed"`` -> ("ga", "annealed"); ``"cma"`` -> ("cma", None)."""
+    name, _, preset = entry.partition(":")
+    return name, preset or None
+
+
+def _jsonable(x: Any) -> Any:
+    return json.loads(json.dumps(x, default=lambda o: o.tolist() if hasattr(o, "tolist") else str(o)))
+
+
+@dataclass
+class RunResult:
+    label: str
+    seed: int
+    run_dir: Path
+    status: str  # "done" or "failed"
+    best_fitness: float = float("nan")
+    best: dict[str, Any] | None = None
+    sim_seconds_used: float = 0.0
+    wall_seconds: float = 0.0
+    generations: int = 0
+    error: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["run_dir"] = str(self.run_dir)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> RunResult:
+        return cls(**{**d, "run_dir": Path(d["run_dir"])})
+
+
+class BudgetMeter:
+    """Simulated seconds charged so far; the single place where a budget is spent."""
+
+    def __init__(self, budget: Budget, used: float = 0.0, on_charge: Callable[[float], None] | None = None):
+        self.budget, self.used, self._on_charge = budget, used, on_charge
+
+    @property
+    def left(self) -> float:
+        return self.budget.sim_seconds - self.used
+
+    def fits(self, sim_seconds: float) -> bool:
+        return self.used + sim_seconds <= self.budget.sim_seconds + 1e-9
+
+    def charge(self, sim_seconds: float) -> None:
+        self.used += sim_seconds
+        if self._on_charge is not None:
+            self._on_charge(sim_seconds)
+
+
+class _Best:
+    """The best result so far and its controller."""
+
+    def __init__(self) -> None:
+        self.result: EpisodeResult | None = None
+
+    def offer(self, result: EpisodeResult) -> bool:
+        if self.result is None or result.fitness > self.result.fitness:
+            self.result = result
+            return True
+        return False
+
+
+# -- one run ---------------------------------------------------------------------------------------
+
+def run(optimizer: str | RunSpec, problem: Problem | None = None, budget: Budget | None = None,
+        seed: int = 0, run_dir: str | Path = "results/run", *, preset: str | None = None,
+        options: Mapping[str, Any] | None = None, evaluator: str | Evaluator = "process",
+        workers: int | None = None, ray_address: str | None = None, progress: bool = False) -> RunResult:
+    """Run one optimiser on one seed into ``run_dir``; resume it if the folder holds a checkpoint.
+
+    ``optimizer`` is a registered name (``"ga"``, ``"ga:annealed"`` with a preset) or a RunSpec.
+    Raises whatever the optimiser raises; :func:`compare` turns that into a failed run.
+    """
+    if isinstance(optimizer, RunSpec):
+        spec = optimizer
+    else:
+        name, entry_preset = parse_entry(optimizer)
+        spec = RunSpec(name, problem or Problem(), budget or Budget.parse("smoke"), seed,
+                       preset or entry_preset, dict(options or {}))
+    run_dir = Path(run_dir)
+    own_evaluator = not isinstance(evaluator, Evaluator)
+    cls = spec.optimizer_class()
+    spec_doc = spec.to_dict()
+    _claim_run_dir(run_dir, spec_doc)
+    finished = run_dir / "result.json"
+    if finished.exists():
+        done = RunResult.from_dict(json.loads(finished.read_text()))
+        if done.status == "done":
+            return done
+    if issubclass(cls, Trainer):
+        ev = None
+        runner = functools.partial(_run_trainer, cls)
+    else:
+        ev = make_evaluator(evaluator, spec.problem, workers, ray_address) if own_evaluator else evaluator
+        runner = functools.partial(_run_ask_tell, cls, evaluator=ev)
+    try:
+        return runner(spec, run_dir, progress=progress)
+    finally:
+        if own_evaluator and ev is not None:
+            ev.close()
+
+
+def _claim_run_dir(run_dir: Path, spec_doc: dict[str, Any]) -> None:
+    """Write run.json, or check that the folder already holds this very run."""
+    path = run_dir / "run.json"
+    if path.exists():
+        try:
+            existing = json.loads(path.read_text())
+        except json.JSONDecodeError:
+            raise ValueError(f"{path} is corrupt; remove the folder to start this run afresh") from None
+        if existing != spec_doc:
+            raise ValueError(f"{run_dir} holds a different run (see its run.json); choose another folder")
+        return
+    run_dir.mkdir(parents=True, exist_ok=True)
+    write_json(path, spec_doc)
+
+
+def _progress_bar(spec: RunSpec, enabled: bool):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=spec.budget.sim_seconds, unit="sim s", desc=f"{spec.label} seed {spec.seed}",
+                disable=not enabled, leave=False, dynamic_ncols=True)
+
+
+def _run_ask_tell(cls: type[AskTellOptimizer], spec: RunSpec, run_dir: Path, *, evaluator: Evaluator,
+                  progress: bool) -> RunResult:
+    checkpoint = run_dir / "checkpoint.pkl"
+    state = _load_checkpoint(checkpoint) if checkpoint.exists() else None
+    if state is None:
+        optimizer = cls(spec.config(), spec.problem, spec.seed)
+        curve: list[dict[str, Any]] = []
+        best, best_doc, used, wall, generation = _Best(), None, 0.0, 0.0, 0
+    else:
+        optimizer, curve, best, best_doc = state["optimizer"], state["curve"], _Best(), state["best_doc"]
+        best.result = state["best_result"]
+        used, wall, generation = state["sim_seconds_used"], state["wall_seconds"], state["generation"]
+    bar = _progress_bar(spec, progress)
+    bar.update(used)
+    meter = BudgetMeter(spec.budget, used, bar.update)
+    start = time.perf_counter() - wall
+    try:
+        while True:
+            controllers = optimizer.ask()
+            cost = len(controllers) * spec.problem.episode_seconds
+            if generation == 0 and not meter.fits(cost):
+                raise ValueError(f"budget {spec.budget.sim_seconds:g} sim s is too small for one generation of "
+                                 f"{len(controllers)} trials of {spec.problem.episode_seconds:g} s ({cost:g} sim s)")
+            if not controllers or not meter.fits(cost):
+                break  # the next generation does not fit in what is left of the budget
+            results = evaluator.evaluate(controllers)
+            meter.charge(sum(r.sim_seconds for r in results))
+            fitness = [r.fitness for r in results]
+            extra = optimizer.tell(controllers, fitness) or {}
+            top = max(range(len(results)), key=lambda i: (results[i].fitness, -i))
+            if best.offer(results[top]):
+                best_doc = controller_document(controllers[top], spec.problem, {"result": results[top].to_dict()})
+                write_json(run_dir / "best.json", best_doc)
+            generation += 1
+            curve.append({"generation": generation, "sim_seconds": meter.used,
+                          "wall_seconds": time.perf_counter() - start, "best": best.result.fitness,
+                          "batch_best": max(fitness), "median": statistics.median(fitness),
+                          **{k: float(v) for k, v in extra.items()}})
+            write_jsonl(run_dir / "curve.jsonl", curve)
+            _save_checkpoint(checkpoint, {
+                "optimizer": optimizer, "curve": curve, "best_result": best.result, "best_doc": best_doc,
+                "sim_seconds_used": meter.used, "wall_seconds": time.perf_counter() - start,
+                "generation": generation})
+    finally:
+        bar.close()
+    if best_doc is not None:  # a resumed run rewrites what the checkpoint knows, in case a kill cut it
+        write_json(run_dir / "best.json", best_doc)
+    write_jsonl(run_dir / "curve.jsonl", curve)
+    return _finish(spec, run_dir, best.result, meter.used, time.perf_counter() - start, generation)
+
+
+def _finish(spec: RunSpec, run_dir: Path, best: EpisodeResult | None, used: float, wall: float,
+            generations: int) -> RunResult:
+    result = RunResult(spec.label, spec.seed, run_dir, "done",
+                       best.fitness if best else float("nan"), best.to_dict() if best else None,
+                       used, wall, generations)
+    write_json(run_dir / "result.json", result.to_dict())
+    return result
+
+
+def _save_checkpoint(path: Path, state: dict[str, Any]) -> None:
+    # pickle: a checkpoint is the optimiser's whole live state, read back only by the harness
+    # that wrote it. Controllers for people to share are JSON (best.json), never pickles.
+    write_bytes(path, pickle.dumps({"version": CHECKPOINT_VERSION, **state}, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def _load_checkpoint(path: Path) -> dict[str, Any]:
+    try:
+        state = pickle.loads(path.read_bytes())
+    except Exception as e:  # a truncated or foreign file: say so in one line
+        raise ValueError(f"checkpoint {path} is corrupt ({type(e).__name__}); delete it to restart the run") from None
+    if not isinstance(state, dict) or state.get("version") != CHECKPOINT_VERSION:
+        raise ValueError(f"checkpoint {path} is from another version; delete it to restart the run")
+    return state
+
+
+# -- trainers ---------------------------------------------------------------------------------------
+
+def _make_env(problem: dict[str, Any]) -> gym.Env:
+    return Problem.from_dict(problem).make_env()
+
+
+class HarnessTrainingContext(TrainingContext):
+    """The harness's side of a :class:`Trainer` run: charged envs, uncharged evaluation, the curve."""
+
+    def __init__(self, spec: RunSpec, run_dir: Path, meter: BudgetMeter) -> None:
+        self.problem, self.budget, self.seed, self.run_dir = spec.problem, spec.budget, spec.seed, run_dir
+        self.meter = meter
+        self.curve: list[dict[str, Any]] = []
+        self.best = _Best()
+        self._start = time.perf_counter()
+        self._evaluator: SerialEvaluator | None = None
+
+    @property
+    def sim_seconds_used(self) -> float:
+        return self.meter.used
+
+    def make_env_fn(self, rank: int) -> Callable[[], gym.Env]:
+        return functools.partial(_make_env, self.problem.to_dict())
+
+    def charged_vec_env(self, vec_env: Any) -> Any:
+        from .charging import ChargedVecEnv
+
+        return ChargedVecEnv(vec_env, self.meter, 1.0 / self.problem.control_hz)
+
+    def evaluate(self, controller: Controller) -> EpisodeResult:
+        if self._evaluator is None:
+            self._evaluator = SerialEvaluator(self.problem)
+        return self._evaluator.evaluate([controller])[0]
+
+    def log(self, result: EpisodeResult, **extra: float) -> None:
+        best = max([result.fitness] + ([self.best.result.fitness] if self.best.result else []))
+        self.curve.append({"generation": len(self.curve) + 1, "sim_seconds": self.meter.used,
+                           "wall_seconds": time.perf_counter() - self._start, "best": best,
+                           "batch_best": result.fitness, "median": result.fitness,
+                           **{k: float(v) for k, v in extra.items()}})
+        write_jsonl(self.run_dir / "curve.jsonl", self.curve)
+
+    def save_best(self, kind: str, manifest: Mapping[str, Any], result: EpisodeResult) -> None:
+        if self.best.offer(result):
+            write_json(self.run_dir / "best.json", {"schema_version": SCHEMA_VERSION, "kind": kind,
+                                                    "problem": self.problem.to_dict(),
+                                                    "result": result.to_dict(), **manifest})
+
+    def close(self) -> None:
+        if self._evaluator is not None:
+            self._evaluator.close()
+
+
+def _run_trainer(cls: type[Trainer], spec: RunSpec, run_dir: Path, *, progress: bool) -> RunResult:
+    """Trainers keep no checkpoint between our calls: an interrupted trainer run starts again
+    from the beginning, which gives the same result because the run is seeded."""
+    bar = _progress_bar(spec, progress)
+    ctx = HarnessTrainingContext(spec, run_dir, BudgetMeter(spec.budget, 0.0, bar.update))
+    try:
+        cls(spec.config(), spec.problem, spec.seed).train(ctx)
+    finally:
+        bar.close()
+        ctx.close()
+    return _finish(spec, run_dir, ctx.best.result, ctx.meter.used, time.perf_counter() - ctx._start,
+                   len(ctx.curve))
+
+
+# -- comparisons --------------------------------------------------------------------------------------
+
+@dataclass
+class Comparison:
+    runs: list[RunResult]
+    final: dict[str, dict[str, Any]]  # run folder name -> final evaluation
+    out_dir: Path
+
+    @property
+    def failed(self) -> list[RunResult]:
+        return [r for r in self.runs if r.status != "done"]
+
+
+def final_evaluation(run_dir: Path, problem: Problem, episodes: int = 1) -> dict[str, Any]:
+    """The one protocol every optimiser's best is judged by, charged to no budget: load
+    ``best.json`` and run ``episodes`` trials of ``problem`` (reset seeds 0, 1, ...), averaged.
+    The environment is deterministic, so with no reset noise one trial is the whole story."""
+    controller, made_for = load_controller(run_dir / "best.json")
+    if made_for != problem:
+        raise ValueError(f"{run_dir}/best.json was made for another problem: {made_for} != {problem}")
+    env = problem.make_env()
+    try:
+        results = [rollout(env, controller, problem, seed=i) for i in range(episodes)]
+    finally:
+        env.close()
+    keys = ("fitness", "distance", "energy", "efficiency")
+    return {k: statistics.fmean(getattr(r, k) for r in results) for k in keys} | {"episodes": episodes}
+
+
+def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Sequence[int],
+            out_dir: str | Path, *, options: Mapping[str, Mapping[str, Any]] | None = None,
+            evaluator: str = "process", workers: int | None = None, ray_address: str | None = None,
+            final_episodes: int = 1, progress: bool = False) -> Comparison:
+    """Every entry (``"ga"``, ``"ga:annealed"``, ``"cma"``, ...) x every seed on one problem and
+    budget, each into ``out_dir/<entry>-seed<seed>``; then the final evaluation of every best, a
+    summary table (Markdown + CSV) and a curve plot. A run that raises is marked failed (its
+    traceback in ``failed.txt``) and the others go on. Finished runs are reused on a rerun."""
+    from tqdm.auto import tqdm
+
+    from .report import plot_curves, write_summary
+
+    out_dir = Path(out_dir)
+    specs = []
+    for entry in entries:
+        name, preset = parse_entry(entry)
+        spec = RunSpec(name, problem, budget, 0, preset, dict((options or {}).get(entry, {})))
+        spec.config()  # an unknown optimiser, preset or option fails here, before any run starts
+        specs += [dataclasses.replace(spec, seed=s) for s in seeds]
+    shared = None
+    if any(issubclass(s.optimizer_class(), AskTellOptimizer) for s in specs):
+        shared = make_evaluator(evaluator, problem, workers, ray_address)
+    runs, final = [], {}
+    try:
+        for spec in tqdm(specs, desc="runs", disable=not progress, dynamic_ncols=True):
+            run_dir = out_dir / run_folder_name(spec)
+            try:
+                result = run(spec, run_dir=run_dir, evaluator=shared or "serial", progress=progress)
+            except Exception:
+                result = _mark_failed(spec, run_dir, traceback.format_exc())
+            runs.append(result)
+            if result.status == "done" and (run_dir / "best.json").exists():
+                final[run_dir.name] = final_evaluation(run_dir, problem, final_episodes)
+                write_json(run_dir / "final.json", final[run_dir.name])
+    finally:
+        if shared is not None:
+            shared.close()
+    comparison = Comparison(runs, final, out_dir)
+    write_summary(comparison)
+    plot_curves([r.run_dir for r in runs if r.status == "done"], out_dir / "curves.png",
+                title=f"{problem.fitness} over simulated time, {len(seeds)} seed(s)")
+    return comparison
+
+
+def run_folder_name(spec: RunSpec) -> str:
+    return f"{spec.label.replace(':', '-')}-seed{spec.seed}"
+
+
+def _mark_failed(spec: RunSpec, run_dir: Path, tb: str) -> RunResult:
+    run_dir.mkdir(parents=True, exist_ok=True)
+    write_bytes(run_dir / "failed.txt", tb.encode())
+    last = tb.strip().splitlines()[-1] if tb.strip() else "unknown error"
+    result = RunResult(spec.label, spec.seed, run_dir, "failed", error=last)
+    write_json(run_dir / "result.json", result.to_dict())
+    print(f"run {run_dir.name} failed: {last} (traceback in {run_dir / 'failed.txt'})", file=sys.stderr)
+    return result
+
+
+def load_curve(run_dir: Path) -> list[dict[str, Any]]:
+    return read_jsonl(Path(run_dir) / "curve.jsonl")

@@ -1,0 +1,56 @@
+"""Replaying a saved controller: in the PyBullet GUI, or into a GIF or MP4."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .api import OpenLoopController, load_controller
+
+
+def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, fps: int = 15) -> dict[str, Any]:
+    """Run one trial of the controller in ``path`` on the problem it was made for; return its measures.
+
+    With ``gif`` or ``mp4``, frames from the following camera are written there; otherwise
+    the PyBullet GUI shows the trial in real time (needs a display)."""
+    controller, problem = load_controller(path)
+    video = gif or mp4
+    if video is not None and not 0 < fps <= problem.control_hz:
+        raise ValueError(f"fps must be in 1..{problem.control_hz}; got {fps}")
+    env = problem.make_env(render_mode="rgb_array" if video else "human")
+    base = env.unwrapped
+    every = max(1, problem.control_hz // fps)
+    obs, info = base.reset(seed=0)
+    frames = [base.render()] if video else []
+    times = np.arange(problem.episode_steps) / problem.control_hz
+    planned = controller.actions(times) if isinstance(controller, OpenLoopController) else None
+    for i, t in enumerate(times):
+        action = planned[i] if planned is not None else controller.act(obs, float(t))
+        obs, _, terminated, _, info = base.step(action)
+        if video and (i + 1) % every == 0:
+            frames.append(base.render())
+        if terminated:
+            break
+    env.close()
+    if video is not None:
+        write_video(Path(video), frames, problem.control_hz / every)
+    return {k: float(info[k]) for k in ("time", "distance", "energy", "efficiency")}
+
+
+def write_video(path: Path, frames: list[np.ndarray], fps: float) -> None:
+    """Write frames as a GIF or (by the suffix) an MP4, through a temporary file and a rename."""
+    import imageio.v2 as imageio
+
+    suffix = path.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise ValueError(f"video file must end in .gif or .mp4; got {path}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp{suffix}")
+    if suffix == ".gif":
+        imageio.mimsave(tmp, frames, duration=1000.0 / fps, loop=0)
+    else:  # imageio-ffmpeg's bundled ffmpeg; 320x240 frames are multiples of the 8-pixel macro block
+        imageio.mimsave(tmp, frames, fps=fps, macro_block_size=8)
+    os.replace(tmp, path)

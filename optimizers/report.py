@@ -1,0 +1,118 @@
+"""What a comparison shows: the summary table (Markdown and CSV) and the curve plot."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections import defaultdict
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .results import read_jsonl, write_bytes, write_text
+
+if TYPE_CHECKING:
+    from .harness import Comparison
+
+COLUMNS = ("fitness", "distance", "energy")
+
+
+def _median_iqr(values: Sequence[float]) -> tuple[float, float, float]:
+    if not values:
+        return (float("nan"),) * 3
+    q1, med, q3 = np.percentile(values, [25, 50, 75])
+    return float(med), float(q1), float(q3)
+
+
+def summary_rows(comparison: Comparison) -> list[dict[str, Any]]:
+    """One row per optimiser entry: median and interquartile range over seeds of the final
+    evaluation's fitness, distance and energy, and the median budget used and wall time."""
+    by_label: dict[str, list] = defaultdict(list)
+    for r in comparison.runs:
+        by_label[r.label].append(r)
+    rows = []
+    for label, runs in by_label.items():
+        done = [r for r in runs if r.status == "done" and r.run_dir.name in comparison.final]
+        row: dict[str, Any] = {"optimizer": label, "runs": len(runs), "failed": len(runs) - len(done)}
+        for key in COLUMNS:
+            med, q1, q3 = _median_iqr([comparison.final[r.run_dir.name][key] for r in done])
+            row |= {f"{key}_median": med, f"{key}_q1": q1, f"{key}_q3": q3}
+        row["sim_seconds_median"] = _median_iqr([r.sim_seconds_used for r in done])[0]
+        row["wall_seconds_median"] = _median_iqr([r.wall_seconds for r in done])[0]
+        rows.append(row)
+    return rows
+
+
+def _fmt(x: float) -> str:
+    return "-" if x != x else f"{x:.4g}"
+
+
+def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
+    rows = summary_rows(comparison)
+    out = comparison.out_dir
+    buf = io.StringIO()
+    if rows:
+        writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    write_text(out / "summary.csv", buf.getvalue())
+    lines = ["| optimizer | runs (failed) | final fitness, median [IQR] | distance m | energy N·m·s "
+             "| budget used, sim s | wall s |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        cells = [f"{_fmt(r[f'{k}_median'])} [{_fmt(r[f'{k}_q1'])}, {_fmt(r[f'{k}_q3'])}]" for k in COLUMNS]
+        lines.append(f"| {r['optimizer']} | {r['runs']} ({r['failed']}) | " + " | ".join(cells)
+                     + f" | {_fmt(r['sim_seconds_median'])} | {_fmt(r['wall_seconds_median'])} |")
+    write_text(out / "summary.md", "\n".join(lines) + "\n")
+    write_text(out / "summary.json", json.dumps(rows, indent=2) + "\n")
+    return rows
+
+
+def _best_so_far_on(grid: np.ndarray, curve: list[dict[str, Any]], key: str) -> np.ndarray:
+    x = np.array([c["sim_seconds"] for c in curve])
+    y = np.maximum.accumulate(np.array([c[key] for c in curve]))
+    idx = np.searchsorted(x, grid, side="right") - 1
+    return np.where(idx >= 0, y[np.clip(idx, 0, None)], np.nan)
+
+
+def plot_curves(run_dirs: Sequence[Path], path: Path, key: str = "best", title: str = "") -> None:
+    """Fitness against simulated seconds: per optimiser, the median over its runs and the
+    interquartile band. Runs are grouped by the ``label`` in their ``result.json``/``run.json``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups: dict[str, list[list[dict[str, Any]]]] = defaultdict(list)
+    for d in map(Path, run_dirs):
+        curve = read_jsonl(d / "curve.jsonl") if (d / "curve.jsonl").exists() else []
+        if curve:
+            spec = json.loads((d / "run.json").read_text())
+            label = spec["optimizer"] + (f":{spec['preset']}" if spec.get("preset") else "")
+            groups[label].append(curve)
+    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
+    end = max((c[-1]["sim_seconds"] for curves in groups.values() for c in curves), default=1.0)
+    grid = np.linspace(0, end, 300)
+    for label, curves in sorted(groups.items()):
+        ys = np.array([_best_so_far_on(grid, c, key) for c in curves])
+        with np.errstate(all="ignore"):
+            import warnings
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                q1, med, q3 = np.nanpercentile(ys, [25, 50, 75], axis=0)
+        line, = ax.plot(grid, med, label=f"{label} (n={len(curves)})")
+        ax.fill_between(grid, q1, q3, color=line.get_color(), alpha=0.2, linewidth=0)
+    ax.set_xlabel("simulated seconds of budget spent")
+    ax.set_ylabel(f"{key} fitness so far")
+    ax.set_title(title or "fitness over simulated time")
+    ax.grid(alpha=0.3)
+    if groups:
+        ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    write_bytes(Path(path), buf.getvalue())

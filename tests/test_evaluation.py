@@ -1,0 +1,52 @@
+"""Evaluator backends: serial, process pool and Ray give bit-identical fitness."""
+
+import numpy as np
+import pytest
+
+from custom_optimizer import SineGait
+from optimizers.evaluation import ProcessEvaluator, make_evaluator
+
+
+def _gaits(n=6, seed=1):
+    rng = np.random.default_rng(seed)
+    return [SineGait(rng.uniform(0, 1, 20), rng.uniform(0, 6.3, 20)) for _ in range(n)]
+
+
+def test_serial_process_and_ray_agree_bit_for_bit(tiny_problem):
+    gaits = _gaits()
+    results = {}
+    for kind in ("serial", "process", "ray"):
+        with make_evaluator(kind, tiny_problem, workers=2) as ev:
+            results[kind] = ev.evaluate(gaits)
+            again = ev.evaluate(gaits)  # the workers' live envs give the same again
+        assert again == results[kind]
+    assert results["serial"] == results["process"] == results["ray"]
+    assert len({r.fitness for r in results["serial"]}) == len(gaits)  # different gaits differ
+    assert all(r.sim_seconds == 2.0 for r in results["serial"])
+
+
+def test_process_pool_keeps_one_env_per_worker(tiny_problem):
+    import os
+
+    with ProcessEvaluator(tiny_problem, workers=2) as ev:
+        ev.evaluate(_gaits(8))
+        first = set(ev._pool.map(_worker_identity, range(8)))
+        ev.evaluate(_gaits(8))
+        second = set(ev._pool.map(_worker_identity, range(8)))
+    assert first == second and len(first) <= 2
+    assert all(pid != os.getpid() for pid, _ in first)
+
+
+def _worker_identity(_):
+    import os
+
+    from optimizers import evaluation
+
+    return os.getpid(), id(evaluation._worker["env"])
+
+
+@pytest.mark.parametrize("kind, workers, message", [("gpu", None, "accepted: serial, process, ray"),
+                                                     ("process", 0, "positive integer")])
+def test_bad_evaluator_settings_are_clear(tiny_problem, kind, workers, message):
+    with pytest.raises(ValueError, match=message):
+        make_evaluator(kind, tiny_problem, workers=workers)

@@ -1,0 +1,155 @@
+"""Runs and comparisons: files, budget, seeds, resume after a real kill, failures, the final table."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import EXAMPLES
+from custom_optimizer import RandomSearch, RandomSearchConfig  # noqa: F401  (registers random_search)
+from optimizers import Budget, compare, load_controller, register, run
+from optimizers.harness import final_evaluation, load_curve
+
+
+def _without_wall(curve):
+    return [{k: v for k, v in line.items() if k != "wall_seconds"} for line in curve]
+
+
+def test_run_writes_a_reproducible_run_folder(tmp_path, tiny_problem):
+    result = run("random_search", tiny_problem, Budget(40.0), seed=3, run_dir=tmp_path / "a",
+                 options={"batch_size": 4}, evaluator="serial")
+    files = {p.name for p in (tmp_path / "a").iterdir()}
+    assert {"run.json", "curve.jsonl", "best.json", "checkpoint.pkl", "result.json"} <= files
+    spec = json.loads((tmp_path / "a" / "run.json").read_text())
+    assert spec["optimizer"] == "random_search" and spec["seed"] == 3
+    assert spec["config"] == {"batch_size": 4, "max_amplitude": 1.0}
+    curve = load_curve(tmp_path / "a")
+    assert len(curve) == 5 and result.generations == 5  # 5 batches of 4 trials x 2 s = 40 s
+    assert {"sim_seconds", "wall_seconds", "best", "median"} <= set(curve[0])
+    assert [c["sim_seconds"] for c in curve] == [8.0, 16.0, 24.0, 32.0, 40.0]
+    assert result.sim_seconds_used <= 40.0
+    # the best controller replays to the fitness the run reported
+    assert final_evaluation(tmp_path / "a", tiny_problem)["fitness"] == result.best_fitness
+    controller, problem = load_controller(tmp_path / "a" / "best.json")
+    assert problem == tiny_problem
+
+
+def test_budget_stops_before_a_batch_that_does_not_fit(tmp_path, tiny_problem):
+    result = run("random_search", tiny_problem, Budget(30.0), seed=0, run_dir=tmp_path / "r",
+                 options={"batch_size": 4}, evaluator="serial")
+    assert result.sim_seconds_used == 24.0  # a 4th batch (32 s) would overspend 30 s
+
+
+def test_same_seed_same_result_different_seed_different(tmp_path, tiny_problem):
+    kw = dict(problem=tiny_problem, budget=Budget(16.0), options={"batch_size": 4}, evaluator="serial")
+    a = run("random_search", seed=1, run_dir=tmp_path / "a", **kw)
+    b = run("random_search", seed=1, run_dir=tmp_path / "b", **kw)
+    c = run("random_search", seed=2, run_dir=tmp_path / "c", **kw)
+    assert _without_wall(load_curve(tmp_path / "a")) == _without_wall(load_curve(tmp_path / "b"))
+    assert (tmp_path / "a" / "best.json").read_text() == (tmp_path / "b" / "best.json").read_text()
+    assert a.best_fitness == b.best_fitness != c.best_fitness
+
+
+def test_a_folder_holding_another_run_is_refused(tmp_path, tiny_problem):
+    run("random_search", tiny_problem, Budget(8.0), seed=0, run_dir=tmp_path, options={"batch_size": 4},
+        evaluator="serial")
+    with pytest.raises(ValueError, match="holds a different run"):
+        run("random_search", tiny_problem, Budget(8.0), seed=1, run_dir=tmp_path, options={"batch_size": 4},
+            evaluator="serial")
+
+
+def test_corrupt_checkpoint_is_one_clear_error(tmp_path, tiny_problem):
+    kw = dict(problem=tiny_problem, budget=Budget(16.0), seed=0, run_dir=tmp_path,
+              options={"batch_size": 4}, evaluator="serial")
+    run(**{**kw, "budget": Budget(16.0)}, optimizer="random_search")
+    (tmp_path / "result.json").unlink()
+    (tmp_path / "checkpoint.pkl").write_bytes(b"\x80\x05garbage")
+    with pytest.raises(ValueError, match="checkpoint .* is corrupt"):
+        run("random_search", **kw)
+
+
+RUN_SCRIPT = """
+import sys
+sys.path.insert(0, {examples!r})
+import custom_optimizer
+from optimizers import Budget, Problem, run
+run("random_search", Problem(episode_seconds=2.0, env_kwargs={{"start_time": 0.5}}), Budget(96.0), seed=5,
+    run_dir=sys.argv[1], options={{"batch_size": 4}}, evaluator=sys.argv[2])
+"""
+
+
+@pytest.mark.parametrize("evaluator", ["serial", "process"])
+def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path, evaluator):
+    script = RUN_SCRIPT.format(examples=str(EXAMPLES))
+    subprocess.run([sys.executable, "-c", script, str(tmp_path / "whole"), evaluator], check=True)
+    proc = subprocess.Popen([sys.executable, "-c", script, str(tmp_path / "cut"), evaluator],
+                            start_new_session=True)
+    curve = tmp_path / "cut" / "curve.jsonl"
+    deadline = time.time() + 120
+    while time.time() < deadline and not (curve.exists() and len(curve.read_text().splitlines()) >= 4):
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)  # the whole process group, pool workers too
+    proc.wait()
+    assert not (tmp_path / "cut" / "result.json").exists(), "killed too late: the run had finished"
+    cut_at = len(curve.read_text().splitlines())
+    assert 4 <= cut_at < 12
+    subprocess.run([sys.executable, "-c", script, str(tmp_path / "cut"), evaluator], check=True)
+    whole, resumed = load_curve(tmp_path / "whole"), load_curve(tmp_path / "cut")
+    assert len(whole) == 12
+    assert _without_wall(resumed) == _without_wall(whole)
+    assert (tmp_path / "cut" / "best.json").read_text() == (tmp_path / "whole" / "best.json").read_text()
+
+
+@register("failing_search")
+class FailingSearch(RandomSearch):
+    description = "Fails on its second tell (for tests)."
+
+    def tell(self, controllers, fitness):
+        if getattr(self, "_told", False):
+            raise RuntimeError("this plugin is broken on purpose")
+        self._told = True
+        return {}
+
+
+def test_compare_marks_a_failing_plugin_and_goes_on(tmp_path, tiny_problem, capsys):
+    result = compare(["random_search", "failing_search"], tiny_problem, Budget(16.0), seeds=[0, 1],
+                     out_dir=tmp_path, options={"random_search": {"batch_size": 4},
+                                                "failing_search": {"batch_size": 4}}, evaluator="serial")
+    assert sorted(r.run_dir.name for r in result.failed) == ["failing_search-seed0", "failing_search-seed1"]
+    assert "broken on purpose" in (tmp_path / "failing_search-seed0" / "failed.txt").read_text()
+    assert "Traceback" in (tmp_path / "failing_search-seed0" / "failed.txt").read_text()
+    assert "failing_search-seed0 failed" in capsys.readouterr().err
+    for seed in (0, 1):
+        final = json.loads((tmp_path / f"random_search-seed{seed}" / "final.json").read_text())
+        assert final["fitness"] == result.final[f"random_search-seed{seed}"]["fitness"]
+    table = (tmp_path / "summary.md").read_text()
+    assert "| random_search | 2 (0) |" in table and "| failing_search | 2 (2) |" in table
+    csv = (tmp_path / "summary.csv").read_text().splitlines()
+    assert csv[0].startswith("optimizer,runs,failed,fitness_median,fitness_q1,fitness_q3")
+    assert (tmp_path / "curves.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_compare_rerun_reuses_finished_runs(tmp_path, tiny_problem):
+    kw = dict(problem=tiny_problem, budget=Budget(8.0), seeds=[0], out_dir=tmp_path,
+              options={"random_search": {"batch_size": 4}}, evaluator="serial")
+    compare(["random_search"], **kw)
+    stamp = (tmp_path / "random_search-seed0" / "result.json").stat().st_mtime_ns
+    compare(["random_search"], **kw)
+    assert (tmp_path / "random_search-seed0" / "result.json").stat().st_mtime_ns == stamp
+
+
+def test_unknown_preset_or_option_fails_before_any_run(tmp_path, tiny_problem):
+    with pytest.raises(ValueError, match="unknown option"):
+        compare(["random_search"], tiny_problem, Budget(8.0), [0], tmp_path,
+                options={"random_search": {"batch": 4}}, evaluator="serial")
+    with pytest.raises(ValueError, match="unknown preset 'fast'"):
+        compare(["random_search:fast"], tiny_problem, Budget(8.0), [0], tmp_path, evaluator="serial")
+    with pytest.raises(ValueError, match="batch_size must be int"):
+        compare(["random_search"], tiny_problem, Budget(8.0), [0], tmp_path,
+                options={"random_search": {"batch_size": "four"}}, evaluator="serial")
+    assert not list(Path(tmp_path).iterdir())
