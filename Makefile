@@ -22,7 +22,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -n $(PYTEST_WORKERS)
 
 bench: $(STAMP)
-	$(BIN)/python -m humanoid_crawl_env.bench
+	$(BIN)/humanoid-crawl bench
 
 clean:
 	rm -rf $(VENV) results .pytest_cache

@@ -181,9 +181,10 @@ def load_controller(path: str | Path) -> tuple[Controller, Problem]:
     if not isinstance(doc, dict) or doc.get("schema_version") != SCHEMA_VERSION:
         raise ValueError(f"{path}: not a controller file of schema version {SCHEMA_VERSION}")
     kind = doc.get("kind")
+    if kind not in CONTROLLER_KINDS and kind not in CONTROLLER_LOADERS:
+        _import_builtin_kinds()  # their modules register their kinds on import
     if kind in CONTROLLER_LOADERS:
         return CONTROLLER_LOADERS[kind](path, doc), Problem.from_dict(doc["problem"])
-    _import_builtin_kinds()
     if kind not in CONTROLLER_KINDS:
         raise ValueError(f"{path}: unknown controller kind {kind!r}; known: {sorted(CONTROLLER_KINDS)}")
     try:

@@ -27,14 +27,16 @@ def test_serial_process_and_ray_agree_bit_for_bit(tiny_problem):
 
 def test_process_pool_keeps_one_env_per_worker(tiny_problem):
     import os
+    from collections import defaultdict
 
+    envs_of = defaultdict(set)
     with ProcessEvaluator(tiny_problem, workers=2) as ev:
-        ev.evaluate(_gaits(8))
-        first = set(ev._pool.map(_worker_identity, range(8)))
-        ev.evaluate(_gaits(8))
-        second = set(ev._pool.map(_worker_identity, range(8)))
-    assert first == second and len(first) <= 2
-    assert all(pid != os.getpid() for pid, _ in first)
+        for _ in range(2):
+            ev.evaluate(_gaits(8))
+            for pid, env in ev._pool.map(_worker_identity, range(16)):
+                envs_of[pid].add(env)
+    assert 1 <= len(envs_of) <= 2 and os.getpid() not in envs_of
+    assert all(len(envs) == 1 for envs in envs_of.values())  # the same live env, batch after batch
 
 
 def _worker_identity(_):

@@ -1,0 +1,283 @@
+"""PPO (stable-baselines3) on vector environments of the same Problem: the reinforcement-learning baseline.
+
+Unlike the open-loop GA and CMA-ES, PPO learns a closed-loop policy: an MLP from the 53
+observations (joint angles and velocities, pelvis state, centre-of-mass height and the
+env's 1 Hz phase clock) to the 20 motor actions. It is trained on the env's own reward,
+``distance progress - energy_weight x energy`` (the energy-penalised reward, see
+:class:`humanoid_crawl_env.HumanoidCrawlEnv`), and judged like every other optimiser: its
+current deterministic policy is evaluated by the harness's protocol (the problem's
+fitness, §2.4) at regular points of the budget, which gives it a curve on the same axes.
+
+Every environment step is charged to the budget by the harness (``ctx.charged_vec_env``);
+training stops before a step would overspend it. The best policy so far is kept as SB3's
+zip plus the ``VecNormalize`` statistics, and ``best.json`` names them, so that
+``load_controller("best.json")`` (and ``humanoid-crawl replay``) replays it like any
+controller.
+
+.. warning:: SB3's zip and the ``VecNormalize`` file hold **pickled Python objects**, and
+   unpickling can run arbitrary code. Load only files you made yourself. (Open-loop
+   controllers are plain JSON and have no such risk.)
+
+Reference: J. Schulman et al., "Proximal Policy Optimization Algorithms", arXiv:1707.06347
+(2017); A. Raffin et al., "Stable-Baselines3: Reliable Reinforcement Learning
+Implementations", JMLR 22(268), 2021; hyperparameters from rl-zoo3 (see :class:`PPOConfig`).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import pickle
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import HumanOutputFormat, Logger
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+
+from . import api
+from .api import Controller, EpisodeResult, OptimizerConfig, Problem, Trainer, TrainingContext
+from .results import write_bytes
+
+KIND = "sb3_ppo"
+"""``kind`` of a PPO ``best.json``; its loader is ``api.CONTROLLER_LOADERS[KIND]``."""
+MODEL_FILE = "best_model.zip"
+VECNORMALIZE_FILE = "best_vecnormalize.pkl"
+
+
+@dataclass
+class PPOConfig(OptimizerConfig):
+    """Options of :class:`PPOTrainer`.
+
+    The defaults are rl-zoo3's ``HumanoidBulletEnv-v0`` entry in ``hyperparams/ppo.yml``
+    (DLR-RM/rl-baselines3-zoo, commit 208b6fdf; the entry is marked "To be tuned" there)::
+
+        normalize: true, n_envs: 8, n_timesteps: 1e7, policy: MlpPolicy, n_steps: 2048,
+        batch_size: 64, gae_lambda: 0.95, gamma: 0.99, n_epochs: 10, ent_coef: 0.0,
+        learning_rate: 2.5e-4, clip_range: 0.2
+
+    with these changes: ``n_envs`` 2 instead of 8 (one environment process per core of a
+    2-core machine; ``n_steps`` stays 2048 per environment, so an update sees 4,096 steps,
+    68 simulated s at 60 Hz), and ``n_timesteps`` replaced by the run's budget. ``normalize:
+    true`` is rl-zoo3's ``VecNormalize`` with its defaults, observations *and* rewards, with
+    the agent's gamma. Fields the entry leaves out are SB3's defaults (vf_coef, max_grad_norm,
+    the MLP's 64 x 64 tanh layers).
+    """
+
+    n_envs: int = 2
+    """Environments stepped in parallel (SubprocVecEnv processes; DummyVecEnv, in this
+    process, when 1). rl-zoo3: 8; 2 fit a 2-core machine."""
+    n_steps: int = 2048
+    """Steps per environment per rollout (rl-zoo3)."""
+    batch_size: int = 64
+    """Minibatch size (rl-zoo3)."""
+    n_epochs: int = 10
+    """Passes over each rollout (rl-zoo3)."""
+    learning_rate: float = 2.5e-4
+    """Adam step size, constant (rl-zoo3)."""
+    gamma: float = 0.99
+    """Discount per control step (rl-zoo3); at 60 Hz a horizon of about 1.7 s."""
+    gae_lambda: float = 0.95
+    """GAE lambda (rl-zoo3)."""
+    clip_range: float = 0.2
+    """PPO's ratio clip (rl-zoo3)."""
+    ent_coef: float = 0.0
+    """Entropy bonus (rl-zoo3)."""
+    vf_coef: float = 0.5
+    """Value-loss weight (SB3 default; rl-zoo3's entry does not set it)."""
+    max_grad_norm: float = 0.5
+    """Gradient clip (SB3 default; rl-zoo3's entry does not set it)."""
+    net_arch: tuple[int, ...] = (64, 64)
+    """Hidden layers of the policy and of the value MLP (SB3's MlpPolicy default, tanh)."""
+    normalize_observations: bool = True
+    """VecNormalize on observations (rl-zoo3 ``normalize: true``); the statistics are saved with the model."""
+    normalize_rewards: bool = True
+    """VecNormalize on rewards (rl-zoo3 ``normalize: true``), with discount ``gamma``. Training only:
+    evaluation always uses the problem's fitness."""
+    clip_obs: float = 10.0
+    """Normalised observations are clipped to +-clip_obs (VecNormalize default)."""
+    n_evaluations: int = 10
+    """The current deterministic policy is evaluated (and logged) after every 1/n_evaluations
+    of the budget, and once more when training stops."""
+    tensorboard_log: str | None = None
+    """Folder for SB3's TensorBoard logs (needs the ``tensorboard`` package); None: no logs."""
+    verbose: int = 0
+    """SB3's verbosity: 0 silent, 1 training statistics on stdout."""
+
+    def __post_init__(self) -> None:
+        for name in ("n_envs", "n_steps", "batch_size", "n_epochs", "n_evaluations"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be an integer >= 1; got {value!r}")
+        if self.n_steps * self.n_envs < 2:
+            raise ValueError("n_steps x n_envs must be > 1 (PPO's advantage normalisation needs two samples)")
+        for name in ("learning_rate", "clip_range", "clip_obs"):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
+                raise ValueError(f"{name} must be > 0; got {getattr(self, name)!r}")
+        for name in ("gamma", "gae_lambda"):
+            if not 0 < getattr(self, name) <= 1:
+                raise ValueError(f"{name} must be in (0, 1]; got {getattr(self, name)!r}")
+        self.net_arch = tuple(int(n) for n in self.net_arch)
+
+
+class SB3PolicyController(Controller):
+    """A trained SB3 policy as a controller: normalise the observation with the saved
+    ``VecNormalize`` statistics, return the policy's deterministic action (the mean of its
+    Gaussian, clipped to [-1, 1]). Closed-loop: the time argument is not used (the
+    observation carries the env's phase clock)."""
+
+    def __init__(self, policy: Any, normalization: VecNormalize | None) -> None:
+        self.policy = policy
+        self.normalization = normalization
+
+    def act(self, observation: np.ndarray, time: float) -> np.ndarray:
+        obs = np.asarray(observation, dtype=np.float32)
+        if self.normalization is not None:
+            obs = self.normalization.normalize_obs(obs)
+        action, _ = self.policy.predict(obs, deterministic=True)
+        return action
+
+
+def load_sb3_ppo(path: Path, doc: Mapping[str, Any]) -> SB3PolicyController:
+    """``api.CONTROLLER_LOADERS["sb3_ppo"]``: the controller of a PPO ``best.json`` (a manifest
+    ``{"model": zip, "vecnormalize": pkl}``, paths relative to the file's folder).
+
+    Both files hold pickled objects (unpickling runs code): load only files you made."""
+    folder = Path(path).parent
+    try:
+        model_path = folder / doc["model"]
+        normalization_path = folder / doc["vecnormalize"] if doc.get("vecnormalize") else None
+    except (KeyError, TypeError):
+        raise ValueError(f"{path}: a {KIND} file needs a 'model' entry naming the policy's zip") from None
+    for p in (model_path, normalization_path):
+        if p is not None and not p.is_file():
+            raise ValueError(f"{path}: the policy file {p} is missing")
+    # As rl-zoo3's enjoy.py: replace the pickled schedules, which a replay never calls.
+    custom_objects = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}
+    try:
+        model = PPO.load(model_path, device="cpu", custom_objects=custom_objects)
+        normalization = None
+        if normalization_path is not None:
+            normalization = pickle.loads(normalization_path.read_bytes())  # noqa: S301 (our own file)
+            normalization.training = False
+    except Exception as e:  # a corrupt or foreign file: one clear line
+        raise ValueError(f"{path}: cannot load the PPO policy files ({type(e).__name__}: {e})") from None
+    return SB3PolicyController(model.policy, normalization)
+
+
+api.CONTROLLER_LOADERS[KIND] = load_sb3_ppo
+
+
+class _BudgetCallback(BaseCallback):
+    """Stops training before a step would overspend the budget, and evaluates the policy at
+    every ``interval`` simulated seconds of it."""
+
+    def __init__(self, trainer: PPOTrainer, ctx: TrainingContext, vec_normalize: VecNormalize,
+                 step_cost: float, interval: float) -> None:
+        super().__init__()
+        self.trainer, self.ctx, self.vec_normalize = trainer, ctx, vec_normalize
+        self.step_cost, self.interval = step_cost, interval
+        self.next_evaluation = interval
+        self.last_evaluated_at: float | None = None
+
+    def _on_step(self) -> bool:
+        used = self.ctx.sim_seconds_used
+        if used + 1e-9 >= self.next_evaluation:
+            self.evaluate()
+            while self.next_evaluation <= used + 1e-9:
+                self.next_evaluation += self.interval
+        return self.ctx.sim_seconds_left + 1e-9 >= self.step_cost
+
+    def evaluate(self) -> None:
+        self.last_evaluated_at = self.ctx.sim_seconds_used
+        self.trainer._evaluate(self.ctx, self.model, self.vec_normalize)
+
+
+class PPOTrainer(Trainer):
+    """stable-baselines3 PPO, MLP policy, on ``n_envs`` charged environments of the problem.
+
+    One seed gives one result: SB3 is seeded with the run's seed (Python, NumPy and torch
+    generators, and the environments' resets), torch runs on one thread, and the environment
+    is deterministic. The curve has one point per evaluation (``n_evaluations`` over the
+    budget, plus one at the end); a new best writes ``best_model.zip``,
+    ``best_vecnormalize.pkl`` and ``best.json`` into the run folder.
+    """
+
+    description = "PPO (stable-baselines3), MLP policy, rl-zoo3's HumanoidBulletEnv-v0 hyperparameters."
+    Config = PPOConfig
+    PRESETS: ClassVar[dict[str, dict[str, Any]]] = {}
+    SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {"n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 2}
+    """An update every 64 steps (about 1 simulated s), so a budget of a minute trains."""
+
+    def __init__(self, config: PPOConfig, problem: Problem, seed: int) -> None:
+        super().__init__(config, problem, seed)
+        self._best_fitness = -math.inf
+
+    def make_vec_env(self, ctx: TrainingContext) -> VecEnv:
+        """n_envs environments from ``ctx`` (processes unless 1), charged to the budget."""
+        fns = [ctx.make_env_fn(rank) for rank in range(self.config.n_envs)]
+        vec = DummyVecEnv(fns) if len(fns) == 1 else SubprocVecEnv(fns)
+        return ctx.charged_vec_env(vec)
+
+    def train(self, ctx: TrainingContext) -> None:
+        cfg: PPOConfig = self.config
+        torch.set_num_threads(1)  # determinism, and no oversubscription of the env processes' cores
+        step_cost = cfg.n_envs / ctx.problem.control_hz  # simulated s of one vector step
+        if ctx.sim_seconds_left < step_cost:
+            return  # not a single step fits
+        if cfg.tensorboard_log is not None:
+            try:
+                from torch.utils.tensorboard import SummaryWriter  # noqa: F401
+            except ImportError:
+                raise ImportError("tensorboard_log needs the tensorboard package (pip install tensorboard)") from None
+        vec = self.make_vec_env(ctx)
+        try:
+            vec_normalize = VecNormalize(vec, norm_obs=cfg.normalize_observations,
+                                         norm_reward=cfg.normalize_rewards, clip_obs=cfg.clip_obs,
+                                         gamma=cfg.gamma)
+            model = PPO(
+                "MlpPolicy", vec_normalize, learning_rate=cfg.learning_rate, n_steps=cfg.n_steps,
+                batch_size=cfg.batch_size, n_epochs=cfg.n_epochs, gamma=cfg.gamma,
+                gae_lambda=cfg.gae_lambda, clip_range=cfg.clip_range, ent_coef=cfg.ent_coef,
+                vf_coef=cfg.vf_coef, max_grad_norm=cfg.max_grad_norm,
+                policy_kwargs={"net_arch": {"pi": list(cfg.net_arch), "vf": list(cfg.net_arch)}},
+                tensorboard_log=cfg.tensorboard_log, verbose=cfg.verbose, seed=int(self.seed), device="cpu",
+            )
+            if cfg.tensorboard_log is None:  # SB3's own logger would make an empty temporary folder
+                model.set_logger(Logger(None, [HumanOutputFormat(sys.stdout)] if cfg.verbose >= 1 else []))
+            callback = _BudgetCallback(self, ctx, vec_normalize, step_cost,
+                                       ctx.budget.sim_seconds / cfg.n_evaluations)
+            total_timesteps = int(ctx.sim_seconds_left * ctx.problem.control_hz)  # the callback stops it first
+            model.learn(total_timesteps=total_timesteps, callback=callback, progress_bar=False)
+            if callback.last_evaluated_at != ctx.sim_seconds_used:
+                callback.evaluate()  # the policy training ended with
+        finally:
+            vec.close()
+
+    def _evaluate(self, ctx: TrainingContext, model: PPO, vec_normalize: VecNormalize) -> EpisodeResult:
+        """Evaluate the current deterministic policy by the harness's protocol; keep it if best."""
+        # Pickling VecNormalize keeps its statistics and drops its environments; the controller
+        # evaluated here and the one replayed from the saved file normalise identically.
+        statistics = pickle.dumps(vec_normalize, protocol=pickle.HIGHEST_PROTOCOL)
+        normalization = pickle.loads(statistics)
+        normalization.training = False
+        controller = SB3PolicyController(model.policy, normalization if self.config.normalize_observations else None)
+        result = ctx.evaluate(controller)
+        ctx.log(result, timesteps=float(model.num_timesteps))
+        if result.fitness > self._best_fitness:
+            self._best_fitness = result.fitness
+            buffer = io.BytesIO()
+            model.save(buffer)
+            write_bytes(ctx.run_dir / MODEL_FILE, buffer.getvalue())
+            manifest: dict[str, Any] = {"model": MODEL_FILE, "vecnormalize": None}
+            if self.config.normalize_observations:
+                write_bytes(ctx.run_dir / VECNORMALIZE_FILE, statistics)
+                manifest["vecnormalize"] = VECNORMALIZE_FILE
+            ctx.save_best(kind=KIND, manifest=manifest, result=result)
+        return result

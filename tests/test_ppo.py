@@ -1,0 +1,117 @@
+"""PPO through the harness, for real (PyBullet, SB3, subprocess vector envs), on a tiny budget:
+it stops within its budget, logs a curve, saves a best that replays to its logged fitness,
+and gives one result for one seed."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from optimizers import harness
+from optimizers.api import CONTROLLER_LOADERS, Budget, Problem, load_controller, rollout
+from optimizers.ppo import KIND, PPOConfig, PPOTrainer, SB3PolicyController
+
+PROBLEM = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})
+BUDGET = Budget(60.0)
+TINY = PPOTrainer.SMOKE_OPTIONS
+VECTOR_STEP = TINY["n_envs"] / PROBLEM.control_hz  # simulated s charged by one step of the vector env
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """The same seed twice."""
+    root = tmp_path_factory.mktemp("ppo")
+    return [harness.run("ppo", PROBLEM, BUDGET, seed=0, run_dir=root / f"run{i}", options=TINY) for i in (1, 2)]
+
+
+def curve(run) -> list[dict]:
+    return harness.load_curve(run.run_dir)
+
+
+def test_stops_within_its_budget(runs):
+    used = runs[0].sim_seconds_used
+    assert used <= BUDGET.sim_seconds + VECTOR_STEP
+    assert used >= BUDGET.sim_seconds - VECTOR_STEP  # and spends it
+
+
+def test_logs_a_curve_point_every_tenth_of_the_budget(runs):
+    points = curve(runs[0])
+    assert len(points) in (10, 11)  # one per 1/10 of the budget, maybe one more at the very end
+    seconds = [p["sim_seconds"] for p in points]
+    assert seconds == sorted(seconds)
+    np.testing.assert_allclose(seconds[:9], np.arange(1, 10) * BUDGET.sim_seconds / 10, atol=VECTOR_STEP)
+    assert all(p["timesteps"] == round(p["sim_seconds"] * PROBLEM.control_hz) for p in points)
+    assert runs[0].best_fitness == max(p["batch_best"] for p in points)
+
+
+def test_best_json_replays_to_the_logged_fitness(runs):
+    run_dir = runs[0].run_dir
+    doc = json.loads((run_dir / "best.json").read_text())
+    assert doc["kind"] == KIND and doc["model"] == "best_model.zip" and doc["vecnormalize"] == "best_vecnormalize.pkl"
+    controller, problem = load_controller(run_dir / "best.json")
+    assert isinstance(controller, SB3PolicyController) and problem == PROBLEM
+    env = problem.make_env()
+    try:
+        replayed = rollout(env, controller, problem)
+    finally:
+        env.close()
+    assert replayed.fitness == doc["result"]["fitness"] == runs[0].best_fitness
+    assert replayed.to_dict() == doc["result"]
+
+
+def test_same_seed_gives_an_identical_result(runs):
+    a, b = runs
+    assert [p["batch_best"] for p in curve(a)] == [p["batch_best"] for p in curve(b)]
+    assert a.best == b.best and a.sim_seconds_used == b.sim_seconds_used
+    params = [PPO.load(r.run_dir / "best_model.zip", device="cpu").policy.state_dict() for r in runs]
+    assert all(torch.equal(params[0][k], params[1][k]) for k in params[0])
+
+
+def test_one_env_runs_in_process(tmp_path):
+    ctx = harness.HarnessTrainingContext(harness.RunSpec("ppo", PROBLEM, Budget(5.0), 0), tmp_path,
+                                         harness.BudgetMeter(Budget(5.0)))
+    trainer = PPOTrainer(PPOConfig(n_envs=1, n_steps=16, batch_size=16, n_epochs=1, n_evaluations=2), PROBLEM, 0)
+    vec = trainer.make_vec_env(ctx)
+    try:
+        assert isinstance(vec.venv, DummyVecEnv) and vec.num_envs == 1
+    finally:
+        vec.close()
+    trainer.train(ctx)
+    assert ctx.meter.used <= 5.0 + 1 / PROBLEM.control_hz
+    assert len(ctx.curve) in (2, 3) and (tmp_path / "best.json").exists()
+
+
+def test_loader_is_registered_and_refuses_missing_files(tmp_path):
+    assert CONTROLLER_LOADERS[KIND].__module__ == "optimizers.ppo"
+    (tmp_path / "best.json").write_text(json.dumps({
+        "schema_version": 1, "kind": KIND, "problem": PROBLEM.to_dict(),
+        "model": "best_model.zip", "vecnormalize": "best_vecnormalize.pkl"}))
+    with pytest.raises(ValueError, match="missing"):
+        load_controller(tmp_path / "best.json")
+
+
+def test_tensorboard_without_the_package_is_a_clear_error(tmp_path):
+    try:
+        import tensorboard  # noqa: F401
+    except ImportError:
+        pass
+    else:
+        pytest.skip("tensorboard is installed: nothing to refuse")
+    ctx = harness.HarnessTrainingContext(harness.RunSpec("ppo", PROBLEM, Budget(5.0), 0), tmp_path,
+                                         harness.BudgetMeter(Budget(5.0)))
+    trainer = PPOTrainer(PPOConfig(tensorboard_log=str(tmp_path / "tb")), PROBLEM, 0)
+    with pytest.raises(ImportError, match="tensorboard"):
+        trainer.train(ctx)
+    assert ctx.meter.used == 0.0
+
+
+def test_config_checks_its_values():
+    with pytest.raises(ValueError, match="n_envs"):
+        PPOConfig(n_envs=0)
+    with pytest.raises(ValueError, match="gamma"):
+        PPOConfig(gamma=1.5)
