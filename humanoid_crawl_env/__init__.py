@@ -4,11 +4,37 @@
 ``gymnasium.make("humanoid_crawl_env:HumanoidCrawl-v0")`` with no prior import.
 """
 
-from gymnasium.envs.registration import register, registry
+import os as _os
 
-from .body import MIRROR_INDEX, MIRROR_SIGN, MOTOR_NAMES, MOTORS, NUM_MOTORS, Motor, mirror_action
-from .env import HumanoidCrawlEnv
-from .tally import EpisodeTally, efficiency
+
+def _import_pybullet_quietly() -> None:
+    """PyBullet prints its build time to stderr on import; keep that line out of every command's output."""
+    import sys
+
+    if "pybullet" in sys.modules:
+        return
+    try:
+        saved = _os.dup(2)
+    except OSError:  # no stderr to silence
+        import pybullet  # noqa: F401
+        return
+    devnull = _os.open(_os.devnull, _os.O_WRONLY)
+    try:
+        _os.dup2(devnull, 2)
+        import pybullet  # noqa: F401
+    finally:
+        _os.dup2(saved, 2)
+        _os.close(saved)
+        _os.close(devnull)
+
+
+_import_pybullet_quietly()
+
+from gymnasium.envs.registration import register, registry  # noqa: E402
+
+from .body import MIRROR_INDEX  # noqa: E402, MIRROR_SIGN, MOTOR_NAMES, MOTORS, NUM_MOTORS, Motor, mirror_action
+from .env import HumanoidCrawlEnv  # noqa: E402
+from .tally import EpisodeTally, efficiency  # noqa: E402
 
 ENV_ID = "HumanoidCrawl-v0"
 EPISODE_SECONDS = 20.0

@@ -44,20 +44,20 @@ def _chunked(step_fn, steps: int) -> np.ndarray:
     return out
 
 
+def step_raw(env: HumanoidCrawlEnv, torques: list[float]) -> None:
+    """One control step of bare physics: ``torques`` (N·m) set and stepped at every substep."""
+    body, joints, client = env.humanoid.body, env.humanoid.joint_indices, env._client
+    for _ in range(env.frame_skip):
+        p.setJointMotorControlArray(body, joints, p.TORQUE_CONTROL, forces=torques, physicsClientId=client)
+        p.stepSimulation(physicsClientId=client)
+
+
 def time_raw(seconds: float) -> np.ndarray:
     """Per-chunk wall seconds of bare physics of the same model, the same torques applied."""
     env = HumanoidCrawlEnv()
     env.reset(seed=0)
-    body, joints, client, skip = env.humanoid.body, env.humanoid.joint_indices, env._client, env.frame_skip
     torques = [(a * env.strength).tolist() for a in _actions(int(seconds * env.control_hz), env.control_hz)]
-    set_torques, step = p.setJointMotorControlArray, p.stepSimulation
-
-    def physics(i: int) -> None:
-        for _ in range(skip):
-            set_torques(body, joints, p.TORQUE_CONTROL, forces=torques[i], physicsClientId=client)
-            step(physicsClientId=client)
-
-    chunks = _chunked(physics, len(torques))
+    chunks = _chunked(lambda i: step_raw(env, torques[i]), len(torques))
     env.close()
     return chunks
 

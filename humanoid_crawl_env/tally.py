@@ -47,14 +47,12 @@ class EpisodeTally:
 
     start_time: float = DEFAULT_START_TIME
     k: float = DEFAULT_EFFICIENCY_K
-    time: float = 0.0
     energy: float = 0.0
     distance: float = 0.0
     start_point: np.ndarray | None = field(default=None)
 
     def record(self, time: float, com_xy: np.ndarray, energy: float) -> float:
         """Add one control step; return the progress in distance it made (m, may be negative)."""
-        self.time = time
         self.energy += energy
         if self.start_point is None:
             if time >= self.start_time:

@@ -54,6 +54,17 @@ class Problem:
         if not (math.isfinite(self.episode_seconds) and self.episode_seconds > 0):
             raise ValueError(f"episode_seconds must be > 0; got {self.episode_seconds!r}")
         object.__setattr__(self, "env_kwargs", dict(self.env_kwargs))
+        steps = self.episode_seconds * self.control_hz
+        if abs(steps - round(steps)) > 1e-9:
+            raise ValueError(f"episode_seconds must be a whole number of control steps (1/{self.control_hz} s); "
+                             f"got {self.episode_seconds!r}")
+
+    def check(self) -> None:
+        """Build the environment once, so a bad keyword is one clear error before any run starts."""
+        try:
+            self.make_env().close()
+        except TypeError as e:
+            raise ValueError(f"bad environment keywords {dict(self.env_kwargs)}: {e}") from None
 
     @property
     def control_hz(self) -> int:
@@ -61,6 +72,7 @@ class Problem:
 
     @property
     def episode_steps(self) -> int:
+        """Control steps of one trial; ``episode_seconds`` is a whole number of them."""
         return int(round(self.episode_seconds * self.control_hz))
 
     def make_env(self, **overrides: Any) -> gym.Env:
@@ -183,13 +195,16 @@ def load_controller(path: str | Path) -> tuple[Controller, Problem]:
     kind = doc.get("kind")
     if kind not in CONTROLLER_KINDS and kind not in CONTROLLER_LOADERS:
         _import_builtin_kinds()  # their modules register their kinds on import
+    try:
+        problem = Problem.from_dict(doc["problem"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise ValueError(f"{path}: missing or corrupt problem: {e}") from None
     if kind in CONTROLLER_LOADERS:
-        return CONTROLLER_LOADERS[kind](path, doc), Problem.from_dict(doc["problem"])
+        return CONTROLLER_LOADERS[kind](path, doc), problem
     if kind not in CONTROLLER_KINDS:
         raise ValueError(f"{path}: unknown controller kind {kind!r}; known: {sorted(CONTROLLER_KINDS)}")
     try:
         controller = CONTROLLER_KINDS[kind].from_dict(doc["controller"])
-        problem = Problem.from_dict(doc["problem"])
     except (KeyError, TypeError, ValueError) as e:
         raise ValueError(f"{path}: corrupt {kind} controller: {e}") from None
     return controller, problem
@@ -210,7 +225,7 @@ def _import_builtin_kinds() -> None:
 
 @dataclass(frozen=True)
 class EpisodeResult:
-    """The paper's measures of one trial, and what it cost."""
+    """The paper's measures of one trial, and what it cost. ``fitness`` is 0 if ``terminated``."""
 
     fitness: float
     distance: float
@@ -245,7 +260,9 @@ def rollout(env: gym.Env, controller: Controller, problem: Problem, seed: int = 
             obs, _, terminated, _, info = step(controller.act(obs, float(t)))
             if terminated:
                 break
-    fitness = info[problem.fitness]
+    # A trial whose physics blew up is worth nothing, however far its last finite state got:
+    # optimisers must not learn to exploit an engine fault (the paper's §3 drop at generation 69).
+    fitness = 0.0 if terminated else info[problem.fitness]
     return EpisodeResult(float(fitness), float(info["distance"]), float(info["energy"]),
                          float(info["efficiency"]), float(info["time"]), bool(terminated))
 
@@ -257,14 +274,10 @@ class OptimizerConfig:
     """Base of every optimiser's config dataclass; each field has a default and a docstring."""
 
 
-class AskTellOptimizer(ABC):
-    """Black-box search over controllers (evosax/pycma style). Higher fitness is better.
-
-    The harness calls :meth:`ask`, evaluates every controller once, and calls :meth:`tell`
-    with the fitnesses in the same order. All randomness must come from generators seeded
-    by ``seed`` (never a global one) so that one seed gives one result. The object must
-    pickle: its pickle is the run's checkpoint.
-    """
+class Optimizer(ABC):
+    """What both optimiser shapes share: a name, a one-line description, a config dataclass,
+    named presets, and options for a tiny run. Higher fitness is better. All randomness must
+    come from generators seeded by ``seed`` (never a global one): one seed, one result."""
 
     name: ClassVar[str]
     description: ClassVar[str]
@@ -278,6 +291,15 @@ class AskTellOptimizer(ABC):
     def __init__(self, config: OptimizerConfig, problem: Problem, seed: int) -> None:
         self.config, self.problem, self.seed = config, problem, seed
 
+
+class AskTellOptimizer(Optimizer):
+    """Black-box search over controllers (evosax/pycma style).
+
+    The harness calls :meth:`ask`, evaluates every controller once, and calls :meth:`tell`
+    with the fitnesses in the same order. The object must pickle: its pickle is the run's
+    checkpoint, and an unpickled copy must continue exactly as the original would.
+    """
+
     @abstractmethod
     def ask(self) -> list[OpenLoopController]:
         """The next batch of controllers to evaluate (one generation)."""
@@ -286,6 +308,10 @@ class AskTellOptimizer(ABC):
     def tell(self, controllers: list[OpenLoopController], fitness: list[float]) -> dict[str, float]:
         """Receive the fitness of each controller of the last :meth:`ask`; return extra
         statistics to log on this generation's curve line (e.g. population mean)."""
+
+
+class BudgetSpent(RuntimeError):
+    """Raised by a charged environment asked for a step that the budget cannot pay for."""
 
 
 class TrainingContext(ABC):
@@ -305,12 +331,10 @@ class TrainingContext(ABC):
         return self.budget.sim_seconds - self.sim_seconds_used
 
     @abstractmethod
-    def make_env_fn(self, rank: int) -> Callable[[], gym.Env]:
-        """A picklable factory of the problem's env for worker ``rank`` (for vector envs)."""
-
-    @abstractmethod
-    def charged_vec_env(self, vec_env: Any) -> Any:
-        """Wrap a stable-baselines3 VecEnv so every step is charged to the budget."""
+    def make_vec_env(self, n_envs: int) -> Any:
+        """A stable-baselines3 VecEnv of ``n_envs`` environments of the problem (processes
+        when more than one), every step of which is charged to the budget; a step that would
+        overspend it raises :class:`BudgetSpent`."""
 
     @abstractmethod
     def evaluate(self, controller: Controller) -> EpisodeResult:
@@ -327,17 +351,8 @@ class TrainingContext(ABC):
         ``CONTROLLER_LOADERS[kind]``."""
 
 
-class Trainer(ABC):
+class Trainer(Optimizer):
     """A method that drives environments itself (PPO). Stops when ``ctx.sim_seconds_left`` is spent."""
-
-    name: ClassVar[str]
-    description: ClassVar[str]
-    Config: ClassVar[type[OptimizerConfig]]
-    PRESETS: ClassVar[dict[str, dict[str, Any]]] = {}
-    SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {}
-
-    def __init__(self, config: OptimizerConfig, problem: Problem, seed: int) -> None:
-        self.config, self.problem, self.seed = config, problem, seed
 
     @abstractmethod
     def train(self, ctx: TrainingContext) -> None: ...

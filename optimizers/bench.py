@@ -17,7 +17,6 @@ from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import numpy as np
-import pybullet as p
 
 from . import registry
 from .api import OpenLoopController, Problem
@@ -29,6 +28,7 @@ PAPER_TRIALS = 10_000
 def _raw_trials(controllers: list[OpenLoopController], problem: Problem) -> float:
     """Wall seconds of bare physics for these controllers' torques, one trial after another
     (the world is built outside the timing; only stepping is timed)."""
+    from humanoid_crawl_env.bench import step_raw
     from humanoid_crawl_env.env import HumanoidCrawlEnv
 
     env = HumanoidCrawlEnv(**problem.env_kwargs)
@@ -37,12 +37,9 @@ def _raw_trials(controllers: list[OpenLoopController], problem: Problem) -> floa
     for controller in controllers:
         torques = [(np.clip(a, -1, 1) * env.strength).tolist() for a in controller.actions(times)]
         env.reset(seed=0)
-        body, joints, client = env.humanoid.body, env.humanoid.joint_indices, env._client
         start = time.perf_counter()
         for tau in torques:
-            for _ in range(env.frame_skip):
-                p.setJointMotorControlArray(body, joints, p.TORQUE_CONTROL, forces=tau, physicsClientId=client)
-                p.stepSimulation(physicsClientId=client)
+            step_raw(env, tau)
         elapsed += time.perf_counter() - start
     env.close()
     return elapsed

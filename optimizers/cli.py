@@ -10,7 +10,7 @@ option names with underscores (flags given on the command line win), e.g.::
     [env_kwargs]
     friction = 0.8
     [options.cma]
-    popsize = 100
+    population_size = 100
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from .api import BUDGET_PRESETS, FITNESSES, Budget, Problem
 
 EPILOG = """examples:
   humanoid-crawl list
-  humanoid-crawl run ga:annealed --budget smoke --seed 0 --out results/ga
+  humanoid-crawl run ga:annealed --budget quick --seed 0 --out results/ga
   humanoid-crawl compare ga cma ppo --budget quick --seeds 3 --out results/compare
   humanoid-crawl replay results/compare/ga-seed0/best.json --gif gait.gif
   humanoid-crawl plot results/compare/*-seed* --out curves.png
@@ -47,8 +47,9 @@ def _key_value(text: str) -> tuple[str, Any]:
 def _add_problem_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("problem and budget (the same for every optimiser)")
     g.add_argument("--budget", help=f"simulated seconds per run, or a preset: {', '.join(BUDGET_PRESETS)} "
-                                    "(default smoke)")
-    g.add_argument("--fitness", choices=FITNESSES, help="paper §2.4 (default efficiency)")
+                                    "(default quick)")
+    g.add_argument("--fitness", choices=FITNESSES,
+                   help="paper §2.4 (default: what the presets are meant for, e.g. ga:distance, else efficiency)")
     g.add_argument("--episode-seconds", type=float, help="simulated seconds per trial (default 20, §2.3)")
     g.add_argument("--env-kw", action="append", type=_key_value, default=[], metavar="KEY=VALUE",
                    help="environment keyword, e.g. friction=0.5 (repeatable)")
@@ -58,7 +59,7 @@ def _add_problem_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--ray-address", help="join this Ray cluster (implies --evaluator ray); default: a local Ray")
     p.add_argument("--option", action="append", type=_key_value, default=[], metavar="KEY=VALUE",
                    help="optimiser config field, e.g. population_size=50 (repeatable; for compare: "
-                        "ENTRY.KEY=VALUE, e.g. cma.popsize=100)")
+                        "ENTRY.KEY=VALUE, e.g. cma.population_size=100)")
     p.add_argument("--config", type=Path, help="TOML file of options (flags win)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
 
@@ -123,8 +124,16 @@ def _settings(args: argparse.Namespace) -> dict[str, Any]:
     return settings
 
 
-def _problem(settings: dict[str, Any]) -> Problem:
-    return Problem(env_kwargs=settings["env_kwargs"], fitness=settings.get("fitness", "efficiency"),
+def _problem(settings: dict[str, Any], entries: list[str]) -> Problem:
+    """The problem; without --fitness, the one the entries' presets are meant for (ga:distance), else efficiency."""
+    fitness = settings.get("fitness")
+    if fitness is None:
+        from .harness import parse_entry
+
+        wanted = {getattr(registry.get(n), "PRESET_FITNESS", {}).get(p) for n, p in map(parse_entry, entries)}
+        wanted.discard(None)
+        fitness = wanted.pop() if len(wanted) == 1 else "efficiency"
+    return Problem(env_kwargs=settings["env_kwargs"], fitness=fitness,
                    episode_seconds=float(settings.get("episode_seconds", 20.0)))
 
 
@@ -156,7 +165,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     seed = int(s.get("seed", 0))
     out = Path(s.get("out") or f"results/{args.optimizer.replace(':', '-')}-seed{seed}")
     options = {**s.get("options", {}).get(args.optimizer, {}), **dict(args.option)}
-    result = run(args.optimizer, _problem(s), Budget.parse(s.get("budget", "smoke")), seed, out,
+    result = run(args.optimizer, _problem(s, [args.optimizer]), Budget.parse(s.get("budget", "quick")), seed, out,
                  options=options, progress=not args.no_progress, **_evaluator(s))
     best = result.best or {}
     print(f"{result.label} seed {seed}: best {best.get('fitness', float('nan')):.4g} "
@@ -185,7 +194,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if seeds < 1:
         raise ValueError(f"--seeds must be >= 1; got {seeds}")
     out = Path(s.get("out") or "results/compare")
-    comparison = compare(entries, _problem(s), Budget.parse(s.get("budget", "smoke")), list(range(seeds)), out,
+    comparison = compare(entries, _problem(s, entries), Budget.parse(s.get("budget", "quick")), list(range(seeds)), out,
                          options=options, final_episodes=int(s.get("final_episodes", 1)),
                          progress=not args.no_progress, **_evaluator(s))
     print((out / "summary.md").read_text(), end="")
@@ -236,7 +245,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return COMMANDS[args.command](args)
-    except (ValueError, TypeError, FileNotFoundError, RuntimeError) as e:
+    except (ValueError, OSError, ImportError, RuntimeError) as e:
         print(f"humanoid-crawl: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -84,6 +84,11 @@ def _evaluate_in_worker(controllers: Sequence[Controller]) -> list[EpisodeResult
     return [rollout(_worker["env"], c, _worker["problem"]) for c in controllers]
 
 
+def _start_method() -> str:
+    """forkserver where available, else spawn: never fork a process that holds PyBullet clients."""
+    return "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+
+
 def _chunks(items: Sequence[Any], n: int) -> list[Sequence[Any]]:
     size = max(1, math.ceil(len(items) / n))
     return [items[i:i + size] for i in range(0, len(items), size)]
@@ -98,8 +103,7 @@ class ProcessEvaluator(Evaluator):
 
     def __init__(self, problem: Problem, workers: int | None = None) -> None:
         super().__init__(problem, workers)
-        methods = multiprocessing.get_all_start_methods()
-        context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+        context = multiprocessing.get_context(_start_method())
         self._pool = ProcessPoolExecutor(self.workers, mp_context=context,
                                          initializer=_start_worker, initargs=(problem.to_dict(),))
 

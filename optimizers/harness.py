@@ -32,9 +32,9 @@ from typing import Any
 import gymnasium as gym
 
 from . import registry
-from .api import (SCHEMA_VERSION, AskTellOptimizer, Budget, Controller, EpisodeResult, Problem, Trainer,
+from .api import (SCHEMA_VERSION, AskTellOptimizer, Budget, BudgetSpent, Controller, EpisodeResult, Problem, Trainer,
                   TrainingContext, config_from_dict, controller_document, load_controller, rollout)
-from .evaluation import Evaluator, SerialEvaluator, make_evaluator
+from .evaluation import Evaluator, SerialEvaluator, _start_method, make_evaluator
 from .results import read_jsonl, write_bytes, write_json, write_jsonl
 
 CHECKPOINT_VERSION = 1
@@ -66,6 +66,13 @@ class RunSpec:
                              f"available: {sorted(presets) or 'none'}")
         values = {**presets.get(self.preset, {}), **dict(self.options)}
         return config_from_dict(cls.Config, values)
+
+    def check_fitness(self) -> None:
+        """A preset made for one fitness (``ga:distance``) refuses a problem with another."""
+        wanted = getattr(self.optimizer_class(), "PRESET_FITNESS", {}).get(self.preset)
+        if wanted is not None and wanted != self.problem.fitness:
+            raise ValueError(f"{self.label} is meant for fitness {wanted!r}, but the problem's is "
+                             f"{self.problem.fitness!r}; pass --fitness {wanted}")
 
     def to_dict(self) -> dict[str, Any]:
         config = self.config()
@@ -133,6 +140,8 @@ class _Best:
         self.result: EpisodeResult | None = None
 
     def offer(self, result: EpisodeResult) -> bool:
+        if result.terminated:  # the physics blew up: not a gait (the paper's §3 engine fault)
+            return False
         if self.result is None or result.fitness > self.result.fitness:
             self.result = result
             return True
@@ -159,11 +168,16 @@ def run(optimizer: str | RunSpec, problem: Problem | None = None, budget: Budget
     run_dir = Path(run_dir)
     own_evaluator = not isinstance(evaluator, Evaluator)
     cls = spec.optimizer_class()
-    spec_doc = spec.to_dict()
-    _claim_run_dir(run_dir, spec_doc)
+    spec_doc = spec.to_dict()  # checks the preset and options
+    spec.check_fitness()
+    spec.problem.check()
+    created = _claim_run_dir(run_dir, spec_doc)
     finished = run_dir / "result.json"
     if finished.exists():
-        done = RunResult.from_dict(json.loads(finished.read_text()))
+        try:
+            done = RunResult.from_dict(json.loads(finished.read_text()))
+        except (json.JSONDecodeError, TypeError, KeyError):
+            raise ValueError(f"{finished} is corrupt; delete it to finish the run again") from None
         if done.status == "done":
             return done
     if issubclass(cls, Trainer):
@@ -174,24 +188,36 @@ def run(optimizer: str | RunSpec, problem: Problem | None = None, budget: Budget
         runner = functools.partial(_run_ask_tell, cls, evaluator=ev)
     try:
         return runner(spec, run_dir, progress=progress)
+    except BaseException:
+        if created and not any((run_dir / f).exists() for f in ("checkpoint.pkl", "curve.jsonl")):
+            (run_dir / "run.json").unlink()  # nothing was done: leave the folder free for another run
+        raise
     finally:
         if own_evaluator and ev is not None:
             ev.close()
 
 
-def _claim_run_dir(run_dir: Path, spec_doc: dict[str, Any]) -> None:
-    """Write run.json, or check that the folder already holds this very run."""
+def _check_run_dir(run_dir: Path, spec_doc: dict[str, Any]) -> bool:
+    """Whether ``run_dir`` already holds this very run; an error if it holds another one."""
     path = run_dir / "run.json"
-    if path.exists():
-        try:
-            existing = json.loads(path.read_text())
-        except json.JSONDecodeError:
-            raise ValueError(f"{path} is corrupt; remove the folder to start this run afresh") from None
-        if existing != spec_doc:
-            raise ValueError(f"{run_dir} holds a different run (see its run.json); choose another folder")
-        return
+    if not path.exists():
+        return False
+    try:
+        existing = json.loads(path.read_text())
+    except json.JSONDecodeError:
+        raise ValueError(f"{path} is corrupt; remove the folder to start this run afresh") from None
+    if existing != spec_doc:
+        raise ValueError(f"{run_dir} holds a different run (see its run.json); choose another folder")
+    return True
+
+
+def _claim_run_dir(run_dir: Path, spec_doc: dict[str, Any]) -> bool:
+    """Write run.json, or check that the folder already holds this very run; True if written now."""
+    if _check_run_dir(run_dir, spec_doc):
+        return False
     run_dir.mkdir(parents=True, exist_ok=True)
-    write_json(path, spec_doc)
+    write_json(run_dir / "run.json", spec_doc)
+    return True
 
 
 def _progress_bar(spec: RunSpec, enabled: bool):
@@ -213,30 +239,30 @@ def _run_ask_tell(cls: type[AskTellOptimizer], spec: RunSpec, run_dir: Path, *, 
         optimizer, curve, best, best_doc = state["optimizer"], state["curve"], _Best(), state["best_doc"]
         best.result = state["best_result"]
         used, wall, generation = state["sim_seconds_used"], state["wall_seconds"], state["generation"]
+    trial = spec.problem.episode_seconds
+    controllers = optimizer.ask()
+    if generation == 0 and not BudgetMeter(spec.budget).fits(len(controllers) * trial):
+        raise ValueError(f"budget {spec.budget.sim_seconds:g} sim s is too small for one generation of "
+                         f"{len(controllers)} trials of {trial:g} s ({len(controllers) * trial:g} sim s)")
     bar = _progress_bar(spec, progress)
     bar.update(used)
     meter = BudgetMeter(spec.budget, used, bar.update)
     start = time.perf_counter() - wall
     try:
-        while True:
-            controllers = optimizer.ask()
-            cost = len(controllers) * spec.problem.episode_seconds
-            if generation == 0 and not meter.fits(cost):
-                raise ValueError(f"budget {spec.budget.sim_seconds:g} sim s is too small for one generation of "
-                                 f"{len(controllers)} trials of {spec.problem.episode_seconds:g} s ({cost:g} sim s)")
-            if not controllers or not meter.fits(cost):
-                break  # the next generation does not fit in what is left of the budget
+        # stop when the optimiser is done, or before a generation that would overspend the budget
+        while controllers and meter.fits(len(controllers) * trial):
             results = evaluator.evaluate(controllers)
             meter.charge(sum(r.sim_seconds for r in results))
             fitness = [r.fitness for r in results]
             extra = optimizer.tell(controllers, fitness) or {}
-            top = max(range(len(results)), key=lambda i: (results[i].fitness, -i))
+            top = max(range(len(results)), key=lambda i: (results[i].fitness, -i))  # first of the fittest
             if best.offer(results[top]):
                 best_doc = controller_document(controllers[top], spec.problem, {"result": results[top].to_dict()})
                 write_json(run_dir / "best.json", best_doc)
             generation += 1
             curve.append({"generation": generation, "sim_seconds": meter.used,
-                          "wall_seconds": time.perf_counter() - start, "best": best.result.fitness,
+                          "wall_seconds": time.perf_counter() - start,
+                          "best": best.result.fitness if best.result else float("nan"),
                           "batch_best": max(fitness), "median": statistics.median(fitness),
                           **{k: float(v) for k, v in extra.items()}})
             write_jsonl(run_dir / "curve.jsonl", curve)
@@ -244,6 +270,7 @@ def _run_ask_tell(cls: type[AskTellOptimizer], spec: RunSpec, run_dir: Path, *, 
                 "optimizer": optimizer, "curve": curve, "best_result": best.result, "best_doc": best_doc,
                 "sim_seconds_used": meter.used, "wall_seconds": time.perf_counter() - start,
                 "generation": generation})
+            controllers = optimizer.ask()
     finally:
         bar.close()
     if best_doc is not None:  # a resumed run rewrites what the checkpoint knows, in case a kill cut it
@@ -298,13 +325,14 @@ class HarnessTrainingContext(TrainingContext):
     def sim_seconds_used(self) -> float:
         return self.meter.used
 
-    def make_env_fn(self, rank: int) -> Callable[[], gym.Env]:
-        return functools.partial(_make_env, self.problem.to_dict())
+    def make_vec_env(self, n_envs: int) -> Any:
+        from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    def charged_vec_env(self, vec_env: Any) -> Any:
         from .charging import ChargedVecEnv
 
-        return ChargedVecEnv(vec_env, self.meter, 1.0 / self.problem.control_hz)
+        fns = [functools.partial(_make_env, self.problem.to_dict()) for _ in range(n_envs)]
+        vec = DummyVecEnv(fns) if n_envs == 1 else SubprocVecEnv(fns, start_method=_start_method())
+        return ChargedVecEnv(vec, self.meter, 1.0 / self.problem.control_hz)
 
     def evaluate(self, controller: Controller) -> EpisodeResult:
         if self._evaluator is None:
@@ -337,6 +365,8 @@ def _run_trainer(cls: type[Trainer], spec: RunSpec, run_dir: Path, *, progress: 
     ctx = HarnessTrainingContext(spec, run_dir, BudgetMeter(spec.budget, 0.0, bar.update))
     try:
         cls(spec.config(), spec.problem, spec.seed).train(ctx)
+    except BudgetSpent:
+        pass  # the trainer stepped past its budget and was refused: the run ends where it is
     finally:
         bar.close()
         ctx.close()
@@ -362,7 +392,7 @@ def final_evaluation(run_dir: Path, problem: Problem, episodes: int = 1) -> dict
     ``best.json`` and run ``episodes`` trials of ``problem`` (reset seeds 0, 1, ...), averaged.
     The environment is deterministic, so with no reset noise one trial is the whole story."""
     controller, made_for = load_controller(run_dir / "best.json")
-    if made_for != problem:
+    if _jsonable(made_for.to_dict()) != _jsonable(problem.to_dict()):
         raise ValueError(f"{run_dir}/best.json was made for another problem: {made_for} != {problem}")
     env = problem.make_env()
     try:
@@ -391,22 +421,31 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
         name, preset = parse_entry(entry)
         spec = RunSpec(name, problem, budget, 0, preset, dict((options or {}).get(entry, {})))
         spec.config()  # an unknown optimiser, preset or option fails here, before any run starts
+        spec.check_fitness()
         specs += [dataclasses.replace(spec, seed=s) for s in seeds]
+    problem.check()
+    for spec in specs:  # a folder holding another run is refused before anything is overwritten
+        _check_run_dir(out_dir / run_folder_name(spec), spec.to_dict())
+    needs_evaluator = any(issubclass(s.optimizer_class(), AskTellOptimizer) for s in specs)
     shared = None
-    if any(issubclass(s.optimizer_class(), AskTellOptimizer) for s in specs):
-        shared = make_evaluator(evaluator, problem, workers, ray_address)
     runs, final = [], {}
     try:
         for spec in tqdm(specs, desc="runs", disable=not progress, dynamic_ncols=True):
             run_dir = out_dir / run_folder_name(spec)
+            if needs_evaluator and shared is None:
+                shared = make_evaluator(evaluator, problem, workers, ray_address)
             try:
                 result = run(spec, run_dir=run_dir, evaluator=shared or "serial", progress=progress)
+                if (run_dir / "best.json").exists():
+                    final[run_dir.name] = final_evaluation(run_dir, problem, final_episodes)
+                    write_json(run_dir / "final.json", final[run_dir.name])
             except Exception:
                 result = _mark_failed(spec, run_dir, traceback.format_exc())
+                final.pop(run_dir.name, None)
+                if shared is not None:  # a broken worker must not fail the runs after this one
+                    shared.close()
+                    shared = None
             runs.append(result)
-            if result.status == "done" and (run_dir / "best.json").exists():
-                final[run_dir.name] = final_evaluation(run_dir, problem, final_episodes)
-                write_json(run_dir / "final.json", final[run_dir.name])
     finally:
         if shared is not None:
             shared.close()

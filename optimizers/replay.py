@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -48,9 +49,16 @@ def write_video(path: Path, frames: list[np.ndarray], fps: float) -> None:
     if suffix not in (".gif", ".mp4"):
         raise ValueError(f"video file must end in .gif or .mp4; got {path}")
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{suffix}")
-    if suffix == ".gif":
-        imageio.mimsave(tmp, frames, duration=1000.0 / fps, loop=0)
-    else:  # imageio-ffmpeg's bundled ffmpeg; 320x240 frames are multiples of the 8-pixel macro block
-        imageio.mimsave(tmp, frames, fps=fps, macro_block_size=8)
-    os.replace(tmp, path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=suffix)
+    os.close(fd)
+    try:
+        if suffix == ".gif":
+            imageio.mimsave(tmp, frames, duration=1000.0 / fps, loop=0)
+        else:  # imageio-ffmpeg's bundled ffmpeg; 320x240 frames are multiples of the 8-pixel macro block
+            imageio.mimsave(tmp, frames, fps=fps, macro_block_size=8)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise

@@ -40,6 +40,10 @@ def test_list_shows_optimizers_with_descriptions():
     (["replay", "missing.json"], "controller file not found: missing.json"),
     (["compare"], "name at least one optimizer"),
     (["run", "random_search", "--config", "missing.toml"], "config file not found"),
+    (["run", "random_search", "--env-kw", "frictio=0.5"], "bad environment keywords {'frictio': 0.5}"),
+    (["run", "ga", "--budget", "smoke"], "too small for one generation of 100 trials"),
+    (["run", "ga:distance", "--fitness", "efficiency"], "ga:distance is meant for fitness 'distance'"),
+    (["run", "random_search", "--episode-seconds", "0.01"], "whole number of control steps"),
 ])
 def test_bad_values_give_one_clear_line(tmp_path, args, message):
     out = cli(*args, cwd=tmp_path)
@@ -47,6 +51,11 @@ def test_bad_values_give_one_clear_line(tmp_path, args, message):
     assert out.stderr.strip().splitlines() == [f"humanoid-crawl: error: {out.stderr.split('error: ', 1)[1].strip()}"]
     assert message in out.stderr
     assert "Traceback" not in out.stderr
+
+
+def test_a_refused_run_leaves_its_folder_free(tmp_path):
+    assert cli("run", "ga", "--budget", "smoke", "--out", "r", cwd=tmp_path).returncode == 2
+    assert not (tmp_path / "r" / "run.json").exists()
 
 
 def test_corrupt_controller_file_is_one_clear_line(tmp_path):

@@ -210,12 +210,15 @@ def test_rgb_array_render_without_display():
     assert np.abs(first.astype(int) - later).mean() > 1  # the body moved
 
 
-def test_close_twice_and_pickle(env):
-    env.reset(seed=0)
-    clone = pickle.loads(pickle.dumps(HumanoidCrawlEnv(friction=0.3, joint_strength=80.0)))
+def test_close_twice_and_pickle():
+    original = HumanoidCrawlEnv(friction=0.3, joint_strength=80.0)
+    clone = pickle.loads(pickle.dumps(original))
     assert clone.strength[0] == 80.0 and clone._friction == 0.3
-    clone.close()
-    clone.close()
+    runs = [rollout(e, 90) for e in (original, clone)]  # the clone is the same env
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    for e in (original, clone):
+        e.close()
+        e.close()
 
 
 def test_passes_gymnasium_env_checker():

@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from conftest import EXAMPLES
@@ -153,3 +154,53 @@ def test_unknown_preset_or_option_fails_before_any_run(tmp_path, tiny_problem):
         compare(["random_search"], tiny_problem, Budget(8.0), [0], tmp_path,
                 options={"random_search": {"batch_size": "four"}}, evaluator="serial")
     assert not list(Path(tmp_path).iterdir())
+
+
+def test_ga_run_is_identical_serial_and_in_parallel(tmp_path, tiny_problem):
+    from optimizers import registry
+
+    options = registry.get("ga").SMOKE_OPTIONS
+    runs = {kind: run("ga:annealed", tiny_problem, Budget(60.0), seed=2, run_dir=tmp_path / kind,
+                      options=options, evaluator=kind, workers=2) for kind in ("serial", "process")}
+    assert runs["serial"].best == runs["process"].best
+    assert _without_wall(load_curve(tmp_path / "serial")) == _without_wall(load_curve(tmp_path / "process"))
+
+
+def test_compare_refuses_a_changed_rerun_before_touching_finished_runs(tmp_path, tiny_problem):
+    kw = dict(problem=tiny_problem, seeds=[0], out_dir=tmp_path, options={"random_search": {"batch_size": 4}},
+              evaluator="serial")
+    compare(["random_search"], budget=Budget(8.0), **kw)
+    before = (tmp_path / "random_search-seed0" / "result.json").read_text()
+    with pytest.raises(ValueError, match="holds a different run"):
+        compare(["random_search"], budget=Budget(16.0), **kw)
+    assert (tmp_path / "random_search-seed0" / "result.json").read_text() == before
+
+
+def test_a_preset_made_for_another_fitness_is_refused(tmp_path, tiny_problem):
+    with pytest.raises(ValueError, match="ga:distance is meant for fitness 'distance'"):
+        compare(["ga:distance"], tiny_problem, Budget(60.0), [0], tmp_path, evaluator="serial")
+
+
+def test_a_blown_up_trial_is_worth_nothing(tiny_problem):
+    import pybullet as p
+    from custom_optimizer import SineGait
+
+    from optimizers import rollout
+    from optimizers.harness import _Best
+
+    env = tiny_problem.make_env()
+
+    class EngineFault(SineGait):
+        """Corrupts the physics state at t = 1 s, as an engine fault would (rollout steps lazily)."""
+
+        def actions(self, times):
+            for t, a in zip(times, super().actions(times)):
+                if t == 1.0:
+                    p.resetBaseVelocity(env.unwrapped.humanoid.body, [float("nan")] * 3,
+                                        physicsClientId=env.unwrapped._client)
+                yield a
+
+    result = rollout(env, EngineFault(np.full(20, 0.5), np.zeros(20)), tiny_problem)
+    env.close()
+    assert result.terminated and result.fitness == 0.0 and result.sim_seconds < 2.0
+    assert not _Best().offer(result)
