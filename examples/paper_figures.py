@@ -34,6 +34,7 @@ Scales (§2.3 gives the paper's; trials are always 20 s):
 from __future__ import annotations
 
 import argparse
+import io
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -46,7 +47,7 @@ from optimizers.api import Budget, Problem
 from optimizers.harness import Comparison, compare, load_curve
 from optimizers.oscillator_ga import PRESET_FITNESS
 from optimizers.report import summary_rows
-from optimizers.results import write_text
+from optimizers.results import write_bytes, write_text
 
 FIG4_PRESETS = ("distance",)
 FIG7_PRESETS = ("efficiency", "annealed", "integral", "symmetric", "antisymmetric")
@@ -123,14 +124,18 @@ def _done_curves(comparison: Comparison, label: str) -> list[tuple[int, list[dic
 
 
 def _save(fig: Any, path: Path) -> None:
+    """Write ``fig`` to ``path`` atomically (rendered in memory, then one rename): a crash or a
+    kill never leaves half a picture."""
     import matplotlib.pyplot as plt
     from matplotlib.ticker import MaxNLocator
 
     for ax in fig.axes:
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # generations are whole numbers
     fig.tight_layout()
-    fig.savefig(path)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format=Path(path).suffix.lstrip(".") or "png")
     plt.close(fig)
+    write_bytes(path, buffer.getvalue())
 
 
 def plot_fig4(comparison: Comparison, path: Path, title: str) -> None:

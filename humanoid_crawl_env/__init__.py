@@ -32,7 +32,7 @@ _import_pybullet_quietly()
 
 from gymnasium.envs.registration import register, registry  # noqa: E402
 
-from .body import MIRROR_INDEX  # noqa: E402, MIRROR_SIGN, MOTOR_NAMES, MOTORS, NUM_MOTORS, Motor, mirror_action
+from .body import MIRROR_INDEX, MIRROR_SIGN, MOTOR_NAMES, MOTORS, NUM_MOTORS, Motor, mirror_action  # noqa: E402
 from .env import HumanoidCrawlEnv  # noqa: E402
 from .tally import EpisodeTally, efficiency  # noqa: E402
 

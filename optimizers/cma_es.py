@@ -3,19 +3,33 @@
 The paper's GA (§2.2-2.4) evolves the *topology* of an oscillator graph: which oscillators
 exist, at what frequency and phase, and which motors they drive with what weight. CMA-ES
 searches a fixed-length real vector instead, so here the topology is fixed and dense: an
-:class:`OscillatorBankController` with one sine and one cosine oscillator at every harmonic
-``k = 1 .. H`` of the base frequency (1 Hz, §2.4's "integral frequencies"), an optional
-constant, and a dense weight from each of them to each of the 20 motors.
+:class:`OscillatorBank` with one sine and one cosine oscillator at every harmonic ``k = 1 .. H``
+of the base frequency (1 Hz, §2.4's "integral frequencies"), an optional constant, and a
+dense weight from each of them to each of the 20 motors. The search vector is those weights.
+
+The controllers CMA-ES hands out, and saves as ``best.json``, are the GA's own: an
+``oscillator_graph`` (:class:`~.oscillator_ga.genome.OscillatorGraphController`, no §2.4
+constraints) whose fixed graph is the bank, so they load and replay exactly like the GA's.
+The bank's Fourier series per motor ``j``::
+
+    action_j(t) = offset_j + sum_{k=1..H} ( sine_jk sin(2 pi k f0 t) + cosine_jk cos(2 pi k f0 t) )
+
+is the graph with, for every ``k``, a node of ``k f0`` Hz and offset 0 (edges of weight
+``sine_jk``) and a node of ``k f0`` Hz and offset pi/2 (``sin(x + pi/2) = cos x``; edges of
+weight ``cosine_jk``), plus a node of 0 Hz and offset pi/2 (``sin(pi/2) = 1``; edges of weight
+``offset_j``) for the constant. The graph's actions equal the series to within floating-point
+round-off (not bit for bit: the graph adds its terms edge by edge, and ``sin(x + pi/2)`` is
+not computed as ``cos x``); what the harness evaluates, saves and replays is the graph itself.
 
 Why this searches the same family of gaits as the GA with integral frequencies: a GA
 oscillator node of integral frequency ``k`` Hz and phase ``offset`` contributes, through an
 edge of weight ``w``, ``w sin(2 pi k t + offset) = (w cos offset) sin(2 pi k t) + (w sin offset)
 cos(2 pi k t)`` to its motor. Summed over any number of nodes and edges, every integral-frequency
-GA controller with frequencies up to ``H`` Hz is therefore *exactly* one bank controller (a
-truncated Fourier series with period 1 s per motor), and every bank controller is a GA graph.
-A node the rounding sends to 0 Hz gives the constant ``w sin(offset)``: that is the bank's
-constant term. The parametrisation is linear in the weights, so the search space has no
-redundancy (the GA's many graphs for one gait collapse to one point), which suits CMA-ES.
+GA controller with frequencies up to ``H`` Hz therefore makes the same torques as one bank (a
+truncated Fourier series with period 1 s per motor), and every bank is a GA graph. A node the
+rounding sends to 0 Hz gives the constant ``w sin(offset)``: that is the bank's constant term.
+The parametrisation is linear in the weights, so the search space has no redundancy (the GA's
+many graphs for one gait collapse to one point), which suits CMA-ES.
 
 pycma is used through its ask/tell interface (:class:`cma.CMAEvolutionStrategy`); it
 minimises, so it is told ``-fitness``. Randomness: pycma's ``seed`` option only seeds NumPy's
@@ -34,7 +48,6 @@ Complexity" (sep-CMA-ES), PPSN X (2008); pycma, https://github.com/CMA-ES/pycma.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -43,71 +56,48 @@ import numpy as np
 
 from humanoid_crawl_env.body import NUM_MOTORS
 
-from .api import AskTellOptimizer, OpenLoopController, OptimizerConfig, Problem
+from .api import AskTellOptimizer, OptimizerConfig, Problem
+from .oscillator_ga.constraints import Constraints
+from .oscillator_ga.genome import OscillatorGraph, OscillatorGraphController
 
-TWO_PI = 2.0 * math.pi
 
+class OscillatorBank:
+    """The search space of :class:`CMAES`: the weights of a dense bank of harmonic oscillators,
+    as a search vector and as the GA's oscillator graph (see the module docstring).
 
-class OscillatorBankController(OpenLoopController):
-    """Motor ``j`` at time ``t`` (s) receives a Fourier series with period ``1 / base_frequency_hz``::
+    ``offset`` (20,), or None for a bank without the constant term; ``sine`` and ``cosine``
+    (20, H), where ``sine[j, k-1]`` is motor ``j``'s weight on harmonic ``k``. Not a controller
+    itself: :meth:`controller` is.
 
-        action_j(t) = offset_j + sum_{k=1..H} ( sine_jk sin(2 pi k f0 t) + cosine_jk cos(2 pi k f0 t) )
-
-    with ``f0 = base_frequency_hz`` (1 Hz, §2.4) and ``H = harmonics``. The env clips the action
-    to [-1, 1] and scales it by the motor strength (N·m). Open-loop: the observation is ignored.
-
-    JSON layout (``to_dict``)::
-
-        {"base_frequency_hz": 1.0, "harmonics": 3,
-         "offset": [20 numbers], "sine": [20 lists of H], "cosine": [20 lists of H]}
-
-    where ``sine[j][k-1]`` is motor ``j``'s weight on harmonic ``k``.
+    The search vector is ``[offset (20, if any), sine (20 x H, row by row), cosine (20 x H)]``,
+    and the graph's edge weights are that vector in that order: edges from the constant node to
+    motors 0..19, then from harmonic ``k``'s sine node to motor ``j`` (motor by motor, ``j`` = 0..19,
+    and within each ``k`` = 1..H), then likewise from the cosine nodes. Nodes: the 0 Hz constant (if any), then
+    the H sine nodes, then the H cosine nodes.
     """
 
-    kind: ClassVar[str] = "oscillator_bank"
-
-    def __init__(self, offset: np.ndarray, sine: np.ndarray, cosine: np.ndarray,
+    def __init__(self, offset: np.ndarray | None, sine: np.ndarray, cosine: np.ndarray,
                  base_frequency_hz: float = 1.0) -> None:
-        self.offset = np.array(offset, dtype=np.float64).reshape(NUM_MOTORS)
+        self.offset = None if offset is None else np.array(offset, dtype=np.float64).reshape(NUM_MOTORS)
         self.sine = np.array(sine, dtype=np.float64).reshape(NUM_MOTORS, -1)
         self.cosine = np.array(cosine, dtype=np.float64).reshape(NUM_MOTORS, -1)
-        if self.sine.shape != self.cosine.shape:
-            raise ValueError(f"sine {self.sine.shape} and cosine {self.cosine.shape} weights differ in shape")
+        if self.sine.shape != self.cosine.shape or self.harmonics < 1:
+            raise ValueError(f"sine {self.sine.shape} and cosine {self.cosine.shape} weights must both be "
+                             f"(20, H) with H >= 1")
         if not (math.isfinite(base_frequency_hz) and base_frequency_hz > 0):
             raise ValueError(f"base_frequency_hz must be > 0; got {base_frequency_hz!r}")
-        for name in ("offset", "sine", "cosine"):
-            if not np.isfinite(getattr(self, name)).all():
-                raise ValueError(f"{name} weights must be finite")
+        if not np.isfinite(self.to_vector()).all():
+            raise ValueError("bank weights must be finite")
         self.base_frequency_hz = float(base_frequency_hz)
-        self._multiples = np.arange(1, self.harmonics + 1, dtype=np.float64)
 
     @property
     def harmonics(self) -> int:
         """H, the highest multiple of the base frequency in the bank."""
         return self.sine.shape[1]
 
-    def actions(self, times: np.ndarray) -> np.ndarray:
-        """(len(times), 20) actions at ``times`` (s), computed at once."""
-        t = np.asarray(times, dtype=np.float64).reshape(-1)
-        # The position within the base cycle, in cycles: exact periodicity, and no loss of
-        # precision of sin(2 pi k f0 t) at large t.
-        cycle = np.mod(self.base_frequency_hz * t, 1.0)
-        angle = TWO_PI * np.multiply.outer(cycle, self._multiples)  # (T, H), rad
-        return self.offset + np.sin(angle) @ self.sine.T + np.cos(angle) @ self.cosine.T
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"base_frequency_hz": self.base_frequency_hz, "harmonics": self.harmonics,
-                "offset": self.offset.tolist(), "sine": self.sine.tolist(), "cosine": self.cosine.tolist()}
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> OscillatorBankController:
-        controller = cls(np.array(d["offset"], dtype=np.float64), np.array(d["sine"], dtype=np.float64),
-                         np.array(d["cosine"], dtype=np.float64), float(d.get("base_frequency_hz", 1.0)))
-        if "harmonics" in d and int(d["harmonics"]) != controller.harmonics:
-            raise ValueError(f"harmonics is {d['harmonics']} but the weights have {controller.harmonics}")
-        return controller
-
-    # -- the search vector ----------------------------------------------------------------------
+    @property
+    def constant_term(self) -> bool:
+        return self.offset is not None
 
     @staticmethod
     def dimension(harmonics: int, constant_term: bool) -> int:
@@ -116,25 +106,52 @@ class OscillatorBankController(OpenLoopController):
 
     @classmethod
     def from_vector(cls, x: np.ndarray, harmonics: int, constant_term: bool,
-                    base_frequency_hz: float = 1.0) -> OscillatorBankController:
-        """The controller of search vector ``x`` = [offset (20, if constant_term), sine (20 x H), cosine (20 x H)]."""
+                    base_frequency_hz: float = 1.0) -> OscillatorBank:
+        """The bank of search vector ``x``."""
         x = np.asarray(x, dtype=np.float64)
         if x.shape != (cls.dimension(harmonics, constant_term),):
             raise ValueError(f"search vector must have {cls.dimension(harmonics, constant_term)} entries; "
                              f"got shape {x.shape}")
         n = NUM_MOTORS * harmonics
-        offset = x[:NUM_MOTORS] if constant_term else np.zeros(NUM_MOTORS)
+        offset = x[:NUM_MOTORS] if constant_term else None
         rest = x[NUM_MOTORS:] if constant_term else x
         return cls(offset, rest[:n].reshape(NUM_MOTORS, harmonics), rest[n:].reshape(NUM_MOTORS, harmonics),
                    base_frequency_hz)
 
-    def to_vector(self, constant_term: bool) -> np.ndarray:
-        """Inverse of :meth:`from_vector`."""
-        parts = ([self.offset] if constant_term else []) + [self.sine.ravel(), self.cosine.ravel()]
+    def to_vector(self) -> np.ndarray:
+        """Inverse of :meth:`from_vector`; also the graph's edge weights, in edge order."""
+        parts = ([self.offset] if self.constant_term else []) + [self.sine.ravel(), self.cosine.ravel()]
         return np.concatenate(parts)
 
+    @classmethod
+    def topology(cls, harmonics: int, constant_term: bool,
+                 base_frequency_hz: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The fixed part of the graph: node frequencies (Hz) and offsets (rad), edge sources and targets."""
+        multiples = np.arange(1, harmonics + 1, dtype=np.float64) * float(base_frequency_hz)
+        half_pi = math.pi / 2
+        frequencies = np.concatenate([[0.0] * constant_term, multiples, multiples])
+        offsets = np.concatenate([[half_pi] * constant_term, np.zeros(harmonics), np.full(harmonics, half_pi)])
+        first = int(constant_term)  # index of the first sine node
+        motors = np.repeat(np.arange(NUM_MOTORS), harmonics)  # j for each (j, k), k fastest
+        harmonic = np.tile(np.arange(harmonics), NUM_MOTORS)  # k - 1 for each (j, k)
+        sources = np.concatenate([np.zeros(NUM_MOTORS * constant_term, dtype=np.int64),
+                                  first + harmonic, first + harmonics + harmonic])
+        targets = np.concatenate([np.arange(NUM_MOTORS * constant_term), motors, motors])
+        return frequencies, offsets, sources, targets
+
+    def graph(self) -> OscillatorGraph:
+        """The bank as an oscillator graph of ``2 H (+1)`` nodes and ``20 x (2 H (+1))`` edges."""
+        frequencies, offsets, sources, targets = self.topology(self.harmonics, self.constant_term,
+                                                               self.base_frequency_hz)
+        return OscillatorGraph(frequencies, offsets, sources, targets, self.to_vector())
+
+    def controller(self) -> OscillatorGraphController:
+        """The bank as the GA's ``oscillator_graph`` controller (no §2.4 constraints)."""
+        return OscillatorGraphController(self.graph())
+
     def __repr__(self) -> str:
-        return f"OscillatorBankController(harmonics={self.harmonics}, base_frequency_hz={self.base_frequency_hz})"
+        return (f"OscillatorBank(harmonics={self.harmonics}, constant_term={self.constant_term}, "
+                f"base_frequency_hz={self.base_frequency_hz})")
 
 
 class PrivateNormal:
@@ -203,9 +220,10 @@ _RESERVED_OPTIONS = ("seed", "randn", "verbose", "verb_disp", "verb_log", "verb_
 
 
 class CMAES(AskTellOptimizer):
-    """CMA-ES (pycma's ask/tell) over the weights of a fixed oscillator bank (:class:`OscillatorBankController`).
+    """CMA-ES (pycma's ask/tell) over the weights of a fixed oscillator bank (:class:`OscillatorBank`).
 
-    One :meth:`ask` is one pycma generation. The whole object pickles (pycma's
+    One :meth:`ask` is one pycma generation, handed out as the GA's ``oscillator_graph``
+    controllers (:meth:`OscillatorBank.controller`). The whole object pickles (pycma's
     ``CMAEvolutionStrategy`` and its private generator included): the harness checkpoints it
     after each :meth:`tell`, and a run continued from that pickle gives exactly the results
     of an uninterrupted one. pycma prints nothing and writes no files. The search starts
@@ -224,7 +242,9 @@ class CMAES(AskTellOptimizer):
         super().__init__(config, problem, seed)
         if not isinstance(seed, (int, np.integer)) or seed < 0:
             raise ValueError(f"seed must be an integer >= 0; got {seed!r}")
-        self.dimension = OscillatorBankController.dimension(config.harmonics, config.constant_term)
+        self.dimension = OscillatorBank.dimension(config.harmonics, config.constant_term)
+        self._topology = OscillatorBank.topology(config.harmonics, config.constant_term,
+                                                 config.base_frequency_hz)
         options: dict[str, Any] = {
             **config.cma_options,
             "randn": PrivateNormal(int(seed)),
@@ -242,23 +262,27 @@ class CMAES(AskTellOptimizer):
     def population_size(self) -> int:
         return int(self.es.popsize)
 
-    def controller(self, x: np.ndarray) -> OscillatorBankController:
-        """The controller of search vector ``x``."""
+    def bank(self, x: np.ndarray) -> OscillatorBank:
+        """The oscillator bank of search vector ``x``."""
         c = self.config
-        return OscillatorBankController.from_vector(x, c.harmonics, c.constant_term, c.base_frequency_hz)
+        return OscillatorBank.from_vector(x, c.harmonics, c.constant_term, c.base_frequency_hz)
 
-    def ask(self) -> list[OscillatorBankController]:
+    def controller(self, x: np.ndarray) -> OscillatorGraphController:
+        """The controller of search vector ``x``: the bank as the GA's oscillator graph."""
+        return self.bank(x).controller()
+
+    def ask(self) -> list[OscillatorGraphController]:
         self._asked = [np.array(x, dtype=np.float64) for x in self.es.ask()]
         return [self.controller(x) for x in self._asked]
 
-    def tell(self, controllers: list[OscillatorBankController], fitness: list[float]) -> dict[str, float]:
+    def tell(self, controllers: list[OscillatorGraphController], fitness: list[float]) -> dict[str, float]:
         if not self._asked:
             raise RuntimeError("tell() without a pending ask()")
         if len(controllers) != len(self._asked) or len(fitness) != len(self._asked):
             raise ValueError(f"tell() needs the {len(self._asked)} controllers of the last ask() and one "
                              f"fitness each; got {len(controllers)} controllers and {len(fitness)} fitnesses")
         for i, (controller, x) in enumerate(zip(controllers, self._asked)):
-            if not np.array_equal(controller.to_vector(self.config.constant_term), x):
+            if not self._is_controller_of(controller, x):
                 raise ValueError(f"controller {i} is not the one the last ask() returned at that position")
         f = np.asarray(fitness, dtype=np.float64)
         finite = np.isfinite(f)
@@ -269,3 +293,12 @@ class CMAES(AskTellOptimizer):
         self._asked = []
         return {"sigma": float(self.es.sigma),
                 "mean_fitness": float(f[finite].mean()) if finite.any() else float("nan")}
+
+    def _is_controller_of(self, controller: Any, x: np.ndarray) -> bool:
+        """Whether ``controller`` is the bank graph of search vector ``x`` (its edge weights are ``x``)."""
+        if not isinstance(controller, OscillatorGraphController):
+            return False
+        g = controller.graph
+        fixed = (g.frequencies_hz, g.offsets_rad, g.sources, g.targets)
+        return (controller.constraints == Constraints() and np.array_equal(g.weights, x)
+                and all(a.shape == b.shape and np.array_equal(a, b) for a, b in zip(fixed, self._topology)))

@@ -8,8 +8,10 @@ env's 1 Hz phase clock) to the 20 motor actions. It is trained on the env's own 
 current deterministic policy is evaluated by the harness's protocol (the problem's
 fitness, §2.4) at regular points of the budget, which gives it a curve on the same axes.
 
-Every environment step is charged to the budget by the harness (``ctx.charged_vec_env``);
-training stops before a step would overspend it. The best policy so far is kept as SB3's
+The environments come from the harness (``ctx.make_vec_env``), which charges every step
+to the budget and refuses (with ``api.BudgetSpent``) a step the budget cannot pay for;
+training stops on its own before that, at the last step that fits, so the refusal is only
+a guard. The best policy so far is kept as SB3's
 zip plus the ``VecNormalize`` statistics, and ``best.json`` names them, so that
 ``load_controller("best.json")`` (and ``humanoid-crawl replay``) replays it like any
 controller.
@@ -39,7 +41,7 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import HumanOutputFormat, Logger
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import VecNormalize
 
 from . import api
 from .api import Controller, EpisodeResult, OptimizerConfig, Problem, Trainer, TrainingContext
@@ -174,9 +176,17 @@ def load_sb3_ppo(path: Path, doc: Mapping[str, Any]) -> SB3PolicyController:
 api.CONTROLLER_LOADERS[KIND] = load_sb3_ppo
 
 
+def _fits(ctx: TrainingContext, step_cost: float) -> bool:
+    """Whether one more vector step keeps the charged simulated seconds within the budget.
+
+    Exact, with no tolerance: stricter than the harness's own check, so the harness never has
+    to refuse a step (``api.BudgetSpent``), and the run never charges more than its budget."""
+    return ctx.sim_seconds_used + step_cost <= ctx.budget.sim_seconds
+
+
 class _BudgetCallback(BaseCallback):
-    """Stops training before a step would overspend the budget, and evaluates the policy at
-    every ``interval`` simulated seconds of it."""
+    """Stops training after the last step that fits in the budget, and evaluates the policy
+    at every ``interval`` simulated seconds of it."""
 
     def __init__(self, trainer: PPOTrainer, ctx: TrainingContext, vec_normalize: VecNormalize,
                  step_cost: float, interval: float) -> None:
@@ -192,7 +202,7 @@ class _BudgetCallback(BaseCallback):
             self.evaluate()
             while self.next_evaluation <= used + 1e-9:
                 self.next_evaluation += self.interval
-        return self.ctx.sim_seconds_left + 1e-9 >= self.step_cost
+        return _fits(self.ctx, self.step_cost)  # False ends model.learn before the next step
 
     def evaluate(self) -> None:
         self.last_evaluated_at = self.ctx.sim_seconds_used
@@ -219,24 +229,19 @@ class PPOTrainer(Trainer):
         super().__init__(config, problem, seed)
         self._best_fitness = -math.inf
 
-    def make_vec_env(self, ctx: TrainingContext) -> VecEnv:
-        """n_envs environments from ``ctx`` (processes unless 1), charged to the budget."""
-        fns = [ctx.make_env_fn(rank) for rank in range(self.config.n_envs)]
-        vec = DummyVecEnv(fns) if len(fns) == 1 else SubprocVecEnv(fns)
-        return ctx.charged_vec_env(vec)
-
     def train(self, ctx: TrainingContext) -> None:
         cfg: PPOConfig = self.config
         torch.set_num_threads(1)  # determinism, and no oversubscription of the env processes' cores
-        step_cost = cfg.n_envs / ctx.problem.control_hz  # simulated s of one vector step
-        if ctx.sim_seconds_left < step_cost:
+        # Simulated s of one vector step, computed as the harness charges it (n_envs x one control step).
+        step_cost = cfg.n_envs * (1.0 / ctx.problem.control_hz)
+        if not _fits(ctx, step_cost):
             return  # not a single step fits
         if cfg.tensorboard_log is not None:
             try:
                 from torch.utils.tensorboard import SummaryWriter  # noqa: F401
             except ImportError:
                 raise ImportError("tensorboard_log needs the tensorboard package (pip install tensorboard)") from None
-        vec = self.make_vec_env(ctx)
+        vec = ctx.make_vec_env(cfg.n_envs)  # charged by the harness; SubprocVecEnv unless n_envs is 1
         try:
             vec_normalize = VecNormalize(vec, norm_obs=cfg.normalize_observations,
                                          norm_reward=cfg.normalize_rewards, clip_obs=cfg.clip_obs,
@@ -253,7 +258,8 @@ class PPOTrainer(Trainer):
                 model.set_logger(Logger(None, [HumanOutputFormat(sys.stdout)] if cfg.verbose >= 1 else []))
             callback = _BudgetCallback(self, ctx, vec_normalize, step_cost,
                                        ctx.budget.sim_seconds / cfg.n_evaluations)
-            total_timesteps = int(ctx.sim_seconds_left * ctx.problem.control_hz)  # the callback stops it first
+            # At least every step the budget has left (so learn never ends early); the callback stops it.
+            total_timesteps = math.ceil(ctx.sim_seconds_left * ctx.problem.control_hz)
             model.learn(total_timesteps=total_timesteps, callback=callback, progress_bar=False)
             if callback.last_evaluated_at != ctx.sim_seconds_used:
                 callback.evaluate()  # the policy training ended with

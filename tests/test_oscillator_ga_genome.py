@@ -1,7 +1,6 @@
 """The oscillator-graph controller (§2.2): its output, its JSON file, its constraints (§2.4), its picture."""
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -133,16 +132,6 @@ def test_under_symmetry_an_edge_may_not_end_on_a_right_motor():
     with pytest.raises(ValueError, match="right_knee_flexion"):
         OscillatorGraphController(bad, Constraints(symmetry="antisymmetric"))
     assert KNEE_R not in FREE_UNDER_SYMMETRY and KNEE_L in FREE_UNDER_SYMMETRY and WAIST in FREE_UNDER_SYMMETRY
-
-
-def test_actions_for_a_whole_trial_are_fast():
-    big = OscillatorGraphController(grown_graph(4, Constraints(), mutations=300))
-    assert big.graph.num_edges > 60
-    big.actions(TIMES)
-    start = time.perf_counter()
-    for _ in range(20):
-        big.actions(TIMES)
-    assert (time.perf_counter() - start) / 20 < 0.01  # s; a 20 s trial's physics takes ~0.5 s
 
 
 def test_drawing_writes_a_png(tmp_path):

@@ -1,4 +1,5 @@
-"""examples/paper_figures.py end to end at its tiny test scale (a few seconds of physics)."""
+"""examples/paper_figures.py end to end at its tiny test scale (a few seconds of physics), and its
+scales checked against the GA they configure."""
 
 from __future__ import annotations
 
@@ -7,38 +8,72 @@ import json
 import pytest
 
 import paper_figures  # examples/ is on sys.path (conftest.py)
+from optimizers.harness import RunSpec
+from optimizers.oscillator_ga import OscillatorGA
+
+
+def _stamp(path):
+    """Identity of a file's current version: a rewrite (a new file renamed in) changes the inode."""
+    st = path.stat()
+    return st.st_ino, st.st_mtime_ns, st.st_size
 
 
 def test_tiny_scale_draws_both_figures_and_the_table(tmp_path):
     out = tmp_path / "figures"
     assert paper_figures.main(["--scale", "tiny", "--out", str(out), "--no-progress"]) == 0
 
-    assert (out / "fig4.png").stat().st_size > 0
-    assert (out / "fig7.png").stat().st_size > 0
+    assert (out / "fig4.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (out / "fig7.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(out.glob(".*.tmp"))  # atomic writes leave no temporary files behind
     table = (out / "paper_table.md").read_text()
     rows = [line for line in table.splitlines() if line.startswith("| ") and not line.startswith("| preset")]
     assert [row.split("|")[1].strip() for row in rows] == list(paper_figures.FIG7_PRESETS)
 
-    # every run used exactly the budget its generations need: 5 + 1 x 4 trials of 2 s
+    # every run ran all its generations and spent exactly its budget (survivors are not re-simulated)
     runs = out / "runs-tiny"
-    for folder in [runs / "fig4" / "ga-distance-seed0"] + [runs / "fig7" / f"ga-{p}-seed0"
-                                                           for p in paper_figures.FIG7_PRESETS]:
+    folders = [runs / "fig4" / "ga-distance-seed0"] + [runs / "fig7" / f"ga-{p}-seed0"
+                                                        for p in paper_figures.FIG7_PRESETS]
+    for folder in folders:
         result = json.loads((folder / "result.json").read_text())
-        assert result["status"] == "done" and result["generations"] == 2
-        assert result["sim_seconds_used"] == pytest.approx(18.0)
         spec = json.loads((folder / "run.json").read_text())
+        assert result["status"] == "done" and result["generations"] == paper_figures.SCALES["tiny"].generations
+        assert result["sim_seconds_used"] == pytest.approx(spec["budget_sim_seconds"], rel=1e-12)
         assert spec["problem"]["fitness"] == paper_figures.PRESET_FITNESS[spec["preset"]]
 
-    # a rerun reuses the finished runs
+    # a rerun reuses the finished runs: none of their files is written again
+    files = [folder / name for folder in folders for name in ("result.json", "curve.jsonl", "best.json", "run.json")]
+    before = {f: _stamp(f) for f in files}
     assert paper_figures.main(["--scale", "tiny", "--out", str(out), "--no-progress"]) == 0
+    assert {f: _stamp(f) for f in files} == before
 
 
-def test_small_scale_budget_and_annealing_span_the_run():
+def _fake_run(scale: paper_figures.Scale, preset: str) -> tuple[OscillatorGA, float]:
+    """The harness's ask/tell loop for one run at ``scale``, with made-up fitness instead of
+    physics: the GA it configures, and the simulated seconds the run would be charged."""
+    spec = RunSpec("ga", scale.problem(paper_figures.PRESET_FITNESS[preset]), scale.budget_(), 0, preset,
+                   scale.options())
+    ga = OscillatorGA(spec.config(), spec.problem, 0)
+    charged = 0.0
+    while controllers := ga.ask():
+        cost = len(controllers) * scale.episode_seconds
+        assert charged + cost <= spec.budget.sim_seconds, "a generation would not fit in the budget"
+        charged += cost
+        ga.tell(controllers, [float(i) for i in range(len(controllers))])
+    return ga, charged
+
+
+def test_small_scale_budget_is_exactly_what_its_generations_need():
     small = paper_figures.SCALES["small"]
-    assert small.population == 20 and small.generations == 15 and small.seeds == 3
-    assert small.budget_().sim_seconds == (20 + 14 * 16) * 20.0
-    decay = small.options()["temperature_decay"]
-    assert 2.0 * decay ** (small.generations - 1) == pytest.approx(0.27)
-    paper = paper_figures.SCALES["paper"]
-    assert "temperature_decay" not in paper.options() and paper.budget_().sim_seconds == 200_000
-    assert paper.sim_seconds_per_run() == 160_400
+    ga, charged = _fake_run(small, "efficiency")
+    assert ga.done and ga.generation == small.generations == 15 and ga.config.population_size == 20
+    assert charged == small.budget_().sim_seconds
+
+
+@pytest.mark.parametrize("name", ["small", "paper"])
+def test_annealing_spans_the_run_down_to_about_a_quarter(name):
+    """§2.4: from 2.0 to "about 25%" by the last generation, at either scale."""
+    scale = paper_figures.SCALES[name]
+    spec = RunSpec("ga", scale.problem("efficiency"), scale.budget_(), 0, "annealed", scale.options())
+    ga = OscillatorGA(spec.config(), spec.problem, 0)
+    assert ga.temperature(0) == 2.0
+    assert ga.temperature(scale.generations - 1) == pytest.approx(0.27, abs=0.005)

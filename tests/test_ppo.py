@@ -1,6 +1,6 @@
 """PPO through the harness, for real (PyBullet, SB3, subprocess vector envs), on a tiny budget:
-it stops within its budget, logs a curve, saves a best that replays to its logged fitness,
-and gives one result for one seed."""
+it stops by itself within its budget (never charging more), logs a curve, saves a best that
+replays to its logged fitness, and gives one result for one seed."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from optimizers import harness
 from optimizers.api import CONTROLLER_LOADERS, Budget, Problem, load_controller, rollout
+from optimizers.charging import ChargedVecEnv
 from optimizers.ppo import KIND, PPOConfig, PPOTrainer, SB3PolicyController
 
 PROBLEM = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})
@@ -35,8 +36,10 @@ def curve(run) -> list[dict]:
 
 def test_stops_within_its_budget(runs):
     used = runs[0].sim_seconds_used
-    assert used <= BUDGET.sim_seconds + VECTOR_STEP
-    assert used >= BUDGET.sim_seconds - VECTOR_STEP  # and spends it
+    assert used <= BUDGET.sim_seconds
+    assert used > BUDGET.sim_seconds - VECTOR_STEP  # and spends it: no further vector step would fit
+    # It stopped by itself (the harness's BudgetSpent would have cut the final evaluation short).
+    assert curve(runs[0])[-1]["sim_seconds"] == used
 
 
 def test_logs_a_curve_point_every_tenth_of_the_budget(runs):
@@ -72,17 +75,18 @@ def test_same_seed_gives_an_identical_result(runs):
     assert all(torch.equal(params[0][k], params[1][k]) for k in params[0])
 
 
-def test_one_env_runs_in_process(tmp_path):
-    ctx = harness.HarnessTrainingContext(harness.RunSpec("ppo", PROBLEM, Budget(5.0), 0), tmp_path,
-                                         harness.BudgetMeter(Budget(5.0)))
+def test_one_env_runs_in_process(tmp_path, monkeypatch):
+    budget = Budget(5.01)  # not a whole number of steps: the last one that fits is at 5.0 s
+    ctx = harness.HarnessTrainingContext(harness.RunSpec("ppo", PROBLEM, budget, 0), tmp_path,
+                                         harness.BudgetMeter(budget))
+    made = []
+    make_vec_env = ctx.make_vec_env
+    monkeypatch.setattr(ctx, "make_vec_env", lambda n: made.append(make_vec_env(n)) or made[-1])
     trainer = PPOTrainer(PPOConfig(n_envs=1, n_steps=16, batch_size=16, n_epochs=1, n_evaluations=2), PROBLEM, 0)
-    vec = trainer.make_vec_env(ctx)
-    try:
-        assert isinstance(vec.venv, DummyVecEnv) and vec.num_envs == 1
-    finally:
-        vec.close()
-    trainer.train(ctx)
-    assert ctx.meter.used <= 5.0 + 1 / PROBLEM.control_hz
+    trainer.train(ctx)  # called directly: a BudgetSpent from the charged env would fail this test
+    [vec] = made
+    assert isinstance(vec, ChargedVecEnv) and isinstance(vec.venv, DummyVecEnv) and vec.num_envs == 1
+    assert budget.sim_seconds - 1 / PROBLEM.control_hz < ctx.meter.used <= budget.sim_seconds
     assert len(ctx.curve) in (2, 3) and (tmp_path / "best.json").exists()
 
 
