@@ -81,10 +81,15 @@ def mirror_action(action: np.ndarray) -> np.ndarray:
     return np.asarray(action)[..., MIRROR_INDEX] * MIRROR_SIGN
 
 
-DEFAULT_STRENGTH = 100.0
-"""N·m at every motor. The paper gives none (§4 only says equal at every joint). 100 N·m is
-about a human hip or knee's working torque, enough to lift the 35 kg upper body about the
-waist (~85 N·m) from lying, so crawling and rolling are within reach."""
+DEFAULT_STRENGTH = 50.0
+"""N·m at every motor. The paper gives no number (§4 says only that strength is equal at
+every joint). 50 N·m is about a human elbow's or a strong knee's working torque, enough to
+swing any limb and to roll the body. We first tried 100 N·m: at the 240 Hz physics rate the
+GA then learned to flail the 0.42 kg hands (100 N·m gives a hand 20,000 rad/s^2) and drew
+energy from the integrator, launching the body's centre of mass 22 m high and 107 m far in
+20 s; the same controller at 960 Hz moved 0.9 m. With 50 N·m no evolved gait we ran left
+the ground (centre of mass below 1.2 m). Raise it with ``joint_strength=`` together with
+``physics_hz=`` (e.g. 100 N·m at 480 Hz)."""
 
 StrengthSpec = Union[float, Sequence[float], Mapping[str, float]]
 

@@ -45,7 +45,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
 
     ## Action Space
     ``Box(-1, 1, (20,), float32)``. Motor ``i`` receives torque ``action[i] x strength[i]``
-    (N·m; 100 N·m at every motor by default), held for every physics substep of the control
+    (N·m; 50 N·m at every motor by default), held for every physics substep of the control
     step. Out-of-range values are clipped to [-1, 1]; an action of the wrong shape or with a
     NaN or infinity raises ``ValueError``. Positive is flexion / abduction / lateral bend to
     the right; the same value on a left/right pair is a mirror-symmetric torque.
@@ -119,7 +119,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     | ``physics_hz`` | 240 | physics steps per second |
     | ``control_hz`` | 60 | actions per second; must divide ``physics_hz`` |
     | ``friction`` | 0.8 | coefficient of friction of body-plane contacts |
-    | ``joint_strength`` | 100.0 | N·m at every motor; or 20 numbers, or {joint or motor name: N·m} |
+    | ``joint_strength`` | 50.0 | N·m at every motor; or 20 numbers, or {joint or motor name: N·m} |
     | ``energy_weight`` | 1e-4 | m per N·m·s charged by the reward |
     | ``efficiency_k`` | 1000.0 | N·m·s, the k of distance / (energy + k) |
     | ``start_time`` | 2.0 | s; when the start point is taken (§2.4) |

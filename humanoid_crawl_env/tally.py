@@ -22,7 +22,7 @@ DEFAULT_EFFICIENCY_K = 1000.0
 It must be large enough that lying still, where the body still settles a few centimetres
 after t = 2 s at almost no energy, scores below a real gait: with 1000 N·m·s, a 5 cm drift
 at zero energy scores 5e-5 m/(N·m·s), while a gait of 3 m for ~13,000 N·m·s (20 motors at a
-third of 100 N·m for 20 s) scores about 2e-4."""
+two thirds of 50 N·m for 20 s) scores about 2e-4."""
 
 
 def step_energy(torques: np.ndarray, dt: float, substeps: int) -> float:

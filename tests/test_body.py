@@ -101,7 +101,7 @@ def test_strengths_from_number_sequence_and_names():
     by_joint = strengths({"left_knee": 200.0, "neck_lateral": 10.0})
     assert by_joint[MOTOR_NAMES.index("left_knee_flexion")] == 200.0
     assert by_joint[MOTOR_NAMES.index("neck_lateral")] == 10.0
-    assert by_joint[MOTOR_NAMES.index("neck_flexion")] == 100.0
+    assert by_joint[MOTOR_NAMES.index("neck_flexion")] == 50.0  # the default
 
 
 @pytest.mark.parametrize("bad, message", [

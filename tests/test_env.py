@@ -58,9 +58,9 @@ def test_constant_action_spends_known_energy(env):
     env.reset(seed=0)
     for _ in range(STEPS_4S):
         _, _, _, _, info = env.step(np.full(20, -0.25))
-    # 20 motors x 0.25 x 100 N·m for 4 s = 2000 N·m·s
-    assert info["energy"] == pytest.approx(2000.0)
-    assert info["efficiency"] == pytest.approx(info["distance"] / (2000.0 + 1000.0))
+    # 20 motors x 0.25 x 50 N·m for 4 s = 1000 N·m·s
+    assert info["energy"] == pytest.approx(1000.0)
+    assert info["efficiency"] == pytest.approx(info["distance"] / (1000.0 + 1000.0))
 
 
 def test_out_of_range_actions_are_clipped(env):
@@ -184,7 +184,7 @@ def test_control_and_physics_rates_are_keywords():
     for _ in range(60):
         _, _, _, _, info = env.step(np.full(20, 0.5))
     assert info["time"] == pytest.approx(2.0)
-    assert info["energy"] == pytest.approx(20 * 50.0 * 2.0)
+    assert info["energy"] == pytest.approx(20 * 0.5 * 50.0 * 2.0)
     env.close()
 
 
