@@ -387,20 +387,38 @@ class Comparison:
         return [r for r in self.runs if r.status != "done"]
 
 
-def final_evaluation(run_dir: Path, problem: Problem, episodes: int = 1) -> dict[str, Any]:
-    """The one protocol every optimiser's best is judged by, charged to no budget: load
-    ``best.json`` and run ``episodes`` trials of ``problem`` (reset seeds 0, 1, ...), averaged.
-    The environment is deterministic, so with no reset noise one trial is the whole story."""
+PERTURBATION_RAD = 1e-3
+"""rad of uniform noise on the starting joint angles in the perturbed replays of the final evaluation."""
+
+
+def final_evaluation(run_dir: Path, problem: Problem, episodes: int = 1, perturbed: int = 3) -> dict[str, Any]:
+    """The one protocol every optimiser's best is judged by, charged to no budget.
+
+    ``best.json`` is run for ``episodes`` trials of ``problem`` (reset seeds 0, 1, ...; the
+    env is deterministic, so with no reset noise one trial is the whole story), averaged:
+    ``fitness``, ``distance``, ``energy``, ``efficiency``. Then ``perturbed`` more trials start
+    from joint angles off by up to ``PERTURBATION_RAD`` (seeds 1, 2, ...): an open-loop gait
+    evolved on one exact trajectory can lose most of its distance to such a nudge, and
+    ``perturbed_fitness`` / ``perturbed_distance`` (medians) say how much of it is robust.
+    """
     controller, made_for = load_controller(run_dir / "best.json")
     if _jsonable(made_for.to_dict()) != _jsonable(problem.to_dict()):
         raise ValueError(f"{run_dir}/best.json was made for another problem: {made_for} != {problem}")
-    env = problem.make_env()
-    try:
-        results = [rollout(env, controller, problem, seed=i) for i in range(episodes)]
-    finally:
-        env.close()
-    keys = ("fitness", "distance", "energy", "efficiency")
-    return {k: statistics.fmean(getattr(r, k) for r in results) for k in keys} | {"episodes": episodes}
+    noisy = dataclasses.replace(problem, env_kwargs={**problem.env_kwargs, "reset_noise_scale": PERTURBATION_RAD})
+    out: dict[str, Any] = {}
+    for prob, seeds, prefix, mean in ((problem, range(episodes), "", statistics.fmean),
+                                      (noisy, range(1, perturbed + 1), "perturbed_", statistics.median)):
+        if not seeds:
+            continue
+        env = prob.make_env()
+        try:
+            results = [rollout(env, controller, prob, seed=i) for i in seeds]
+        finally:
+            env.close()
+        for key in ("fitness", "distance", "energy", "efficiency"):
+            if not prefix or key in ("fitness", "distance"):
+                out[prefix + key] = mean(getattr(r, key) for r in results)
+    return out | {"episodes": episodes, "perturbed_episodes": perturbed}
 
 
 def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Sequence[int],

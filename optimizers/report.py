@@ -17,7 +17,7 @@ from .results import read_jsonl, write_bytes, write_text
 if TYPE_CHECKING:
     from .harness import Comparison
 
-COLUMNS = ("fitness", "distance", "energy")
+COLUMNS = ("fitness", "distance", "energy", "perturbed_fitness")
 
 
 def _median_iqr(values: Sequence[float]) -> tuple[float, float, float]:
@@ -38,7 +38,8 @@ def summary_rows(comparison: Comparison) -> list[dict[str, Any]]:
         done = [r for r in runs if r.status == "done" and r.run_dir.name in comparison.final]
         row: dict[str, Any] = {"optimizer": label, "runs": len(runs), "failed": len(runs) - len(done)}
         for key in COLUMNS:
-            med, q1, q3 = _median_iqr([comparison.final[r.run_dir.name][key] for r in done])
+            med, q1, q3 = _median_iqr([comparison.final[r.run_dir.name][key] for r in done
+                                       if key in comparison.final[r.run_dir.name]])
             row |= {f"{key}_median": med, f"{key}_q1": q1, f"{key}_q3": q3}
         row["sim_seconds_median"] = _median_iqr([r.sim_seconds_used for r in done])[0]
         row["wall_seconds_median"] = _median_iqr([r.wall_seconds for r in done])[0]
@@ -60,7 +61,7 @@ def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
         writer.writerows(rows)
     write_text(out / "summary.csv", buf.getvalue())
     lines = ["| optimizer | runs (failed) | final fitness, median [IQR] | distance m | energy N·m·s "
-             "| budget used, sim s | wall s |", "|---|---|---|---|---|---|---|"]
+             "| fitness, start nudged 1e-3 rad | budget used, sim s | wall s |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         cells = [f"{_fmt(r[f'{k}_median'])} [{_fmt(r[f'{k}_q1'])}, {_fmt(r[f'{k}_q3'])}]" for k in COLUMNS]
         lines.append(f"| {r['optimizer']} | {r['runs']} ({r['failed']}) | " + " | ".join(cells)
