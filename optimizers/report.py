@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import warnings
 from collections import defaultdict
 from collections.abc import Sequence
 from pathlib import Path
@@ -98,12 +99,9 @@ def plot_curves(run_dirs: Sequence[Path], path: Path, key: str = "best", title: 
     grid = np.linspace(0, end, 300)
     for label, curves in sorted(groups.items()):
         ys = np.array([_best_so_far_on(grid, c, key) for c in curves])
-        with np.errstate(all="ignore"):
-            import warnings
-
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                q1, med, q3 = np.nanpercentile(ys, [25, 50, 75], axis=0)
+        with warnings.catch_warnings():  # before a run's first point its curve is NaN: "all-NaN slice"
+            warnings.simplefilter("ignore", RuntimeWarning)
+            q1, med, q3 = np.nanpercentile(ys, [25, 50, 75], axis=0)
         line, = ax.plot(grid, med, label=f"{label} (n={len(curves)})")
         ax.fill_between(grid, q1, q3, color=line.get_color(), alpha=0.2, linewidth=0)
     ax.set_xlabel("simulated seconds of budget spent")

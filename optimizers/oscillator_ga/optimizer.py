@@ -64,7 +64,7 @@ class GAConfig(OptimizerConfig):
     """Hz, lower end of the uniform frequency of initial and new nodes."""
     initial_frequency_max_hz: float = 3.0
     """Hz, upper end. 0.25-3 Hz spans the cycles of crawling and walking (about 0.5-2 Hz
-    for a human); faster, 100 N·m barely swings a limb against its inertia."""
+    for a human); faster, 50 N·m barely swings a limb against its inertia."""
     max_frequency_hz: float = 5.0
     """Hz; mutation clips frequencies to [0, this]. Far below the 30 Hz Nyquist limit of the
     60 Hz control, and already beyond what the limbs follow; 0 Hz is a held torque (a pose)."""
@@ -83,7 +83,7 @@ class GAConfig(OptimizerConfig):
     """Chance per mutation of a new edge from a hidden node to a motor (§2.2: 10%)."""
     weight_sigma: float = 0.2
     """Standard deviation of a weight change, and of a new edge's weight. A fifth of the action
-    range (20 N·m at full strength): a visible change of one joint's swing that seldom undoes
+    range (10 N·m at the default 50 N·m): a visible change of one joint's swing that seldom undoes
     the parent's gait; annealed it runs from 0.4 down to about 0.05, for fine tuning."""
     frequency_sigma_hz: float = 0.25
     """Hz, standard deviation of a frequency change. A quarter of the 1 Hz base: it retunes a
