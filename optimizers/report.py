@@ -76,7 +76,8 @@ def _best_so_far_on(grid: np.ndarray, curve: list[dict[str, Any]], key: str) -> 
     x = np.array([c["sim_seconds"] for c in curve])
     y = np.maximum.accumulate(np.array([c[key] for c in curve]))
     idx = np.searchsorted(x, grid, side="right") - 1
-    return np.where(idx >= 0, y[np.clip(idx, 0, None)], np.nan)
+    inside = (idx >= 0) & (grid <= x[-1])  # a run draws no line before its first or after its last point
+    return np.where(inside, y[np.clip(idx, 0, None)], np.nan)
 
 
 def plot_curves(run_dirs: Sequence[Path], path: Path, key: str = "best", title: str = "") -> None:
