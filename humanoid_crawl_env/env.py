@@ -248,6 +248,44 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
             self.render()
         return obs, progress + reward_energy, terminated, False, info
 
+    def play(self, actions: np.ndarray) -> tuple[bool, dict[str, Any]]:
+        """Step a whole open-loop action sequence, shape (n, 20), from the current state.
+
+        Returns ``(terminated, measures)``: the ``time``, ``distance``, ``energy``,
+        ``efficiency``, ``com`` and ``start_point`` that ``info`` holds after the same n calls
+        of :meth:`step`, bit for bit, without building the n observations and infos that an
+        open-loop controller never reads (they cost about a tenth of the physics). Actions
+        are checked and clipped as in :meth:`step`; a blow-up (a non-finite pelvis position)
+        ends it early with ``terminated``. The per-step reward terms are not kept.
+        """
+        a = np.asarray(actions, dtype=np.float64)
+        if a.ndim != 2 or a.shape[1] != NUM_MOTORS:
+            raise ValueError(f"actions must have shape (n, {NUM_MOTORS}); got {a.shape}")
+        if not np.isfinite(a).all():
+            raise ValueError("actions must be finite; NaN or infinity at steps "
+                             f"{sorted(set(np.nonzero(~np.isfinite(a))[0].tolist()))[:10]}")
+        torques = np.minimum(np.maximum(a, -1.0), 1.0)  # the very operations of step(), row by row
+        torques *= self.strength
+        tally, body, client = self._tally, self.humanoid.body, self._client
+        terminated = False
+        for i, row in enumerate(torques):
+            self._simulate(row.tolist())
+            energy = step_energy(row, self.dt, self.frame_skip)
+            now = self._substeps / self.physics_hz
+            if not math.isfinite(sum(p.getBasePositionAndOrientation(body, physicsClientId=client)[0])):
+                tally.energy += energy
+                terminated = True
+                break
+            if i == len(torques) - 1 or (tally.start_point is None and now >= tally.start_time):
+                tally.record(now, self.humanoid.read_state()[1], energy)  # the start point, and the end
+            else:
+                tally.energy += energy  # what record() adds; distance only needs the start and the end
+        if not terminated:
+            self._observe()
+        return terminated, {"time": self._substeps / self.physics_hz, "distance": tally.distance,
+                            "energy": tally.energy, "efficiency": tally.efficiency, "com": self._com,
+                            "start_point": None if tally.start_point is None else tally.start_point.copy()}
+
     def render(self):
         if self.render_mode == "rgb_array":
             return self.rgb_frame()

@@ -242,22 +242,19 @@ def rollout(env: gym.Env, controller: Controller, problem: Problem, seed: int = 
     """Run one trial of ``problem`` with ``controller`` on ``env`` (made by ``problem.make_env``).
 
     Steps the unwrapped env: the trial length is counted here, and the wrappers' checks
-    would only cost time. An open-loop controller's whole action sequence is computed at once.
+    would only cost time. An open-loop controller's whole action sequence is computed at once
+    and played with ``env.play``, which skips the observations it would not read.
     """
     base = env.unwrapped
     obs, info = base.reset(seed=seed)
     steps, hz = problem.episode_steps, problem.control_hz
     times = np.arange(steps) / hz
-    step = base.step
-    terminated = False
     if isinstance(controller, OpenLoopController):
-        for action in controller.actions(times):
-            obs, _, terminated, _, info = step(action)
-            if terminated:
-                break
+        terminated, info = base.play(controller.actions(times))
     else:
+        terminated = False
         for t in times:
-            obs, _, terminated, _, info = step(controller.act(obs, float(t)))
+            obs, _, terminated, _, info = base.step(controller.act(obs, float(t)))
             if terminated:
                 break
     # A trial whose physics blew up is worth nothing, however far its last finite state got:

@@ -255,3 +255,17 @@ def test_passes_stable_baselines3_env_checker():
         check_env(env, warn=True)
     env.close()
     assert [str(w.message) for w in caught] == []
+
+
+def test_play_gives_the_measures_of_stepping_bit_for_bit(env):
+    actions = np.stack([periodic_action(t) for t in range(240)]) * 1.5  # some beyond [-1, 1]
+    env.reset(seed=0)
+    for a in actions:
+        info = env.step(a)[4]
+    env.reset(seed=0)
+    terminated, measures = env.play(actions)
+    assert not terminated and measures["distance"] > 0.1
+    for key in ("time", "distance", "energy", "efficiency", "com", "start_point"):
+        np.testing.assert_array_equal(measures[key], info[key])
+    with pytest.raises(ValueError, match=r"shape \(n, 20\)"):
+        env.play(np.zeros(20))

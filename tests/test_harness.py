@@ -185,24 +185,22 @@ def test_a_preset_made_for_another_fitness_is_refused(tmp_path, tiny_problem):
 
 def test_a_blown_up_trial_is_worth_nothing(tiny_problem):
     import pybullet as p
-    from custom_optimizer import SineGait
 
-    from optimizers import rollout
+    from optimizers import Controller, rollout
     from optimizers.harness import _Best
 
     env = tiny_problem.make_env()
 
-    class EngineFault(SineGait):
-        """Corrupts the physics state at t = 1 s, as an engine fault would (rollout steps lazily)."""
+    class EngineFault(Controller):
+        """Corrupts the physics state at t = 1 s, as an engine fault would."""
 
-        def actions(self, times):
-            for t, a in zip(times, super().actions(times)):
-                if t == 1.0:
-                    p.resetBaseVelocity(env.unwrapped.humanoid.body, [float("nan")] * 3,
-                                        physicsClientId=env.unwrapped._client)
-                yield a
+        def act(self, observation, time):
+            if time == 1.0:
+                p.resetBaseVelocity(env.unwrapped.humanoid.body, [float("nan")] * 3,
+                                    physicsClientId=env.unwrapped._client)
+            return np.full(20, 0.5)
 
-    result = rollout(env, EngineFault(np.full(20, 0.5), np.zeros(20)), tiny_problem)
+    result = rollout(env, EngineFault(), tiny_problem)
     env.close()
     assert result.terminated and result.fitness == 0.0 and result.sim_seconds < 2.0
     assert not _Best().offer(result)
