@@ -12,15 +12,18 @@
 
 from __future__ import annotations
 
+import functools
+import multiprocessing
 import time
 from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from . import registry
 from .api import OpenLoopController, Problem
-from .evaluation import make_evaluator
+from .evaluation import _start_method, make_evaluator
 
 PAPER_TRIALS = 10_000
 
@@ -46,32 +49,45 @@ def _raw_trials(controllers: list[OpenLoopController], problem: Problem) -> floa
 
 
 def _raw_in_processes(controllers: list, problem: Problem, processes: int) -> float:
-    """Wall seconds for ``processes`` processes to step their share of the trials at once."""
+    """Wall seconds for ``processes`` processes to step their share of the trials at once:
+    the slowest process's own stepping time (world building and start-up excluded)."""
     share = [controllers[i::processes] for i in range(processes)]
-    with ProcessPoolExecutor(processes) as pool:
-        list(pool.map(_raw_trials, share[:1] * processes, [problem] * processes))  # warm up imports
-        start = time.perf_counter()
-        list(pool.map(_raw_trials, share, [problem] * processes))
-        return time.perf_counter() - start
+    with ProcessPoolExecutor(processes, mp_context=multiprocessing.get_context(_start_method())) as pool:
+        return max(pool.map(_raw_trials, share, [problem] * processes))
 
 
-def evaluator_rates(trials: int = 24, workers: int = 2, problem: Problem | None = None) -> dict[str, Any]:
+def _timed(fn: Callable[..., Any], *args: Any) -> float:
+    start = time.perf_counter()
+    fn(*args)
+    return time.perf_counter() - start
+
+
+def evaluator_rates(trials: int = 24, workers: int = 2, problem: Problem | None = None,
+                    repeats: int = 2) -> dict[str, Any]:
     """Simulated seconds per wall second of GA trials on each backend, and of raw physics."""
     problem = problem or Problem()
     ga = registry.get("ga")
     controllers = ga(ga.Config(), problem, seed=0).ask()[:trials]
     sim = trials * problem.episode_seconds
     rates: dict[str, Any] = {"trials": trials, "sim_seconds": sim, "workers": workers}
-    rates["raw, 1 process"] = sim / _raw_trials(controllers, problem)
-    rates[f"raw, {workers} processes"] = sim / _raw_in_processes(controllers, problem, workers)
+    evaluators = {}
     for kind, n in (("serial", 1), ("process", workers), ("ray", workers)):
         start = time.perf_counter()
-        with make_evaluator(kind, problem, workers=n) as ev:
-            ev.evaluate(controllers[:n])  # every worker up and warm
-            rates[f"{kind} start-up s"] = time.perf_counter() - start
-            start = time.perf_counter()
-            ev.evaluate(controllers)
-            rates[kind] = sim / (time.perf_counter() - start)
+        evaluators[kind] = make_evaluator(kind, problem, workers=n)
+        evaluators[kind].evaluate(controllers[:n])  # every worker up and warm
+        rates[f"{kind} start-up s"] = time.perf_counter() - start
+    timings: dict[str, Callable[[], float]] = {  # each returns wall seconds
+        "raw, 1 process": lambda: _raw_trials(controllers, problem),
+        f"raw, {workers} processes": lambda: _raw_in_processes(controllers, problem, workers),
+        **{kind: functools.partial(_timed, ev.evaluate, controllers) for kind, ev in evaluators.items()},
+    }
+    best = {name: float("inf") for name in timings}
+    for _ in range(repeats):  # interleaved; the fastest of each is the least disturbed
+        for name, fn in timings.items():
+            best[name] = min(best[name], fn())
+    for ev in evaluators.values():
+        ev.close()
+    rates |= {name: sim / seconds for name, seconds in best.items()}
     return rates
 
 
