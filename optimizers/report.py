@@ -97,7 +97,8 @@ def plot_curves(run_dirs: Sequence[Path], path: Path, key: str = "best", title: 
             groups[label].append(curve)
     fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
     end = max((c[-1]["sim_seconds"] for curves in groups.values() for c in curves), default=1.0)
-    grid = np.linspace(0, end, 300)
+    points = [c["sim_seconds"] for curves in groups.values() for curve in curves for c in curve]
+    grid = np.union1d(np.linspace(0, end, 300), points)  # every run's own points, its last one included
     for label, curves in sorted(groups.items()):
         ys = np.array([_best_so_far_on(grid, c, key) for c in curves])
         with warnings.catch_warnings():  # before a run's first point its curve is NaN: "all-NaN slice"
