@@ -13,7 +13,6 @@ result depends only on the controller and the problem, never on the worker that 
 
 from __future__ import annotations
 
-import math
 import multiprocessing
 import os
 import sys
@@ -89,17 +88,11 @@ def _start_method() -> str:
     return "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
 
 
-def _chunks(items: Sequence[Any], n: int) -> list[Sequence[Any]]:
-    size = max(1, math.ceil(len(items) / n))
-    return [items[i:i + size] for i in range(0, len(items), size)]
-
-
 class ProcessEvaluator(Evaluator):
     """Worker processes started once (forkserver where available, else spawn: PyBullet and
-    threads do not mix, and a forked PyBullet client is not safe). A batch is cut into a
-    few chunks per worker, so the per-call overhead is small and the load stays balanced."""
-
-    chunks_per_worker = 4
+    threads do not mix, and a forked PyBullet client is not safe). Each trial is one task:
+    its overhead (about a millisecond) is small next to a trial's physics, and no worker
+    idles while another finishes a long chunk."""
 
     def __init__(self, problem: Problem, workers: int | None = None) -> None:
         super().__init__(problem, workers)
@@ -108,8 +101,7 @@ class ProcessEvaluator(Evaluator):
                                          initializer=_start_worker, initargs=(problem.to_dict(),))
 
     def evaluate(self, controllers: Sequence[Controller]) -> list[EpisodeResult]:
-        chunks = _chunks(list(controllers), self.workers * self.chunks_per_worker)
-        return [r for chunk in self._pool.map(_evaluate_in_worker, chunks) for r in chunk]
+        return [r for one in self._pool.map(_evaluate_in_worker, [[c] for c in controllers]) for r in one]
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
@@ -130,8 +122,6 @@ class _RolloutActor:
 class RayEvaluator(Evaluator):
     """``workers`` Ray actors (1 CPU each). ``address=None`` starts (or reuses) a local Ray
     with ``workers`` CPUs; an address such as ``"ray://head:10001"`` or ``"auto"`` joins a cluster."""
-
-    chunks_per_worker = 4
 
     def __init__(self, problem: Problem, workers: int | None = None, address: str | None = None) -> None:
         super().__init__(problem, workers)
@@ -154,9 +144,8 @@ class RayEvaluator(Evaluator):
         self._pool = ActorPool(self._actors)
 
     def evaluate(self, controllers: Sequence[Controller]) -> list[EpisodeResult]:
-        chunks = _chunks(list(controllers), self.workers * self.chunks_per_worker)
-        done = self._pool.map(lambda actor, chunk: actor.evaluate.remote(chunk), chunks)
-        return [r for chunk in done for r in chunk]
+        done = self._pool.map(lambda actor, one: actor.evaluate.remote(one), [[c] for c in controllers])
+        return [r for one in done for r in one]
 
     def close(self) -> None:
         for a in self._actors:
