@@ -331,7 +331,9 @@ class TrainingContext(ABC):
     def make_vec_env(self, n_envs: int) -> Any:
         """A stable-baselines3 VecEnv of ``n_envs`` environments of the problem (processes
         when more than one), every step of which is charged to the budget; a step that would
-        overspend it raises :class:`BudgetSpent`."""
+        overspend it raises :class:`BudgetSpent`. Its ``episode_journals()`` and
+        ``restore_episodes(journals)`` save and restore the environments mid-episode
+        (:class:`optimizers.charging.ChargedVecEnv`)."""
 
     @abstractmethod
     def evaluate(self, controller: Controller) -> EpisodeResult:
@@ -347,9 +349,24 @@ class TrainingContext(ABC):
         becomes ``{schema_version, kind, problem, **manifest}`` and is loaded back by
         ``CONTROLLER_LOADERS[kind]``."""
 
+    @abstractmethod
+    def save_checkpoint(self, state: Any) -> None:
+        """Save the trainer's whole state (any picklable object; the envs' states from
+        ``make_vec_env(...).episode_journals()``) together with the harness's counters,
+        atomically. A killed run resumes from the last one saved."""
+
+    @abstractmethod
+    def load_checkpoint(self) -> Any | None:
+        """The state of this run's last ``save_checkpoint``, or None on a fresh start."""
+
 
 class Trainer(Optimizer):
-    """A method that drives environments itself (PPO). Stops when ``ctx.sim_seconds_left`` is spent."""
+    """A method that drives environments itself (PPO). Stops when ``ctx.sim_seconds_left`` is spent.
+
+    To resume after a kill, it saves its state with ``ctx.save_checkpoint`` at points it can
+    continue from (PPO: after every update), and starts from ``ctx.load_checkpoint()`` when
+    that is not None; the harness restores the budget used, the curve and the best. A trainer
+    that never saves starts again from the beginning."""
 
     @abstractmethod
     def train(self, ctx: TrainingContext) -> None: ...

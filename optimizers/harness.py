@@ -5,13 +5,15 @@ A run folder holds::
     run.json          everything needed to reproduce the run (optimiser, preset, options, config, problem, budget, seed)
     curve.jsonl       one line per generation: simulated and wall seconds, best-so-far, batch best and median, plugin stats
     best.json         the best controller (JSON; a trainer's manifest pointing at its policy files)
-    checkpoint.pkl    the whole state after the last generation (the optimiser's pickle + the harness's counters)
+    checkpoint.pkl    the whole state after the last generation or update (the optimiser's + the harness's counters)
     result.json       written last: status, best result, budget used, wall time
     failed.txt        only if the optimiser raised: the traceback
 
-Every file is written atomically. A killed ask/tell run resumes from ``checkpoint.pkl`` and
-ends with exactly the result of an uninterrupted run: the state is saved after each
-``tell``, and a generation cut short is simply asked again, identically, from that state.
+Every file is written atomically. A killed run resumes from ``checkpoint.pkl`` and ends with
+exactly the result of an uninterrupted run. An ask/tell run's state is saved after each
+``tell``, and a generation cut short is simply asked again, identically, from that state; a
+trainer saves its own state (PPO: after every update, environments mid-episode included)
+through ``ctx.save_checkpoint``.
 """
 
 from __future__ import annotations
@@ -307,19 +309,29 @@ def _load_checkpoint(path: Path) -> dict[str, Any]:
 # -- trainers ---------------------------------------------------------------------------------------
 
 def _make_env(problem: dict[str, Any]) -> gym.Env:
-    return Problem.from_dict(problem).make_env()
+    from .charging import JournaledEnv
+
+    return JournaledEnv(Problem.from_dict(problem).make_env())
 
 
 class HarnessTrainingContext(TrainingContext):
     """The harness's side of a :class:`Trainer` run: charged envs, uncharged evaluation, the curve."""
 
-    def __init__(self, spec: RunSpec, run_dir: Path, meter: BudgetMeter) -> None:
+    def __init__(self, spec: RunSpec, run_dir: Path, meter: BudgetMeter,
+                 checkpoint: Mapping[str, Any] | None = None) -> None:
         self.problem, self.budget, self.seed, self.run_dir = spec.problem, spec.budget, spec.seed, run_dir
         self.meter = meter
-        self.curve: list[dict[str, Any]] = []
+        self.curve: list[dict[str, Any]] = list(checkpoint["curve"]) if checkpoint else []
         self.best = _Best()
-        self._start = time.perf_counter()
+        self.best.result = checkpoint["best_result"] if checkpoint else None
+        self.best_doc: dict[str, Any] | None = checkpoint["best_doc"] if checkpoint else None
+        self._trainer_state = checkpoint["trainer"] if checkpoint else None
+        self._start = time.perf_counter() - (checkpoint["wall_seconds"] if checkpoint else 0.0)
         self._evaluator: SerialEvaluator | None = None
+
+    @property
+    def wall_seconds(self) -> float:
+        return time.perf_counter() - self._start
 
     @property
     def sim_seconds_used(self) -> float:
@@ -342,16 +354,24 @@ class HarnessTrainingContext(TrainingContext):
     def log(self, result: EpisodeResult, **extra: float) -> None:
         best = max([result.fitness] + ([self.best.result.fitness] if self.best.result else []))
         self.curve.append({"generation": len(self.curve) + 1, "sim_seconds": self.meter.used,
-                           "wall_seconds": time.perf_counter() - self._start, "best": best,
+                           "wall_seconds": self.wall_seconds, "best": best,
                            "batch_best": result.fitness, "median": result.fitness,
                            **{k: float(v) for k, v in extra.items()}})
         write_jsonl(self.run_dir / "curve.jsonl", self.curve)
 
     def save_best(self, kind: str, manifest: Mapping[str, Any], result: EpisodeResult) -> None:
         if self.best.offer(result):
-            write_json(self.run_dir / "best.json", {"schema_version": SCHEMA_VERSION, "kind": kind,
-                                                    "problem": self.problem.to_dict(),
-                                                    "result": result.to_dict(), **manifest})
+            self.best_doc = {"schema_version": SCHEMA_VERSION, "kind": kind, "problem": self.problem.to_dict(),
+                             "result": result.to_dict(), **manifest}
+            write_json(self.run_dir / "best.json", self.best_doc)
+
+    def save_checkpoint(self, state: Any) -> None:
+        _save_checkpoint(self.run_dir / "checkpoint.pkl", {
+            "trainer": state, "curve": self.curve, "best_result": self.best.result, "best_doc": self.best_doc,
+            "sim_seconds_used": self.meter.used, "wall_seconds": self.wall_seconds})
+
+    def load_checkpoint(self) -> Any | None:
+        return self._trainer_state
 
     def close(self) -> None:
         if self._evaluator is not None:
@@ -359,10 +379,15 @@ class HarnessTrainingContext(TrainingContext):
 
 
 def _run_trainer(cls: type[Trainer], spec: RunSpec, run_dir: Path, *, progress: bool) -> RunResult:
-    """Trainers keep no checkpoint between our calls: an interrupted trainer run starts again
-    from the beginning, which gives the same result because the run is seeded."""
+    """A trainer saves its state through ``ctx.save_checkpoint`` (PPO: after every update); a
+    killed run resumes from the last one, with the harness's counters (budget used, curve,
+    best) as they were then, and ends as an uninterrupted run would."""
+    checkpoint = run_dir / "checkpoint.pkl"
+    state = _load_checkpoint(checkpoint) if checkpoint.exists() else None
+    used = state["sim_seconds_used"] if state else 0.0
     bar = _progress_bar(spec, progress)
-    ctx = HarnessTrainingContext(spec, run_dir, BudgetMeter(spec.budget, 0.0, bar.update))
+    bar.update(used)
+    ctx = HarnessTrainingContext(spec, run_dir, BudgetMeter(spec.budget, used, bar.update), state)
     try:
         cls(spec.config(), spec.problem, spec.seed).train(ctx)
     except BudgetSpent:
@@ -370,8 +395,10 @@ def _run_trainer(cls: type[Trainer], spec: RunSpec, run_dir: Path, *, progress: 
     finally:
         bar.close()
         ctx.close()
-    return _finish(spec, run_dir, ctx.best.result, ctx.meter.used, time.perf_counter() - ctx._start,
-                   len(ctx.curve))
+    if ctx.best_doc is not None:  # a resumed run rewrites what the checkpoint knows, in case a kill cut it
+        write_json(run_dir / "best.json", ctx.best_doc)
+    write_jsonl(run_dir / "curve.jsonl", ctx.curve)
+    return _finish(spec, run_dir, ctx.best.result, ctx.meter.used, ctx.wall_seconds, len(ctx.curve))
 
 
 # -- comparisons --------------------------------------------------------------------------------------

@@ -30,6 +30,7 @@ from __future__ import annotations
 import io
 import math
 import pickle
+import random
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -176,6 +177,17 @@ def load_sb3_ppo(path: Path, doc: Mapping[str, Any]) -> SB3PolicyController:
 api.CONTROLLER_LOADERS[KIND] = load_sb3_ppo
 
 
+def _get_generators() -> dict[str, Any]:
+    """The global generators SB3 draws from: minibatch order (NumPy), action noise (torch)."""
+    return {"python": random.getstate(), "numpy": np.random.get_state(), "torch": torch.get_rng_state()}
+
+
+def _set_generators(state: Mapping[str, Any]) -> None:
+    random.setstate(state["python"])
+    np.random.set_state(state["numpy"])
+    torch.set_rng_state(state["torch"])
+
+
 def _fits(ctx: TrainingContext, step_cost: float) -> bool:
     """Whether one more vector step keeps the charged simulated seconds within the budget.
 
@@ -185,16 +197,20 @@ def _fits(ctx: TrainingContext, step_cost: float) -> bool:
 
 
 class _BudgetCallback(BaseCallback):
-    """Stops training after the last step that fits in the budget, and evaluates the policy
-    at every ``interval`` simulated seconds of it."""
+    """Stops training after the last step that fits in the budget, evaluates the policy at
+    every ``interval`` simulated seconds of it, and saves a checkpoint before every rollout
+    (so after every update)."""
 
-    def __init__(self, trainer: PPOTrainer, ctx: TrainingContext, vec_normalize: VecNormalize,
-                 step_cost: float, interval: float) -> None:
+    def __init__(self, trainer: PPOTrainer, ctx: TrainingContext, vec: Any, vec_normalize: VecNormalize,
+                 step_cost: float, interval: float, total_timesteps: int) -> None:
         super().__init__()
-        self.trainer, self.ctx, self.vec_normalize = trainer, ctx, vec_normalize
-        self.step_cost, self.interval = step_cost, interval
+        self.trainer, self.ctx, self.vec, self.vec_normalize = trainer, ctx, vec, vec_normalize
+        self.step_cost, self.interval, self.total_timesteps = step_cost, interval, total_timesteps
         self.next_evaluation = interval
         self.last_evaluated_at: float | None = None
+
+    def _on_rollout_start(self) -> None:
+        self.ctx.save_checkpoint(self.trainer._state(self))
 
     def _on_step(self) -> bool:
         used = self.ctx.sim_seconds_used
@@ -217,6 +233,12 @@ class PPOTrainer(Trainer):
     is deterministic. The curve has one point per evaluation (``n_evaluations`` over the
     budget, plus one at the end); a new best writes ``best_model.zip``,
     ``best_vecnormalize.pkl`` and ``best.json`` into the run folder.
+
+    Before every rollout it saves a checkpoint: the model with its Adam state (SB3's zip),
+    the ``VecNormalize`` statistics and running returns, the Python, NumPy and torch
+    generators, and each environment's episode so far (replayed on resume; see
+    :class:`~optimizers.charging.EpisodeJournal`). A killed run resumes from it to the very
+    result an uninterrupted run gives.
     """
 
     description = "PPO (stable-baselines3), MLP policy, rl-zoo3's HumanoidBulletEnv-v0 hyperparameters."
@@ -241,30 +263,67 @@ class PPOTrainer(Trainer):
                 from torch.utils.tensorboard import SummaryWriter  # noqa: F401
             except ImportError:
                 raise ImportError("tensorboard_log needs the tensorboard package (pip install tensorboard)") from None
+        saved = ctx.load_checkpoint()
         vec = ctx.make_vec_env(cfg.n_envs)  # charged by the harness; SubprocVecEnv unless n_envs is 1
         try:
-            vec_normalize = VecNormalize(vec, norm_obs=cfg.normalize_observations,
-                                         norm_reward=cfg.normalize_rewards, clip_obs=cfg.clip_obs,
-                                         gamma=cfg.gamma)
-            model = PPO(
-                "MlpPolicy", vec_normalize, learning_rate=cfg.learning_rate, n_steps=cfg.n_steps,
-                batch_size=cfg.batch_size, n_epochs=cfg.n_epochs, gamma=cfg.gamma,
-                gae_lambda=cfg.gae_lambda, clip_range=cfg.clip_range, ent_coef=cfg.ent_coef,
-                vf_coef=cfg.vf_coef, max_grad_norm=cfg.max_grad_norm,
-                policy_kwargs={"net_arch": {"pi": list(cfg.net_arch), "vf": list(cfg.net_arch)}},
-                tensorboard_log=cfg.tensorboard_log, verbose=cfg.verbose, seed=int(self.seed), device="cpu",
-            )
+            if saved is None:
+                vec_normalize = VecNormalize(vec, norm_obs=cfg.normalize_observations,
+                                             norm_reward=cfg.normalize_rewards, clip_obs=cfg.clip_obs,
+                                             gamma=cfg.gamma)
+                model = self._new_model(vec_normalize)
+                # At least every step the budget has left (so learn never ends early); the callback stops it.
+                total_timesteps = math.ceil(ctx.sim_seconds_left * ctx.problem.control_hz)
+            else:
+                vec_normalize, model, total_timesteps = self._restore(saved, vec)
             if cfg.tensorboard_log is None:  # SB3's own logger would make an empty temporary folder
                 model.set_logger(Logger(None, [HumanOutputFormat(sys.stdout)] if cfg.verbose >= 1 else []))
-            callback = _BudgetCallback(self, ctx, vec_normalize, step_cost,
-                                       ctx.budget.sim_seconds / cfg.n_evaluations)
-            # At least every step the budget has left (so learn never ends early); the callback stops it.
-            total_timesteps = math.ceil(ctx.sim_seconds_left * ctx.problem.control_hz)
-            model.learn(total_timesteps=total_timesteps, callback=callback, progress_bar=False)
+            callback = _BudgetCallback(self, ctx, vec, vec_normalize, step_cost,
+                                       ctx.budget.sim_seconds / cfg.n_evaluations, total_timesteps)
+            if saved is not None:
+                callback.next_evaluation = saved["next_evaluation"]
+                callback.last_evaluated_at = saved["last_evaluated_at"]
+                _set_generators(saved["generators"])  # last: loading the model reseeds them
+            model.learn(total_timesteps=total_timesteps - model.num_timesteps, callback=callback,
+                        reset_num_timesteps=saved is None, progress_bar=False)
             if callback.last_evaluated_at != ctx.sim_seconds_used:
                 callback.evaluate()  # the policy training ended with
         finally:
             vec.close()
+
+    def _new_model(self, vec_normalize: VecNormalize) -> PPO:
+        cfg: PPOConfig = self.config
+        return PPO(
+            "MlpPolicy", vec_normalize, learning_rate=cfg.learning_rate, n_steps=cfg.n_steps,
+            batch_size=cfg.batch_size, n_epochs=cfg.n_epochs, gamma=cfg.gamma,
+            gae_lambda=cfg.gae_lambda, clip_range=cfg.clip_range, ent_coef=cfg.ent_coef,
+            vf_coef=cfg.vf_coef, max_grad_norm=cfg.max_grad_norm,
+            policy_kwargs={"net_arch": {"pi": list(cfg.net_arch), "vf": list(cfg.net_arch)}},
+            tensorboard_log=cfg.tensorboard_log, verbose=cfg.verbose, seed=int(self.seed), device="cpu",
+        )
+
+    def _state(self, callback: _BudgetCallback) -> dict[str, Any]:
+        """Everything training continues from, at the start of a rollout."""
+        buffer = io.BytesIO()
+        callback.model.save(buffer)
+        return {"model": buffer.getvalue(),
+                "vecnormalize": pickle.dumps(callback.vec_normalize, protocol=pickle.HIGHEST_PROTOCOL),
+                "returns": callback.vec_normalize.returns.copy(),  # VecNormalize's pickle leaves them out
+                "episodes": callback.vec.episode_journals(),
+                "generators": _get_generators(),
+                "total_timesteps": callback.total_timesteps,
+                "next_evaluation": callback.next_evaluation,
+                "last_evaluated_at": callback.last_evaluated_at,
+                "best_fitness": self._best_fitness}
+
+    def _restore(self, saved: Mapping[str, Any], vec: Any) -> tuple[VecNormalize, PPO, int]:
+        vec.restore_episodes(saved["episodes"])
+        vec_normalize: VecNormalize = pickle.loads(saved["vecnormalize"])  # noqa: S301 (our own checkpoint)
+        vec_normalize.set_venv(vec)
+        vec_normalize.returns = saved["returns"].copy()
+        # force_reset=False keeps the saved last observation: the environments are mid-episode.
+        model = PPO.load(io.BytesIO(saved["model"]), env=vec_normalize, device="cpu", force_reset=False)
+        self._best_fitness = saved["best_fitness"]
+        return vec_normalize, model, saved["total_timesteps"]
 
     def _evaluate(self, ctx: TrainingContext, model: PPO, vec_normalize: VecNormalize) -> EpisodeResult:
         """Evaluate the current deterministic policy by the harness's protocol; keep it if best."""

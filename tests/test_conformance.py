@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 import custom_optimizer  # noqa: F401  (the example plugin is held to the contract too)
-from optimizers import AskTellOptimizer, Budget, registry, run
+from optimizers import AskTellOptimizer, Budget, Trainer, registry, run
 from optimizers.api import config_from_dict
 from optimizers.evaluation import SerialEvaluator
-from optimizers.harness import final_evaluation, load_curve
+from optimizers.harness import HarnessTrainingContext, final_evaluation, load_curve
 
 BUDGET = Budget(60.0)  # simulated seconds: 30 trials of 2 s
 
@@ -59,3 +59,33 @@ def test_ask_tell_optimizer_continues_identically_after_a_pickle(name, tiny_prob
         np.random.seed(12345)  # a global generator disturbed in between must not matter
         cut += generations(pickle.loads(pickle.dumps(first)), 2, ev)
     assert cut == whole
+
+
+class _Interrupted(BaseException):
+    """Stands for a kill: raised right after a checkpoint is written."""
+
+
+@pytest.mark.parametrize("name", sorted(n for n in set(registry.available()) - {"failing_search"}
+                                        if issubclass(registry.get(n), Trainer)))
+def test_trainer_resumes_identically_from_a_checkpoint(name, tmp_path, tiny_problem, monkeypatch):
+    """Stopped right after its third checkpoint and run again, a trainer ends with the curve
+    and the best of a run that never stopped (a trainer that saves none simply starts over)."""
+    options = dict(registry.get(name).SMOKE_OPTIONS)
+    whole = run(name, tiny_problem, BUDGET, seed=3, run_dir=tmp_path / "whole", options=options)
+    save = HarnessTrainingContext.save_checkpoint
+    saves = []
+
+    def save_then_stop(ctx, state):
+        save(ctx, state)
+        saves.append(ctx.sim_seconds_used)
+        if len(saves) == 3:
+            raise _Interrupted
+
+    monkeypatch.setattr(HarnessTrainingContext, "save_checkpoint", save_then_stop)
+    with pytest.raises(_Interrupted):
+        run(name, tiny_problem, BUDGET, seed=3, run_dir=tmp_path / "cut", options=options)
+    monkeypatch.setattr(HarnessTrainingContext, "save_checkpoint", save)
+    np.random.seed(12345)  # a global generator disturbed in between must not matter
+    resumed = run(name, tiny_problem, BUDGET, seed=3, run_dir=tmp_path / "cut", options=options)
+    assert _without_wall(load_curve(tmp_path / "cut")) == _without_wall(load_curve(tmp_path / "whole"))
+    assert resumed.best == whole.best and resumed.sim_seconds_used == whole.sim_seconds_used

@@ -5,6 +5,11 @@ replays to its logged fitness, and gives one result for one seed."""
 from __future__ import annotations
 
 import json
+import os
+import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -119,3 +124,72 @@ def test_config_checks_its_values():
         PPOConfig(n_envs=0)
     with pytest.raises(ValueError, match="gamma"):
         PPOConfig(gamma=1.5)
+
+
+RUN_SCRIPT = """
+import sys
+from optimizers import Budget, Problem, run
+from optimizers.ppo import PPOTrainer
+run("ppo", Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5}), Budget(float(sys.argv[2])), seed=4,
+    run_dir=sys.argv[1], options=PPOTrainer.SMOKE_OPTIONS)
+"""
+
+
+def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
+    """Killed mid-run (process group, env workers too), a PPO run resumes from its last
+    checkpoint, environments mid-episode, and ends with the uninterrupted run's curve and policy."""
+    budget = "40"
+    subprocess.run([sys.executable, "-c", RUN_SCRIPT, str(tmp_path / "whole"), budget], check=True)
+    proc = subprocess.Popen([sys.executable, "-c", RUN_SCRIPT, str(tmp_path / "cut"), budget],
+                            start_new_session=True)
+
+    def mid_episode_checkpoint() -> dict | None:
+        """The run's checkpoint once it is past a quarter of the budget with episodes under way."""
+        try:
+            saved = harness._load_checkpoint(tmp_path / "cut" / "checkpoint.pkl")
+        except (FileNotFoundError, ValueError):
+            return None
+        under_way = all(journal.actions for journal in saved["trainer"]["episodes"])
+        return saved if saved["sim_seconds_used"] >= float(budget) / 4 and under_way else None
+
+    deadline = time.time() + 120
+    while time.time() < deadline and mid_episode_checkpoint() is None:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (tmp_path / "cut" / "result.json").exists(), "killed too late: the run had finished"
+    saved = mid_episode_checkpoint()
+    assert saved is not None and saved["sim_seconds_used"] < float(budget)
+    subprocess.run([sys.executable, "-c", RUN_SCRIPT, str(tmp_path / "cut"), budget], check=True)
+    whole, resumed = (harness.load_curve(tmp_path / d) for d in ("whole", "cut"))
+    without_wall = [[{k: v for k, v in p.items() if k != "wall_seconds"} for p in c] for c in (whole, resumed)]
+    assert len(whole) >= 10 and without_wall[0] == without_wall[1]
+    assert (tmp_path / "cut" / "best.json").read_text() == (tmp_path / "whole" / "best.json").read_text()
+    params = [PPO.load(tmp_path / d / "best_model.zip", device="cpu").policy.state_dict() for d in ("whole", "cut")]
+    assert all(torch.equal(params[0][k], params[1][k]) for k in params[0])
+
+
+def test_an_episode_journal_brings_a_fresh_env_to_the_same_state():
+    from optimizers.charging import JournaledEnv
+
+    noisy = Problem(episode_seconds=1.0, env_kwargs={"start_time": 0.5, "reset_noise_scale": 1e-3})
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (120, 20)).astype(np.float32)
+    original, copy = JournaledEnv(noisy.make_env()), JournaledEnv(noisy.make_env())
+    try:
+        original.reset(seed=3)
+        for a in actions[:60]:  # one whole 60-step episode, then an unseeded reset: drawn from the env's generator
+            original.step(a)
+        original.reset()
+        for a in actions[60:77]:
+            original.step(a)
+        copy.reset(seed=99)  # a different history, replaced by the journal's
+        copy.restore(original.journal())
+        for a in actions[77:]:
+            out_a, out_b = original.step(a), copy.step(a)
+            np.testing.assert_array_equal(out_a[0], out_b[0])
+            assert out_a[1:4] == out_b[1:4]
+        assert out_a[3]  # both reached the time limit at the same step
+    finally:
+        original.close()
+        copy.close()
