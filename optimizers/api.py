@@ -344,16 +344,19 @@ class TrainingContext(ABC):
         """Add a point to the run's curve (fitness of the current policy now)."""
 
     @abstractmethod
-    def save_best(self, kind: str, manifest: Mapping[str, Any], result: EpisodeResult) -> None:
-        """Record a new best policy whose files the trainer wrote into ``run_dir``: ``best.json``
-        becomes ``{schema_version, kind, problem, **manifest}`` and is loaded back by
-        ``CONTROLLER_LOADERS[kind]``."""
+    def save_best(self, kind: str, manifest: Mapping[str, Any], result: EpisodeResult,
+                  files: Mapping[str, bytes] | None = None) -> bool:
+        """Offer a policy evaluated to ``result``; if it is the best so far (and its trial did
+        not blow up), write its ``files`` (name -> bytes) into ``run_dir`` and ``best.json`` =
+        ``{schema_version, kind, problem, result, **manifest}``, loaded back by
+        ``CONTROLLER_LOADERS[kind]``, and return True. The files go into every later
+        checkpoint, so a resumed run's best files always match its ``best.json``."""
 
     @abstractmethod
     def save_checkpoint(self, state: Any) -> None:
-        """Save the trainer's whole state (any picklable object; the envs' states from
-        ``make_vec_env(...).episode_journals()``) together with the harness's counters,
-        atomically. A killed run resumes from the last one saved."""
+        """Save the trainer's whole state (any picklable object) together with the harness's
+        counters, atomically; include ``vec.episode_journals()`` to resume the environments
+        mid-episode. A killed run resumes from the last one saved."""
 
     @abstractmethod
     def load_checkpoint(self) -> Any | None:

@@ -30,16 +30,16 @@ class EpisodeJournal:
 
 
 class JournaledEnv(gym.Wrapper):
-    """Keeps the :class:`EpisodeJournal` of the episode under way (outermost wrapper, so the
-    replay also runs the inner wrappers' counters, such as the time limit)."""
+    """Keeps the :class:`EpisodeJournal` of the episode under way. It must be the outermost
+    wrapper, so that every reset (SB3's workers reset an env on done) goes through it, and a
+    replay runs the inner wrappers' counters too, such as the time limit."""
 
     def __init__(self, env: gym.Env) -> None:
         super().__init__(env)
         self._journal = EpisodeJournal()
 
     def reset(self, **kwargs: Any):
-        rng_state = copy.deepcopy(self.env.unwrapped.np_random.bit_generator.state)
-        self._journal = EpisodeJournal(rng_state, dict(kwargs))
+        self._journal = EpisodeJournal(self.env.unwrapped.np_random.bit_generator.state, dict(kwargs))
         return self.env.reset(**kwargs)
 
     def step(self, action):
@@ -47,18 +47,18 @@ class JournaledEnv(gym.Wrapper):
         return self.env.step(action)
 
     def journal(self) -> EpisodeJournal:
-        return self._journal
+        return copy.deepcopy(self._journal)  # a snapshot: the live one grows with every step
 
-    def restore(self, journal: EpisodeJournal) -> None:
-        """Replay ``journal`` (of an environment of the same problem) into this one."""
-        unwrapped = self.env.unwrapped
-        if journal.rng_state is not None:
-            generator = np.random.Generator(type(unwrapped.np_random.bit_generator)())
-            generator.bit_generator.state = copy.deepcopy(journal.rng_state)
-            unwrapped.np_random = generator
-        self.reset(**journal.reset_kwargs)
+    def restore(self, journal: EpisodeJournal) -> np.ndarray:
+        """Replay ``journal`` (of an environment of the same problem) into this one; return
+        the observation it ends on."""
+        if journal.rng_state is None:
+            raise ValueError("this episode journal is of an environment that was never reset")
+        self.env.unwrapped.np_random.bit_generator.state = journal.rng_state
+        observation, _ = self.reset(**journal.reset_kwargs)
         for action in journal.actions:
-            self.step(action)
+            observation = self.step(action)[0]
+        return observation
 
 
 class ChargedVecEnv(VecEnvWrapper):
@@ -92,8 +92,9 @@ class ChargedVecEnv(VecEnvWrapper):
     def episode_journals(self) -> list[EpisodeJournal]:
         return self.venv.env_method("journal")
 
-    def restore_episodes(self, journals: list[EpisodeJournal]) -> None:
+    def restore_episodes(self, journals: list[EpisodeJournal]) -> np.ndarray:
+        """Replay each environment's journal into it; return the observations they end on."""
         if len(journals) != self.num_envs:
             raise ValueError(f"{len(journals)} episode journals for {self.num_envs} environments")
-        for i, journal in enumerate(journals):
-            self.venv.env_method("restore", journal, indices=[i])
+        return np.stack([self.venv.env_method("restore", journal, indices=[i])[0]
+                         for i, journal in enumerate(journals)])

@@ -39,7 +39,7 @@ from .api import (SCHEMA_VERSION, AskTellOptimizer, Budget, BudgetSpent, Control
 from .evaluation import Evaluator, SerialEvaluator, _start_method, make_evaluator
 from .results import read_jsonl, write_bytes, write_json, write_jsonl
 
-CHECKPOINT_VERSION = 1
+CHECKPOINT_VERSION = 2  # 2: trainer checkpoints (with the best policy files)
 
 
 @dataclass(frozen=True)
@@ -308,6 +308,10 @@ def _load_checkpoint(path: Path) -> dict[str, Any]:
 
 # -- trainers ---------------------------------------------------------------------------------------
 
+_RUN_FILES = frozenset({"run.json", "curve.jsonl", "best.json", "checkpoint.pkl", "result.json", "final.json",
+                        "failed.txt"})
+
+
 def _make_env(problem: dict[str, Any]) -> gym.Env:
     from .charging import JournaledEnv
 
@@ -325,9 +329,13 @@ class HarnessTrainingContext(TrainingContext):
         self.best = _Best()
         self.best.result = checkpoint["best_result"] if checkpoint else None
         self.best_doc: dict[str, Any] | None = checkpoint["best_doc"] if checkpoint else None
+        self.best_files: dict[str, bytes] = dict(checkpoint["best_files"]) if checkpoint else {}
         self._trainer_state = checkpoint["trainer"] if checkpoint else None
         self._start = time.perf_counter() - (checkpoint["wall_seconds"] if checkpoint else 0.0)
         self._evaluator: SerialEvaluator | None = None
+        if checkpoint:  # undo whatever the killed run wrote after its last checkpoint
+            self._write_best()
+            write_jsonl(run_dir / "curve.jsonl", self.curve)
 
     @property
     def wall_seconds(self) -> float:
@@ -352,23 +360,37 @@ class HarnessTrainingContext(TrainingContext):
         return self._evaluator.evaluate([controller])[0]
 
     def log(self, result: EpisodeResult, **extra: float) -> None:
-        best = max([result.fitness] + ([self.best.result.fitness] if self.best.result else []))
+        candidates = ([] if result.terminated else [result.fitness]) + ([self.best.result.fitness] if self.best.result else [])
         self.curve.append({"generation": len(self.curve) + 1, "sim_seconds": self.meter.used,
-                           "wall_seconds": self.wall_seconds, "best": best,
+                           "wall_seconds": self.wall_seconds, "best": max(candidates, default=float("nan")),
                            "batch_best": result.fitness, "median": result.fitness,
                            **{k: float(v) for k, v in extra.items()}})
         write_jsonl(self.run_dir / "curve.jsonl", self.curve)
 
-    def save_best(self, kind: str, manifest: Mapping[str, Any], result: EpisodeResult) -> None:
-        if self.best.offer(result):
-            self.best_doc = {"schema_version": SCHEMA_VERSION, "kind": kind, "problem": self.problem.to_dict(),
-                             "result": result.to_dict(), **manifest}
+    def save_best(self, kind: str, manifest: Mapping[str, Any], result: EpisodeResult,
+                  files: Mapping[str, bytes] | None = None) -> bool:
+        files = dict(files or {})
+        for name in files:
+            if Path(name).name != name or name in _RUN_FILES:
+                raise ValueError(f"a best file needs a plain name, not one of {sorted(_RUN_FILES)}; got {name!r}")
+        if not self.best.offer(result):
+            return False
+        self.best_files = files
+        self.best_doc = {"schema_version": SCHEMA_VERSION, "kind": kind, "problem": self.problem.to_dict(),
+                         "result": result.to_dict(), **manifest}
+        self._write_best()
+        return True
+
+    def _write_best(self) -> None:
+        for name, data in self.best_files.items():  # the files first: best.json never names a file not yet there
+            write_bytes(self.run_dir / name, data)
+        if self.best_doc is not None:
             write_json(self.run_dir / "best.json", self.best_doc)
 
     def save_checkpoint(self, state: Any) -> None:
         _save_checkpoint(self.run_dir / "checkpoint.pkl", {
             "trainer": state, "curve": self.curve, "best_result": self.best.result, "best_doc": self.best_doc,
-            "sim_seconds_used": self.meter.used, "wall_seconds": self.wall_seconds})
+            "best_files": self.best_files, "sim_seconds_used": self.meter.used, "wall_seconds": self.wall_seconds})
 
     def load_checkpoint(self) -> Any | None:
         return self._trainer_state
@@ -395,9 +417,6 @@ def _run_trainer(cls: type[Trainer], spec: RunSpec, run_dir: Path, *, progress: 
     finally:
         bar.close()
         ctx.close()
-    if ctx.best_doc is not None:  # a resumed run rewrites what the checkpoint knows, in case a kill cut it
-        write_json(run_dir / "best.json", ctx.best_doc)
-    write_jsonl(run_dir / "curve.jsonl", ctx.curve)
     return _finish(spec, run_dir, ctx.best.result, ctx.meter.used, ctx.wall_seconds, len(ctx.curve))
 
 

@@ -46,7 +46,6 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 from . import api
 from .api import Controller, EpisodeResult, OptimizerConfig, Problem, Trainer, TrainingContext
-from .results import write_bytes
 
 KIND = "sb3_ppo"
 """``kind`` of a PPO ``best.json``; its loader is ``api.CONTROLLER_LOADERS[KIND]``."""
@@ -178,7 +177,7 @@ api.CONTROLLER_LOADERS[KIND] = load_sb3_ppo
 
 
 def _get_generators() -> dict[str, Any]:
-    """The global generators SB3 draws from: minibatch order (NumPy), action noise (torch)."""
+    """The global generators SB3 draws from: minibatch order (NumPy), action sampling (torch)."""
     return {"python": random.getstate(), "numpy": np.random.get_state(), "torch": torch.get_rng_state()}
 
 
@@ -201,10 +200,10 @@ class _BudgetCallback(BaseCallback):
     every ``interval`` simulated seconds of it, and saves a checkpoint before every rollout
     (so after every update)."""
 
-    def __init__(self, trainer: PPOTrainer, ctx: TrainingContext, vec: Any, vec_normalize: VecNormalize,
+    def __init__(self, trainer: PPOTrainer, ctx: TrainingContext, vec_normalize: VecNormalize,
                  step_cost: float, interval: float, total_timesteps: int) -> None:
         super().__init__()
-        self.trainer, self.ctx, self.vec, self.vec_normalize = trainer, ctx, vec, vec_normalize
+        self.trainer, self.ctx, self.vec_normalize = trainer, ctx, vec_normalize
         self.step_cost, self.interval, self.total_timesteps = step_cost, interval, total_timesteps
         self.next_evaluation = interval
         self.last_evaluated_at: float | None = None
@@ -234,11 +233,13 @@ class PPOTrainer(Trainer):
     budget, plus one at the end); a new best writes ``best_model.zip``,
     ``best_vecnormalize.pkl`` and ``best.json`` into the run folder.
 
-    Before every rollout it saves a checkpoint: the model with its Adam state (SB3's zip),
-    the ``VecNormalize`` statistics and running returns, the Python, NumPy and torch
-    generators, and each environment's episode so far (replayed on resume; see
+    Before every rollout (so after every update, and once before the first) it saves a
+    checkpoint: the model with its Adam state (SB3's zip), the ``VecNormalize`` statistics
+    and running returns, the Python, NumPy and torch generators, and each environment's
+    episode so far (replayed on resume, and checked against the saved last observation; see
     :class:`~optimizers.charging.EpisodeJournal`). A killed run resumes from it to the very
-    result an uninterrupted run gives.
+    result an uninterrupted run gives. (SB3's own iteration count restarts, so its verbose
+    and TensorBoard logs of a resumed run number iterations from the resume.)
     """
 
     description = "PPO (stable-baselines3), MLP policy, rl-zoo3's HumanoidBulletEnv-v0 hyperparameters."
@@ -246,10 +247,6 @@ class PPOTrainer(Trainer):
     PRESETS: ClassVar[dict[str, dict[str, Any]]] = {}
     SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {"n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 2}
     """An update every 64 steps (about 1 simulated s), so a budget of a minute trains."""
-
-    def __init__(self, config: PPOConfig, problem: Problem, seed: int) -> None:
-        super().__init__(config, problem, seed)
-        self._best_fitness = -math.inf
 
     def train(self, ctx: TrainingContext) -> None:
         cfg: PPOConfig = self.config
@@ -277,7 +274,7 @@ class PPOTrainer(Trainer):
                 vec_normalize, model, total_timesteps = self._restore(saved, vec)
             if cfg.tensorboard_log is None:  # SB3's own logger would make an empty temporary folder
                 model.set_logger(Logger(None, [HumanOutputFormat(sys.stdout)] if cfg.verbose >= 1 else []))
-            callback = _BudgetCallback(self, ctx, vec, vec_normalize, step_cost,
+            callback = _BudgetCallback(self, ctx, vec_normalize, step_cost,
                                        ctx.budget.sim_seconds / cfg.n_evaluations, total_timesteps)
             if saved is not None:
                 callback.next_evaluation = saved["next_evaluation"]
@@ -308,25 +305,27 @@ class PPOTrainer(Trainer):
         return {"model": buffer.getvalue(),
                 "vecnormalize": pickle.dumps(callback.vec_normalize, protocol=pickle.HIGHEST_PROTOCOL),
                 "returns": callback.vec_normalize.returns.copy(),  # VecNormalize's pickle leaves them out
-                "episodes": callback.vec.episode_journals(),
+                "episodes": callback.vec_normalize.venv.episode_journals(),  # the ChargedVecEnv
                 "generators": _get_generators(),
                 "total_timesteps": callback.total_timesteps,
                 "next_evaluation": callback.next_evaluation,
-                "last_evaluated_at": callback.last_evaluated_at,
-                "best_fitness": self._best_fitness}
+                "last_evaluated_at": callback.last_evaluated_at}
 
     def _restore(self, saved: Mapping[str, Any], vec: Any) -> tuple[VecNormalize, PPO, int]:
-        vec.restore_episodes(saved["episodes"])
+        observations = vec.restore_episodes(saved["episodes"])
         vec_normalize: VecNormalize = pickle.loads(saved["vecnormalize"])  # noqa: S301 (our own checkpoint)
+        if not np.array_equal(observations, vec_normalize.old_obs):
+            raise RuntimeError("the environments did not replay to their checkpointed state (another PyBullet "
+                               "build or platform?); delete checkpoint.pkl to restart the run")
         vec_normalize.set_venv(vec)
         vec_normalize.returns = saved["returns"].copy()
         # force_reset=False keeps the saved last observation: the environments are mid-episode.
+        # (PPO.load also queues reset seeds in the VecEnv; unused, since training never resets it.)
         model = PPO.load(io.BytesIO(saved["model"]), env=vec_normalize, device="cpu", force_reset=False)
-        self._best_fitness = saved["best_fitness"]
         return vec_normalize, model, saved["total_timesteps"]
 
     def _evaluate(self, ctx: TrainingContext, model: PPO, vec_normalize: VecNormalize) -> EpisodeResult:
-        """Evaluate the current deterministic policy by the harness's protocol; keep it if best."""
+        """Evaluate the current deterministic policy by the harness's protocol; the harness keeps it if best."""
         # Pickling VecNormalize keeps its statistics and drops its environments; the controller
         # evaluated here and the one replayed from the saved file normalise identically.
         statistics = pickle.dumps(vec_normalize, protocol=pickle.HIGHEST_PROTOCOL)
@@ -335,14 +334,12 @@ class PPOTrainer(Trainer):
         controller = SB3PolicyController(model.policy, normalization if self.config.normalize_observations else None)
         result = ctx.evaluate(controller)
         ctx.log(result, timesteps=float(model.num_timesteps))
-        if result.fitness > self._best_fitness:
-            self._best_fitness = result.fitness
-            buffer = io.BytesIO()
-            model.save(buffer)
-            write_bytes(ctx.run_dir / MODEL_FILE, buffer.getvalue())
-            manifest: dict[str, Any] = {"model": MODEL_FILE, "vecnormalize": None}
-            if self.config.normalize_observations:
-                write_bytes(ctx.run_dir / VECNORMALIZE_FILE, statistics)
-                manifest["vecnormalize"] = VECNORMALIZE_FILE
-            ctx.save_best(kind=KIND, manifest=manifest, result=result)
+        buffer = io.BytesIO()
+        model.save(buffer)
+        files = {MODEL_FILE: buffer.getvalue()}
+        manifest: dict[str, Any] = {"model": MODEL_FILE, "vecnormalize": None}
+        if self.config.normalize_observations:
+            files[VECNORMALIZE_FILE] = statistics
+            manifest["vecnormalize"] = VECNORMALIZE_FILE
+        ctx.save_best(kind=KIND, manifest=manifest, result=result, files=files)
         return result

@@ -193,3 +193,24 @@ def test_an_episode_journal_brings_a_fresh_env_to_the_same_state():
     finally:
         original.close()
         copy.close()
+
+
+def test_save_best_keeps_the_files_of_the_best_result_and_puts_them_in_the_checkpoint(tmp_path):
+    from optimizers.api import EpisodeResult
+
+    ctx = harness.HarnessTrainingContext(harness.RunSpec("ppo", PROBLEM, BUDGET, 0), tmp_path,
+                                         harness.BudgetMeter(BUDGET))
+    result = lambda fitness, terminated=False: EpisodeResult(fitness, 1.0, 1.0, fitness, 2.0, terminated)  # noqa: E731
+    assert ctx.save_best("k", {"model": "m.bin"}, result(-0.5), {"m.bin": b"first"})
+    assert not ctx.save_best("k", {"model": "m.bin"}, result(0.0, terminated=True), {"m.bin": b"blown up"})
+    assert not ctx.save_best("k", {"model": "m.bin"}, result(-0.7), {"m.bin": b"worse"})
+    assert (tmp_path / "m.bin").read_bytes() == b"first"
+    assert json.loads((tmp_path / "best.json").read_text())["result"]["fitness"] == -0.5
+    with pytest.raises(ValueError, match="plain name"):
+        ctx.save_best("k", {}, result(1.0), {"../outside.bin": b""})
+    ctx.save_checkpoint({"anything": 1})
+    (tmp_path / "m.bin").write_bytes(b"written after the checkpoint by a killed run")
+    resumed = harness.HarnessTrainingContext(harness.RunSpec("ppo", PROBLEM, BUDGET, 0), tmp_path,
+                                             harness.BudgetMeter(BUDGET),
+                                             harness._load_checkpoint(tmp_path / "checkpoint.pkl"))
+    assert (tmp_path / "m.bin").read_bytes() == b"first" and resumed.load_checkpoint() == {"anything": 1}
