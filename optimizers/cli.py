@@ -1,4 +1,5 @@
-"""``humanoid-crawl``: list optimisers, run one, compare several, replay a gait, plot runs, benchmark.
+"""``humanoid-crawl``: list optimisers, run one, compare several, replay a gait, plot runs, summarise
+a comparison, benchmark.
 
 Every option can also come from a TOML file (``--config FILE``) whose keys are the long
 option names with underscores (flags given on the command line win), e.g.::
@@ -31,6 +32,7 @@ EPILOG = """examples:
   humanoid-crawl compare ga cma ppo --budget quick --seeds 3 --out results/compare
   humanoid-crawl replay results/compare/ga-seed0/best.json --gif gait.gif
   humanoid-crawl plot results/compare/*-seed* --out curves.png
+  humanoid-crawl summary results/compare      (the table of the runs finished so far)
 budgets (simulated seconds): """ + ", ".join(f"{k}={v:g}" for k, v in BUDGET_PRESETS.items())
 
 
@@ -95,6 +97,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plot", help="fitness curves of run folders")
     p.add_argument("runs", nargs="+", type=Path, help="run folders")
     p.add_argument("--out", type=Path, default=Path("curves.png"))
+
+    p = sub.add_parser("summary", help="table and plot of a compare folder's finished runs, running nothing")
+    p.add_argument("folder", type=Path, help="a compare --out folder")
 
     p = sub.add_parser("bench", help="speed: env vs raw physics, evaluators, GA")
     p.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per env timing")
@@ -230,6 +235,18 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_summary(args: argparse.Namespace) -> int:
+    from .harness import summarize
+
+    comparison, unfinished = summarize(args.folder)
+    out = comparison.out_dir
+    print((out / "summary.md").read_text(), end="")
+    print(f"table: {out / 'summary.md'} and .csv; curves: {out / 'curves.png'}")
+    if unfinished:
+        print(f"left out, not finished: {', '.join(unfinished)}")
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import main as bench_main
 
@@ -238,7 +255,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 COMMANDS = {"list": cmd_list, "run": cmd_run, "compare": cmd_compare, "replay": cmd_replay,
-            "plot": cmd_plot, "bench": cmd_bench}
+            "plot": cmd_plot, "summary": cmd_summary, "bench": cmd_bench}
 
 
 def main(argv: list[str] | None = None) -> int:

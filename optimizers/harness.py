@@ -477,8 +477,6 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
     traceback in ``failed.txt``) and the others go on. Finished runs are reused on a rerun."""
     from tqdm.auto import tqdm
 
-    from .report import plot_curves, write_summary
-
     out_dir = Path(out_dir)
     specs = []
     for entry in entries:
@@ -514,10 +512,51 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
         if shared is not None:
             shared.close()
     comparison = Comparison(runs, final, out_dir)
-    write_summary(comparison)
-    plot_curves([r.run_dir for r in runs if r.status == "done"], out_dir / "curves.png",
-                title=f"{problem.fitness} over simulated time, {len(seeds)} seed(s)")
+    _report(comparison, f"{problem.fitness} over simulated time, {len(seeds)} seed(s)")
     return comparison
+
+
+def summarize(out_dir: str | Path) -> tuple[Comparison, list[str]]:
+    """The table and the plot of a comparison folder's finished runs, running nothing (a look
+    at a comparison still under way, or at one whose runs came from several machines).
+    Returns the comparison and the names of the unfinished run folders, which are left out."""
+    out_dir = Path(out_dir)
+    run_dirs = sorted(p for p in out_dir.iterdir() if (p / "run.json").exists()) if out_dir.is_dir() else []
+    if not run_dirs:
+        raise ValueError(f"{out_dir} holds no run folders (folders with a run.json)")
+    runs, final, unfinished, problems = [], {}, [], set()
+    for run_dir in run_dirs:
+        try:
+            problem = Problem.from_dict(json.loads((run_dir / "run.json").read_text())["problem"])
+            if not (run_dir / "result.json").exists():
+                unfinished.append(run_dir.name)
+                continue
+            result = dataclasses.replace(RunResult.from_dict(json.loads((run_dir / "result.json").read_text())),
+                                         run_dir=run_dir)
+            if result.status == "done" and (run_dir / "best.json").exists():
+                if (run_dir / "final.json").exists():
+                    final[run_dir.name] = json.loads((run_dir / "final.json").read_text())
+                else:
+                    final[run_dir.name] = final_evaluation(run_dir, problem)
+                    write_json(run_dir / "final.json", final[run_dir.name])
+        except (json.JSONDecodeError, KeyError, TypeError) as e:
+            raise ValueError(f"{run_dir} holds a corrupt file ({type(e).__name__}: {e})") from None
+        problems.add(json.dumps(_jsonable(problem.to_dict()), sort_keys=True))
+        runs.append(result)
+    if len(problems) > 1:
+        raise ValueError(f"{out_dir} holds runs of different problems; a table compares runs of one")
+    comparison = Comparison(runs, final, out_dir)
+    fitness = json.loads(problems.pop())["fitness"] if problems else "fitness"
+    _report(comparison, f"{fitness} over simulated time, finished runs")
+    return comparison, unfinished
+
+
+def _report(comparison: Comparison, title: str) -> None:
+    from .report import plot_curves, write_summary
+
+    write_summary(comparison)
+    plot_curves([r.run_dir for r in comparison.runs if r.status == "done"], comparison.out_dir / "curves.png",
+                title=title)
 
 
 def run_folder_name(spec: RunSpec) -> str:

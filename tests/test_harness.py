@@ -204,3 +204,23 @@ def test_a_blown_up_trial_is_worth_nothing(tiny_problem):
     env.close()
     assert result.terminated and result.fitness == 0.0 and result.sim_seconds < 2.0
     assert not _Best().offer(result)
+
+
+def test_summary_of_a_compare_folder_runs_nothing_and_leaves_out_unfinished_runs(tmp_path, tiny_problem, capsys):
+    from optimizers.cli import main
+
+    compare(["random_search"], tiny_problem, Budget(8.0), [0, 1], tmp_path,
+            options={"random_search": {"batch_size": 4}}, evaluator="serial")
+    table = (tmp_path / "summary.md").read_text()
+    (tmp_path / "summary.md").unlink()
+    (tmp_path / "random_search-seed1" / "final.json").unlink()  # computed again, by the same protocol
+    run("random_search", tiny_problem, Budget(16.0), seed=2, run_dir=tmp_path / "random_search-seed2",
+        options={"batch_size": 4}, evaluator="serial")
+    (tmp_path / "random_search-seed2" / "result.json").unlink()  # as if still under way
+    stamp = (tmp_path / "random_search-seed0" / "result.json").stat().st_mtime_ns
+    assert main(["summary", str(tmp_path)]) == 0
+    assert (tmp_path / "summary.md").read_text() == table and (tmp_path / "curves.png").exists()
+    assert "left out, not finished: random_search-seed2" in capsys.readouterr().out
+    assert (tmp_path / "random_search-seed0" / "result.json").stat().st_mtime_ns == stamp
+    assert main(["summary", str(tmp_path / "random_search-seed0")]) == 2  # a run folder, not a compare folder
+    assert "holds no run folders" in capsys.readouterr().err
