@@ -93,6 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gif", type=Path, help="write an animated GIF instead of opening the GUI")
     p.add_argument("--mp4", type=Path, help="write an MP4 instead of opening the GUI")
     p.add_argument("--fps", type=int, default=15, help="frames per second of the GIF/MP4 (default 15)")
+    p.add_argument("--strip", type=Path, help="write a PNG of frames side by side instead (a gait at a glance)")
+    p.add_argument("--strip-frames", type=int, default=6, help="frames in the strip, start to end (default 6)")
 
     p = sub.add_parser("plot", help="fitness curves of run folders")
     p.add_argument("runs", nargs="+", type=Path, help="run folders")
@@ -215,12 +217,13 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def cmd_replay(args: argparse.Namespace) -> int:
     from .replay import replay
 
-    if args.gif and args.mp4:
-        raise ValueError("choose one of --gif and --mp4")
-    measures = replay(args.controller, gif=args.gif, mp4=args.mp4, fps=args.fps)
+    outputs = [x for x in (args.gif, args.mp4, args.strip) if x is not None]
+    if len(outputs) > 1:
+        raise ValueError("choose one of --gif, --mp4 and --strip")
+    measures = replay(args.controller, gif=args.gif, mp4=args.mp4, fps=args.fps, strip=args.strip,
+                      strip_frames=args.strip_frames)
     print(f"distance {measures['distance']:.3f} m, energy {measures['energy']:.0f} N·m·s, "
-          f"efficiency {measures['efficiency']:.4g} m/(N·m·s)" + (f"; wrote {args.gif or args.mp4}"
-                                                                   if args.gif or args.mp4 else ""))
+          f"efficiency {measures['efficiency']:.4g} m/(N·m·s)" + (f"; wrote {outputs[0]}" if outputs else ""))
     return 0
 
 

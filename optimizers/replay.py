@@ -12,13 +12,24 @@ import numpy as np
 from .api import OpenLoopController, load_controller
 
 
-def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, fps: int = 15) -> dict[str, Any]:
+def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, fps: int = 15,
+           strip: Path | None = None, strip_frames: int = 6) -> dict[str, Any]:
     """Run one trial of the controller in ``path`` on the problem it was made for; return its measures.
 
-    With ``gif`` or ``mp4``, frames from the following camera are written there; otherwise
-    the PyBullet GUI shows the trial in real time (needs a display)."""
+    With ``gif`` or ``mp4``, frames from the following camera are written there; with
+    ``strip``, a PNG of ``strip_frames`` frames side by side, from the start to the end of
+    the trial at equal steps (a gait at a glance, small enough for a README); otherwise the
+    PyBullet GUI shows the trial in real time (needs a display)."""
     controller, problem = load_controller(path)
-    video = gif or mp4
+    if sum(x is not None for x in (gif, mp4, strip)) > 1:
+        raise ValueError("choose one of gif, mp4 and strip")
+    if strip is not None:
+        if not 2 <= strip_frames <= problem.episode_steps + 1:
+            raise ValueError(f"strip_frames must be in 2..{problem.episode_steps + 1}; got {strip_frames}")
+        if Path(strip).suffix.lower() != ".png":
+            raise ValueError(f"a strip is a PNG: its file must end in .png; got {strip}")
+        fps = problem.control_hz
+    video = gif or mp4 or strip
     if video is not None and not 0 < fps <= problem.control_hz:
         raise ValueError(f"fps must be in 1..{problem.control_hz}; got {fps}")
     env = problem.make_env(render_mode="rgb_array" if video else "human")
@@ -36,7 +47,10 @@ def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, f
         if terminated:
             break
     env.close()
-    if video is not None:
+    if strip is not None:
+        picks = np.linspace(0, len(frames) - 1, strip_frames).round().astype(int)
+        write_png(Path(strip), np.concatenate([frames[i] for i in picks], axis=1))
+    elif video is not None:
         write_video(Path(video), frames, problem.control_hz / every)
     return {k: float(info[k]) for k in ("time", "distance", "energy", "efficiency")}
 
@@ -62,3 +76,12 @@ def write_video(path: Path, frames: list[np.ndarray], fps: float) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def write_png(path: Path, image: np.ndarray) -> None:
+    """Write an RGB(A) image as a PNG, atomically."""
+    import imageio.v3 as iio
+
+    from .results import write_bytes
+
+    write_bytes(path, iio.imwrite("<bytes>", image, extension=".png"))

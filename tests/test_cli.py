@@ -5,6 +5,7 @@ import shutil
 import subprocess
 import sys
 
+import imageio.v2 as imageio
 import pytest
 
 from conftest import EXAMPLES
@@ -82,6 +83,12 @@ def test_run_from_toml_then_replay_to_gif_and_mp4_then_plot(tmp_path):
     out = cli("replay", str(tmp_path / "r" / "best.json"), "--mp4", str(tmp_path / "gait.mp4"))
     assert out.returncode == 0, out.stderr
     assert (tmp_path / "gait.mp4").stat().st_size > 1000
+    out = cli("replay", str(tmp_path / "r" / "best.json"), "--strip", str(tmp_path / "strip.png"),
+              "--strip-frames", "4")
+    assert out.returncode == 0, out.stderr
+    strip = imageio.imread(tmp_path / "strip.png")
+    assert strip.shape[1] == 4 * 320 and strip.shape[0] == 240  # four 320 x 240 frames side by side
+    assert cli("replay", str(tmp_path / "r" / "best.json"), "--strip", str(tmp_path / "s.gif")).returncode == 2
     out = cli("plot", str(tmp_path / "r"), "--out", str(tmp_path / "c.png"))
     assert out.returncode == 0 and (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
 
