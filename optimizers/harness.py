@@ -325,13 +325,14 @@ class HarnessTrainingContext(TrainingContext):
                  checkpoint: Mapping[str, Any] | None = None) -> None:
         self.problem, self.budget, self.seed, self.run_dir = spec.problem, spec.budget, spec.seed, run_dir
         self.meter = meter
-        self.curve: list[dict[str, Any]] = list(checkpoint["curve"]) if checkpoint else []
+        saved = checkpoint or {}
+        self.curve: list[dict[str, Any]] = list(saved.get("curve", []))
         self.best = _Best()
-        self.best.result = checkpoint["best_result"] if checkpoint else None
-        self.best_doc: dict[str, Any] | None = checkpoint["best_doc"] if checkpoint else None
-        self.best_files: dict[str, bytes] = dict(checkpoint["best_files"]) if checkpoint else {}
-        self._trainer_state = checkpoint["trainer"] if checkpoint else None
-        self._start = time.perf_counter() - (checkpoint["wall_seconds"] if checkpoint else 0.0)
+        self.best.result = saved.get("best_result")
+        self.best_doc: dict[str, Any] | None = saved.get("best_doc")
+        self.best_files: dict[str, bytes] = dict(saved.get("best_files", {}))
+        self._trainer_state = saved.get("trainer")
+        self._start = time.perf_counter() - saved.get("wall_seconds", 0.0)
         self._evaluator: SerialEvaluator | None = None
         if checkpoint:  # undo whatever the killed run wrote after its last checkpoint
             self._write_best()
@@ -524,7 +525,7 @@ def summarize(out_dir: str | Path) -> tuple[Comparison, list[str]]:
     run_dirs = sorted(p for p in out_dir.iterdir() if (p / "run.json").exists()) if out_dir.is_dir() else []
     if not run_dirs:
         raise ValueError(f"{out_dir} holds no run folders (folders with a run.json)")
-    runs, final, unfinished, problems = [], {}, [], set()
+    runs, final, unfinished, problems = [], {}, [], []
     for run_dir in run_dirs:
         try:
             problem = Problem.from_dict(json.loads((run_dir / "run.json").read_text())["problem"])
@@ -541,13 +542,12 @@ def summarize(out_dir: str | Path) -> tuple[Comparison, list[str]]:
                     write_json(run_dir / "final.json", final[run_dir.name])
         except (json.JSONDecodeError, KeyError, TypeError) as e:
             raise ValueError(f"{run_dir} holds a corrupt file ({type(e).__name__}: {e})") from None
-        problems.add(json.dumps(_jsonable(problem.to_dict()), sort_keys=True))
+        problems.append(problem)
         runs.append(result)
-    if len(problems) > 1:
+    if any(p != problems[0] for p in problems):
         raise ValueError(f"{out_dir} holds runs of different problems; a table compares runs of one")
     comparison = Comparison(runs, final, out_dir)
-    fitness = json.loads(problems.pop())["fitness"] if problems else "fitness"
-    _report(comparison, f"{fitness} over simulated time, finished runs")
+    _report(comparison, f"{problems[0].fitness if problems else 'fitness'} over simulated time, finished runs")
     return comparison, unfinished
 
 

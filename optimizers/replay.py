@@ -28,28 +28,31 @@ def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, f
             raise ValueError(f"strip_frames must be in 2..{problem.episode_steps + 1}; got {strip_frames}")
         if Path(strip).suffix.lower() != ".png":
             raise ValueError(f"a strip is a PNG: its file must end in .png; got {strip}")
-        fps = problem.control_hz
     video = gif or mp4 or strip
     if video is not None and not 0 < fps <= problem.control_hz:
         raise ValueError(f"fps must be in 1..{problem.control_hz}; got {fps}")
+    steps = problem.episode_steps
+    every = max(1, problem.control_hz // fps)
+    if strip is not None:  # render only the frames the strip shows: rendering costs more than the physics
+        shots = set(np.linspace(0, steps, strip_frames).round().astype(int).tolist())
+    else:
+        shots = set(range(0, steps + 1, every)) if video else set()
     env = problem.make_env(render_mode="rgb_array" if video else "human")
     base = env.unwrapped
-    every = max(1, problem.control_hz // fps)
     obs, info = base.reset(seed=0)
     frames = [base.render()] if video else []
-    times = np.arange(problem.episode_steps) / problem.control_hz
+    times = np.arange(steps) / problem.control_hz
     planned = controller.actions(times) if isinstance(controller, OpenLoopController) else None
     for i, t in enumerate(times):
         action = planned[i] if planned is not None else controller.act(obs, float(t))
         obs, _, terminated, _, info = base.step(action)
-        if video and (i + 1) % every == 0:
+        if i + 1 in shots or (terminated and strip is not None):  # a strip that blows up ends on it
             frames.append(base.render())
         if terminated:
             break
     env.close()
     if strip is not None:
-        picks = np.linspace(0, len(frames) - 1, strip_frames).round().astype(int)
-        write_png(Path(strip), np.concatenate([frames[i] for i in picks], axis=1))
+        write_png(Path(strip), np.concatenate(frames, axis=1))
     elif video is not None:
         write_video(Path(video), frames, problem.control_hz / every)
     return {k: float(info[k]) for k in ("time", "distance", "energy", "efficiency")}
