@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 PYTEST_WORKERS ?= 2
 
-.PHONY: install demo test bench clean
+.PHONY: install demo test test-fast bench clean
 
 install: $(STAMP)
 
@@ -20,6 +20,9 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -n $(PYTEST_WORKERS)
+
+test-fast: $(STAMP)  # everything but the tests marked slow
+	$(BIN)/python -m pytest -n $(PYTEST_WORKERS) -m "not slow"
 
 bench: $(STAMP)
 	$(BIN)/humanoid-crawl bench

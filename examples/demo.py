@@ -16,7 +16,7 @@ import argparse
 from pathlib import Path
 
 from optimizers import Budget, Problem, compare
-from optimizers.replay import replay
+from optimizers.common.replay import replay
 
 ENTRIES = ["ga:integral", "cma"]
 OPTIONS = {

@@ -3,7 +3,7 @@
     python examples/paper_figures.py                      # the small scale, 3 seeds (default)
     python examples/paper_figures.py --scale paper --seeds 3 --ray-address auto
 
-Two comparisons (``optimizers.harness.compare``), each preset x each seed, into ``--out``:
+Two comparisons (``optimizers.compare``), each preset x each seed, into ``--out``:
 
 * Fig. 4: preset ``ga:distance`` on ``Problem(fitness="distance")``; ``fig4.png`` draws the best
   fitness (distance, m) over generations of every run, one line per seed (the paper shows three).
@@ -43,11 +43,10 @@ from typing import Any
 
 import numpy as np
 
-from optimizers.api import Budget, Problem
-from optimizers.harness import Comparison, compare, load_curve
+from optimizers import Budget, Comparison, Problem, compare, load_curve
+from optimizers.common.report import summary_rows
+from optimizers.common.results import write_bytes, write_text
 from optimizers.oscillator_ga import PRESET_FITNESS
-from optimizers.report import summary_rows
-from optimizers.results import write_bytes, write_text
 
 FIG4_PRESETS = ("distance",)
 FIG7_PRESETS = ("efficiency", "annealed", "integral", "symmetric", "antisymmetric")

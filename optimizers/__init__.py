@@ -1,19 +1,13 @@
-"""Optimisers that search for HumanoidCrawl-v0 controllers, and the harness that compares them.
+"""Optimisers that search for HumanoidCrawl-v0 controllers, and the framework that compares them.
 
-* the plugin API: :mod:`optimizers.api` (Problem, Budget, controllers, AskTellOptimizer, Trainer)
-* optimisers by name: :mod:`optimizers.registry` (built-ins ``ga``, ``cma``, ``ppo``; entry-point
-  group ``humanoid_crawl.optimizers`` for third-party ones)
-* where trials run: :mod:`optimizers.evaluation` (serial, process pool, Ray)
-* runs and comparisons: :mod:`optimizers.harness`; the command line: :mod:`optimizers.cli`
+* the framework: :mod:`optimizers.common` (problem, controllers, the plugin contract,
+  registry, evaluators, runs, comparisons, reports, the command line); its public names are
+  re-exported here
+* the plugins, which import only that public API: :mod:`optimizers.oscillator_ga` (``ga``,
+  the paper's GA), :mod:`optimizers.cma_es` (``cma``), :mod:`optimizers.ppo` (``ppo``); and
+  third-party ones through the entry-point group ``humanoid_crawl.optimizers``
 """
 
-from .api import (AskTellOptimizer, Budget, Controller, EpisodeResult, OpenLoopController, OptimizerConfig,
-                  Problem, Trainer, TrainingContext, load_controller, rollout, save_controller)
-from .harness import compare, run
-from .registry import available, get, register
-
-__all__ = [
-    "AskTellOptimizer", "Budget", "Controller", "EpisodeResult", "OpenLoopController", "OptimizerConfig",
-    "Problem", "Trainer", "TrainingContext", "available", "compare", "get", "load_controller", "register",
-    "rollout", "run", "save_controller",
-]
+from .common import *  # noqa: F403
+from .common import __all__  # noqa: F401
+from .common import registry  # noqa: E402,F401  (optimizers.registry: names, plugins)

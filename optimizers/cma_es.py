@@ -3,33 +3,15 @@
 The paper's GA (§2.2-2.4) evolves the *topology* of an oscillator graph: which oscillators
 exist, at what frequency and phase, and which motors they drive with what weight. CMA-ES
 searches a fixed-length real vector instead, so here the topology is fixed and dense: an
-:class:`OscillatorBank` with one sine and one cosine oscillator at every harmonic ``k = 1 .. H``
+:class:`~optimizers.common.OscillatorBank` with one sine and one cosine oscillator at every harmonic ``k = 1 .. H``
 of the base frequency (1 Hz, §2.4's "integral frequencies"), an optional constant, and a
 dense weight from each of them to each of the 20 motors. The search vector is those weights.
 
-The controllers CMA-ES hands out, and saves as ``best.json``, are the GA's own: an
-``oscillator_graph`` (:class:`~.oscillator_ga.genome.OscillatorGraphController`, no §2.4
-constraints) whose fixed graph is the bank, so they load and replay exactly like the GA's.
-The bank's Fourier series per motor ``j``::
-
-    action_j(t) = offset_j + sum_{k=1..H} ( sine_jk sin(2 pi k f0 t) + cosine_jk cos(2 pi k f0 t) )
-
-is the graph with, for every ``k``, a node of ``k f0`` Hz and offset 0 (edges of weight
-``sine_jk``) and a node of ``k f0`` Hz and offset pi/2 (``sin(x + pi/2) = cos x``; edges of
-weight ``cosine_jk``), plus a node of 0 Hz and offset pi/2 (``sin(pi/2) = 1``; edges of weight
-``offset_j``) for the constant. The graph's actions equal the series to within floating-point
-round-off (not bit for bit: the graph adds its terms edge by edge, and ``sin(x + pi/2)`` is
-not computed as ``cos x``); what the harness evaluates, saves and replays is the graph itself.
-
-Why this searches the same family of gaits as the GA with integral frequencies: a GA
-oscillator node of integral frequency ``k`` Hz and phase ``offset`` contributes, through an
-edge of weight ``w``, ``w sin(2 pi k t + offset) = (w cos offset) sin(2 pi k t) + (w sin offset)
-cos(2 pi k t)`` to its motor. Summed over any number of nodes and edges, every integral-frequency
-GA controller with frequencies up to ``H`` Hz therefore makes the same torques as one bank (a
-truncated Fourier series with period 1 s per motor), and every bank is a GA graph. A node the
-rounding sends to 0 Hz gives the constant ``w sin(offset)``: that is the bank's constant term.
-The parametrisation is linear in the weights, so the search space has no redundancy (the GA's
-many graphs for one gait collapse to one point), which suits CMA-ES.
+The controllers CMA-ES hands out, and saves as ``best.json``, are the GA's own kind: an
+``oscillator_graph`` whose fixed graph is the bank (:class:`optimizers.common.OscillatorBank`,
+whose docstring shows that a bank of harmonics up to ``H`` Hz is exactly the family of the
+GA's integral-frequency gaits up to ``H`` Hz), so they load and replay exactly like the GA's.
+The parametrisation is linear in the weights, with no redundancy, which suits CMA-ES.
 
 pycma is used through its ask/tell interface (:class:`cma.CMAEvolutionStrategy`); it
 minimises, so it is told ``-fitness``. Randomness: pycma's ``seed`` option only seeds NumPy's
@@ -54,104 +36,8 @@ from typing import Any, ClassVar
 import cma
 import numpy as np
 
-from humanoid_crawl_env.body import NUM_MOTORS
-
-from .api import AskTellOptimizer, OptimizerConfig, Problem
-from .oscillator_ga.constraints import Constraints
-from .oscillator_ga.genome import OscillatorGraph, OscillatorGraphController
-
-
-class OscillatorBank:
-    """The search space of :class:`CMAES`: the weights of a dense bank of harmonic oscillators,
-    as a search vector and as the GA's oscillator graph (see the module docstring).
-
-    ``offset`` (20,), or None for a bank without the constant term; ``sine`` and ``cosine``
-    (20, H), where ``sine[j, k-1]`` is motor ``j``'s weight on harmonic ``k``. Not a controller
-    itself: :meth:`controller` is.
-
-    The search vector is ``[offset (20, if any), sine (20 x H, row by row), cosine (20 x H)]``,
-    and the graph's edge weights are that vector in that order: edges from the constant node to
-    motors 0..19, then from harmonic ``k``'s sine node to motor ``j`` (motor by motor, ``j`` = 0..19,
-    and within each ``k`` = 1..H), then likewise from the cosine nodes. Nodes: the 0 Hz constant (if any), then
-    the H sine nodes, then the H cosine nodes.
-    """
-
-    def __init__(self, offset: np.ndarray | None, sine: np.ndarray, cosine: np.ndarray,
-                 base_frequency_hz: float = 1.0) -> None:
-        self.offset = None if offset is None else np.array(offset, dtype=np.float64).reshape(NUM_MOTORS)
-        self.sine = np.array(sine, dtype=np.float64).reshape(NUM_MOTORS, -1)
-        self.cosine = np.array(cosine, dtype=np.float64).reshape(NUM_MOTORS, -1)
-        if self.sine.shape != self.cosine.shape or self.harmonics < 1:
-            raise ValueError(f"sine {self.sine.shape} and cosine {self.cosine.shape} weights must both be "
-                             f"(20, H) with H >= 1")
-        if not (math.isfinite(base_frequency_hz) and base_frequency_hz > 0):
-            raise ValueError(f"base_frequency_hz must be > 0; got {base_frequency_hz!r}")
-        if not np.isfinite(self.to_vector()).all():
-            raise ValueError("bank weights must be finite")
-        self.base_frequency_hz = float(base_frequency_hz)
-
-    @property
-    def harmonics(self) -> int:
-        """H, the highest multiple of the base frequency in the bank."""
-        return self.sine.shape[1]
-
-    @property
-    def constant_term(self) -> bool:
-        return self.offset is not None
-
-    @staticmethod
-    def dimension(harmonics: int, constant_term: bool) -> int:
-        """Length of the search vector: 20 x (2 H + 1) with the constant, 20 x 2 H without."""
-        return NUM_MOTORS * (2 * harmonics + int(constant_term))
-
-    @classmethod
-    def from_vector(cls, x: np.ndarray, harmonics: int, constant_term: bool,
-                    base_frequency_hz: float = 1.0) -> OscillatorBank:
-        """The bank of search vector ``x``."""
-        x = np.asarray(x, dtype=np.float64)
-        if x.shape != (cls.dimension(harmonics, constant_term),):
-            raise ValueError(f"search vector must have {cls.dimension(harmonics, constant_term)} entries; "
-                             f"got shape {x.shape}")
-        n = NUM_MOTORS * harmonics
-        offset = x[:NUM_MOTORS] if constant_term else None
-        rest = x[NUM_MOTORS:] if constant_term else x
-        return cls(offset, rest[:n].reshape(NUM_MOTORS, harmonics), rest[n:].reshape(NUM_MOTORS, harmonics),
-                   base_frequency_hz)
-
-    def to_vector(self) -> np.ndarray:
-        """Inverse of :meth:`from_vector`; also the graph's edge weights, in edge order."""
-        parts = ([self.offset] if self.constant_term else []) + [self.sine.ravel(), self.cosine.ravel()]
-        return np.concatenate(parts)
-
-    @classmethod
-    def topology(cls, harmonics: int, constant_term: bool,
-                 base_frequency_hz: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """The fixed part of the graph: node frequencies (Hz) and offsets (rad), edge sources and targets."""
-        multiples = np.arange(1, harmonics + 1, dtype=np.float64) * float(base_frequency_hz)
-        half_pi = math.pi / 2
-        frequencies = np.concatenate([[0.0] * constant_term, multiples, multiples])
-        offsets = np.concatenate([[half_pi] * constant_term, np.zeros(harmonics), np.full(harmonics, half_pi)])
-        first = int(constant_term)  # index of the first sine node
-        motors = np.repeat(np.arange(NUM_MOTORS), harmonics)  # j for each (j, k), k fastest
-        harmonic = np.tile(np.arange(harmonics), NUM_MOTORS)  # k - 1 for each (j, k)
-        sources = np.concatenate([np.zeros(NUM_MOTORS * constant_term, dtype=np.int64),
-                                  first + harmonic, first + harmonics + harmonic])
-        targets = np.concatenate([np.arange(NUM_MOTORS * constant_term), motors, motors])
-        return frequencies, offsets, sources, targets
-
-    def graph(self) -> OscillatorGraph:
-        """The bank as an oscillator graph of ``2 H (+1)`` nodes and ``20 x (2 H (+1))`` edges."""
-        frequencies, offsets, sources, targets = self.topology(self.harmonics, self.constant_term,
-                                                               self.base_frequency_hz)
-        return OscillatorGraph(frequencies, offsets, sources, targets, self.to_vector())
-
-    def controller(self) -> OscillatorGraphController:
-        """The bank as the GA's ``oscillator_graph`` controller (no §2.4 constraints)."""
-        return OscillatorGraphController(self.graph())
-
-    def __repr__(self) -> str:
-        return (f"OscillatorBank(harmonics={self.harmonics}, constant_term={self.constant_term}, "
-                f"base_frequency_hz={self.base_frequency_hz})")
+from optimizers.common import (AskTellOptimizer, Budget, Constraints, OptimizerConfig, OscillatorBank,
+                               OscillatorGraphController, Problem)
 
 
 class PrivateNormal:
@@ -238,8 +124,8 @@ class CMAES(AskTellOptimizer):
     }
     SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {"population_size": 6, "harmonics": 2}
 
-    def __init__(self, config: CMAConfig, problem: Problem, seed: int) -> None:
-        super().__init__(config, problem, seed)
+    def __init__(self, config: CMAConfig, problem: Problem, seed: int, budget: Budget | None = None) -> None:
+        super().__init__(config, problem, seed, budget)
         if not isinstance(seed, (int, np.integer)) or seed < 0:
             raise ValueError(f"seed must be an integer >= 0; got {seed!r}")
         self.dimension = OscillatorBank.dimension(config.harmonics, config.constant_term)
@@ -256,7 +142,7 @@ class CMAES(AskTellOptimizer):
         if config.population_size is not None:
             options["popsize"] = config.population_size
         self.es = cma.CMAEvolutionStrategy(np.zeros(self.dimension), config.sigma0, options)
-        self._asked: list[np.ndarray] = []
+        self._solutions: list[np.ndarray] = []
 
     @property
     def population_size(self) -> int:
@@ -271,28 +157,21 @@ class CMAES(AskTellOptimizer):
         """The controller of search vector ``x``: the bank as the GA's oscillator graph."""
         return self.bank(x).controller()
 
-    def ask(self) -> list[OscillatorGraphController]:
-        self._asked = [np.array(x, dtype=np.float64) for x in self.es.ask()]
-        return [self.controller(x) for x in self._asked]
+    def _ask(self) -> list[OscillatorGraphController]:
+        """One pycma generation (the base class hands the same batch out until it is told)."""
+        self._solutions = [np.array(x, dtype=np.float64) for x in self.es.ask()]
+        return [self.controller(x) for x in self._solutions]
 
-    def tell(self, controllers: list[OscillatorGraphController], fitness: list[float]) -> dict[str, float]:
-        if not self._asked:
-            raise RuntimeError("tell() without a pending ask()")
-        if len(controllers) != len(self._asked) or len(fitness) != len(self._asked):
-            raise ValueError(f"tell() needs the {len(self._asked)} controllers of the last ask() and one "
-                             f"fitness each; got {len(controllers)} controllers and {len(fitness)} fitnesses")
-        for i, (controller, x) in enumerate(zip(controllers, self._asked)):
+    def _tell(self, controllers: list[OscillatorGraphController], fitness: list[float]) -> dict[str, float]:
+        """pycma minimises: it is told ``-fitness`` (the base class checked the controllers and
+        that every fitness is finite)."""
+        for i, (controller, x) in enumerate(zip(controllers, self._solutions)):
             if not self._is_controller_of(controller, x):
                 raise ValueError(f"controller {i} is not the one the last ask() returned at that position")
         f = np.asarray(fitness, dtype=np.float64)
-        finite = np.isfinite(f)
-        # pycma minimises. A failed trial (NaN) ranks with the worst, not at pycma's median.
-        worst = float(-f[finite].min()) if finite.any() else 0.0
-        losses = np.where(finite, -f, worst)
-        self.es.tell(self._asked, losses.tolist())
-        self._asked = []
-        return {"sigma": float(self.es.sigma),
-                "mean_fitness": float(f[finite].mean()) if finite.any() else float("nan")}
+        self.es.tell(self._solutions, (-f).tolist())
+        self._solutions = []
+        return {"sigma": float(self.es.sigma), "mean_fitness": float(f.mean())}
 
     def _is_controller_of(self, controller: Any, x: np.ndarray) -> bool:
         """Whether ``controller`` is the bank graph of search vector ``x`` (its edge weights are ``x``)."""

@@ -9,7 +9,7 @@ current deterministic policy is evaluated by the harness's protocol (the problem
 fitness, §2.4) at regular points of the budget, which gives it a curve on the same axes.
 
 The environments come from the harness (``ctx.make_vec_env``), which charges every step
-to the budget and refuses (with ``api.BudgetSpent``) a step the budget cannot pay for;
+to the budget and refuses (with ``BudgetSpent``) a step the budget cannot pay for;
 training stops on its own before that, at the last step that fits, so the refusal is only
 a guard. The best policy so far is kept as SB3's
 zip plus the ``VecNormalize`` statistics, and ``best.json`` names them, so that
@@ -44,11 +44,11 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import HumanOutputFormat, Logger
 from stable_baselines3.common.vec_env import VecNormalize
 
-from . import api
-from .api import Controller, EpisodeResult, OptimizerConfig, Problem, Trainer, TrainingContext
+from optimizers.common import (Controller, EpisodeResult, OptimizerConfig, Trainer, TrainingContext,
+                               register_controller_kind)
 
 KIND = "sb3_ppo"
-"""``kind`` of a PPO ``best.json``; its loader is ``api.CONTROLLER_LOADERS[KIND]``."""
+"""``kind`` of a PPO ``best.json``; its loader, :func:`load_sb3_ppo`, is registered for it."""
 MODEL_FILE = "best_model.zip"
 VECNORMALIZE_FILE = "best_vecnormalize.pkl"
 
@@ -106,7 +106,8 @@ class PPOConfig(OptimizerConfig):
     """Normalised observations are clipped to +-clip_obs (VecNormalize default)."""
     n_evaluations: int = 10
     """The current deterministic policy is evaluated (and logged) after every 1/n_evaluations
-    of the budget, and once more when training stops."""
+    of the budget, and once more when training stops. Each evaluation is one trial of the
+    problem, charged to the budget like any other (200 of 30,000 s at ``quick``)."""
     tensorboard_log: str | None = None
     """Folder for SB3's TensorBoard logs (needs the ``tensorboard`` package); None: no logs."""
     verbose: int = 0
@@ -147,7 +148,7 @@ class SB3PolicyController(Controller):
 
 
 def load_sb3_ppo(path: Path, doc: Mapping[str, Any]) -> SB3PolicyController:
-    """``api.CONTROLLER_LOADERS["sb3_ppo"]``: the controller of a PPO ``best.json`` (a manifest
+    """The loader of kind ``sb3_ppo``: the controller of a PPO ``best.json`` (a manifest
     ``{"model": zip, "vecnormalize": pkl}``, paths relative to the file's folder).
 
     Both files hold pickled objects (unpickling runs code): load only files you made."""
@@ -173,7 +174,7 @@ def load_sb3_ppo(path: Path, doc: Mapping[str, Any]) -> SB3PolicyController:
     return SB3PolicyController(model.policy, normalization)
 
 
-api.CONTROLLER_LOADERS[KIND] = load_sb3_ppo
+register_controller_kind(KIND, load_sb3_ppo)
 
 
 def _get_generators() -> dict[str, Any]:
@@ -188,11 +189,13 @@ def _set_generators(state: Mapping[str, Any]) -> None:
 
 
 def _fits(ctx: TrainingContext, step_cost: float) -> bool:
-    """Whether one more vector step keeps the charged simulated seconds within the budget.
+    """Whether one more vector step, and then the evaluation of the policy training ends with
+    (charged like any trial: ``problem.episode_seconds``), keep the charged simulated seconds
+    within the budget.
 
     Exact, with no tolerance: stricter than the harness's own check, so the harness never has
-    to refuse a step (``api.BudgetSpent``), and the run never charges more than its budget."""
-    return ctx.sim_seconds_used + step_cost <= ctx.budget.sim_seconds
+    to refuse a step (``BudgetSpent``), and the run never charges more than its budget."""
+    return ctx.sim_seconds_used + step_cost + ctx.problem.episode_seconds <= ctx.budget.sim_seconds
 
 
 class _BudgetCallback(BaseCallback):
@@ -220,8 +223,8 @@ class _BudgetCallback(BaseCallback):
         return _fits(self.ctx, self.step_cost)  # False ends model.learn before the next step
 
     def evaluate(self) -> None:
-        self.last_evaluated_at = self.ctx.sim_seconds_used
         self.trainer._evaluate(self.ctx, self.model, self.vec_normalize)
+        self.last_evaluated_at = self.ctx.sim_seconds_used  # after the evaluation's own charge
 
 
 class PPOTrainer(Trainer):
@@ -237,7 +240,7 @@ class PPOTrainer(Trainer):
     checkpoint: the model with its Adam state (SB3's zip), the ``VecNormalize`` statistics
     and running returns, the Python, NumPy and torch generators, and each environment's
     episode so far (replayed on resume, and checked against the saved last observation; see
-    :class:`~optimizers.charging.EpisodeJournal`). A killed run resumes from it to the very
+    :class:`~optimizers.common.charging.EpisodeJournal`). A killed run resumes from it to the very
     result an uninterrupted run gives. (SB3's own iteration count restarts, so its verbose
     and TensorBoard logs of a resumed run number iterations from the resume.)
     """
@@ -245,8 +248,15 @@ class PPOTrainer(Trainer):
     description = "PPO (stable-baselines3), MLP policy, rl-zoo3's HumanoidBulletEnv-v0 hyperparameters."
     Config = PPOConfig
     PRESETS: ClassVar[dict[str, dict[str, Any]]] = {}
-    SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {"n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 2}
-    """An update every 64 steps (about 1 simulated s), so a budget of a minute trains."""
+    SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {"n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 2,
+                                               "n_evaluations": 2}
+    """An update every 64 steps (about 1 simulated s) and two evaluations, so a budget of a
+    minute or two trains (every evaluation is charged: 20 s on the paper's problem)."""
+
+    def min_budget_seconds(self) -> float:
+        """One rollout of ``n_envs x n_steps`` steps and the evaluation of the policy it trains."""
+        cfg: PPOConfig = self.config
+        return cfg.n_envs * cfg.n_steps / self.problem.control_hz + self.problem.episode_seconds
 
     def train(self, ctx: TrainingContext) -> None:
         cfg: PPOConfig = self.config
@@ -254,7 +264,8 @@ class PPOTrainer(Trainer):
         # Simulated s of one vector step, computed as the harness charges it (n_envs x one control step).
         step_cost = cfg.n_envs * (1.0 / ctx.problem.control_hz)
         if not _fits(ctx, step_cost):
-            return  # not a single step fits
+            raise ValueError(f"budget {ctx.budget.sim_seconds:g} sim s leaves no room for one step and the "
+                             f"evaluation of its policy ({step_cost + ctx.problem.episode_seconds:g} sim s)")
         if cfg.tensorboard_log is not None:
             try:
                 from torch.utils.tensorboard import SummaryWriter  # noqa: F401

@@ -29,12 +29,35 @@ def rollout(env, steps: int, seed: int = 0):
 
 
 # -- harness fixtures ------------------------------------------------------------------------------
+import atexit  # noqa: E402
+import os  # noqa: E402
+import shutil  # noqa: E402
 import sys  # noqa: E402
+import tempfile  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
-if str(EXAMPLES) not in sys.path:
-    sys.path.insert(0, str(EXAMPLES))
+
+
+def fake_distribution(site: Path, dist: str, entry_points: str) -> None:
+    """A real installed distribution's metadata (what pip writes), found by importlib.metadata."""
+    info = site / f"{dist}-0.1.dist-info"
+    info.mkdir(parents=True)
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {dist}\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[humanoid_crawl.optimizers]\n" + entry_points)
+
+
+# The example plugin is installed for the test session as a user would install it: through an
+# entry point of a distribution on the path (here and in every process the tests start), not
+# registered at import.
+PLUGIN_SITE = Path(tempfile.mkdtemp(prefix="humanoid-crawl-test-plugins-"))
+atexit.register(shutil.rmtree, PLUGIN_SITE, ignore_errors=True)
+fake_distribution(PLUGIN_SITE, "humanoid_crawl_example_plugin", "random_search = custom_optimizer:RandomSearch\n")
+for _path in (str(EXAMPLES), str(PLUGIN_SITE)):
+    if _path not in sys.path:
+        sys.path.insert(0, _path)
+os.environ["PYTHONPATH"] = os.pathsep.join([str(PLUGIN_SITE), str(EXAMPLES)]
+                                           + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else []))
 
 
 @pytest.fixture

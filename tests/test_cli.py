@@ -1,5 +1,7 @@
 """The humanoid-crawl command line: what a newcomer types, and one clear line for bad input."""
 
+import argparse
+import argparse
 import json
 import shutil
 import subprocess
@@ -9,20 +11,19 @@ import imageio.v2 as imageio
 import pytest
 
 from conftest import EXAMPLES
+from optimizers.common.cli import COMMANDS, build_parser
 
-CLI = [sys.executable, "-c", "import sys; sys.path.insert(0, %r); import custom_optimizer; "
-       "from optimizers.cli import main; sys.exit(main())" % str(EXAMPLES)]
+CLI = [sys.executable, "-m", "optimizers.common.cli"]  # the example plugin is installed for the tests (conftest)
 
 
 def cli(*args, cwd=None):
     return subprocess.run(CLI + list(args), capture_output=True, text=True, cwd=cwd)
 
 
-def test_help_names_every_command():
-    out = cli("--help")
-    assert out.returncode == 0
-    for command in ("list", "run", "compare", "replay", "plot", "bench"):
-        assert command in out.stdout
+def test_the_parser_has_every_command_and_each_has_a_handler():
+    [sub] = [a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction)]
+    assert set(sub.choices) == {"list", "describe", "run", "compare", "replay", "plot", "summary", "bench"}
+    assert set(sub.choices) == set(COMMANDS)
 
 
 def test_list_shows_optimizers_with_descriptions():
@@ -42,7 +43,9 @@ def test_list_shows_optimizers_with_descriptions():
     (["compare"], "name at least one optimizer"),
     (["run", "random_search", "--config", "missing.toml"], "config file not found"),
     (["run", "random_search", "--env-kw", "frictio=0.5"], "bad environment keywords {'frictio': 0.5}"),
-    (["run", "ga", "--budget", "smoke"], "too small for one generation of 100 trials"),
+    (["run", "ga", "--budget", "600"], "too small for one generation of 100 trials of 20 s (2000 sim s); the "
+                                        "smallest budget that fits is 2000 sim s"),
+    (["describe", "nope"], "unknown optimizer 'nope'"),
     (["run", "ga:distance", "--fitness", "efficiency"], "ga:distance is meant for fitness 'distance'"),
     (["run", "random_search", "--episode-seconds", "0.01"], "whole number of control steps"),
 ])
@@ -55,7 +58,7 @@ def test_bad_values_give_one_clear_line(tmp_path, args, message):
 
 
 def test_a_refused_run_leaves_its_folder_free(tmp_path):
-    assert cli("run", "ga", "--budget", "smoke", "--out", "r", cwd=tmp_path).returncode == 2
+    assert cli("run", "ga", "--budget", "600", "--out", "r", cwd=tmp_path).returncode == 2
     assert not (tmp_path / "r" / "run.json").exists()
 
 
@@ -93,17 +96,78 @@ def test_run_from_toml_then_replay_to_gif_and_mp4_then_plot(tmp_path):
     assert out.returncode == 0 and (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
 
 
-def test_compare_exits_nonzero_and_names_failed_runs(tmp_path):
-    conftest_dir = str(EXAMPLES.parent / "tests")
-    code = CLI[2].replace("import custom_optimizer;", "import custom_optimizer; sys.path.insert(0, %r); "
-                          "import test_harness;" % conftest_dir)
-    out = subprocess.run([sys.executable, "-c", code, "compare", "random_search", "failing_search",
-                          "--seeds", "1", "--budget", "16", "--episode-seconds", "2", "--evaluator", "serial",
-                          "--option", "random_search.batch_size=4", "--option", "failing_search.batch_size=4",
-                          "--out", str(tmp_path), "--no-progress"], capture_output=True, text=True)
+FAILING_PLUGIN = """
+import sys
+from custom_optimizer import RandomSearch
+from optimizers import registry
+from optimizers.common.cli import main
+
+
+class FailingSearch(RandomSearch):
+    description = "Fails in its constructor (for tests)."
+
+    def __init__(self, *args, **kwargs):
+        raise RuntimeError("broken on purpose")
+
+
+registry.register("failing_search")(FailingSearch)
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_run_and_compare_fail_a_plugin_alike(tmp_path):
+    """``run`` and ``compare`` both write failed.txt and print the same line, for an exception
+    from the plugin's constructor too; the other runs of a comparison go on."""
+    common = ["--budget", "16", "--episode-seconds", "2", "--evaluator", "serial", "--no-progress"]
+    out = subprocess.run([sys.executable, "-c", FAILING_PLUGIN, "run", "failing_search", *common,
+                          "--out", str(tmp_path / "run")], capture_output=True, text=True)
+    assert out.returncode == 1
+    line = "failing_search: the constructor raised RuntimeError: broken on purpose"
+    assert out.stderr.strip().splitlines() == [f"run run failed: {line} (traceback in {tmp_path / 'run' / 'failed.txt'})"]
+    assert "Traceback" in (tmp_path / "run" / "failed.txt").read_text()
+    assert json.loads((tmp_path / "run" / "result.json").read_text())["error"] == line
+    out = subprocess.run([sys.executable, "-c", FAILING_PLUGIN, "compare", "random_search", "failing_search",
+                          "--seeds", "1", *common, "--option", "random_search.batch_size=4", "--out",
+                          str(tmp_path / "cmp")], capture_output=True, text=True)
     assert out.returncode == 1, out.stderr
+    assert f"run failing_search-seed0 failed: {line}" in out.stderr
     assert "1 run(s) failed: failing_search-seed0" in out.stderr
     assert "| random_search |" in out.stdout
+    assert (tmp_path / "cmp" / "failing_search-seed0" / "failed.txt").exists()
+
+
+def test_describe_shows_presets_and_every_field_with_its_docstring():
+    out = cli("describe", "ga")
+    assert out.returncode == 0, out.stderr
+    assert "integral" in out.stdout and "[fitness distance]" in out.stdout
+    assert "  weight_sigma: float = 0.2\n      Standard deviation of a weight change" in out.stdout
+    from optimizers.oscillator_ga import GAConfig
+    import dataclasses
+    for f in dataclasses.fields(GAConfig):
+        assert f"  {f.name}: " in out.stdout
+
+
+@pytest.mark.slow
+def test_the_smoke_budget_runs_the_default_optimizers(tmp_path):
+    """The documented smoke budget runs every built-in optimiser with its SMOKE_OPTIONS, and says so."""
+    out = cli("run", "ga", "--budget", "smoke", "--out", str(tmp_path / "ga"), "--no-progress")
+    assert out.returncode == 0, out.stderr
+    assert "smoke budget (120 sim s): ga runs with its SMOKE_OPTIONS" in out.stderr
+    assert json.loads((tmp_path / "ga" / "run.json").read_text())["smoke_options"]["population_size"] == 4
+    out = cli("compare", "ga", "cma", "ppo", "--budget", "smoke", "--seeds", "2", "--out", str(tmp_path / "cmp"),
+              "--no-progress")
+    assert out.returncode == 0, out.stderr
+    for name in ("| ga | 2 (0) |", "| cma | 2 (0) |", "| ppo | 2 (0) |"):
+        assert name in out.stdout
+
+
+def test_compare_refuses_a_budget_too_small_before_any_run(tmp_path):
+    out = cli("compare", "random_search", "ga", "--budget", "100", "--seeds", "1", "--out", str(tmp_path),
+              "--option", "random_search.batch_size=4", "--no-progress")
+    assert out.returncode == 2
+    assert out.stderr.strip() == ("humanoid-crawl: error: run ga-seed0: budget 100 sim s is too small for its first "
+                                  "generation (2000 sim s); the smallest budget that fits is 2000 sim s")
+    assert not list(tmp_path.iterdir())
 
 
 def test_installed_console_script_exists():

@@ -11,11 +11,11 @@ import pickle
 import numpy as np
 import pytest
 
-from optimizers import harness
-from optimizers.api import CONTROLLER_KINDS, Budget, Problem, load_controller, rollout, save_controller
-from optimizers.cma_es import CMAES, CMAConfig, OscillatorBank
-from optimizers.evaluation import SerialEvaluator
-from optimizers.oscillator_ga import Constraints, OscillatorGraphController
+from optimizers.common import runner as harness
+from optimizers.common import Budget, Problem, controller_kinds, load_controller, rollout, save_controller
+from optimizers.cma_es import CMAES, CMAConfig
+from optimizers.common.evaluation import SerialEvaluator
+from optimizers.common import Constraints, OscillatorBank, OscillatorGraphController
 
 PROBLEM = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})
 SMALL = CMAConfig(**CMAES.SMOKE_OPTIONS)  # 6 per generation, 100 weights
@@ -99,7 +99,7 @@ def test_controller_is_saved_and_loaded_as_the_gas_oscillator_graph(tmp_path):
     assert isinstance(loaded, OscillatorGraphController) and problem == PROBLEM
     assert loaded.to_dict() == controller.to_dict()
     assert np.array_equal(loaded.actions(TRIAL), controller.actions(TRIAL))  # bit for bit
-    assert "oscillator_bank" not in CONTROLLER_KINDS  # the bank is a search space, not a controller kind
+    assert "oscillator_bank" not in controller_kinds()  # the bank is a search space, not a controller kind
 
 
 def test_vector_round_trip_and_edge_weights():
@@ -163,19 +163,22 @@ def test_default_population_is_pycmas_and_presets_exist():
     assert CMAES(CMAConfig(**CMAES.PRESETS["sep"]), PROBLEM, seed=0).es.opts["CMA_diagonal"] is True
 
 
-def test_tell_checks_its_arguments_and_ranks_failed_trials_last():
+def test_tell_checks_its_arguments():
     optimizer = CMAES(SMALL, PROBLEM, seed=0)
     controllers = optimizer.ask()
-    with pytest.raises(ValueError, match="6 controllers"):
+    with pytest.raises(ValueError, match="6 asked controllers"):
         optimizer.tell(controllers[:3], [0.0] * 3)
-    with pytest.raises(ValueError, match="not the one"):
+    with pytest.raises(ValueError, match="ask order"):
         optimizer.tell(controllers[::-1], [0.0] * 6)
     other = OscillatorGraphController(controllers[0].graph, Constraints(integral_frequencies=True))
-    with pytest.raises(ValueError, match="not the one"):  # the same weights, but not the same controller
+    with pytest.raises(ValueError, match="ask order"):  # the same weights, but not the same controller
         optimizer.tell([other] + controllers[1:], [0.0] * 6)
-    stats = optimizer.tell(controllers, [1.0, float("nan"), 2.0, 3.0, 0.5, 1.5])
-    assert math.isfinite(stats["sigma"]) and stats["mean_fitness"] == pytest.approx(1.6)
-    with pytest.raises(RuntimeError):
+    with pytest.raises(ValueError, match="fitness 1 must be a finite float"):
+        optimizer.tell(controllers, [1.0, float("nan"), 2.0, 3.0, 0.5, 1.5])
+    assert optimizer.ask() == controllers  # asking again before tell: the same batch
+    stats = optimizer.tell(controllers, [1.0, 0.0, 2.0, 3.0, 0.5, 1.5])
+    assert math.isfinite(stats["sigma"]) and stats["mean_fitness"] == pytest.approx(8.0 / 6)
+    with pytest.raises(ValueError, match="without a pending ask"):
         optimizer.tell(controllers, [0.0] * 6)
 
 

@@ -1,27 +1,39 @@
 """Every registered optimiser, a later one included, is held to one contract (nevergrad style):
 on a tiny budget it stops within the budget, one seed gives identical results, and its best
-controller replays to the fitness it reported."""
+controller replays to the fitness it reported, through the CLI in a fresh process, as a user
+would replay it.
+
+Collection never imports a plugin: one broken plugin fails its own tests and no other's."""
 
 import json
 import pickle
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
-import custom_optimizer  # noqa: F401  (the example plugin is held to the contract too)
 from optimizers import AskTellOptimizer, Budget, Trainer, registry, run
-from optimizers.api import config_from_dict
-from optimizers.evaluation import SerialEvaluator
-from optimizers.harness import HarnessTrainingContext, final_evaluation, load_curve
+from optimizers.common import config_from_dict, final_evaluation, load_curve
+from optimizers.common.evaluation import SerialEvaluator
+from optimizers.common.runner import HarnessTrainingContext
 
 BUDGET = Budget(60.0)  # simulated seconds: 30 trials of 2 s
+NAMES = registry.available()  # names only: nothing is imported at collection
 
 
 def _without_wall(curve):
     return [{k: v for k, v in line.items() if k != "wall_seconds"} for line in curve]
 
 
-@pytest.mark.parametrize("name", sorted(set(registry.available()) - {"failing_search"}))
+def _shaped(name, shape):
+    cls = registry.get(name)  # a broken plugin fails here, in its own test
+    if not issubclass(cls, shape):
+        pytest.skip(f"{name} is not a{'n ask/tell optimiser' if shape is AskTellOptimizer else ' trainer'}")
+    return cls
+
+
+@pytest.mark.parametrize("name", NAMES)
 def test_optimizer_conforms(name, tmp_path, tiny_problem):
     cls = registry.get(name)
     options = dict(cls.SMOKE_OPTIONS)
@@ -33,14 +45,21 @@ def test_optimizer_conforms(name, tmp_path, tiny_problem):
     assert _without_wall(load_curve(tmp_path / "a")) == _without_wall(load_curve(tmp_path / "b"))
     assert a.best == b.best
     assert final_evaluation(tmp_path / "a", tiny_problem)["fitness"] == pytest.approx(a.best_fitness, abs=0, rel=0)
+    best = json.loads((tmp_path / "a" / "best.json").read_text())
+    assert best["optimizer"] == {"name": name, "entry_point": registry.source(name)}
+    # a fresh process, as a user's shell: it finds the controller's kind through the plugin best.json names
+    out = subprocess.run([sys.executable, "-m", "optimizers.common.cli", "replay", str(tmp_path / "a" / "best.json"),
+                          "--strip", str(tmp_path / "strip.png"), "--strip-frames", "2"],
+                         capture_output=True, text=True, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert f"distance {a.best['distance']:.3f} m" in out.stdout
 
 
-@pytest.mark.parametrize("name", sorted(n for n in set(registry.available()) - {"failing_search"}
-                                        if issubclass(registry.get(n), AskTellOptimizer)))
+@pytest.mark.parametrize("name", NAMES)
 def test_ask_tell_optimizer_continues_identically_after_a_pickle(name, tiny_problem):
     """Its pickle is its checkpoint: stopping after any tell and going on from the pickle
     gives the very controllers and fitness of never having stopped."""
-    cls = registry.get(name)
+    cls = _shaped(name, AskTellOptimizer)
     config = config_from_dict(cls.Config, cls.SMOKE_OPTIONS)
 
     def generations(optimizer, n, evaluator):
@@ -53,8 +72,8 @@ def test_ask_tell_optimizer_continues_identically_after_a_pickle(name, tiny_prob
         return out
 
     with SerialEvaluator(tiny_problem) as ev:
-        whole = generations(cls(config, tiny_problem, 11), 3, ev)
-        first = cls(config, tiny_problem, 11)
+        whole = generations(cls(config, tiny_problem, 11, budget=BUDGET), 3, ev)
+        first = cls(config, tiny_problem, 11, budget=BUDGET)
         cut = generations(first, 1, ev)
         np.random.seed(12345)  # a global generator disturbed in between must not matter
         cut += generations(pickle.loads(pickle.dumps(first)), 2, ev)
@@ -65,12 +84,12 @@ class _Interrupted(BaseException):
     """Stands for a kill: raised right after a checkpoint is written."""
 
 
-@pytest.mark.parametrize("name", sorted(n for n in set(registry.available()) - {"failing_search"}
-                                        if issubclass(registry.get(n), Trainer)))
+@pytest.mark.parametrize("name", NAMES)
 def test_trainer_resumes_identically_from_a_checkpoint(name, tmp_path, tiny_problem, monkeypatch):
     """Stopped right after its third checkpoint and run again, a trainer ends with the curve
     and the best of a run that never stopped (a trainer that saves none simply starts over)."""
-    options = dict(registry.get(name).SMOKE_OPTIONS)
+    cls = _shaped(name, Trainer)
+    options = dict(cls.SMOKE_OPTIONS)
     whole = run(name, tiny_problem, BUDGET, seed=3, run_dir=tmp_path / "whole", options=options)
     save = HarnessTrainingContext.save_checkpoint
     saves = []

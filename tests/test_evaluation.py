@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from custom_optimizer import SineGait
-from optimizers.evaluation import ProcessEvaluator, make_evaluator
+from optimizers.common.evaluation import ProcessEvaluator, make_evaluator
 
 
 def _gaits(n=6, seed=1):
@@ -42,9 +42,9 @@ def test_process_pool_keeps_one_env_per_worker(tiny_problem):
 def _worker_identity(_):
     import os
 
-    from optimizers import evaluation
+    from optimizers.common import evaluation
 
-    return os.getpid(), id(evaluation._worker["env"])
+    return os.getpid(), id(evaluation._worker["envs"].get(None)[1])
 
 
 @pytest.mark.parametrize("kind, workers, message", [("gpu", None, "accepted: serial, process, ray"),

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from conftest import EXAMPLES
-from custom_optimizer import RandomSearch, RandomSearchConfig  # noqa: F401  (registers random_search)
-from optimizers import Budget, compare, load_controller, register, run
-from optimizers.harness import final_evaluation, load_curve
+from custom_optimizer import RandomSearch
+from optimizers import Budget, compare, load_controller, registry, run
+from optimizers.common import final_evaluation, load_curve
 
 
 def _without_wall(curve):
@@ -76,8 +76,6 @@ def test_corrupt_checkpoint_is_one_clear_error(tmp_path, tiny_problem):
 
 RUN_SCRIPT = """
 import sys
-sys.path.insert(0, {examples!r})
-import custom_optimizer
 from optimizers import Budget, Problem, run
 run("random_search", Problem(episode_seconds=2.0, env_kwargs={{"start_time": 0.5}}), Budget(96.0), seed=5,
     run_dir=sys.argv[1], options={{"batch_size": 4}}, evaluator=sys.argv[2])
@@ -106,25 +104,32 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path, evaluator):
     assert (tmp_path / "cut" / "best.json").read_text() == (tmp_path / "whole" / "best.json").read_text()
 
 
-@register("failing_search")
 class FailingSearch(RandomSearch):
     description = "Fails on its second tell (for tests)."
 
-    def tell(self, controllers, fitness):
+    def _tell(self, controllers, fitness):
         if getattr(self, "_told", False):
             raise RuntimeError("this plugin is broken on purpose")
         self._told = True
         return {}
 
 
-def test_compare_marks_a_failing_plugin_and_goes_on(tmp_path, tiny_problem, capsys):
+@pytest.fixture
+def failing_search():
+    with registry.registered("failing_search", FailingSearch) as cls:
+        yield cls
+
+
+def test_compare_marks_a_failing_plugin_and_goes_on(tmp_path, tiny_problem, capsys, failing_search):
     result = compare(["random_search", "failing_search"], tiny_problem, Budget(16.0), seeds=[0, 1],
                      out_dir=tmp_path, options={"random_search": {"batch_size": 4},
                                                 "failing_search": {"batch_size": 4}}, evaluator="serial")
     assert sorted(r.run_dir.name for r in result.failed) == ["failing_search-seed0", "failing_search-seed1"]
     assert "broken on purpose" in (tmp_path / "failing_search-seed0" / "failed.txt").read_text()
     assert "Traceback" in (tmp_path / "failing_search-seed0" / "failed.txt").read_text()
-    assert "failing_search-seed0 failed" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "run failing_search-seed0 failed: failing_search: tell() raised RuntimeError: this plugin is broken on " \
+           "purpose (traceback in" in err
     for seed in (0, 1):
         final = json.loads((tmp_path / f"random_search-seed{seed}" / "final.json").read_text())
         assert final["fitness"] == result.final[f"random_search-seed{seed}"]["fitness"]
@@ -187,7 +192,7 @@ def test_a_blown_up_trial_is_worth_nothing(tiny_problem):
     import pybullet as p
 
     from optimizers import Controller, rollout
-    from optimizers.harness import _Best
+    from optimizers.common.runner import _Best
 
     env = tiny_problem.make_env()
 
@@ -207,7 +212,7 @@ def test_a_blown_up_trial_is_worth_nothing(tiny_problem):
 
 
 def test_summary_of_a_compare_folder_runs_nothing_and_leaves_out_unfinished_runs(tmp_path, tiny_problem, capsys):
-    from optimizers.cli import main
+    from optimizers.common.cli import main
 
     compare(["random_search"], tiny_problem, Budget(8.0), [0, 1], tmp_path,
             options={"random_search": {"batch_size": 4}}, evaluator="serial")

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from optimizers import registry
-from optimizers.api import Problem, config_from_dict, rollout
-from optimizers.oscillator_ga import GAConfig, OscillatorGA, OscillatorGraphController
+from optimizers.common import OscillatorGraphController, Problem, config_from_dict, rollout
+from optimizers.oscillator_ga import GAConfig, OscillatorGA
 
 TINY = Problem(episode_seconds=3.0, env_kwargs={"start_time": 1.0})
 SMALL = dict(population_size=10, survivors=2, offspring_per_survivor=4)
@@ -61,7 +61,8 @@ def test_defaults_are_the_papers():
     assert (c.parameter_change_probability, c.edge_move_probability, c.new_node_probability,
             c.new_edge_probability) == (0.2, 0.1, 0.1, 0.1)
     assert (c.initial_temperature, c.temperature_decay, c.frequency_base_hz) == (2.0, 0.98, 1.0)
-    assert GAConfig(**OscillatorGA.SMOKE_OPTIONS).population_size == 10
+    smoke = GAConfig(**OscillatorGA.SMOKE_OPTIONS)  # two generations (4 + 2 trials of 20 s) fit the smoke budget
+    assert (smoke.population_size, smoke.population_size + smoke.survivors * smoke.offspring_per_survivor) == (4, 6)
 
 
 @pytest.mark.parametrize("values, message", [
@@ -118,7 +119,9 @@ def test_the_best_survive_and_ties_go_to_the_elder():
     assert [c for c, _ in ga.survivors] == [gen0[1], gen0[3]]
     assert stats["population_best"] == 5.0 and stats["population_median"] == 5.0
     gen2 = ga.ask()
-    ga.tell(gen2, [1.0, 1.0, 6.0, 1.0, 1.0, 1.0, 1.0, float("nan")])
+    with pytest.raises(ValueError, match="fitness 7 must be a finite float"):  # the base class checks
+        ga.tell(gen2, [1.0, 1.0, 6.0, 1.0, 1.0, 1.0, 1.0, float("nan")])
+    ga.tell(gen2, [1.0, 1.0, 6.0, 1.0, 1.0, 1.0, 1.0, 0.0])
     assert [c for c, _ in ga.survivors] == [gen2[2], gen0[1]]
     assert [f for _, f in ga.survivors] == [6.0, 5.0]
 
@@ -157,8 +160,10 @@ def test_the_run_ends_after_its_generations():
     for g in range(3):
         assert not ga.done
         ga.tell(ga.ask(), fake_fitness(len(ga.ask()), g))
-    assert ga.done and ga.ask() == []
-    with pytest.raises(ValueError, match="done"):
+    assert ga.done and ga.generation == 3
+    with pytest.raises(RuntimeError, match="after the run is done"):
+        ga.ask()
+    with pytest.raises(ValueError, match="without a pending ask"):
         ga.tell([], [])
 
 

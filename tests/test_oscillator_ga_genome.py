@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from humanoid_crawl_env import MIRROR_INDEX, MIRROR_SIGN, MOTOR_NAMES, mirror_action
-from optimizers.api import Problem, load_controller, save_controller
-from optimizers.oscillator_ga import (Constraints, GAConfig, OscillatorGraph, OscillatorGraphController,
-                                      draw_graph, mutate, random_graph)
-from optimizers.oscillator_ga.constraints import FREE_UNDER_SYMMETRY, RIGHT_MOTORS
+from optimizers.common import (Constraints, OscillatorGraph, OscillatorGraphController, Problem, load_controller,
+                               save_controller)
+from optimizers.common.drawing import draw_graph
+from optimizers.common.oscillator_constraints import FREE_UNDER_SYMMETRY, RIGHT_MOTORS
+from optimizers.oscillator_ga import GAConfig, mutate, random_graph
 
 TIMES = np.arange(1200) / 60.0  # one 20 s trial at 60 Hz
 KNEE_L, KNEE_R = MOTOR_NAMES.index("left_knee_flexion"), MOTOR_NAMES.index("right_knee_flexion")

@@ -4,8 +4,9 @@ everything scaled by the annealing temperature (§2.4) and capped at 1."""
 import numpy as np
 import pytest
 
-from optimizers.oscillator_ga import Constraints, GAConfig, OscillatorGraph, mutate, random_graph
-from optimizers.oscillator_ga.constraints import FREE_UNDER_SYMMETRY, RIGHT_MOTORS
+from optimizers.common import Constraints, OscillatorGraph
+from optimizers.oscillator_ga import GAConfig, mutate, random_graph
+from optimizers.common.oscillator_constraints import FREE_UNDER_SYMMETRY, RIGHT_MOTORS
 
 ALL = Constraints().free_motors
 MUTATIONS = 3000

@@ -8,7 +8,7 @@ import json
 import pytest
 
 import paper_figures  # examples/ is on sys.path (conftest.py)
-from optimizers.harness import RunSpec
+from optimizers.common.runner import RunSpec, plan
 from optimizers.oscillator_ga import OscillatorGA
 
 
@@ -52,9 +52,10 @@ def _fake_run(scale: paper_figures.Scale, preset: str) -> tuple[OscillatorGA, fl
     physics: the GA it configures, and the simulated seconds the run would be charged."""
     spec = RunSpec("ga", scale.problem(paper_figures.PRESET_FITNESS[preset]), scale.budget_(), 0, preset,
                    scale.options())
-    ga = OscillatorGA(spec.config(), spec.problem, 0)
+    ga = OscillatorGA(plan(spec).config, spec.problem, 0)
     charged = 0.0
-    while controllers := ga.ask():
+    while not ga.done:
+        controllers = ga.ask()
         cost = len(controllers) * scale.episode_seconds
         assert charged + cost <= spec.budget.sim_seconds, "a generation would not fit in the budget"
         charged += cost
@@ -74,6 +75,6 @@ def test_annealing_spans_the_run_down_to_about_a_quarter(name):
     """§2.4: from 2.0 to "about 25%" by the last generation, at either scale."""
     scale = paper_figures.SCALES[name]
     spec = RunSpec("ga", scale.problem("efficiency"), scale.budget_(), 0, "annealed", scale.options())
-    ga = OscillatorGA(spec.config(), spec.problem, 0)
+    ga = OscillatorGA(plan(spec).config, spec.problem, 0)
     assert ga.temperature(0) == 2.0
     assert ga.temperature(scale.generations - 1) == pytest.approx(0.27, abs=0.005)

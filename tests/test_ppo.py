@@ -17,14 +17,16 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from optimizers import harness
-from optimizers.api import CONTROLLER_LOADERS, Budget, Problem, load_controller, rollout
-from optimizers.charging import ChargedVecEnv
+from optimizers.common import runner as harness
+from optimizers.common import Budget, PluginError, Problem, load_controller, rollout
+from optimizers.common.controllers import controller_kind
+from optimizers.common.charging import ChargedVecEnv
 from optimizers.ppo import KIND, PPOConfig, PPOTrainer, SB3PolicyController
 
 PROBLEM = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})
 BUDGET = Budget(60.0)
-TINY = PPOTrainer.SMOKE_OPTIONS
+TINY = {**PPOTrainer.SMOKE_OPTIONS, "n_evaluations": 10}
+EVALUATION = PROBLEM.episode_seconds  # simulated s charged by one evaluation of the policy
 VECTOR_STEP = TINY["n_envs"] / PROBLEM.control_hz  # simulated s charged by one step of the vector env
 
 
@@ -52,8 +54,11 @@ def test_logs_a_curve_point_every_tenth_of_the_budget(runs):
     assert len(points) in (10, 11)  # one per 1/10 of the budget, maybe one more at the very end
     seconds = [p["sim_seconds"] for p in points]
     assert seconds == sorted(seconds)
-    np.testing.assert_allclose(seconds[:9], np.arange(1, 10) * BUDGET.sim_seconds / 10, atol=VECTOR_STEP)
-    assert all(p["timesteps"] == round(p["sim_seconds"] * PROBLEM.control_hz) for p in points)
+    # each evaluation starts at a tenth of the budget and is charged (one trial) before it is logged
+    np.testing.assert_allclose(seconds[:9], np.arange(1, 10) * BUDGET.sim_seconds / 10 + EVALUATION,
+                               atol=VECTOR_STEP)
+    for i, p in enumerate(points):  # the budget is the training steps plus the evaluations, nothing else
+        assert p["sim_seconds"] == pytest.approx(p["timesteps"] / PROBLEM.control_hz + (i + 1) * EVALUATION)
     assert runs[0].best_fitness == max(p["batch_best"] for p in points)
 
 
@@ -91,12 +96,13 @@ def test_one_env_runs_in_process(tmp_path, monkeypatch):
     trainer.train(ctx)  # called directly: a BudgetSpent from the charged env would fail this test
     [vec] = made
     assert isinstance(vec, ChargedVecEnv) and isinstance(vec.venv, DummyVecEnv) and vec.num_envs == 1
-    assert budget.sim_seconds - 1 / PROBLEM.control_hz < ctx.meter.used <= budget.sim_seconds
-    assert len(ctx.curve) in (2, 3) and (tmp_path / "best.json").exists()
+    assert ctx.meter.used <= budget.sim_seconds  # and no further step and evaluation would have fitted:
+    assert ctx.meter.used + 1 / PROBLEM.control_hz + EVALUATION > budget.sim_seconds
+    assert len(ctx.curve) in (1, 2) and (tmp_path / "best.json").exists()
 
 
 def test_loader_is_registered_and_refuses_missing_files(tmp_path):
-    assert CONTROLLER_LOADERS[KIND].__module__ == "optimizers.ppo"
+    assert controller_kind(KIND).__module__ == "optimizers.ppo"
     (tmp_path / "best.json").write_text(json.dumps({
         "schema_version": 1, "kind": KIND, "problem": PROBLEM.to_dict(),
         "model": "best_model.zip", "vecnormalize": "best_vecnormalize.pkl"}))
@@ -163,14 +169,14 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
     subprocess.run([sys.executable, "-c", RUN_SCRIPT, str(tmp_path / "cut"), budget], check=True)
     whole, resumed = (harness.load_curve(tmp_path / d) for d in ("whole", "cut"))
     without_wall = [[{k: v for k, v in p.items() if k != "wall_seconds"} for p in c] for c in (whole, resumed)]
-    assert len(whole) >= 10 and without_wall[0] == without_wall[1]
+    assert len(whole) >= 2 and without_wall[0] == without_wall[1]
     assert (tmp_path / "cut" / "best.json").read_text() == (tmp_path / "whole" / "best.json").read_text()
     params = [PPO.load(tmp_path / d / "best_model.zip", device="cpu").policy.state_dict() for d in ("whole", "cut")]
     assert all(torch.equal(params[0][k], params[1][k]) for k in params[0])
 
 
 def test_an_episode_journal_brings_a_fresh_env_to_the_same_state():
-    from optimizers.charging import JournaledEnv
+    from optimizers.common.charging import JournaledEnv
 
     noisy = Problem(episode_seconds=1.0, env_kwargs={"start_time": 0.5, "reset_noise_scale": 1e-3})
     rng = np.random.default_rng(0)
@@ -196,18 +202,20 @@ def test_an_episode_journal_brings_a_fresh_env_to_the_same_state():
 
 
 def test_save_best_keeps_the_files_of_the_best_result_and_puts_them_in_the_checkpoint(tmp_path):
-    from optimizers.api import EpisodeResult
+    from optimizers.common import EpisodeResult
 
     ctx = harness.HarnessTrainingContext(harness.RunSpec("ppo", PROBLEM, BUDGET, 0), tmp_path,
                                          harness.BudgetMeter(BUDGET))
     result = lambda fitness, terminated=False: EpisodeResult(fitness, 1.0, 1.0, fitness, 2.0, terminated)  # noqa: E731
-    assert ctx.save_best("k", {"model": "m.bin"}, result(-0.5), {"m.bin": b"first"})
-    assert not ctx.save_best("k", {"model": "m.bin"}, result(0.0, terminated=True), {"m.bin": b"blown up"})
-    assert not ctx.save_best("k", {"model": "m.bin"}, result(-0.7), {"m.bin": b"worse"})
+    with pytest.raises(PluginError, match="no loader is registered for controller kind 'k'"):
+        ctx.save_best("k", {"model": "m.bin"}, result(-0.5), {"m.bin": b"first"})
+    assert ctx.save_best(KIND, {"model": "m.bin"}, result(-0.5), {"m.bin": b"first"})
+    assert not ctx.save_best(KIND, {"model": "m.bin"}, result(0.0, terminated=True), {"m.bin": b"blown up"})
+    assert not ctx.save_best(KIND, {"model": "m.bin"}, result(-0.7), {"m.bin": b"worse"})
     assert (tmp_path / "m.bin").read_bytes() == b"first"
     assert json.loads((tmp_path / "best.json").read_text())["result"]["fitness"] == -0.5
-    with pytest.raises(ValueError, match="plain name"):
-        ctx.save_best("k", {}, result(1.0), {"../outside.bin": b""})
+    with pytest.raises(PluginError, match="plain file name"):
+        ctx.save_best(KIND, {}, result(1.0), {"../outside.bin": b""})
     ctx.save_checkpoint({"anything": 1})
     (tmp_path / "m.bin").write_bytes(b"written after the checkpoint by a killed run")
     resumed = harness.HarnessTrainingContext(harness.RunSpec("ppo", PROBLEM, BUDGET, 0), tmp_path,

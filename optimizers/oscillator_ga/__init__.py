@@ -1,21 +1,18 @@
 """The oscillator-graph genetic algorithm of Rosen (2008), the optimiser ``ga``.
 
-genome        the graph of oscillators and edges, and its open-loop controller (§2.2)
+config        GAConfig: every option, the paper's numbers and our reasons where it is silent
 mutation      initial random graphs and mutation, scaled by temperature (§2.2, §2.4)
-constraints   integral frequencies, symmetry and antisymmetry (§2.4)
-optimizer     OscillatorGA and GAConfig: survivors, offspring, annealing (§2.3, §2.4)
+optimizer     OscillatorGA: survivors, offspring, annealing (§2.3, §2.4)
 presets       the paper's runs by name: distance, efficiency, annealed, integral, symmetric, antisymmetric
-drawing       a PNG of a graph
+
+The genome itself, the oscillator graph of §2.2 with the §2.4 constraints, is a controller
+family of the framework (``optimizers.common.oscillator_graph``), shared with CMA-ES and any
+plugin; this package holds only the evolution.
 """
 
-from .constraints import SYMMETRIES, Constraints
-from .drawing import draw_graph
-from .genome import OscillatorGraph, OscillatorGraphController
+from .config import GAConfig
 from .mutation import mutate, random_graph
-from .optimizer import GAConfig, OscillatorGA
+from .optimizer import OscillatorGA
 from .presets import PRESET_FITNESS, PRESETS
 
-__all__ = [
-    "OscillatorGA", "GAConfig", "OscillatorGraph", "OscillatorGraphController", "Constraints",
-    "SYMMETRIES", "PRESETS", "PRESET_FITNESS", "mutate", "random_graph", "draw_graph",
-]
+__all__ = ["OscillatorGA", "GAConfig", "PRESETS", "PRESET_FITNESS", "mutate", "random_graph"]

@@ -24,119 +24,16 @@ from __future__ import annotations
 
 import math
 import statistics
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
-from ..api import AskTellOptimizer, OpenLoopController, OptimizerConfig, Problem, config_from_dict
-from .constraints import SYMMETRIES, Constraints
-from .genome import OscillatorGraph, OscillatorGraphController
+from optimizers.common import (AskTellOptimizer, Budget, OptimizerConfig, OscillatorGraph, OscillatorGraphController,
+                               Problem, config_from_dict)
+
+from .config import GAConfig
 from .mutation import mutate, random_graph
 from .presets import PRESET_FITNESS, PRESETS
-
-
-@dataclass
-class GAConfig(OptimizerConfig):
-    """The oscillator-graph GA. Defaults are the paper's where it gives a value (§ cited);
-    where it is silent, the reason for the choice follows the default."""
-
-    # -- evolution (§2.3) --
-    population_size: int = 100
-    """Controllers per generation (§2.3: 100); must equal survivors x (1 + offspring_per_survivor)."""
-    generations: int = 100
-    """Generations to run (§2.3: 100); after the last one ``ask`` returns no controllers."""
-    survivors: int = 20
-    """The best this many of each generation go on to the next (§2.3: 20)."""
-    offspring_per_survivor: int = 4
-    """Mutated offspring of each survivor (§2.3: 4). No crossover."""
-
-    # -- initial random graphs (the paper gives none) --
-    initial_nodes: int = 4
-    """Oscillators in a generation-0 graph. A few, so that trunk, arms and legs can start on
-    different rhythms, and few enough that evolution grows the graph (one node per ten
-    mutations, §2.2) rather than having to prune it."""
-    initial_edges_per_node: int = 3
-    """Edges from each initial oscillator, to different random motors. Like the paper's
-    example of one node flapping both shoulders (§2.2), each rhythm drives a few joints;
-    4 x 3 = 12 edges move about half the body, so generation 0 already spreads in fitness."""
-    initial_frequency_min_hz: float = 0.25
-    """Hz, lower end of the uniform frequency of initial and new nodes."""
-    initial_frequency_max_hz: float = 3.0
-    """Hz, upper end. 0.25-3 Hz spans the cycles of crawling and walking (about 0.5-2 Hz
-    for a human); faster, 50 N·m barely swings a limb against its inertia."""
-    max_frequency_hz: float = 5.0
-    """Hz; mutation clips frequencies to [0, this]. Far below the 30 Hz Nyquist limit of the
-    60 Hz control, and already beyond what the limbs follow; 0 Hz is a held torque (a pose)."""
-    initial_weight: float = 1.0
-    """Initial edge weights are uniform in [-this, this]: a single edge can use a motor's
-    whole range (the env clips the output to [-1, 1], i.e. full strength)."""
-
-    # -- mutation (§2.2) --
-    parameter_change_probability: float = 0.2
-    """Chance that each edge weight and each node parameter changes in one mutation (§2.2: 20%)."""
-    edge_move_probability: float = 0.1
-    """Chance per mutation that an edge moves one of its ends to another node (§2.2: 10%)."""
-    new_node_probability: float = 0.1
-    """Chance per mutation of a new hidden node with one random edge (§2.2: 10%)."""
-    new_edge_probability: float = 0.1
-    """Chance per mutation of a new edge from a hidden node to a motor (§2.2: 10%)."""
-    weight_sigma: float = 0.2
-    """Standard deviation of a weight change, and of a new edge's weight. A fifth of the action
-    range (10 N·m at the default 50 N·m): a visible change of one joint's swing that seldom undoes
-    the parent's gait; annealed it runs from 0.4 down to about 0.05, for fine tuning."""
-    frequency_sigma_hz: float = 0.25
-    """Hz, standard deviation of a frequency change. A quarter of the 1 Hz base: it retunes a
-    rhythm by a fraction of a gait cycle; under integral frequencies the gene drifts and
-    crosses to the next whole Hz after a few changes (about one in three at temperature 2)."""
-    offset_sigma_rad: float = math.pi / 4
-    """rad, standard deviation of an offset (phase) change: an eighth of a cycle, enough to
-    retime one oscillator against the others without flipping it to the opposite phase."""
-
-    # -- simulated annealing (§2.4) --
-    annealing: bool = False
-    """Scale every mutation probability and magnitude by a falling temperature (§2.4)."""
-    initial_temperature: float = 2.0
-    """Temperature of generation 0's offspring (§2.4: 2.0)."""
-    temperature_decay: float = 0.98
-    """Factor per generation (§2.4: 0.98; 2.0 x 0.98^99 is about 0.27)."""
-
-    # -- search-space constraints (§2.4) --
-    integral_frequencies: bool = False
-    """Round oscillator frequencies to whole multiples of ``frequency_base_hz`` (§2.4)."""
-    frequency_base_hz: float = 1.0
-    """Hz, the global movement frequency of the integral constraint (§2.4: 1 Hz)."""
-    symmetry: str = "none"
-    """``none``, ``symmetric`` (right torque = left) or ``antisymmetric`` (right = minus left) (§2.4)."""
-
-    def __post_init__(self) -> None:
-        ints = ("population_size", "generations", "survivors", "offspring_per_survivor",
-                "initial_nodes", "initial_edges_per_node")
-        for name in ints:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-                raise ValueError(f"{name} must be an integer >= 1; got {value!r}")
-        if self.population_size != self.survivors * (1 + self.offspring_per_survivor):
-            raise ValueError(f"population_size ({self.population_size}) must equal survivors x "
-                             f"(1 + offspring_per_survivor) = {self.survivors * (1 + self.offspring_per_survivor)}")
-        for name in ("parameter_change_probability", "edge_move_probability", "new_node_probability",
-                     "new_edge_probability"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ValueError(f"{name} must be in [0, 1]; got {getattr(self, name)!r}")
-        for name in ("weight_sigma", "frequency_sigma_hz", "offset_sigma_rad", "initial_weight",
-                     "initial_frequency_min_hz", "max_frequency_hz", "initial_temperature", "temperature_decay"):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0; got {getattr(self, name)!r}")
-        if not (self.initial_frequency_min_hz <= self.initial_frequency_max_hz <= self.max_frequency_hz):
-            raise ValueError("need initial_frequency_min_hz <= initial_frequency_max_hz <= max_frequency_hz; got "
-                             f"{self.initial_frequency_min_hz}, {self.initial_frequency_max_hz}, {self.max_frequency_hz}")
-        if self.symmetry not in SYMMETRIES:
-            raise ValueError(f"symmetry must be one of {SYMMETRIES}; got {self.symmetry!r}")
-        Constraints(self.integral_frequencies, self.frequency_base_hz, self.symmetry)  # checks the base
-
-    @property
-    def constraints(self) -> Constraints:
-        return Constraints(self.integral_frequencies, self.frequency_base_hz, self.symmetry)
 
 
 class OscillatorGA(AskTellOptimizer):
@@ -155,17 +52,16 @@ class OscillatorGA(AskTellOptimizer):
     Config: ClassVar[type[OptimizerConfig]] = GAConfig
     PRESETS: ClassVar[dict[str, dict[str, Any]]] = PRESETS
     PRESET_FITNESS: ClassVar[dict[str, str]] = PRESET_FITNESS
-    SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {"population_size": 10, "survivors": 2, "offspring_per_survivor": 4}
-    """A population of 10 (2 survivors x (1 + 4)): generation 0 is 10 trials, each later one 8."""
+    SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {"population_size": 4, "survivors": 2, "offspring_per_survivor": 1}
+    """A population of 4 (2 survivors x (1 + 1)): generation 0 is 4 trials, each later one 2, so
+    the ``smoke`` budget (120 sim s) holds two generations of 20 s trials."""
 
-    def __init__(self, config: GAConfig | None, problem: Problem, seed: int) -> None:
+    def __init__(self, config: GAConfig | None, problem: Problem, seed: int, budget: Budget | None = None) -> None:
         config = GAConfig() if config is None else config
-        super().__init__(config, problem, seed)
+        super().__init__(config, problem, seed, budget)
         self.config: GAConfig = config
         self.constraints = config.constraints
         self.rng = np.random.default_rng(seed)
-        self.generation = 0
-        """Generations told so far."""
         self._survivors: list[tuple[OscillatorGraphController, float]] = []
         free = self.constraints.free_motors
         self._pending: list[OscillatorGraphController] = [
@@ -205,13 +101,12 @@ class OscillatorGA(AskTellOptimizer):
     def best_fitness(self) -> float:
         return self._survivors[0][1] if self._survivors else -math.inf
 
-    def ask(self) -> list[OpenLoopController]:
+    def _ask(self) -> list[OscillatorGraphController]:
         """The controllers to simulate next: every one in generation 0, then only the new
-        offspring (survivors are never simulated again). Empty when the run is done.
-        Asking again before ``tell`` returns the same controllers."""
+        offspring (survivors are never simulated again)."""
         return list(self._pending)
 
-    def tell(self, controllers: list[OpenLoopController], fitness: list[float]) -> dict[str, float]:
+    def _tell(self, controllers: list[OscillatorGraphController], fitness: list[float]) -> dict[str, float]:
         """Rank the asked controllers with the survivors, keep the best, breed the next offspring.
 
         Returns statistics of the whole population (survivors included) for the curve line:
@@ -219,15 +114,6 @@ class OscillatorGA(AskTellOptimizer):
         one this generation's offspring are mutated at), ``best_nodes`` and ``best_edges``.
         """
         pending = self._pending
-        if not pending:
-            raise ValueError("nothing was asked: the run is done" if self.done else "tell() without ask()")
-        if len(controllers) != len(pending) or len(fitness) != len(pending):
-            raise ValueError(f"tell() needs the {len(pending)} asked controllers and one fitness each; "
-                             f"got {len(controllers)} controllers and {len(fitness)} fitnesses")
-        for i, (told, asked) in enumerate(zip(controllers, pending)):
-            if told is not asked and (not isinstance(told, OscillatorGraphController)
-                                      or told.to_dict() != asked.to_dict()):
-                raise ValueError(f"controller {i} told is not controller {i} asked; tell them in ask order")
         values = [float(f) for f in fitness]
         ranked_values = [-math.inf if math.isnan(v) else v for v in values]
 
@@ -235,9 +121,9 @@ class OscillatorGA(AskTellOptimizer):
         order = sorted(range(len(pool)), key=lambda i: (-pool[i][1], i))  # ties: the earlier one first
         self._survivors = [pool[i] for i in order[: self.config.survivors]]
 
-        temperature = self.temperature(self.generation)
-        self.generation += 1
-        self._pending = [] if self.done else self._breed(temperature)
+        temperature = self.temperature(self.generation)  # the base class counts this generation after _tell
+        last = self.generation + 1 >= self.config.generations
+        self._pending = [] if last else self._breed(temperature)
 
         population = [f for _, f in pool if math.isfinite(f)]
         best = self._survivors[0][0].graph

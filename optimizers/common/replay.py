@@ -9,7 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from .api import OpenLoopController, load_controller
+from .controller_files import load_controller
+from .controllers import OpenLoopController
 
 
 def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, fps: int = 15,

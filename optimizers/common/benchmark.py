@@ -22,7 +22,8 @@ from typing import Any
 import numpy as np
 
 from . import registry
-from .api import OpenLoopController, Problem
+from .controllers import OpenLoopController
+from .problem import Problem
 from .evaluation import _start_method, make_evaluator
 
 PAPER_TRIALS = 10_000

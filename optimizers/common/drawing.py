@@ -4,7 +4,7 @@ the right, one line per edge (red positive, blue negative weight, thicker for la
 Under (anti)symmetry the right motors, which follow their left partners (§2.4), are drawn
 hollow and labelled ``= left`` or ``= -left``.
 
-``python -m optimizers.oscillator_ga.drawing best.json graph.png`` draws a saved controller.
+``python -m optimizers.common.drawing best.json graph.png`` draws a saved controller.
 """
 
 from __future__ import annotations
@@ -17,9 +17,9 @@ import numpy as np
 
 from humanoid_crawl_env.body import MOTOR_NAMES, NUM_MOTORS
 
-from ..results import write_bytes
-from .constraints import RIGHT_MOTORS
-from .genome import OscillatorGraphController
+from .results import write_bytes
+from .oscillator_constraints import RIGHT_MOTORS
+from .oscillator_graph import OscillatorGraphController
 
 
 def draw_graph(controller: OscillatorGraphController, path: str | Path, title: str | None = None) -> Path:
@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
 
     args = sys.argv[1:] if argv is None else argv
     if len(args) != 2:
-        print("usage: python -m optimizers.oscillator_ga.drawing CONTROLLER.json OUT.png", file=sys.stderr)
+        print("usage: python -m optimizers.common.drawing CONTROLLER.json OUT.png", file=sys.stderr)
         return 2
     try:
         controller, _ = load_controller(args[0])

@@ -9,14 +9,12 @@ import warnings
 from collections import defaultdict
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from .records import Comparison
 from .results import read_jsonl, write_bytes, write_text
-
-if TYPE_CHECKING:
-    from .harness import Comparison
 
 COLUMNS = ("fitness", "distance", "energy", "perturbed_fitness")
 

@@ -1,5 +1,5 @@
-"""``humanoid-crawl``: list optimisers, run one, compare several, replay a gait, plot runs, summarise
-a comparison, benchmark.
+"""``humanoid-crawl``: list optimisers, describe one, run one, compare several, replay a gait, plot
+runs, summarise a comparison, benchmark.
 
 Every option can also come from a TOML file (``--config FILE``) whose keys are the long
 option names with underscores (flags given on the command line win), e.g.::
@@ -24,10 +24,14 @@ from pathlib import Path
 from typing import Any
 
 from . import registry
-from .api import BUDGET_PRESETS, FITNESSES, Budget, Problem
+from .plugin import AskTellOptimizer, PluginError, config_fields
+from .problem import BUDGET_PRESETS, FITNESSES, Budget, Problem
+from .runner import RunFailed
 
 EPILOG = """examples:
   humanoid-crawl list
+  humanoid-crawl describe ga
+  humanoid-crawl run ga --budget smoke
   humanoid-crawl run ga:annealed --budget quick --seed 0 --out results/ga
   humanoid-crawl compare ga cma ppo --budget quick --seeds 3 --out results/compare
   humanoid-crawl replay results/compare/ga-seed0/best.json --gif gait.gif
@@ -73,7 +77,10 @@ def build_parser() -> argparse.ArgumentParser:
                     "(Rosen 2008) on one environment, one budget, one final evaluation.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    sub.add_parser("list", help="optimisers by name, with one-line descriptions")
+    sub.add_parser("list", help="optimisers by name, with one-line descriptions (a broken plugin: its reason)")
+
+    p = sub.add_parser("describe", help="an optimiser's description, presets and every config field")
+    p.add_argument("optimizer", help="a name from `list`")
 
     p = sub.add_parser("run", help="one optimiser, one seed, into a run folder (resumes if interrupted)")
     p.add_argument("optimizer", help="name, optionally with a preset: ga, ga:annealed, cma, ppo, ...")
@@ -135,9 +142,9 @@ def _problem(settings: dict[str, Any], entries: list[str]) -> Problem:
     """The problem; without --fitness, the one the entries' presets are meant for (ga:distance), else efficiency."""
     fitness = settings.get("fitness")
     if fitness is None:
-        from .harness import parse_entry
+        from .runner import parse_entry
 
-        wanted = {getattr(registry.get(n), "PRESET_FITNESS", {}).get(p) for n, p in map(parse_entry, entries)}
+        wanted = {registry.get(n).PRESET_FITNESS.get(p) for n, p in map(parse_entry, entries)}
         wanted.discard(None)
         fitness = wanted.pop() if len(wanted) == 1 else "efficiency"
     return Problem(env_kwargs=settings["env_kwargs"], fitness=fitness,
@@ -150,30 +157,57 @@ def _evaluator(settings: dict[str, Any]) -> dict[str, Any]:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    names = registry.available()
-    width = max(map(len, names))
-    for name in names:
+    entries = registry.entries()
+    width = max(map(len, entries))
+    for name, entry in entries.items():
         try:
             cls = registry.get(name)
             line = registry.describe(name)
-            presets = sorted(getattr(cls, "PRESETS", {}))
-            if presets:
-                line += f"  [presets: {', '.join(presets)}]"
-        except ImportError as e:
-            line = f"(cannot be imported: {e})"
+            if cls.PRESETS:
+                line += f"  [presets: {', '.join(sorted(cls.PRESETS))}]"
+            if entry.origin != "built-in":
+                line += f"  ({entry.origin})"
+        except (PluginError, ImportError, ValueError) as e:
+            line = f"BROKEN: {e}"
         print(f"{name:{width}s}  {line}")
     return 0
 
 
+def cmd_describe(args: argparse.Namespace) -> int:
+    cls = registry.get(args.optimizer)
+    entry = registry.entries()[args.optimizer]
+    shape = "ask/tell optimiser" if issubclass(cls, AskTellOptimizer) else "trainer"
+    print(f"{args.optimizer}: {cls.description.strip()}")
+    print(f"  {shape}, {entry.source} ({entry.origin})")
+    if cls.PRESETS:
+        print("presets (NAME:PRESET):")
+        for preset, overrides in sorted(cls.PRESETS.items()):
+            fitness = cls.PRESET_FITNESS.get(preset)
+            print(f"  {preset:14s} {overrides}" + (f"  [fitness {fitness}]" if fitness else ""))
+    if cls.SMOKE_OPTIONS:
+        print(f"smoke options (applied on --budget smoke): {cls.SMOKE_OPTIONS}")
+    print(f"options ({cls.Config.__name__}; --option KEY=VALUE):")
+    for f in config_fields(cls.Config):
+        print(f"  {f.name}: {f.type} = {f.default}")
+        for line in f.doc.splitlines():
+            print(f"      {line}")
+    return 0
+
+
 def cmd_run(args: argparse.Namespace) -> int:
-    from .harness import run
+    from .runner import run
 
     s = _settings(args)
     seed = int(s.get("seed", 0))
     out = Path(s.get("out") or f"results/{args.optimizer.replace(':', '-')}-seed{seed}")
     options = {**s.get("options", {}).get(args.optimizer, {}), **dict(args.option)}
-    result = run(args.optimizer, _problem(s, [args.optimizer]), Budget.parse(s.get("budget", "quick")), seed, out,
-                 options=options, progress=not args.no_progress, **_evaluator(s))
+    budget = Budget.parse(s.get("budget", "quick"))
+    _say_smoke(budget, [args.optimizer])
+    try:
+        result = run(args.optimizer, _problem(s, [args.optimizer]), budget, seed, out,
+                     options=options, progress=not args.no_progress, **_evaluator(s))
+    except RunFailed:
+        return 1  # the run said why, in one line, and left failed.txt
     best = result.best or {}
     print(f"{result.label} seed {seed}: best {best.get('fitness', float('nan')):.4g} "
           f"(distance {best.get('distance', float('nan')):.3f} m, energy {best.get('energy', float('nan')):.0f} N·m·s) "
@@ -181,8 +215,20 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _say_smoke(budget: Budget, entries: list[str]) -> None:
+    """On the smoke budget, say which options each optimiser runs with."""
+    if not budget.smoke:
+        return
+    from .runner import parse_entry
+
+    for entry in dict.fromkeys(parse_entry(e)[0] for e in entries):
+        smoke = registry.get(entry).SMOKE_OPTIONS
+        print(f"smoke budget ({budget.sim_seconds:g} sim s): {entry} runs with its SMOKE_OPTIONS {smoke or '{}'}",
+              file=sys.stderr)
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
-    from .harness import compare
+    from .comparison import compare
 
     s = _settings(args)
     entries = s.get("optimizers") or []
@@ -201,7 +247,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if seeds < 1:
         raise ValueError(f"--seeds must be >= 1; got {seeds}")
     out = Path(s.get("out") or "results/compare")
-    comparison = compare(entries, _problem(s, entries), Budget.parse(s.get("budget", "quick")), list(range(seeds)), out,
+    budget = Budget.parse(s.get("budget", "quick"))
+    _say_smoke(budget, entries)
+    comparison = compare(entries, _problem(s, entries), budget, list(range(seeds)), out,
                          options=options, final_episodes=int(s.get("final_episodes", 1)),
                          progress=not args.no_progress, **_evaluator(s))
     print((out / "summary.md").read_text(), end="")
@@ -239,7 +287,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_summary(args: argparse.Namespace) -> int:
-    from .harness import summarize
+    from .comparison import summarize
 
     comparison, unfinished = summarize(args.folder)
     out = comparison.out_dir
@@ -251,13 +299,13 @@ def cmd_summary(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from .bench import main as bench_main
+    from .benchmark import main as bench_main
 
     bench_main(seconds=args.seconds, repeats=args.repeats, trials=args.trials)
     return 0
 
 
-COMMANDS = {"list": cmd_list, "run": cmd_run, "compare": cmd_compare, "replay": cmd_replay,
+COMMANDS = {"list": cmd_list, "describe": cmd_describe, "run": cmd_run, "compare": cmd_compare, "replay": cmd_replay,
             "plot": cmd_plot, "summary": cmd_summary, "bench": cmd_bench}
 
 
@@ -265,7 +313,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return COMMANDS[args.command](args)
-    except (ValueError, OSError, ImportError, RuntimeError) as e:
+    except (ValueError, OSError, ImportError, RuntimeError, PluginError) as e:
         print(f"humanoid-crawl: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -39,8 +39,8 @@ import numpy as np
 
 from humanoid_crawl_env.body import MOTOR_NAMES, NUM_MOTORS
 
-from ..api import OpenLoopController
-from .constraints import Constraints
+from .controllers import OpenLoopController
+from .oscillator_constraints import Constraints
 
 TWO_PI = 2.0 * math.pi
 WAVEFORM = "sine"

@@ -6,13 +6,17 @@
 * ``ray``: Ray actors, each keeping one live environment; joins the cluster at
   ``ray_address`` or starts a local Ray when none is given.
 
-Every trial is :func:`optimizers.api.rollout` on an environment built by
+Every trial is :func:`optimizers.common.controllers.rollout` on an environment built by
 ``problem.make_env()``; the environment rebuilds its world at each reset, so a trial's
-result depends only on the controller and the problem, never on the worker that ran it.
+result depends only on the controller, the problem and the reset seed, never on the worker
+that ran it. A batch may name another problem (the same env with other keywords, e.g. the
+final evaluation's nudged starts) and reset seeds; a worker keeps one live environment per
+problem it has seen.
 """
 
 from __future__ import annotations
 
+import json
 import multiprocessing
 import os
 import sys
@@ -21,13 +25,55 @@ from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
-from .api import Controller, EpisodeResult, Problem, rollout
+from .controllers import Controller, rollout
+from .problem import EpisodeResult, Problem
 
 EVALUATORS = ("serial", "process", "ray")
 
 
+Trial = tuple[Controller, dict[str, Any] | None, int]
+"""What a worker runs: a controller, a problem (as ``to_dict``; None: the evaluator's own), a reset seed."""
+
+
+def _trials(controllers: Sequence[Controller], problem: Problem | None,
+            seeds: Sequence[int] | None) -> list[Trial]:
+    if seeds is not None and len(seeds) != len(controllers):
+        raise ValueError(f"{len(seeds)} seeds for {len(controllers)} controllers")
+    doc = None if problem is None else problem.to_dict()
+    return [(c, doc, 0 if seeds is None else int(s)) for c, s in zip(controllers, seeds or [0] * len(controllers))]
+
+
+class _Envs:
+    """One live environment per problem, the evaluator's own built first."""
+
+    def __init__(self, problem: Problem) -> None:
+        self.problem = problem
+        self._envs: dict[str, tuple[Problem, Any]] = {}
+        self.get(None)
+
+    def get(self, doc: dict[str, Any] | None) -> tuple[Problem, Any]:
+        key = "" if doc is None else json.dumps(doc, sort_keys=True)
+        if key not in self._envs:
+            problem = self.problem if doc is None else Problem.from_dict(doc)
+            self._envs[key] = (problem, problem.make_env())
+        return self._envs[key]
+
+    def run(self, trials: Sequence[Trial]) -> list[EpisodeResult]:
+        out = []
+        for controller, doc, seed in trials:
+            problem, env = self.get(doc)
+            out.append(rollout(env, controller, problem, seed=seed))
+        return out
+
+    def close(self) -> None:
+        for _, env in self._envs.values():
+            env.close()
+        self._envs = {}
+
+
 class Evaluator(ABC):
-    """Evaluates batches of controllers on one problem; results come back in order."""
+    """Evaluates batches of controllers on one problem (or, per batch, a variant of it, with
+    reset seeds); results come back in order."""
 
     def __init__(self, problem: Problem, workers: int | None = None) -> None:
         if workers is not None and (not isinstance(workers, int) or workers < 1):
@@ -35,8 +81,14 @@ class Evaluator(ABC):
         self.problem = problem
         self.workers = workers or default_workers()
 
+    def evaluate(self, controllers: Sequence[Controller], problem: Problem | None = None,
+                 seeds: Sequence[int] | None = None) -> list[EpisodeResult]:
+        """One trial per controller, of ``problem`` (default: the evaluator's) from reset
+        seed ``seeds[i]`` (default 0)."""
+        return self._run(_trials(controllers, problem, seeds))
+
     @abstractmethod
-    def evaluate(self, controllers: Sequence[Controller]) -> list[EpisodeResult]: ...
+    def _run(self, trials: list[Trial]) -> list[EpisodeResult]: ...
 
     def close(self) -> None:
         pass
@@ -59,28 +111,27 @@ def default_workers() -> int:
 class SerialEvaluator(Evaluator):
     def __init__(self, problem: Problem, workers: int | None = None) -> None:
         super().__init__(problem, 1)
-        self._env = problem.make_env()
+        self._envs = _Envs(problem)
 
-    def evaluate(self, controllers: Sequence[Controller]) -> list[EpisodeResult]:
-        return [rollout(self._env, c, self.problem) for c in controllers]
+    def _run(self, trials: list[Trial]) -> list[EpisodeResult]:
+        return self._envs.run(trials)
 
     def close(self) -> None:
-        self._env.close()
+        self._envs.close()
 
 
 # -- process pool -------------------------------------------------------------------------------
 
-_worker: dict[str, Any] = {}
+_worker: dict[str, _Envs] = {}
 
 
 def _start_worker(problem: dict[str, Any]) -> None:
-    """Pool initializer: build the one environment this worker keeps for its whole life."""
-    _worker["problem"] = p = Problem.from_dict(problem)
-    _worker["env"] = p.make_env()
+    """Pool initializer: build the environment this worker keeps for its whole life."""
+    _worker["envs"] = _Envs(Problem.from_dict(problem))
 
 
-def _evaluate_in_worker(controllers: Sequence[Controller]) -> list[EpisodeResult]:
-    return [rollout(_worker["env"], c, _worker["problem"]) for c in controllers]
+def _evaluate_in_worker(trials: Sequence[Trial]) -> list[EpisodeResult]:
+    return _worker["envs"].run(trials)
 
 
 def _start_method() -> str:
@@ -100,8 +151,8 @@ class ProcessEvaluator(Evaluator):
         self._pool = ProcessPoolExecutor(self.workers, mp_context=context,
                                          initializer=_start_worker, initargs=(problem.to_dict(),))
 
-    def evaluate(self, controllers: Sequence[Controller]) -> list[EpisodeResult]:
-        return [r for one in self._pool.map(_evaluate_in_worker, [[c] for c in controllers]) for r in one]
+    def _run(self, trials: list[Trial]) -> list[EpisodeResult]:
+        return [r for one in self._pool.map(_evaluate_in_worker, [[t] for t in trials]) for r in one]
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
@@ -115,8 +166,8 @@ class _RolloutActor:
     def __init__(self, problem: dict[str, Any]) -> None:
         _start_worker(problem)
 
-    def evaluate(self, controllers: Sequence[Controller]) -> list[EpisodeResult]:
-        return _evaluate_in_worker(controllers)
+    def evaluate(self, trials: Sequence[Trial]) -> list[EpisodeResult]:
+        return _evaluate_in_worker(trials)
 
 
 class RayEvaluator(Evaluator):
@@ -143,8 +194,8 @@ class RayEvaluator(Evaluator):
         self._actors = [actor.remote(problem.to_dict()) for _ in range(self.workers)]
         self._pool = ActorPool(self._actors)
 
-    def evaluate(self, controllers: Sequence[Controller]) -> list[EpisodeResult]:
-        done = self._pool.map(lambda actor, one: actor.evaluate.remote(one), [[c] for c in controllers])
+    def _run(self, trials: list[Trial]) -> list[EpisodeResult]:
+        done = self._pool.map(lambda actor, one: actor.evaluate.remote(one), [[t] for t in trials])
         return [r for one in done for r in one]
 
     def close(self) -> None:

@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
-from .api import BudgetSpent
+from .plugin import BudgetSpent
 
 
 @dataclass

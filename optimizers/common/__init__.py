@@ -1,0 +1,39 @@
+"""The framework every optimiser plugs into; the plugins (``optimizers.oscillator_ga``,
+``optimizers.cma_es``, ``optimizers.ppo``) import only what this package exports.
+
+* the problem: :mod:`.problem` (Problem, Budget, EpisodeResult)
+* controllers and their kinds: :mod:`.controllers`; families to reuse:
+  :mod:`.oscillator_graph` (the paper's oscillator graphs, §2.2, with the §2.4 constraints of
+  :mod:`.oscillator_constraints`) and :mod:`.oscillator_bank` (a dense bank of harmonics as
+  such a graph); ``best.json`` files: :mod:`.controller_files`
+* the plugin contract: :mod:`.plugin` (AskTellOptimizer, Trainer, TrainingContext, configs,
+  PluginError); optimisers by name: :mod:`.registry`
+* where trials run: :mod:`.evaluation` (serial, process pool, Ray); a trainer's charged
+  environments: :mod:`.charging`
+* runs: :mod:`.runner`; comparisons and the final evaluation: :mod:`.comparison`; what they
+  leave: :mod:`.records`, :mod:`.results`, :mod:`.report`; replays: :mod:`.replay`
+* the command line: :mod:`.cli`; speed: :mod:`.benchmark`
+"""
+
+from .comparison import compare, final_evaluation, summarize
+from .controller_files import load_controller, save_controller
+from .controllers import (Controller, JsonController, OpenLoopController, controller_kinds,
+                          register_controller_kind, rollout)
+from .oscillator_bank import OscillatorBank
+from .oscillator_constraints import SYMMETRIES, Constraints
+from .oscillator_graph import OscillatorGraph, OscillatorGraphController
+from .plugin import (RESERVED_STATISTICS, AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError, Trainer,
+                     TrainingContext, config_from_dict)
+from .problem import BUDGET_PRESETS, FITNESSES, Budget, EpisodeResult, Problem
+from .records import Comparison, RunResult
+from .registry import available, get, register
+from .runner import RunFailed, load_curve, run
+
+__all__ = [
+    "AskTellOptimizer", "BUDGET_PRESETS", "Budget", "BudgetSpent", "Comparison", "Constraints", "Controller",
+    "EpisodeResult", "FITNESSES", "JsonController", "OpenLoopController", "OptimizerConfig", "OscillatorBank",
+    "OscillatorGraph", "OscillatorGraphController", "PluginError", "Problem", "RESERVED_STATISTICS", "RunFailed",
+    "RunResult", "SYMMETRIES", "Trainer", "TrainingContext", "available", "compare", "config_from_dict",
+    "controller_kinds", "final_evaluation", "get", "load_controller", "load_curve", "register",
+    "register_controller_kind", "rollout", "run", "save_controller", "summarize",
+]

@@ -1,0 +1,165 @@
+"""Comparisons: many optimisers x seeds on one problem and budget, one final evaluation of
+every best, and the summary of a comparison folder."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import statistics
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from .controller_files import load_controller
+from .controllers import JsonController
+from .evaluation import Evaluator, SerialEvaluator, make_evaluator
+from .plugin import AskTellOptimizer
+from .problem import Budget, Problem
+from .records import Comparison, RunResult
+from .results import write_json
+from .runner import (Plan, RunFailed, RunSpec, _check_run_dir, _jsonable, _run_planned, _too_small, mark_failed,
+                     parse_entry, plan, smallest_budget)
+
+PERTURBATION_RAD = 1e-3
+"""rad of uniform noise on the starting joint angles in the perturbed replays of the final evaluation."""
+
+
+def final_evaluation(run_dir: Path, problem: Problem, episodes: int = 1, perturbed: int = 3,
+                     evaluator: Evaluator | None = None) -> dict[str, Any]:
+    """The one protocol every optimiser's best is judged by, charged to no budget.
+
+    ``best.json`` (the file a user replays, so the evaluation judges exactly that) is run for
+    ``episodes`` trials of ``problem`` (reset seeds 0, 1, ...; the env is deterministic, so with
+    no reset noise one trial is the whole story), averaged: ``fitness``, ``distance``,
+    ``energy``, ``efficiency``. Then ``perturbed`` more trials start from joint angles off by up
+    to ``PERTURBATION_RAD`` (seeds 1, 2, ...): an open-loop gait evolved on one exact trajectory
+    can lose most of its distance to such a nudge, and ``perturbed_fitness`` /
+    ``perturbed_distance`` (medians) say how much of it is robust.
+
+    A JSON controller's trials run on ``evaluator`` when it is given (the comparison's open
+    pool, in parallel); any other (a trainer's policy) runs in this process.
+    """
+    controller, made_for = load_controller(run_dir / "best.json")
+    if _jsonable(made_for.to_dict()) != _jsonable(problem.to_dict()):
+        raise ValueError(f"{run_dir}/best.json was made for another problem: {made_for} != {problem}")
+    noisy = problem.with_env_kwargs(reset_noise_scale=PERTURBATION_RAD)
+    batches = [(problem, list(range(episodes)), "", statistics.fmean),
+               (noisy, list(range(1, perturbed + 1)), "perturbed_", statistics.median)]
+    use = evaluator if isinstance(controller, JsonController) and evaluator is not None else None
+    own = SerialEvaluator(problem) if use is None else None
+    out: dict[str, Any] = {}
+    try:
+        for prob, seeds, prefix, mean in batches:
+            if not seeds:
+                continue
+            results = (use or own).evaluate([controller] * len(seeds), problem=prob, seeds=seeds)
+            for key in ("fitness", "distance", "energy", "efficiency"):
+                if not prefix or key in ("fitness", "distance"):
+                    out[prefix + key] = mean(getattr(r, key) for r in results)
+    finally:
+        if own is not None:
+            own.close()
+    return out | {"episodes": episodes, "perturbed_episodes": perturbed}
+
+
+def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Sequence[int],
+            out_dir: str | Path, *, options: Mapping[str, Mapping[str, Any]] | None = None,
+            evaluator: str = "process", workers: int | None = None, ray_address: str | None = None,
+            final_episodes: int = 1, progress: bool = False) -> Comparison:
+    """Every entry (``"ga"``, ``"ga:annealed"``, ``"cma"``, ...) x every seed on one problem and
+    budget, each into ``out_dir/<entry>-seed<seed>``; then the final evaluation of every best, a
+    summary table (Markdown + CSV) and a curve plot. Finished runs are reused on a rerun.
+
+    Every run is checked before any starts (the optimiser, preset and options, its folder, and
+    that one generation fits the budget); a bad one is refused with one line naming it. A run
+    that fails once started is marked failed (``failed.txt``) and the others go on."""
+    from tqdm.auto import tqdm
+
+    out_dir = Path(out_dir)
+    plans: list[Plan] = []
+    for entry in entries:
+        name, preset = parse_entry(entry)
+        for s in seeds:
+            plans.append(plan(RunSpec(name, problem, budget, s, preset, dict((options or {}).get(entry, {})))))
+    problem.check()
+    for p in plans:  # a folder holding another run is refused before anything is overwritten
+        _check_run_dir(out_dir / run_folder_name(p.spec), p.doc)
+    for p in {p.spec.label: p for p in plans}.values():  # the first generation's size is the same for every seed
+        needed = smallest_budget(p)
+        if needed is not None and needed > budget.sim_seconds + 1e-9:
+            raise ValueError(f"run {run_folder_name(p.spec)}: {_too_small(p.spec, needed, 'its first generation')}")
+    needs_evaluator = any(issubclass(p.cls, AskTellOptimizer) for p in plans)
+    shared: Evaluator | None = None
+    runs, final = [], {}
+    try:
+        for p in tqdm(plans, desc="runs", disable=not progress, dynamic_ncols=True):
+            run_dir = out_dir / run_folder_name(p.spec)
+            if needs_evaluator and shared is None:
+                shared = make_evaluator(evaluator, problem, workers, ray_address)
+            try:
+                result = _run_planned(p, run_dir, shared or "serial", workers, ray_address, progress)
+                if (run_dir / "best.json").exists():
+                    final[run_dir.name] = final_evaluation(run_dir, problem, final_episodes, evaluator=shared)
+                    write_json(run_dir / "final.json", final[run_dir.name])
+            except RunFailed as e:
+                result = e.result
+            except Exception as e:  # the harness's own side of the run (e.g. its final evaluation)
+                result = mark_failed(p.spec, run_dir, e)
+            if result.status != "done":
+                final.pop(run_dir.name, None)
+                if shared is not None:  # a broken worker must not fail the runs after this one
+                    shared.close()
+                    shared = None
+            runs.append(result)
+    finally:
+        if shared is not None:
+            shared.close()
+    comparison = Comparison(runs, final, out_dir)
+    _report(comparison, f"{problem.fitness} over simulated time, {len(seeds)} seed(s)")
+    return comparison
+
+
+def summarize(out_dir: str | Path) -> tuple[Comparison, list[str]]:
+    """The table and the plot of a comparison folder's finished runs, running nothing (a look
+    at a comparison still under way, or at one whose runs came from several machines).
+    Returns the comparison and the names of the unfinished run folders, which are left out."""
+    out_dir = Path(out_dir)
+    run_dirs = sorted(p for p in out_dir.iterdir() if (p / "run.json").exists()) if out_dir.is_dir() else []
+    if not run_dirs:
+        raise ValueError(f"{out_dir} holds no run folders (folders with a run.json)")
+    runs, final, unfinished, problems = [], {}, [], []
+    for run_dir in run_dirs:
+        try:
+            problem = Problem.from_dict(json.loads((run_dir / "run.json").read_text())["problem"])
+            if not (run_dir / "result.json").exists():
+                unfinished.append(run_dir.name)
+                continue
+            result = dataclasses.replace(RunResult.from_dict(json.loads((run_dir / "result.json").read_text())),
+                                         run_dir=run_dir)
+            if result.status == "done" and (run_dir / "best.json").exists():
+                if (run_dir / "final.json").exists():
+                    final[run_dir.name] = json.loads((run_dir / "final.json").read_text())
+                else:
+                    final[run_dir.name] = final_evaluation(run_dir, problem)
+                    write_json(run_dir / "final.json", final[run_dir.name])
+        except (json.JSONDecodeError, KeyError, TypeError) as e:
+            raise ValueError(f"{run_dir} holds a corrupt file ({type(e).__name__}: {e})") from None
+        problems.append(problem)
+        runs.append(result)
+    if any(p != problems[0] for p in problems):
+        raise ValueError(f"{out_dir} holds runs of different problems; a table compares runs of one")
+    comparison = Comparison(runs, final, out_dir)
+    _report(comparison, f"{problems[0].fitness if problems else 'fitness'} over simulated time, finished runs")
+    return comparison, unfinished
+
+
+def _report(comparison: Comparison, title: str) -> None:
+    from .report import plot_curves, write_summary
+
+    write_summary(comparison)
+    plot_curves([r.run_dir for r in comparison.runs if r.status == "done"], comparison.out_dir / "curves.png",
+                title=title)
+
+
+def run_folder_name(spec: RunSpec) -> str:
+    return f"{spec.label.replace(':', '-')}-seed{spec.seed}"

@@ -1,0 +1,111 @@
+"""``best.json``: a controller saved as JSON, with the problem it was made for and the
+optimiser that made it, so that any controller that was run can be replayed.
+
+Layout (schema version 2)::
+
+    {"schema_version": 2, "kind": "oscillator_graph",
+     "optimizer": {"name": "ga", "entry_point": "optimizers.oscillator_ga:OscillatorGA"},
+     "controller": {...},            # the kind's to_dict(); or a trainer's manifest keys
+     "problem": {...}, "result": {...}}
+
+Loading resolves ``kind`` among the registered controller kinds; a kind not yet registered
+(a plugin's own) is found by importing the optimiser recorded in the file, by its *name*,
+through this machine's registry (built-ins and installed entry points), never by importing
+whatever module path the file names. Version-1 files (no ``optimizer``) still load.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from . import oscillator_graph  # noqa: F401  (registers the built-in controller family)
+from . import registry
+from .controllers import Controller, JsonController, controller_kind, controller_kinds
+from .plugin import PluginError
+from .problem import Problem
+from .results import write_json
+
+SCHEMA_VERSION = 2
+"""Version of the controller JSON files (2: the optimiser that made it is recorded)."""
+READABLE_VERSIONS = (1, 2)
+
+_BUILTIN_KINDS = {"sb3_ppo": "ppo"}
+"""Kinds of version-1 files, which record no optimiser: the built-in optimiser that defines each."""
+
+
+def optimizer_record(name: str) -> dict[str, str]:
+    """What a ``best.json`` records of the optimiser ``name``: its name and entry point."""
+    return {"name": name, "entry_point": registry.source(name)}
+
+
+def controller_document(controller: JsonController, problem: Problem, optimizer: Mapping[str, str] | None = None,
+                        extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The JSON document of a controller: schema version, kind, optimiser, the controller, its problem."""
+    doc: dict[str, Any] = {"schema_version": SCHEMA_VERSION, "kind": controller.kind}
+    if optimizer is not None:
+        doc["optimizer"] = dict(optimizer)
+    return doc | {"controller": controller.to_dict(), "problem": problem.to_dict(), **(extra or {})}
+
+
+def save_controller(path: str | Path, controller: JsonController, problem: Problem,
+                    extra: Mapping[str, Any] | None = None, optimizer: Mapping[str, str] | None = None) -> None:
+    """Write ``controller`` to ``path`` as JSON (atomically); :func:`load_controller` reads it back."""
+    write_json(Path(path), controller_document(controller, problem, optimizer, extra))
+
+
+def _resolve_kind(path: Path, doc: Mapping[str, Any], kind: Any) -> Any:
+    """The loader of ``kind``, importing the optimiser the file says made it if need be."""
+    loader = controller_kind(kind) if isinstance(kind, str) else None
+    if loader is not None:
+        return loader
+    record = doc.get("optimizer")
+    if isinstance(record, Mapping) and isinstance(record.get("name"), str):
+        name, recorded = record["name"], record.get("entry_point")
+    elif kind in _BUILTIN_KINDS:
+        name, recorded = _BUILTIN_KINDS[kind], None
+    else:
+        raise ValueError(f"{path}: unknown controller kind {kind!r}; known: {controller_kinds()}")
+    try:
+        here = registry.source(name)
+    except ValueError:
+        raise ValueError(f"{path} was made by optimizer {name!r} ({recorded}), which is not installed here; "
+                         f"install the package that provides it") from None
+    if recorded is not None and recorded != here:
+        raise ValueError(f"{path} was made by optimizer {name!r} from {recorded}, but {name!r} here is {here}")
+    try:
+        registry.get(name)  # its module registers its controller kinds on import
+    except PluginError as e:
+        raise ValueError(f"{path}: {e}") from None
+    loader = controller_kind(kind) if isinstance(kind, str) else None
+    if loader is None:
+        raise ValueError(f"{path}: unknown controller kind {kind!r}: optimizer {name!r} ({here}) does not "
+                         f"register it; known: {controller_kinds()}")
+    return loader
+
+
+def load_controller(path: str | Path) -> tuple[Controller, Problem]:
+    """Read a controller file written by :func:`save_controller` (or a trainer's ``best.json``)."""
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"controller file not found: {path}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ValueError(f"controller file {path} is not valid JSON: {e}") from None
+    if not isinstance(doc, dict) or doc.get("schema_version") not in READABLE_VERSIONS:
+        raise ValueError(f"{path}: not a controller file of schema version {', '.join(map(str, READABLE_VERSIONS))}")
+    try:
+        problem = Problem.from_dict(doc["problem"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise ValueError(f"{path}: missing or corrupt problem: {e}") from None
+    kind = doc.get("kind")
+    loader = _resolve_kind(path, doc, kind)
+    if isinstance(loader, type) and issubclass(loader, JsonController):
+        try:
+            return loader.from_dict(doc["controller"]), problem
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as e:
+            raise ValueError(f"{path}: corrupt {kind} controller: {type(e).__name__}: {e}") from None
+    return loader(path, doc), problem

@@ -1,0 +1,139 @@
+"""Controllers, their kinds, and one trial of a controller on a problem.
+
+A controller maps (observation, time in s since reset) to an action in [-1, 1]^20.
+
+* :class:`Controller`: any such mapping (closed loop: it may read the observation).
+* :class:`JsonController`: a controller that is plain data: a ``kind`` (its name in JSON
+  files), :meth:`~JsonController.to_dict` and :meth:`~JsonController.from_dict`. What an
+  ask/tell optimiser hands out must be one, so the harness can save and replay it.
+* :class:`OpenLoopController`: a JSON controller that ignores the observation, a function of
+  time only (§2.2); the harness computes its whole action sequence at once.
+
+A controller *kind* names how a saved controller is loaded: a ``JsonController`` subclass
+(registered when it is defined, by its ``kind``) or, for a controller kept in files of its
+own (a trainer's policy), a loader function given to :func:`register_controller_kind`.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any, ClassVar, Union
+
+import gymnasium as gym
+import numpy as np
+
+from .problem import EpisodeResult, Problem
+
+
+class Controller(ABC):
+    """Maps (observation, time in s since reset) to an action in [-1, 1]^20.
+
+    Action ``i`` is applied over the control step that starts at ``time`` = i / control_hz
+    (the first at time 0, right after reset, with the reset's observation)."""
+
+    @abstractmethod
+    def act(self, observation: np.ndarray, time: float) -> np.ndarray: ...
+
+
+FileLoader = Callable[[Path, dict], Controller]
+"""Loads a controller kept in files of its own: (path of its best.json, the parsed document)."""
+
+_KINDS: dict[str, Union[type["JsonController"], FileLoader]] = {}
+
+
+def register_controller_kind(kind: str, loader: Union[type["JsonController"], FileLoader]) -> None:
+    """Register how controllers of ``kind`` are loaded: a :class:`JsonController` subclass
+    (done for you when the class is defined), or a function ``(path, document) -> Controller``
+    for a controller kept in files beside its ``best.json``. A kind taken by another class or
+    function is an error."""
+    if not isinstance(kind, str) or not kind:
+        raise ValueError(f"a controller kind is a non-empty string; got {kind!r}")
+    other = _KINDS.get(kind)
+    # the same class defined again (a script run as __main__ and also imported) is the same kind
+    if other is not None and other.__qualname__ != loader.__qualname__:
+        raise ValueError(f"controller kind {kind!r} is taken by {_where(other)}")
+    _KINDS[kind] = loader
+
+
+def _where(x: Any) -> str:
+    return f"{x.__module__}.{x.__qualname__}"
+
+
+def controller_kind(kind: str) -> Union[type["JsonController"], FileLoader, None]:
+    """How controllers of ``kind`` load, or None if no imported module registered it."""
+    return _KINDS.get(kind)
+
+
+def controller_kinds() -> list[str]:
+    """The registered kinds, sorted."""
+    return sorted(_KINDS)
+
+
+class JsonController(Controller):
+    """A controller that is plain data, saved and loaded as JSON (never pickle).
+
+    Subclasses set ``kind`` and implement :meth:`act` (or, through
+    :class:`OpenLoopController`, ``actions``), :meth:`to_dict` and :meth:`from_dict`; they
+    are registered by ``kind`` when defined. ``from_dict(to_dict())`` must act identically."""
+
+    kind: ClassVar[str]
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "kind" in cls.__dict__:
+            register_controller_kind(cls.kind, cls)
+
+    @abstractmethod
+    def to_dict(self) -> dict[str, Any]:
+        """The controller as JSON-able data (lists, numbers, strings)."""
+
+    @classmethod
+    @abstractmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> JsonController: ...
+
+
+class OpenLoopController(JsonController):
+    """A controller that ignores the observation: a function of time only (§2.2)."""
+
+    @abstractmethod
+    def actions(self, times: np.ndarray) -> np.ndarray:
+        """(len(times), 20) actions at the given times (s); values outside [-1, 1] are clipped by the env."""
+
+    def act(self, observation: np.ndarray, time: float) -> np.ndarray:
+        return self.actions(np.array([time]))[0]
+
+
+def rollout(env: gym.Env, controller: Controller, problem: Problem, seed: int = 0) -> EpisodeResult:
+    """Run one trial of ``problem`` with ``controller`` on ``env`` (made by ``problem.make_env``).
+
+    Steps the unwrapped env: the trial length is counted here, and the wrappers' checks
+    would only cost time. An open-loop controller's whole action sequence is computed at once
+    and, where the env offers it (``HumanoidCrawl-v0``'s ``play``), played without the
+    observations it would not read; on any other env it is stepped like any controller.
+    """
+    base = env.unwrapped
+    obs, info = base.reset(seed=seed)
+    steps, hz = problem.episode_steps, problem.control_hz
+    times = np.arange(steps) / hz
+    terminated = False
+    if isinstance(controller, OpenLoopController):
+        actions = controller.actions(times)
+        if hasattr(base, "play"):
+            terminated, info = base.play(actions)
+        else:
+            for action in actions:
+                obs, _, terminated, _, info = base.step(action)
+                if terminated:
+                    break
+    else:
+        for t in times:
+            obs, _, terminated, _, info = base.step(controller.act(obs, float(t)))
+            if terminated:
+                break
+    # A trial whose physics blew up is worth nothing, however far its last finite state got:
+    # optimisers must not learn to exploit an engine fault (the paper's §3 drop at generation 69).
+    fitness = 0.0 if terminated else info[problem.fitness]
+    return EpisodeResult(float(fitness), float(info["distance"]), float(info["energy"]),
+                         float(info["efficiency"]), float(info["time"]), bool(terminated))

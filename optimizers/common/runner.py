@@ -1,0 +1,559 @@
+"""The run loop: one optimiser on one seed into a run folder, for both optimiser shapes.
+
+A run folder holds::
+
+    run.json          everything needed to reproduce the run (optimiser, preset, options, config, problem, budget, seed)
+    curve.jsonl       one line per generation: simulated and wall seconds, best-so-far, batch best and median, plugin stats
+    best.json         the best controller (JSON; a trainer's manifest pointing at its policy files)
+    checkpoint.pkl    the whole state after the last generation or update (the optimiser's + the harness's counters)
+    result.json       written last: status, best result, budget used, wall time
+    failed.txt        only if the run failed: the traceback (result.json then says why in one line)
+
+Every file is written atomically. A killed run resumes from ``checkpoint.pkl`` and ends with
+exactly the result of an uninterrupted run. An ask/tell run's state is saved after each
+``tell``, and a generation cut short is simply asked again, identically, from that state; a
+trainer saves its own state (PPO: after every update, environments mid-episode included)
+through ``ctx.save_checkpoint``.
+
+Everything a plugin does is checked where it enters the harness: an exception it raises, or
+output that breaks the contract, fails the run with one line naming the plugin and the method
+(:class:`~optimizers.common.plugin.PluginError`), and ``failed.txt`` holds the traceback.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import pickle
+import statistics
+import sys
+import time
+import traceback
+from collections.abc import Callable, Mapping
+from concurrent.futures import BrokenExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from . import registry
+from .controller_files import SCHEMA_VERSION, controller_document, optimizer_record
+from .controllers import Controller, controller_kind
+from .evaluation import Evaluator, SerialEvaluator, _start_method, make_evaluator
+from .plugin import (AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError, Trainer, TrainingContext,
+                     check_statistics, config_from_dict)
+from .problem import Budget, EpisodeResult, Problem
+from .records import RunResult
+from .results import read_jsonl, write_bytes, write_json, write_jsonl
+
+CHECKPOINT_VERSION = 3
+"""2: trainer checkpoints (with the best policy files); 3: the framework in ``optimizers.common``,
+the ask/tell base class keeping the generation count and the pending batch."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One optimiser (with an optional preset and option overrides) on one seed, problem and budget."""
+
+    optimizer: str
+    problem: Problem
+    budget: Budget
+    seed: int
+    preset: str | None = None
+    options: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        return self.optimizer + (f":{self.preset}" if self.preset else "")
+
+    def optimizer_class(self) -> type[AskTellOptimizer] | type[Trainer]:
+        return registry.get(self.optimizer)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A checked :class:`RunSpec`: its optimiser class, its config (built once) and its ``run.json``."""
+
+    spec: RunSpec
+    cls: type[AskTellOptimizer] | type[Trainer]
+    config: OptimizerConfig
+    smoke_options: dict[str, Any] | None
+    """The class's ``SMOKE_OPTIONS`` if the budget is ``smoke`` (applied after the preset, before the options)."""
+    doc: dict[str, Any]
+
+    def build(self) -> AskTellOptimizer | Trainer:
+        """A new optimiser, as the harness builds it; whatever its constructor raises is a PluginError."""
+        spec = self.spec
+        return _plugin(spec.label, "the constructor", self.cls, self.config, spec.problem, spec.seed,
+                       budget=spec.budget)
+
+
+def plan(spec: RunSpec) -> Plan:
+    """Check a run before anything is written: the optimiser exists and is valid, the preset
+    and options parse, and the preset's fitness is the problem's (one clear line each)."""
+    cls = spec.optimizer_class()
+    presets: Mapping[str, Mapping[str, Any]] = cls.PRESETS
+    if spec.preset is not None and spec.preset not in presets:
+        raise ValueError(f"unknown preset {spec.preset!r} for optimizer {spec.optimizer!r}; "
+                         f"available: {sorted(presets) or 'none'}")
+    wanted = cls.PRESET_FITNESS.get(spec.preset) if spec.preset else None
+    if wanted is not None and wanted != spec.problem.fitness:
+        raise ValueError(f"{spec.label} is meant for fitness {wanted!r}, but the problem's is "
+                         f"{spec.problem.fitness!r}; pass --fitness {wanted}")
+    smoke = dict(cls.SMOKE_OPTIONS) if spec.budget.smoke else None
+    values = {**presets.get(spec.preset, {}), **(smoke or {}), **dict(spec.options)}
+    config = config_from_dict(cls.Config, values)
+    doc = {"optimizer": spec.optimizer, "preset": spec.preset, "options": dict(spec.options),
+           "config": _jsonable(dataclasses.asdict(config)), "problem": spec.problem.to_dict(),
+           "budget_sim_seconds": spec.budget.sim_seconds, "seed": spec.seed}
+    if smoke is not None:
+        doc["smoke_options"] = _jsonable(smoke)
+    return Plan(spec, cls, config, smoke, doc)
+
+
+def parse_entry(entry: str) -> tuple[str, str | None]:
+    """``"ga:annealed"`` -> ("ga", "annealed"); ``"cma"`` -> ("cma", None)."""
+    name, _, preset = entry.partition(":")
+    return name, preset or None
+
+
+def _jsonable(x: Any) -> Any:
+    return json.loads(json.dumps(x, default=lambda o: o.tolist() if hasattr(o, "tolist") else str(o)))
+
+
+def _plugin(label: str, what: str, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+    """Call plugin code; anything it raises (``sys.exit`` included) becomes one PluginError line."""
+    try:
+        return fn(*args, **kwargs)
+    except (PluginError, BudgetSpent):
+        raise
+    except (Exception, SystemExit) as e:
+        raise PluginError(f"{label}: {what} raised {type(e).__name__}: {e}") from e
+
+
+class RunRefused(ValueError):
+    """A run that cannot start or resume as asked (its folder is left as it was): one line."""
+
+
+class BudgetTooSmall(RunRefused):
+    """The budget cannot pay for the optimiser's first generation (or first update)."""
+
+    def __init__(self, message: str, needed: float) -> None:
+        super().__init__(message)
+        self.needed = needed
+
+
+def smallest_budget(p: Plan) -> float | None:
+    """Simulated seconds the run's first generation (ask/tell: the first batch's trials) or
+    first update (a trainer's ``min_budget_seconds``) needs; None if the plugin fails to say
+    (its run will fail by itself)."""
+    try:
+        optimizer = p.build()
+        if isinstance(optimizer, AskTellOptimizer):
+            return len(_plugin(p.spec.label, "ask()", optimizer.ask)) * p.spec.problem.episode_seconds
+        return float(_plugin(p.spec.label, "min_budget_seconds()", optimizer.min_budget_seconds))
+    except PluginError:
+        return None
+
+
+def _too_small(spec: RunSpec, needed: float, what: str) -> BudgetTooSmall:
+    return BudgetTooSmall(f"budget {spec.budget.sim_seconds:g} sim s is too small for {what} ({needed:g} sim s); "
+                          f"the smallest budget that fits is {needed:g} sim s", needed)
+
+
+class RunFailed(Exception):
+    """A run that failed: ``result`` (status ``failed``, its one-line ``error``) is in result.json
+    and the traceback in failed.txt."""
+
+    def __init__(self, result: RunResult) -> None:
+        super().__init__(result.error)
+        self.result = result
+
+
+class BudgetMeter:
+    """Simulated seconds charged so far; the single place where a budget is spent."""
+
+    def __init__(self, budget: Budget, used: float = 0.0, on_charge: Callable[[float], None] | None = None):
+        self.budget, self.used, self._on_charge = budget, used, on_charge
+
+    @property
+    def left(self) -> float:
+        return self.budget.sim_seconds - self.used
+
+    def fits(self, sim_seconds: float) -> bool:
+        return self.used + sim_seconds <= self.budget.sim_seconds + 1e-9
+
+    def charge(self, sim_seconds: float) -> None:
+        self.used += sim_seconds
+        if self._on_charge is not None:
+            self._on_charge(sim_seconds)
+
+
+class _Best:
+    """The best result so far."""
+
+    def __init__(self) -> None:
+        self.result: EpisodeResult | None = None
+
+    def offer(self, result: EpisodeResult) -> bool:
+        if result.terminated:  # the physics blew up: not a gait (the paper's §3 engine fault)
+            return False
+        if self.result is None or result.fitness > self.result.fitness:
+            self.result = result
+            return True
+        return False
+
+
+# -- one run ---------------------------------------------------------------------------------------
+
+def run(optimizer: str | RunSpec, problem: Problem | None = None, budget: Budget | None = None,
+        seed: int = 0, run_dir: str | Path = "results/run", *, preset: str | None = None,
+        options: Mapping[str, Any] | None = None, evaluator: str | Evaluator = "process",
+        workers: int | None = None, ray_address: str | None = None, progress: bool = False) -> RunResult:
+    """Run one optimiser on one seed into ``run_dir``; resume it if the folder holds a checkpoint.
+
+    ``optimizer`` is a registered name (``"ga"``, ``"ga:annealed"`` with a preset) or a RunSpec.
+    Bad input (an unknown optimiser, preset or option, a budget too small for one generation)
+    raises ``ValueError`` (or :class:`PluginError` for a broken plugin class) before anything
+    is run. A run that fails once started (the plugin raised or broke its contract) is
+    recorded as failed (``result.json``, ``failed.txt``) and raises :class:`RunFailed`.
+    """
+    if isinstance(optimizer, RunSpec):
+        spec = optimizer
+    else:
+        name, entry_preset = parse_entry(optimizer)
+        spec = RunSpec(name, problem or Problem(), budget or Budget.parse("smoke"), seed,
+                       preset or entry_preset, dict(options or {}))
+    p = plan(spec)
+    spec.problem.check()
+    return _run_planned(p, Path(run_dir), evaluator, workers, ray_address, progress)
+
+
+def _run_planned(p: Plan, run_dir: Path, evaluator: str | Evaluator, workers: int | None,
+                 ray_address: str | None, progress: bool) -> RunResult:
+    spec = p.spec
+    created = _claim_run_dir(run_dir, p.doc)
+    finished = run_dir / "result.json"
+    if finished.exists():
+        try:
+            done = RunResult.from_dict(json.loads(finished.read_text()))
+        except (json.JSONDecodeError, TypeError, KeyError):
+            raise ValueError(f"{finished} is corrupt; delete it to finish the run again") from None
+        if done.status == "done":
+            return done
+    own_evaluator = not isinstance(evaluator, Evaluator)
+    ev: Evaluator | None = None
+    try:
+        if issubclass(p.cls, Trainer):
+            result = _run_trainer(p, run_dir, progress=progress)
+        else:
+            ev = make_evaluator(evaluator, spec.problem, workers, ray_address) if own_evaluator else evaluator
+            result = _run_ask_tell(p, run_dir, evaluator=ev, progress=progress)
+    except (KeyboardInterrupt, RunRefused):
+        if created and not any((run_dir / f).exists() for f in ("checkpoint.pkl", "curve.jsonl")):
+            (run_dir / "run.json").unlink()  # nothing was done: leave the folder free for another run
+        raise
+    except (Exception, SystemExit) as e:
+        raise RunFailed(mark_failed(spec, run_dir, e)) from e
+    finally:
+        if own_evaluator and ev is not None:
+            ev.close()
+    (run_dir / "failed.txt").unlink(missing_ok=True)  # a rerun that succeeded leaves no stale failure
+    return result
+
+
+def one_line(e: BaseException) -> str:
+    """An exception as the one line a user reads."""
+    if isinstance(e, PluginError):
+        return str(e)
+    return f"{type(e).__name__}: {e}" if str(e) else type(e).__name__
+
+
+def mark_failed(spec: RunSpec, run_dir: Path, e: BaseException) -> RunResult:
+    """Record a failed run: failed.txt (the traceback), result.json (status failed, one line); say so on stderr."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    write_bytes(run_dir / "failed.txt", "".join(traceback.format_exception(e)).encode())
+    result = RunResult(spec.label, spec.seed, run_dir, "failed", error=one_line(e))
+    write_json(run_dir / "result.json", result.to_dict())
+    print(f"run {run_dir.name} failed: {result.error} (traceback in {run_dir / 'failed.txt'})", file=sys.stderr)
+    return result
+
+
+def _check_run_dir(run_dir: Path, spec_doc: dict[str, Any]) -> bool:
+    """Whether ``run_dir`` already holds this very run; an error if it holds another one."""
+    path = run_dir / "run.json"
+    if not path.exists():
+        return False
+    try:
+        existing = json.loads(path.read_text())
+    except json.JSONDecodeError:
+        raise ValueError(f"{path} is corrupt; remove the folder to start this run afresh") from None
+    if existing != spec_doc:
+        raise ValueError(f"{run_dir} holds a different run (see its run.json); choose another folder")
+    return True
+
+
+def _claim_run_dir(run_dir: Path, spec_doc: dict[str, Any]) -> bool:
+    """Write run.json, or check that the folder already holds this very run; True if written now."""
+    if _check_run_dir(run_dir, spec_doc):
+        return False
+    run_dir.mkdir(parents=True, exist_ok=True)
+    write_json(run_dir / "run.json", spec_doc)
+    return True
+
+
+def _progress_bar(spec: RunSpec, enabled: bool):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=spec.budget.sim_seconds, unit="sim s", desc=f"{spec.label} seed {spec.seed}",
+                disable=not enabled, leave=False, dynamic_ncols=True)
+
+
+def _evaluate_batch(label: str, evaluator: Evaluator, controllers: list) -> list[EpisodeResult]:
+    try:
+        return evaluator.evaluate(controllers)
+    except (BrokenExecutor, KeyboardInterrupt):
+        raise
+    except Exception as e:  # a controller that cannot be sent to a worker, or whose actions raise
+        raise PluginError(f"{label}: a trial of a controller from ask() raised {type(e).__name__}: {e}") from e
+
+
+def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: bool) -> RunResult:
+    spec, label = p.spec, p.spec.label
+    checkpoint = run_dir / "checkpoint.pkl"
+    state = _load_checkpoint(checkpoint) if checkpoint.exists() else None
+    if state is None:
+        optimizer = p.build()
+        curve: list[dict[str, Any]] = []
+        best, best_doc, used, wall = _Best(), None, 0.0, 0.0
+    else:
+        optimizer, curve, best, best_doc = state["optimizer"], state["curve"], _Best(), state["best_doc"]
+        best.result = state["best_result"]
+        used, wall = state["sim_seconds_used"], state["wall_seconds"]
+    assert isinstance(optimizer, AskTellOptimizer)
+    trial = spec.problem.episode_seconds
+    record = optimizer_record(spec.optimizer)
+    meter = BudgetMeter(spec.budget, used)
+    if optimizer.generation == 0 and not _plugin(label, "done", lambda: optimizer.done):
+        first = len(_plugin(label, "ask()", optimizer.ask))
+        if not meter.fits(first * trial):
+            raise _too_small(spec, first * trial, f"one generation of {first} trials of {trial:g} s")
+    bar = _progress_bar(spec, progress)
+    bar.update(used)
+    meter._on_charge = bar.update
+    start = time.perf_counter() - wall
+    try:
+        # stop when the optimiser is done, or before a generation that would overspend the budget
+        while not _plugin(label, "done", lambda: optimizer.done):
+            controllers = _plugin(label, "ask()", optimizer.ask)
+            if not meter.fits(len(controllers) * trial):
+                break
+            results = _evaluate_batch(label, evaluator, controllers)
+            meter.charge(sum(r.sim_seconds for r in results))
+            fitness = [r.fitness for r in results]
+            extra = _plugin(label, "tell()", optimizer.tell, controllers, fitness)
+            top = max(range(len(results)), key=lambda i: (results[i].fitness, -i))  # first of the fittest
+            if best.offer(results[top]):
+                best_doc = _plugin(label, "to_dict() of its best controller", controller_document,
+                                   controllers[top], spec.problem, record, {"result": results[top].to_dict()})
+                write_json(run_dir / "best.json", best_doc)
+            curve.append({"generation": optimizer.generation, "sim_seconds": meter.used,
+                          "wall_seconds": time.perf_counter() - start,
+                          "best": best.result.fitness if best.result else float("nan"),
+                          "batch_best": max(fitness), "median": statistics.median(fitness), **extra})
+            write_jsonl(run_dir / "curve.jsonl", curve)
+            _save_checkpoint(checkpoint, {
+                "optimizer": optimizer, "curve": curve, "best_result": best.result, "best_doc": best_doc,
+                "sim_seconds_used": meter.used, "wall_seconds": time.perf_counter() - start})
+    finally:
+        bar.close()
+    if best_doc is not None:  # a resumed run rewrites what the checkpoint knows, in case a kill cut it
+        write_json(run_dir / "best.json", best_doc)
+    write_jsonl(run_dir / "curve.jsonl", curve)
+    return _finish(spec, run_dir, best.result, meter.used, time.perf_counter() - start, optimizer.generation)
+
+
+def _finish(spec: RunSpec, run_dir: Path, best: EpisodeResult | None, used: float, wall: float,
+            generations: int) -> RunResult:
+    result = RunResult(spec.label, spec.seed, run_dir, "done",
+                       best.fitness if best else float("nan"), best.to_dict() if best else None,
+                       used, wall, generations)
+    write_json(run_dir / "result.json", result.to_dict())
+    return result
+
+
+def _save_checkpoint(path: Path, state: dict[str, Any]) -> None:
+    # pickle: a checkpoint is the optimiser's whole live state, read back only by the harness
+    # that wrote it. Controllers for people to share are JSON (best.json), never pickles.
+    write_bytes(path, pickle.dumps({"version": CHECKPOINT_VERSION, **state}, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def _load_checkpoint(path: Path) -> dict[str, Any]:
+    try:
+        state = pickle.loads(path.read_bytes())
+    except (ModuleNotFoundError, AttributeError):  # classes that moved: an older layout's checkpoint
+        raise RunRefused(f"checkpoint {path} is from another version; delete it to restart the run") from None
+    except Exception as e:  # a truncated or foreign file: say so in one line
+        raise RunRefused(f"checkpoint {path} is corrupt ({type(e).__name__}); delete it to restart the run") from None
+    if not isinstance(state, dict) or state.get("version") != CHECKPOINT_VERSION:
+        raise RunRefused(f"checkpoint {path} is from another version; delete it to restart the run")
+    return state
+
+
+# -- trainers ---------------------------------------------------------------------------------------
+
+RUN_FILES = frozenset({"run.json", "curve.jsonl", "best.json", "checkpoint.pkl", "result.json", "final.json",
+                       "failed.txt"})
+"""The harness's own files in a run folder; a trainer's best files must have other names."""
+
+
+def _make_env(problem: dict[str, Any]) -> gym.Env:
+    from .charging import JournaledEnv
+
+    return JournaledEnv(Problem.from_dict(problem).make_env())
+
+
+class HarnessTrainingContext(TrainingContext):
+    """The harness's side of a :class:`Trainer` run: charged envs and evaluations, the curve, the best."""
+
+    def __init__(self, spec: RunSpec, run_dir: Path, meter: BudgetMeter,
+                 checkpoint: Mapping[str, Any] | None = None) -> None:
+        self.problem, self.budget, self.seed, self.run_dir = spec.problem, spec.budget, spec.seed, run_dir
+        self.label, self.meter = spec.label, meter
+        self._record = optimizer_record(spec.optimizer)
+        saved = checkpoint or {}
+        self.curve: list[dict[str, Any]] = list(saved.get("curve", []))
+        self.best = _Best()
+        self.best.result = saved.get("best_result")
+        self.best_doc: dict[str, Any] | None = saved.get("best_doc")
+        self.best_files: dict[str, bytes] = dict(saved.get("best_files", {}))
+        self._trainer_state = saved.get("trainer")
+        self._start = time.perf_counter() - saved.get("wall_seconds", 0.0)
+        self._evaluator: SerialEvaluator | None = None
+        if checkpoint:  # undo whatever the killed run wrote after its last checkpoint
+            self._write_best()
+            write_jsonl(run_dir / "curve.jsonl", self.curve)
+
+    @property
+    def wall_seconds(self) -> float:
+        return time.perf_counter() - self._start
+
+    @property
+    def sim_seconds_used(self) -> float:
+        return self.meter.used
+
+    def make_vec_env(self, n_envs: int) -> Any:
+        from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+        from .charging import ChargedVecEnv
+
+        if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
+            raise PluginError(f"{self.label}: ctx.make_vec_env(n_envs) needs an integer >= 1; got {n_envs!r}")
+        fns = [functools.partial(_make_env, self.problem.to_dict()) for _ in range(n_envs)]
+        vec = DummyVecEnv(fns) if n_envs == 1 else SubprocVecEnv(fns, start_method=_start_method())
+        return ChargedVecEnv(vec, self.meter, 1.0 / self.problem.control_hz)
+
+    def evaluate(self, controller: Controller) -> EpisodeResult:
+        """One trial, in this process (a trainer's policy is not sent to workers), charged."""
+        if not isinstance(controller, Controller):
+            raise PluginError(f"{self.label}: ctx.evaluate() needs a Controller; got {type(controller).__name__}")
+        cost = self.problem.episode_seconds
+        if not self.meter.fits(cost):
+            raise BudgetSpent(f"budget spent: {self.meter.used:g} of {self.budget.sim_seconds:g} sim s used, "
+                              f"an evaluation costs {cost:g}")
+        if self._evaluator is None:
+            self._evaluator = SerialEvaluator(self.problem)
+        result = self._evaluator.evaluate([controller])[0]
+        self.meter.charge(result.sim_seconds)
+        return result
+
+    def log(self, result: EpisodeResult, **extra: float) -> None:
+        if not isinstance(result, EpisodeResult):
+            raise PluginError(f"{self.label}: ctx.log() needs the EpisodeResult of ctx.evaluate(); "
+                              f"got {type(result).__name__}")
+        extra = check_statistics(f"{self.label}: ctx.log()", extra)
+        candidates = ([] if result.terminated else [result.fitness]) + ([self.best.result.fitness] if self.best.result else [])
+        self.curve.append({"generation": len(self.curve) + 1, "sim_seconds": self.meter.used,
+                           "wall_seconds": self.wall_seconds, "best": max(candidates, default=float("nan")),
+                           "batch_best": result.fitness, "median": result.fitness, **extra})
+        write_jsonl(self.run_dir / "curve.jsonl", self.curve)
+
+    def save_best(self, kind: str, manifest: Mapping[str, Any], result: EpisodeResult,
+                  files: Mapping[str, bytes] | None = None) -> bool:
+        owner = f"{self.label}: ctx.save_best()"
+        if controller_kind(kind) is None:
+            raise PluginError(f"{owner}: no loader is registered for controller kind {kind!r}; register one "
+                              f"with register_controller_kind({kind!r}, load) so best.json can be replayed")
+        if not isinstance(result, EpisodeResult):
+            raise PluginError(f"{owner} needs the EpisodeResult of ctx.evaluate(); got {type(result).__name__}")
+        files = dict(files or {})
+        for name, data in files.items():
+            if not isinstance(name, str) or Path(name).name != name or name in RUN_FILES or name.startswith("."):
+                raise PluginError(f"{owner}: a best file needs a plain file name, not one of {sorted(RUN_FILES)}; "
+                                  f"got {name!r}")
+            if not isinstance(data, bytes):
+                raise PluginError(f"{owner}: file {name!r} must be bytes; got {type(data).__name__}")
+        reserved = sorted(set(manifest) & {"schema_version", "kind", "optimizer", "problem", "result"})
+        if reserved:
+            raise PluginError(f"{owner}: the manifest may not set {reserved}: the harness writes them")
+        if not self.best.offer(result):
+            return False
+        self.best_files = files
+        self.best_doc = {"schema_version": SCHEMA_VERSION, "kind": kind, "optimizer": self._record,
+                         "problem": self.problem.to_dict(), "result": result.to_dict(), **manifest}
+        self._write_best()
+        return True
+
+    def _write_best(self) -> None:
+        for name, data in self.best_files.items():  # the files first: best.json never names a file not yet there
+            write_bytes(self.run_dir / name, data)
+        if self.best_doc is not None:
+            write_json(self.run_dir / "best.json", self.best_doc)
+
+    def save_checkpoint(self, state: Any) -> None:
+        _save_checkpoint(self.run_dir / "checkpoint.pkl", {
+            "trainer": state, "curve": self.curve, "best_result": self.best.result, "best_doc": self.best_doc,
+            "best_files": self.best_files, "sim_seconds_used": self.meter.used, "wall_seconds": self.wall_seconds})
+
+    def load_checkpoint(self) -> Any | None:
+        return self._trainer_state
+
+    def close(self) -> None:
+        if self._evaluator is not None:
+            self._evaluator.close()
+
+
+def _run_trainer(p: Plan, run_dir: Path, *, progress: bool) -> RunResult:
+    """A trainer saves its state through ``ctx.save_checkpoint`` (PPO: after every update); a
+    killed run resumes from the last one, with the harness's counters (budget used, curve,
+    best) as they were then, and ends as an uninterrupted run would."""
+    spec = p.spec
+    checkpoint = run_dir / "checkpoint.pkl"
+    state = _load_checkpoint(checkpoint) if checkpoint.exists() else None
+    trainer = p.build()
+    assert isinstance(trainer, Trainer)
+    if state is None:
+        needed = float(_plugin(spec.label, "min_budget_seconds()", trainer.min_budget_seconds))
+        if needed > spec.budget.sim_seconds + 1e-9:
+            raise _too_small(spec, needed, "its first update")
+    used = state["sim_seconds_used"] if state else 0.0
+    bar = _progress_bar(spec, progress)
+    bar.update(used)
+    ctx = HarnessTrainingContext(spec, run_dir, BudgetMeter(spec.budget, used, bar.update), state)
+    try:
+        _plugin(spec.label, "train()", trainer.train, ctx)
+    except BudgetSpent:
+        pass  # the trainer stepped past its budget and was refused: the run ends where it is
+    finally:
+        bar.close()
+        ctx.close()
+    if not ctx.curve:
+        raise PluginError(f"{spec.label}: train() returned without logging a point (ctx.log) or offering a "
+                          f"best (ctx.save_best)")
+    return _finish(spec, run_dir, ctx.best.result, ctx.meter.used, ctx.wall_seconds, len(ctx.curve))
+
+
+def load_curve(run_dir: Path) -> list[dict[str, Any]]:
+    return read_jsonl(Path(run_dir) / "curve.jsonl")
