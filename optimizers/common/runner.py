@@ -364,7 +364,7 @@ def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: boo
                           "best": best.result.fitness if best.result else float("nan"),
                           "batch_best": max(fitness), "median": statistics.median(fitness), **extra})
             write_jsonl(run_dir / "curve.jsonl", curve)
-            _save_checkpoint(checkpoint, {
+            _plugin(label, "pickling it for the checkpoint", _save_checkpoint, checkpoint, {
                 "optimizer": optimizer, "curve": curve, "best_result": best.result, "best_doc": best_doc,
                 "sim_seconds_used": meter.used, "wall_seconds": time.perf_counter() - start})
     finally:

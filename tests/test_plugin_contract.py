@@ -1,0 +1,244 @@
+"""What a plugin returns is checked where it enters the harness: each mistake an author makes is
+one line naming the plugin and the method, the run is marked failed (failed.txt), never "done"."""
+
+from __future__ import annotations
+
+import ast
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from custom_optimizer import RandomSearch, SineGait
+from optimizers import Budget, RunFailed, registry, run
+from optimizers.common import RESERVED_STATISTICS, Trainer, rollout
+
+
+def _gait():
+    return SineGait(np.full(20, 0.3), np.zeros(20))
+
+
+class ArraysSearch(RandomSearch):
+    def _ask(self):
+        return np.zeros((4, 20))
+
+
+class EmptySearch(RandomSearch):
+    def _ask(self):
+        return []
+
+
+class StringStatistic(RandomSearch):
+    def _tell(self, controllers, fitness):
+        return {"spread": "hello"}
+
+
+class ReservedStatistic(RandomSearch):
+    def _tell(self, controllers, fitness):
+        return {"batch_best": 1.0}
+
+
+class NanStatistic(RandomSearch):
+    def _tell(self, controllers, fitness):
+        return {"spread": float("nan")}
+
+
+class ExitingSearch(RandomSearch):
+    def _tell(self, controllers, fitness):
+        raise SystemExit(3)
+
+
+class BrokenController(SineGait):
+    kind = "broken_sine_gait"
+
+    def actions(self, times):
+        return np.zeros((len(times), 3))  # not 20 motors
+
+
+class BrokenControllerSearch(RandomSearch):
+    def _ask(self):
+        return [BrokenController(np.zeros(20), np.zeros(20))]
+
+
+class SilentTrainer(Trainer):
+    description = "Returns without training (for tests)."
+    Config = RandomSearch.Config
+
+    def train(self, ctx):
+        pass
+
+
+class StatisticTrainer(SilentTrainer):
+    def train(self, ctx):
+        ctx.log(ctx.evaluate(_gait()), median=2.0)
+
+
+class OwnKindTrainer(SilentTrainer):
+    def train(self, ctx):
+        result = ctx.evaluate(_gait())
+        ctx.log(result)
+        ctx.save_best("no_such_kind", {}, result)
+
+
+@pytest.mark.parametrize("cls, message", [
+    (ArraysSearch, "arrays_search._ask() must return a non-empty list of JsonController; got ndarray"),
+    (EmptySearch, "empty_search._ask() must return a non-empty list of JsonController; got an empty list"),
+    (StringStatistic, "string_statistic._tell(): statistic 'spread' must be a finite float; got str 'hello'"),
+    (ReservedStatistic, "reserved_statistic._tell(): statistic 'batch_best' is reserved for the harness"),
+    (NanStatistic, "nan_statistic._tell(): statistic 'spread' must be a finite float; got nan"),
+    (ExitingSearch, "exiting_search: tell() raised SystemExit: 3"),
+    (BrokenControllerSearch, "broken_controller_search: a trial of a controller from ask() raised ValueError"),
+    (SilentTrainer, "silent_trainer: train() returned without logging a point"),
+    (StatisticTrainer, "statistic_trainer: ctx.log(): statistic 'median' is reserved for the harness"),
+    (OwnKindTrainer, "own_kind_trainer: ctx.save_best(): no loader is registered for controller kind 'no_such_kind'"),
+])
+def test_a_contract_violation_is_one_line_naming_the_plugin_and_fails_the_run(cls, message, tmp_path, tiny_problem,
+                                                                              capsys):
+    name = "".join("_" + c.lower() if c.isupper() else c for c in cls.__name__).lstrip("_")
+    with registry.registered(name, cls):
+        with pytest.raises(RunFailed) as failed:
+            run(name, tiny_problem, Budget(16.0), seed=0, run_dir=tmp_path, options={"batch_size": 4},
+                evaluator="serial")
+    assert message in str(failed.value) and "\n" not in str(failed.value)
+    result = json.loads((tmp_path / "result.json").read_text())
+    assert result["status"] == "failed" and message in result["error"]
+    assert "Traceback" in (tmp_path / "failed.txt").read_text()
+    assert f"run {tmp_path.name} failed: {failed.value}" in capsys.readouterr().err
+
+
+def test_reserved_statistic_names_are_the_harness_curve_keys(tmp_path, tiny_problem):
+    with registry.registered("random_search_here", RandomSearch):
+        run("random_search_here", tiny_problem, Budget(8.0), seed=0, run_dir=tmp_path, options={"batch_size": 4},
+            evaluator="serial")
+    line = json.loads((tmp_path / "curve.jsonl").read_text().splitlines()[0])
+    assert set(RESERVED_STATISTICS) == set(line) - {"mean_fitness"}
+
+
+class FailsOnce(RandomSearch):
+    failed = False
+
+    def _tell(self, controllers, fitness):
+        if not FailsOnce.failed:
+            FailsOnce.failed = True
+            raise RuntimeError("once")
+        return None
+
+
+SEEN = {}
+
+
+class BudgetAware(RandomSearch):
+    def __init__(self, config, problem, seed, budget=None):
+        super().__init__(config, problem, seed, budget)
+        SEEN["budget"] = budget
+
+
+class EvaluatingTrainer(SilentTrainer):
+    def train(self, ctx):
+        while ctx.sim_seconds_left >= ctx.problem.episode_seconds:
+            ctx.log(ctx.evaluate(_gait()))
+
+
+def test_a_rerun_that_succeeds_removes_the_stale_failure(tmp_path, tiny_problem):
+    with registry.registered("fails_once", FailsOnce):
+        kw = dict(problem=tiny_problem, budget=Budget(16.0), seed=0, run_dir=tmp_path, options={"batch_size": 4},
+                  evaluator="serial")
+        with pytest.raises(RunFailed):
+            run("fails_once", **kw)
+        assert (tmp_path / "failed.txt").exists()
+        assert run("fails_once", **kw).status == "done"
+    assert not (tmp_path / "failed.txt").exists()
+
+
+def test_the_optimizer_sees_the_budget_and_evaluations_are_charged(tmp_path, tiny_problem):
+    with registry.registered("budget_aware", BudgetAware), registry.registered("evaluating", EvaluatingTrainer):
+        run("budget_aware", tiny_problem, Budget(8.0), seed=0, run_dir=tmp_path / "a", options={"batch_size": 4},
+            evaluator="serial")
+        result = run("evaluating", tiny_problem, Budget(7.0), seed=0, run_dir=tmp_path / "b", evaluator="serial")
+    assert SEEN["budget"] == Budget(8.0)
+    assert result.sim_seconds_used == 6.0 and result.generations == 3  # three 2 s evaluations fit in 7 s
+
+
+def test_a_controller_steps_on_an_env_without_play(tiny_problem):
+    """rollout needs only Gymnasium's API: an open-loop controller runs on any env id too."""
+    env = tiny_problem.make_env()
+    played = rollout(env, _gait(), tiny_problem)
+
+    class NoPlay:
+        def __init__(self, inner):
+            self._inner = inner
+
+        def __getattr__(self, name):
+            if name == "play":
+                raise AttributeError(name)
+            return getattr(self._inner, name)
+
+    class Wrapped:
+        unwrapped = NoPlay(env.unwrapped)
+
+    stepped = rollout(Wrapped(), _gait(), tiny_problem)
+    env.close()
+    assert played == stepped
+
+
+# -- the layout -------------------------------------------------------------------------------------
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _imports(path: Path, module: str, known: set[str]) -> set[str]:
+    """Project modules ``module`` imports anywhere in its file (module level, in functions, under
+    TYPE_CHECKING): every import counts, so no cycle hides behind a function-level import."""
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join(anchor + ([base] if base else []))
+            # ``from pkg import sub`` imports the submodule; ``from pkg import name`` the package
+            names = [f"{base}.{a.name}" if f"{base}.{a.name}" in known else base for a in node.names]
+        else:
+            continue
+        out |= {n for n in names if n in known}
+    return out - {module}
+
+
+def test_the_import_graph_has_no_cycles_and_the_plugins_use_only_the_public_api():
+    files = [p for top in ("optimizers", "humanoid_crawl_env") for p in (ROOT / top).rglob("*.py")]
+    known = {_module_name(p) for p in files}
+    graph = {_module_name(p): _imports(p, _module_name(p), known) for p in files}
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(m: str) -> None:
+        state[m] = 1
+        stack.append(m)
+        for n in sorted(graph[m]):
+            if state.get(n) == 1:
+                raise AssertionError("import cycle: " + " -> ".join(stack[stack.index(n):] + [n]))
+            if n not in state:
+                visit(n)
+        stack.pop()
+        state[m] = 2
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m)
+    plugins = [m for m in graph if m.startswith(("optimizers.oscillator_ga", "optimizers.cma_es", "optimizers.ppo"))]
+    for m in plugins:
+        framework = {n for n in graph[m] if n.startswith("optimizers.common")}
+        private = framework - {"optimizers.common", "optimizers.common.oscillator_graph"}
+        assert not private, f"{m} reaches into the framework's modules {sorted(private)}"
+        own = ".".join(m.split(".")[:2])  # optimizers.oscillator_ga, optimizers.cma_es, optimizers.ppo
+        others = {n for n in graph[m] if n.startswith("optimizers") and not n.startswith(("optimizers.common", own))}
+        assert not others, f"{m} imports another plugin or the top package: {sorted(others)}"
