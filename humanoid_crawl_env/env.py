@@ -6,6 +6,7 @@ import math
 import os
 import sys
 import time as _time
+import weakref
 from typing import Any
 
 import gymnasium as gym
@@ -30,6 +31,16 @@ The paper says only "a flat plane with friction" (§2.1)."""
 def _has_display() -> bool:
     """Whether a GUI window can open; PyBullet kills the process when it cannot."""
     return sys.platform in ("darwin", "win32") or bool(os.environ.get("DISPLAY"))
+
+
+_window_holder: weakref.ref | None = None
+"""The env that holds this process's one PyBullet GUI window (PyBullet allows one GUI
+connection per process), or None."""
+
+
+def _window_holder_env() -> HumanoidCrawlEnv | None:
+    env = _window_holder() if _window_holder is not None else None
+    return env if env is not None and env._client is not None else None
 
 
 class HumanoidCrawlEnv(gym.Env, EzPickle):
@@ -128,6 +139,27 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     | ``reset_noise_scale`` | 0.0 | rad of uniform noise on the starting joint angles |
     | ``render_width``, ``render_height`` | 320, 240 | pixels of ``rgb_array`` frames |
 
+    ## Rendering
+    ``render_mode="rgb_array"``: ``render()`` returns a ``render_height x render_width x 3``
+    frame from a camera following the centre of mass (PyBullet's ``ER_TINY_RENDERER``: no
+    display or GPU). ``render_mode="human"``: the PyBullet GUI at real time; it needs a display
+    (``DISPLAY``; a virtual one such as ``xvfb-run`` will do), else a clear ``RuntimeError``.
+    PyBullet allows **one GUI window per process**: a ``human`` env made while another one holds
+    the window runs its physics without a window, with a warning naming the limit (this is
+    what lets Gymnasium's ``check_env`` pass for a ``human`` env: it makes a second env per
+    render mode while the first is open); the window goes to the next ``human`` env made after
+    the holder is closed. ``metadata["render_fps"]`` is ``control_hz`` = ``1 / dt``.
+
+    ## Time
+    ``dt`` is the simulated seconds one ``step()`` advances, ``1 / control_hz`` (1/60 s), as in
+    Gymnasium's MuJoCo envs (``timestep x frame_skip``); ``physics_dt`` is one physics step,
+    ``1 / physics_hz`` (1/240 s), and ``frame_skip = physics_hz / control_hz`` physics steps
+    make one ``step()``. The energy tally integrates over physics steps (``physics_dt``).
+
+    ## Closing
+    ``close()`` disconnects the PyBullet client (twice is fine); ``reset()`` after it connects
+    again and works as on a new env; ``step()`` after it says to reset first.
+
     ## Determinism
     PyBullet runs with ``deterministicOverlappingPairs=1`` and each reset rebuilds the world,
     so after ``reset(seed=s)`` the same actions give bit-identical observations,
@@ -178,7 +210,10 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         self.render_mode = render_mode
         self.physics_hz, self.control_hz = int(physics_hz), int(control_hz)
         self.frame_skip = self.physics_hz // self.control_hz
-        self.dt = 1.0 / self.physics_hz
+        self.physics_dt = 1.0 / self.physics_hz
+        """Simulated seconds of one physics step."""
+        self.dt = self.frame_skip * self.physics_dt
+        """Simulated seconds of one ``step()`` (Gymnasium's MuJoCo convention: timestep x frame_skip)."""
         self.metadata = {**self.metadata, "render_fps": self.control_hz}
         self.strength = strengths(joint_strength)
         self.energy_weight = float(energy_weight)
@@ -194,20 +229,44 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         self._friction, self._self_collision = float(friction), bool(self_collision)
         if render_mode == "human" and not _has_display():
             raise RuntimeError("render_mode='human' opens the PyBullet GUI, which needs a display "
-                               "(DISPLAY is not set); use render_mode='rgb_array' for frames without one")
-        self._client = p.connect(p.GUI if render_mode == "human" else p.DIRECT)
-        if render_mode == "human":
-            p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=self._client)
+                               "(DISPLAY is not set); use render_mode='rgb_array' for frames without one, "
+                               "or run under a virtual display (xvfb-run)")
+        self._client: int | None = None
+        self._connect()
         self.humanoid = self._build_world()
         self._tally = EpisodeTally(self.start_time, self.efficiency_k)
         self._substeps = 0
         self._com = np.zeros(3)
         self._wall_clock: float | None = None
 
+    def _connect(self) -> None:
+        """A PyBullet client of this env's own: the GUI for ``human`` if this process's one
+        window is free, else DIRECT."""
+        global _window_holder
+        self._has_window = False
+        if self.render_mode == "human":
+            holder = _window_holder_env()
+            if holder is None:
+                self._has_window = True
+            else:
+                gym.logger.warn("PyBullet allows one GUI window per process, and another HumanoidCrawl-v0 env "
+                                "holds it: this render_mode='human' env runs without a window (close the other "
+                                "env first to see this one)")
+        self._client = p.connect(p.GUI if self._has_window else p.DIRECT)
+        if self._has_window:
+            _window_holder = weakref.ref(self)
+            p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=self._client)
+
+    def _check_open(self, method: str) -> None:
+        if self._client is None:
+            raise RuntimeError(f"{method}() after close(): call reset() first, which reconnects the env")
+
     # -- Gymnasium API ---------------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        if self._client is None:  # closed: connect again, as a new env would
+            self._connect()
         self.humanoid = self._build_world()
         if self.reset_noise_scale > 0:
             noise = self.np_random.uniform(-self.reset_noise_scale, self.reset_noise_scale, NUM_MOTORS)
@@ -223,16 +282,18 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         return obs, info
 
     def step(self, action):
+        self._check_open("step")
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (NUM_MOTORS,):
-            raise ValueError(f"action must have shape ({NUM_MOTORS},), one value per motor; got {a.shape}")
+            raise ValueError(f"Action dimension mismatch. Expected ({NUM_MOTORS},), found {a.shape}: the action has "
+                             f"one value per motor, {NUM_MOTORS} motors")
         if not np.isfinite(a).all():
             raise ValueError(f"action must be finite; NaN or infinity at motors "
                              f"{[MOTOR_NAMES[i] for i in np.flatnonzero(~np.isfinite(a))]}")
         torques = np.minimum(np.maximum(a, -1.0), 1.0)  # clip, without np.clip's overhead
         torques *= self.strength
         self._simulate(torques.tolist())
-        energy = step_energy(torques, self.dt, self.frame_skip)
+        energy = step_energy(torques, self.physics_dt, self.frame_skip)
         obs = self._observe()
         terminated = not math.isfinite(self._state_sum)
         if terminated:  # the state is garbage: pay nothing for it, but count the energy spent
@@ -258,6 +319,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         are checked and clipped as in :meth:`step`; a blow-up (a non-finite pelvis position)
         ends it early with ``terminated``. The per-step reward terms are not kept.
         """
+        self._check_open("play")
         a = np.asarray(actions, dtype=np.float64)
         if a.ndim != 2 or a.shape[1] != NUM_MOTORS:
             raise ValueError(f"actions must have shape (n, {NUM_MOTORS}); got {a.shape}")
@@ -270,7 +332,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         terminated = False
         for i, row in enumerate(torques):
             self._simulate(row.tolist())
-            energy = step_energy(row, self.dt, self.frame_skip)
+            energy = step_energy(row, self.physics_dt, self.frame_skip)
             now = self._substeps / self.physics_hz
             if not math.isfinite(sum(p.getBasePositionAndOrientation(body, physicsClientId=client)[0])):
                 tally.energy += energy
@@ -287,9 +349,10 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                             "start_point": None if tally.start_point is None else tally.start_point.copy()}
 
     def render(self):
+        self._check_open("render")
         if self.render_mode == "rgb_array":
             return self.rgb_frame()
-        if self.render_mode == "human":
+        if self.render_mode == "human" and self._has_window:
             p.resetDebugVisualizerCamera(3.0, 45.0, -20.0, self._com.tolist(), physicsClientId=self._client)
             now = _time.perf_counter()  # keep the GUI at real time
             if self._wall_clock is not None:
@@ -298,12 +361,15 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         return None
 
     def close(self) -> None:
+        global _window_holder
         if getattr(self, "_client", None) is not None:
             try:
                 p.disconnect(physicsClientId=self._client)
             except p.error:
                 pass
             self._client = None
+            if getattr(self, "_has_window", False):
+                _window_holder = None
 
     # -- internals -------------------------------------------------------------------------
 
@@ -313,7 +379,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         to a fresh one; a rebuild (about 10 ms, ~1% of a 20 s trial) is."""
         c = {"physicsClientId": self._client}
         p.resetSimulation(**c)
-        p.setPhysicsEngineParameter(fixedTimeStep=self.dt, deterministicOverlappingPairs=1, **c)
+        p.setPhysicsEngineParameter(fixedTimeStep=self.physics_dt, deterministicOverlappingPairs=1, **c)
         p.setGravity(0, 0, -9.81, **c)
         return Humanoid(self._client, friction=self._friction, self_collision=self._self_collision)
 

@@ -10,4 +10,4 @@
 
 from .common import *  # noqa: F403
 from .common import __all__  # noqa: F401
-from .common import registry  # noqa: E402,F401  (optimizers.registry: names, plugins)
+from .common import registry  # noqa: E402,F401  (the module optimizers.common.registry, as an attribute)

@@ -73,8 +73,8 @@ def test_out_of_range_actions_are_clipped(env):
 
 
 @pytest.mark.parametrize("action, message", [
-    (np.zeros(19), r"shape \(20,\)"),
-    (np.zeros((2, 20)), r"shape \(20,\)"),
+    (np.zeros(19), r"Action dimension mismatch. Expected \(20,\), found \(19,\)"),
+    (np.zeros((2, 20)), r"Action dimension mismatch. Expected \(20,\), found \(2, 20\): the action has one value per motor, 20 motors"),
     (np.array([np.nan] + [0.0] * 19), "finite.*waist_flexion"),
     (np.array([0.0] * 19 + [np.inf]), "finite.*right_ankle_dorsiflexion"),
 ])

@@ -81,7 +81,19 @@ class OwnKindTrainer(SilentTrainer):
         ctx.save_best("no_such_kind", {}, result)
 
 
+class NoSuper(RandomSearch):
+    def __init__(self, config, problem, seed, budget=None):
+        self.rng = np.random.default_rng(seed)
+
+
+class NoBudgetSaid(SilentTrainer):
+    def min_budget_seconds(self):
+        return None
+
+
 @pytest.mark.parametrize("cls, message", [
+    (NoSuper, "no_super: the constructor must call super().__init__(config, problem, seed, budget)"),
+    (NoBudgetSaid, "no_budget_said.min_budget_seconds() must return a finite number of simulated seconds"),
     (ArraysSearch, "arrays_search._ask() must return a non-empty list of JsonController; got ndarray"),
     (EmptySearch, "empty_search._ask() must return a non-empty list of JsonController; got an empty list"),
     (StringStatistic, "string_statistic._tell(): statistic 'spread' must be a finite float; got str 'hello'"),
@@ -237,7 +249,7 @@ def test_the_import_graph_has_no_cycles_and_the_plugins_use_only_the_public_api(
     plugins = [m for m in graph if m.startswith(("optimizers.oscillator_ga", "optimizers.cma_es", "optimizers.ppo"))]
     for m in plugins:
         framework = {n for n in graph[m] if n.startswith("optimizers.common")}
-        private = framework - {"optimizers.common", "optimizers.common.oscillator_graph"}
+        private = framework - {"optimizers.common"}
         assert not private, f"{m} reaches into the framework's modules {sorted(private)}"
         own = ".".join(m.split(".")[:2])  # optimizers.oscillator_ga, optimizers.cma_es, optimizers.ppo
         others = {n for n in graph[m] if n.startswith("optimizers") and not n.startswith(("optimizers.common", own))}

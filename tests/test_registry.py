@@ -75,7 +75,7 @@ def broken_site(tmp_path):
     fake_distribution(tmp_path, "plugin_a", "missing_module = no_such_module:Nothing\n"
                                             "no_description = broken_plugin:NoDescription\n"
                                             "twice = custom_optimizer:RandomSearch\n")
-    fake_distribution(tmp_path, "plugin_b", "twice = other_package.module:Fast\n")
+    fake_distribution(tmp_path, "plugin_b", "twice = other_package.module:Fast\nga = other_package.module:Fast\n")
     return tmp_path
 
 
@@ -93,7 +93,7 @@ def test_a_broken_plugin_breaks_only_itself(broken_site):
                 registry.get(name)
             except PluginError as e:
                 print(name, "->", e)
-        registry.get("ga")
+        assert registry.get("ga").__module__ == "optimizers.oscillator_ga.optimizer"  # the built-in stays
         print("ok")
     """, broken_site, PLUGIN_SITE, EXAMPLES)
     assert out.returncode == 0, out.stderr
@@ -113,6 +113,7 @@ def test_list_shows_a_broken_plugin_inline_and_the_others_run(broken_site, tmp_p
     assert "BROKEN: optimizer 'missing_module'" in rows["missing_module"]
     assert "BROKEN: optimizer name 'twice' is claimed twice" in rows["twice"]
     assert "Random search over 1 Hz sine gaits" in rows["random_search"]
+    assert "also claimed by other_package.module:Fast (entry point of plugin_b): ignored" in rows["ga"]
     out = subprocess.run(cli + ["run", "random_search", "--budget", "8", "--episode-seconds", "2", "--evaluator",
                                 "serial", "--no-progress", "--option", "batch_size=4", "--out", str(tmp_path / "r")],
                          capture_output=True, text=True, env=env)

@@ -167,6 +167,8 @@ def cmd_list(args: argparse.Namespace) -> int:
                 line += f"  [presets: {', '.join(sorted(cls.PRESETS))}]"
             if entry.origin != "built-in":
                 line += f"  ({entry.origin})"
+            if entry.ignored:
+                line += f"  [also claimed by {', '.join(entry.ignored)}: ignored, a built-in name stays built-in]"
         except (PluginError, ImportError, ValueError) as e:
             line = f"BROKEN: {e}"
         print(f"{name:{width}s}  {line}")

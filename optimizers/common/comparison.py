@@ -84,7 +84,7 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
     problem.check()
     for p in plans:  # a folder holding another run is refused before anything is overwritten
         _check_run_dir(out_dir / run_folder_name(p.spec), p.doc)
-    for p in {p.spec.label: p for p in plans}.values():  # the first generation's size is the same for every seed
+    for p in plans:  # a plugin's first generation may depend on its seed: each is asked
         needed = smallest_budget(p)
         if needed is not None and needed > budget.sim_seconds + 1e-9:
             raise ValueError(f"run {run_folder_name(p.spec)}: {_too_small(p.spec, needed, 'its first generation')}")

@@ -108,4 +108,9 @@ def load_controller(path: str | Path) -> tuple[Controller, Problem]:
             return loader.from_dict(doc["controller"]), problem
         except (KeyError, TypeError, ValueError, IndexError, AttributeError) as e:
             raise ValueError(f"{path}: corrupt {kind} controller: {type(e).__name__}: {e}") from None
-    return loader(path, doc), problem
+    try:
+        return loader(path, doc), problem
+    except ValueError:
+        raise
+    except Exception as e:  # a plugin's file loader that fails: one line
+        raise ValueError(f"{path}: cannot load its {kind} controller: {type(e).__name__}: {e}") from None

@@ -51,10 +51,17 @@ def register_controller_kind(kind: str, loader: Union[type["JsonController"], Fi
     if not isinstance(kind, str) or not kind:
         raise ValueError(f"a controller kind is a non-empty string; got {kind!r}")
     other = _KINDS.get(kind)
-    # the same class defined again (a script run as __main__ and also imported) is the same kind
-    if other is not None and other.__qualname__ != loader.__qualname__:
+    if other is not None and not _same(other, loader):
         raise ValueError(f"controller kind {kind!r} is taken by {_where(other)}")
     _KINDS[kind] = loader
+
+
+def _same(a: Any, b: Any) -> bool:
+    """The same class or function, perhaps defined again: a script run as ``__main__`` (or a
+    spawned worker's ``__mp_main__``) that is also imported under its module name."""
+    scripts = ("__main__", "__mp_main__")
+    modules_agree = a.__module__ == b.__module__ or a.__module__ in scripts or b.__module__ in scripts
+    return a.__qualname__ == b.__qualname__ and modules_agree
 
 
 def _where(x: Any) -> str:

@@ -69,7 +69,7 @@ def draw_graph(controller: OscillatorGraphController, path: str | Path, title: s
 
 
 def main(argv: list[str] | None = None) -> int:
-    from ..api import load_controller
+    from .controller_files import load_controller
 
     args = sys.argv[1:] if argv is None else argv
     if len(args) != 2:

@@ -16,7 +16,7 @@ phase). The action is the output itself; the environment clips it to [-1, 1] and
 by the motor strength (N·m). The controller is open-loop: it never reads the observation.
 Several edges may join the same node and motor; their weights then add.
 
-The §2.4 constraints (:class:`~.constraints.Constraints`) belong to the controller and are
+The §2.4 constraints (:class:`~.oscillator_constraints.Constraints`) belong to the controller and are
 saved with it. JSON layout (``to_dict``)::
 
     {"waveform": "sine",

@@ -88,7 +88,13 @@ def config_from_dict(config_cls: type[OptimizerConfig], values: Mapping[str, Any
     for key, value in values.items():
         if not _fits(types[key], value):
             raise ValueError(f"{config_cls.__name__}.{key} must be {types[key]}; got {value!r}")
-    return config_cls(**values)
+    try:
+        return config_cls(**values)
+    except ValueError:
+        raise
+    except Exception as e:  # a config's own checks that fail on a value of the wrong kind (bounds=5)
+        raise ValueError(f"{config_cls.__name__}({', '.join(f'{k}={v!r}' for k, v in values.items())}) "
+                         f"failed: {type(e).__name__}: {e}") from None
 
 
 _SIMPLE = {"int": (int,), "float": (int, float), "bool": (bool,), "str": (str,), "None": (type(None),)}

@@ -51,6 +51,8 @@ class Entry:
     origin: str
     """``built-in``, ``entry point of <distribution>`` or ``registered in code``."""
     problem: str | None = None
+    ignored: tuple[str, ...] = ()
+    """Other claims on a built-in name (they are ignored: a plugin cannot replace ``ga``)."""
 
 
 def _path(cls: type) -> str:
@@ -73,6 +75,10 @@ def entries() -> dict[str, Entry]:
         sources = list(dict.fromkeys(s for s, _ in claims[name]))  # the same source twice is one claim
         source, origin = claims[name][0]
         problem = None
+        if origin == "built-in":  # a built-in name stays the built-in; other claims only break themselves
+            ignored = tuple(f"{s} ({o})" for s, o in claims[name][1:] if s != source)
+            out[name] = Entry(name, source, origin, None, ignored)
+            continue
         if len(sources) > 1:
             problem = f"optimizer name {name!r} is claimed twice: " + " and ".join(
                 f"by {s} ({o})" for s, o in claims[name])
@@ -96,6 +102,8 @@ def register(name: str):
             raise PluginError(f"optimizer {name!r} ({_path(cls) if isinstance(cls, type) else cls!r}): "
                               + "; ".join(problems))
         entry = entries().get(name)
+        if entry is not None and entry.origin == "built-in" and entry.source != _path(cls):
+            raise ValueError(f"optimizer name {name!r} is already taken by {entry.source} ({entry.origin})")
         if entry is not None and entry.source != _path(cls) and _registered.get(name) is not cls:
             raise ValueError(f"optimizer name {name!r} is already taken by {entry.source} ({entry.origin})")
         cls.name = name
@@ -130,7 +138,7 @@ def get(name: str) -> OptimizerClass:
         raise ValueError(f"unknown optimizer {name!r}; available: {', '.join(all_entries)}")
     if entry.problem is not None:
         raise PluginError(entry.problem)
-    if name in _registered:
+    if name in _registered and entry.origin != "built-in":
         return _registered[name]
     cached = _loaded.get(name)
     if cached is not None and _path(cached) == entry.source:
@@ -140,7 +148,7 @@ def get(name: str) -> OptimizerClass:
         obj = importlib.import_module(module)
         for part in attr.split(".") if attr else []:
             obj = getattr(obj, part)
-    except Exception as e:  # an entry point to a missing module or attribute, or a module that raises
+    except (Exception, SystemExit) as e:  # an entry point to a missing module or attribute, or a module that raises
         raise PluginError(f"optimizer {name!r} ({entry.source}, {entry.origin}) cannot be imported: "
                           f"{type(e).__name__}: {e}") from e
     problems = class_problems(obj)

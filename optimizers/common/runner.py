@@ -25,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import json
+import math
 import pickle
 import statistics
 import sys
@@ -86,8 +87,13 @@ class Plan:
     def build(self) -> AskTellOptimizer | Trainer:
         """A new optimiser, as the harness builds it; whatever its constructor raises is a PluginError."""
         spec = self.spec
-        return _plugin(spec.label, "the constructor", self.cls, self.config, spec.problem, spec.seed,
-                       budget=spec.budget)
+        optimizer = _plugin(spec.label, "the constructor", self.cls, self.config, spec.problem, spec.seed,
+                            budget=spec.budget)
+        if not hasattr(optimizer, "budget") or (isinstance(optimizer, AskTellOptimizer)
+                                                and not hasattr(optimizer, "generation")):
+            raise PluginError(f"{spec.label}: the constructor must call super().__init__(config, problem, seed, "
+                              f"budget)")
+        return optimizer
 
 
 def plan(spec: RunSpec) -> Plan:
@@ -105,8 +111,8 @@ def plan(spec: RunSpec) -> Plan:
     smoke = dict(cls.SMOKE_OPTIONS) if spec.budget.smoke else None
     values = {**presets.get(spec.preset, {}), **(smoke or {}), **dict(spec.options)}
     config = config_from_dict(cls.Config, values)
-    doc = {"optimizer": spec.optimizer, "preset": spec.preset, "options": dict(spec.options),
-           "config": _jsonable(dataclasses.asdict(config)), "problem": spec.problem.to_dict(),
+    doc = {"optimizer": spec.optimizer, "preset": spec.preset, "options": _jsonable(dict(spec.options)),
+           "config": _jsonable(dataclasses.asdict(config)), "problem": _jsonable(spec.problem.to_dict()),
            "budget_sim_seconds": spec.budget.sim_seconds, "seed": spec.seed}
     if smoke is not None:
         doc["smoke_options"] = _jsonable(smoke)
@@ -145,6 +151,14 @@ class BudgetTooSmall(RunRefused):
         self.needed = needed
 
 
+def _min_budget(label: str, trainer: Trainer) -> float:
+    needed = _plugin(label, "min_budget_seconds()", trainer.min_budget_seconds)
+    if isinstance(needed, bool) or not isinstance(needed, (int, float)) or not math.isfinite(needed) or needed < 0:
+        raise PluginError(f"{label}.min_budget_seconds() must return a finite number of simulated seconds >= 0; "
+                          f"got {needed!r}")
+    return float(needed)
+
+
 def smallest_budget(p: Plan) -> float | None:
     """Simulated seconds the run's first generation (ask/tell: the first batch's trials) or
     first update (a trainer's ``min_budget_seconds``) needs; None if the plugin fails to say
@@ -153,7 +167,7 @@ def smallest_budget(p: Plan) -> float | None:
         optimizer = p.build()
         if isinstance(optimizer, AskTellOptimizer):
             return len(_plugin(p.spec.label, "ask()", optimizer.ask)) * p.spec.problem.episode_seconds
-        return float(_plugin(p.spec.label, "min_budget_seconds()", optimizer.min_budget_seconds))
+        return _min_budget(p.spec.label, optimizer)
     except PluginError:
         return None
 
@@ -535,7 +549,7 @@ def _run_trainer(p: Plan, run_dir: Path, *, progress: bool) -> RunResult:
     trainer = p.build()
     assert isinstance(trainer, Trainer)
     if state is None:
-        needed = float(_plugin(spec.label, "min_budget_seconds()", trainer.min_budget_seconds))
+        needed = _min_budget(spec.label, trainer)
         if needed > spec.budget.sim_seconds + 1e-9:
             raise _too_small(spec, needed, "its first update")
     used = state["sim_seconds_used"] if state else 0.0

@@ -19,18 +19,22 @@ is capped at 1):
 
 A new edge's weight is normal with standard deviation ``weight_sigma x T``: an absent edge
 is an edge of weight 0, so adding one is a weight change from 0 and gets the same magnitude.
-Under (anti)symmetry an edge ends only on a free motor (see :mod:`.constraints`).
+Under (anti)symmetry an edge ends only on a free motor (see :mod:`optimizers.common.oscillator_constraints`).
 The magnitudes and the initial graphs are fields of :class:`~.config.GAConfig`, where
 each default has its reason.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from optimizers.common.oscillator_graph import TWO_PI, OscillatorGraph
+from optimizers.common import OscillatorGraph
 
 from .config import GAConfig
+
+TWO_PI = 2.0 * math.pi
 
 
 def random_graph(rng: np.random.Generator, config: GAConfig, free_motors: np.ndarray) -> OscillatorGraph:

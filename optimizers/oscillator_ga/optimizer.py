@@ -7,7 +7,7 @@ four mutated offspring each. There was no crossover mutation." (§2.3)
 Generation 0 is ``population_size`` random graphs. After each :meth:`~OscillatorGA.tell`,
 the survivors and the new controllers are ranked together by fitness (higher is better;
 a tie goes to the one ranked or asked first, so survivors keep their place over offspring
-of equal fitness; NaN ranks last), the best ``survivors`` are kept, and each gets
+of equal fitness; every fitness is finite, the base class checks), the best ``survivors`` are kept, and each gets
 ``offspring_per_survivor`` mutated offspring. The simulation is deterministic (the env is
 bit-identical after every reset), so a survivor's fitness is already known: it is
 remembered and never simulated again, and each later :meth:`~OscillatorGA.ask` returns only

@@ -14,7 +14,7 @@ preset                    adds                                                 f
 ========================  ===================================================  ===========
 
 ``symmetric`` and ``antisymmetric`` each add to ``integral`` (they exclude each other).
-The fitness is the :class:`~optimizers.api.Problem`'s, not the optimiser's: ``distance``
+The fitness is the :class:`~optimizers.common.problem.Problem`'s, not the optimiser's: ``distance``
 is meant for ``Problem(fitness="distance")`` (Fig. 4), every other preset for
 ``Problem(fitness="efficiency")`` (Fig. 7); :data:`PRESET_FITNESS` says which.
 """
@@ -35,7 +35,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "symmetric": {**_INTEGRAL, "symmetry": "symmetric"},
     "antisymmetric": {**_INTEGRAL, "symmetry": "antisymmetric"},
 }
-"""Preset name -> :class:`~.optimizer.GAConfig` overrides."""
+"""Preset name -> :class:`~.config.GAConfig` overrides."""
 
 PRESET_FITNESS: dict[str, str] = {name: "distance" if name == "distance" else "efficiency" for name in PRESETS}
 """Preset name -> the ``Problem.fitness`` it is meant for (§2.4: Fig. 4 is distance, Fig. 7 efficiency)."""
