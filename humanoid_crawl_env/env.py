@@ -103,7 +103,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     |---|---|---|
     | ``time`` | simulated time since reset | s |
     | ``distance`` | planar displacement of the centre of mass from the start point (0 before ``start_time``) | m |
-    | ``energy`` | sum over physics steps and motors of abs(torque) x dt since reset (§3) | N·m·s |
+    | ``energy`` | sum over physics steps and motors of abs(torque) x physics_dt since reset (§3) | N·m·s |
     | ``efficiency`` | distance / (energy + k) (§3) | m/(N·m·s) |
     | ``step_energy`` | this step's share of ``energy`` | N·m·s |
     | ``reward_progress``, ``reward_energy`` | the reward's two terms | m |

@@ -1,0 +1,80 @@
+"""The wider ecosystem on HumanoidCrawl-v0: rl-zoo3 with the shipped hyperparameters, and the
+optional extras (video, GUI helpers, progress bars) that Gymnasium and SB3 need mid-run."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from humanoid_crawl_env import ENV_ID
+
+
+def test_gymnasium_record_video_writes_an_mp4(tmp_path):
+    pytest.importorskip("moviepy", reason="the video extra (moviepy) is not installed")
+    env = gym.wrappers.RecordVideo(gym.make(ENV_ID, render_mode="rgb_array"), str(tmp_path),
+                                   episode_trigger=lambda episode: True, disable_logger=True)
+    env.reset(seed=0)
+    for _ in range(30):
+        env.step(np.zeros(20, dtype=np.float32))
+    env.close()
+    [video] = list(tmp_path.glob("*.mp4"))
+    assert video.stat().st_size > 1000
+
+
+def test_gymnasium_human_rendering_shows_rgb_frames_through_pygame():
+    pytest.importorskip("pygame", reason="the gui extra (pygame) is not installed")
+    code = ("import gymnasium as gym, numpy as np, humanoid_crawl_env\n"
+            "env = gym.wrappers.HumanRendering(gym.make('HumanoidCrawl-v0', render_mode='rgb_array'))\n"
+            "env.reset(seed=0)\n"
+            "for _ in range(3): env.step(np.zeros(20, dtype=np.float32))\n"
+            "env.close(); print('shown')\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**os.environ, "SDL_VIDEODRIVER": "dummy", "SDL_AUDIODRIVER": "dummy"})
+    assert out.returncode == 0 and "shown" in out.stdout, out.stderr
+
+
+def test_sb3_progress_bar(capsys):
+    pytest.importorskip("rich", reason="the progress extra (rich) is not installed")
+    from stable_baselines3 import PPO
+
+    env = gym.make(ENV_ID, max_episode_steps=32)
+    PPO("MlpPolicy", env, n_steps=32, batch_size=32, n_epochs=1, seed=0, device="cpu").learn(32, progress_bar=True)
+    env.close()
+
+
+def test_the_zoo_hyperparameters_are_rl_zoo3s_humanoid_entry():
+    yaml = pytest.importorskip("yaml")
+    rl_zoo3 = pytest.importorskip("rl_zoo3", reason="the zoo extra (rl-zoo3) is not installed")
+    from humanoid_crawl_env.zoo import hyperparams
+
+    zoo = yaml.safe_load((Path(rl_zoo3.__file__).parent / "hyperparams" / "ppo.yml").read_text())
+    assert hyperparams[ENV_ID] == zoo["HumanoidBulletEnv-v0"]
+
+
+@pytest.mark.slow
+def test_rl_zoo3_trains_with_the_shipped_hyperparameters_and_records_a_video(tmp_path):
+    pytest.importorskip("rl_zoo3", reason="the zoo extra (rl-zoo3) is not installed")
+    train = subprocess.run([sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", ENV_ID,
+                            "--gym-packages", "humanoid_crawl_env", "--conf-file", "humanoid_crawl_env.zoo",
+                            "-f", "logs", "-n", "2000", "--seed", "0", "--eval-freq", "-1"],
+                           capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert train.returncode == 0, train.stdout[-2000:] + train.stderr[-2000:]
+    assert "Loading hyperparameters from: humanoid_crawl_env.zoo" in train.stdout
+    assert "Using 'default' hyperparameters" not in train.stdout
+    assert "Normalization activated" in train.stdout  # the zoo's normalize: true, not the default
+    run = tmp_path / "logs" / "ppo" / f"{ENV_ID}_1"
+    assert (run / f"{ENV_ID}.zip").exists() and (run / ENV_ID / "vecnormalize.pkl").exists()
+    assert len(list(run.glob("*.monitor.csv"))) == 8  # n_envs: 8, as the zoo's entry
+    video = subprocess.run([sys.executable, "-m", "humanoid_crawl_env.zoo", "record_video", "--algo", "ppo",
+                            "--env", ENV_ID, "-f", "logs", "-n", "60", "--seed", "0"],
+                           capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert video.returncode == 0, video.stdout[-2000:] + video.stderr[-2000:]
+    [mp4] = list((run / "videos").glob("*.mp4"))
+    assert mp4.stat().st_size > 1000
