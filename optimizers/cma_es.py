@@ -123,6 +123,7 @@ class CMAES(AskTellOptimizer):
         "sep": {"diagonal": True},
     }
     SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {"population_size": 6, "harmonics": 2}
+    CONTROLLER_KINDS: ClassVar[tuple[str, ...]] = ("oscillator_graph",)
 
     def __init__(self, config: CMAConfig, problem: Problem, seed: int, budget: Budget | None = None) -> None:
         super().__init__(config, problem, seed, budget)

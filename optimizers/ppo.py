@@ -11,14 +11,16 @@ fitness, §2.4) at regular points of the budget, which gives it a curve on the s
 The environments come from the harness (``ctx.make_vec_env``), which charges every step
 to the budget and refuses (with ``BudgetSpent``) a step the budget cannot pay for;
 training stops on its own before that, at the last step that fits, so the refusal is only
-a guard. The best policy so far is kept as SB3's
-zip plus the ``VecNormalize`` statistics, and ``best.json`` names them, so that
-``load_controller("best.json")`` (and ``humanoid-crawl replay``) replays it like any
-controller.
+a guard. The best policy so far is kept as plain data: its weights
+(``best_policy.pt``, a tensor state dict read back with ``torch.load(weights_only=True)``, which
+loads tensors and nothing else), its architecture in ``best.json``, and the ``VecNormalize``
+statistics as arrays (``best_normalization.npz``, read with ``allow_pickle=False``), so that
+``load_controller("best.json")`` (and ``humanoid-crawl replay``) replays it like any controller
+and unpickles nothing.
 
-.. warning:: SB3's zip and the ``VecNormalize`` file hold **pickled Python objects**, and
-   unpickling can run arbitrary code. Load only files you made yourself. (Open-loop
-   controllers are plain JSON and have no such risk.)
+.. warning:: SB3's own files are kept beside them for ``PPO.load`` users: ``best_model.zip``
+   and ``best_vecnormalize.pkl`` hold **pickled Python objects**, and unpickling can run
+   arbitrary code. The tool never loads them; load them yourself only if you made them.
 
 Reference: J. Schulman et al., "Proximal Policy Optimization Algorithms", arXiv:1707.06347
 (2017); A. Raffin et al., "Stable-Baselines3: Reliable Reinforcement Learning
@@ -32,6 +34,7 @@ import math
 import pickle
 import random
 import sys
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -49,8 +52,15 @@ from optimizers.common import (Controller, EpisodeResult, OptimizerConfig, Train
 
 KIND = "sb3_ppo"
 """``kind`` of a PPO ``best.json``; its loader, :func:`load_sb3_ppo`, is registered for it."""
+POLICY_FILE = "best_policy.pt"
+"""The policy's weights: a state dict of tensors (``torch.load(weights_only=True)``)."""
+NORMALIZATION_FILE = "best_normalization.npz"
+"""The observation statistics: arrays ``mean`` and ``var`` (``np.load(allow_pickle=False)``)."""
 MODEL_FILE = "best_model.zip"
+"""SB3's zip, for ``PPO.load`` (pickles inside: never loaded by the tool)."""
 VECNORMALIZE_FILE = "best_vecnormalize.pkl"
+"""SB3's pickled ``VecNormalize``, for ``VecNormalize.load`` (never loaded by the tool)."""
+ACTIVATIONS = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}
 
 
 @dataclass
@@ -129,13 +139,32 @@ class PPOConfig(OptimizerConfig):
         self.net_arch = tuple(int(n) for n in self.net_arch)
 
 
+class ObservationNormalizer:
+    """``VecNormalize.normalize_obs`` from its statistics alone, operation for operation (so a
+    replayed policy sees the very inputs it was evaluated on): clip((obs - mean) /
+    sqrt(var + epsilon), -clip_obs, clip_obs), as float32."""
+
+    def __init__(self, mean: np.ndarray, var: np.ndarray, epsilon: float, clip_obs: float) -> None:
+        self.mean, self.var = np.asarray(mean, dtype=np.float64), np.asarray(var, dtype=np.float64)
+        self.epsilon, self.clip_obs = float(epsilon), float(clip_obs)
+
+    @classmethod
+    def of(cls, vec_normalize: VecNormalize) -> ObservationNormalizer:
+        rms = vec_normalize.obs_rms
+        return cls(rms.mean.copy(), rms.var.copy(), vec_normalize.epsilon, vec_normalize.clip_obs)
+
+    def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
+        return np.clip((obs - self.mean) / np.sqrt(self.var + self.epsilon), -self.clip_obs,
+                       self.clip_obs).astype(np.float32)
+
+
 class SB3PolicyController(Controller):
     """A trained SB3 policy as a controller: normalise the observation with the saved
-    ``VecNormalize`` statistics, return the policy's deterministic action (the mean of its
-    Gaussian, clipped to [-1, 1]). Closed-loop: the time argument is not used (the
-    observation carries the env's phase clock)."""
+    statistics, return the policy's deterministic action (the mean of its Gaussian, clipped
+    to [-1, 1]). Closed-loop: the time argument is not used (the observation carries the
+    env's phase clock)."""
 
-    def __init__(self, policy: Any, normalization: VecNormalize | None) -> None:
+    def __init__(self, policy: Any, normalization: Any | None) -> None:
         self.policy = policy
         self.normalization = normalization
 
@@ -147,31 +176,61 @@ class SB3PolicyController(Controller):
         return action
 
 
-def load_sb3_ppo(path: Path, doc: Mapping[str, Any]) -> SB3PolicyController:
-    """The loader of kind ``sb3_ppo``: the controller of a PPO ``best.json`` (a manifest
-    ``{"model": zip, "vecnormalize": pkl}``, paths relative to the file's folder).
+def _plain_file(path: Path, doc: Mapping[str, Any], key: str) -> Path:
+    """The file ``doc[key]`` names: a plain file name in the folder of ``path``, nothing else."""
+    name = doc.get(key)
+    if not isinstance(name, str) or not name or Path(name).name != name or name in (".", ".."):
+        raise ValueError(f"{path}: {key!r} must be a plain file name in the folder of best.json; got {name!r}")
+    file = Path(path).parent / name
+    if not file.is_file():
+        raise ValueError(f"{path}: the policy file {name} is missing beside it")
+    return file
 
-    Both files hold pickled objects (unpickling runs code): load only files you made."""
-    folder = Path(path).parent
+
+def load_sb3_ppo(path: Path, doc: Mapping[str, Any]) -> SB3PolicyController:
+    """The loader of kind ``sb3_ppo``: the policy from plain data, unpickling nothing: the
+    architecture from ``best.json``, the weights through ``torch.load(weights_only=True)``,
+    the observation statistics through ``np.load(allow_pickle=False)``. File names must be
+    plain names beside ``best.json``."""
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    from optimizers.common import Problem
+
+    if "policy" not in doc:
+        raise ValueError(f"{path}: this PPO best.json names only SB3's pickled files (an older version of the "
+                         f"tool); they are not loaded: rerun, or use PPO.load yourself if you made them")
+    architecture = doc.get("architecture")
+    if not isinstance(architecture, Mapping) or architecture.get("activation") not in ACTIVATIONS \
+            or not isinstance(architecture.get("net_arch"), list) \
+            or not all(isinstance(n, int) and 0 < n <= 4096 for n in architecture["net_arch"]) \
+            or len(architecture["net_arch"]) > 16:
+        raise ValueError(f"{path}: 'architecture' must be {{'net_arch': [up to 16 layer widths of 1..4096], "
+                         f"'activation': one of {sorted(ACTIVATIONS)}}}; got {architecture!r}")
+    weights = _plain_file(path, doc, "policy")
+    normalization_file = _plain_file(path, doc, "normalization") if doc.get("normalization") is not None else None
+    problem = Problem.from_dict(doc["problem"])
+    env = problem.make_env()
+    spaces = env.observation_space, env.action_space
+    env.close()
     try:
-        model_path = folder / doc["model"]
-        normalization_path = folder / doc["vecnormalize"] if doc.get("vecnormalize") else None
-    except (KeyError, TypeError):
-        raise ValueError(f"{path}: a {KIND} file needs a 'model' entry naming the policy's zip") from None
-    for p in (model_path, normalization_path):
-        if p is not None and not p.is_file():
-            raise ValueError(f"{path}: the policy file {p} is missing")
-    # As rl-zoo3's enjoy.py: replace the pickled schedules, which a replay never calls.
-    custom_objects = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}
-    try:
-        model = PPO.load(model_path, device="cpu", custom_objects=custom_objects)
+        net = list(architecture["net_arch"])
+        policy = ActorCriticPolicy(*spaces, lr_schedule=lambda _: 0.0, net_arch={"pi": net, "vf": net},
+                                   activation_fn=ACTIVATIONS[architecture["activation"]])
+        with warnings.catch_warnings():  # torch warns about foreign pickle protocols before refusing them
+            warnings.simplefilter("ignore")
+            policy.load_state_dict(torch.load(weights, map_location="cpu", weights_only=True))
         normalization = None
-        if normalization_path is not None:
-            normalization = pickle.loads(normalization_path.read_bytes())  # noqa: S301 (our own file)
-            normalization.training = False
-    except Exception as e:  # a corrupt or foreign file: one clear line
-        raise ValueError(f"{path}: cannot load the PPO policy files ({type(e).__name__}: {e})") from None
-    return SB3PolicyController(model.policy, normalization)
+        if normalization_file is not None:
+            with np.load(normalization_file, allow_pickle=False) as stats:
+                normalization = ObservationNormalizer(stats["mean"], stats["var"], float(doc["epsilon"]),
+                                                      float(doc["clip_obs"]))
+            if normalization.mean.shape != spaces[0].shape or normalization.var.shape != spaces[0].shape:
+                raise ValueError(f"statistics of shape {normalization.mean.shape}, observations {spaces[0].shape}")
+    except Exception as e:  # a corrupt, foreign or crafted file: one clear line, nothing run
+        first = (str(e).strip().splitlines() or [""])[0]
+        raise ValueError(f"{path}: cannot load the PPO policy ({type(e).__name__}: {first})") from None
+    policy.set_training_mode(False)
+    return SB3PolicyController(policy, normalization)
 
 
 register_controller_kind(KIND, load_sb3_ppo)
@@ -248,6 +307,7 @@ class PPOTrainer(Trainer):
     description = "PPO (stable-baselines3), MLP policy, rl-zoo3's HumanoidBulletEnv-v0 hyperparameters."
     Config = PPOConfig
     PRESETS: ClassVar[dict[str, dict[str, Any]]] = {}
+    CONTROLLER_KINDS: ClassVar[tuple[str, ...]] = (KIND,)
     SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {"n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 2,
                                                "n_evaluations": 2}
     """An update every 64 steps (about 1 simulated s) and two evaluations, so a budget of a
@@ -337,20 +397,26 @@ class PPOTrainer(Trainer):
 
     def _evaluate(self, ctx: TrainingContext, model: PPO, vec_normalize: VecNormalize) -> EpisodeResult:
         """Evaluate the current deterministic policy by the harness's protocol; the harness keeps it if best."""
-        # Pickling VecNormalize keeps its statistics and drops its environments; the controller
-        # evaluated here and the one replayed from the saved file normalise identically.
-        statistics = pickle.dumps(vec_normalize, protocol=pickle.HIGHEST_PROTOCOL)
-        normalization = pickle.loads(statistics)
-        normalization.training = False
-        controller = SB3PolicyController(model.policy, normalization if self.config.normalize_observations else None)
+        # The controller evaluated here normalises with the statistics alone, exactly as the one
+        # replayed from the saved arrays does.
+        cfg: PPOConfig = self.config
+        normalization = ObservationNormalizer.of(vec_normalize) if cfg.normalize_observations else None
+        controller = SB3PolicyController(model.policy, normalization)
         result = ctx.evaluate(controller)
         ctx.log(result, timesteps=float(model.num_timesteps))
-        buffer = io.BytesIO()
-        model.save(buffer)
-        files = {MODEL_FILE: buffer.getvalue()}
-        manifest: dict[str, Any] = {"model": MODEL_FILE, "vecnormalize": None}
-        if self.config.normalize_observations:
-            files[VECNORMALIZE_FILE] = statistics
-            manifest["vecnormalize"] = VECNORMALIZE_FILE
+        weights, zipped = io.BytesIO(), io.BytesIO()
+        torch.save(model.policy.state_dict(), weights)
+        model.save(zipped)
+        files = {POLICY_FILE: weights.getvalue(), MODEL_FILE: zipped.getvalue()}
+        manifest: dict[str, Any] = {
+            "policy": POLICY_FILE, "architecture": {"net_arch": list(cfg.net_arch), "activation": "tanh"},
+            "normalization": None, "sb3_model": MODEL_FILE, "sb3_vecnormalize": None}
+        if normalization is not None:
+            stats = io.BytesIO()
+            np.savez(stats, mean=normalization.mean, var=normalization.var)
+            files[NORMALIZATION_FILE] = stats.getvalue()
+            files[VECNORMALIZE_FILE] = pickle.dumps(vec_normalize, protocol=pickle.HIGHEST_PROTOCOL)
+            manifest |= {"normalization": NORMALIZATION_FILE, "epsilon": normalization.epsilon,
+                         "clip_obs": normalization.clip_obs, "sb3_vecnormalize": VECNORMALIZE_FILE}
         ctx.save_best(kind=KIND, manifest=manifest, result=result, files=files)
         return result

@@ -56,6 +56,8 @@ fake_distribution(PLUGIN_SITE, "humanoid_crawl_example_plugin", "random_search =
 for _path in (str(EXAMPLES), str(PLUGIN_SITE)):
     if _path not in sys.path:
         sys.path.insert(0, _path)
+# Checkpoints are signed with the user's key: the tests (and every process they start) use one of their own.
+os.environ["HUMANOID_CRAWL_KEY_FILE"] = str(PLUGIN_SITE / "checkpoint.key")
 os.environ["PYTHONPATH"] = os.pathsep.join([str(PLUGIN_SITE), str(EXAMPLES)]
                                            + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else []))
 

@@ -70,7 +70,7 @@ def test_corrupt_checkpoint_is_one_clear_error(tmp_path, tiny_problem):
     run(**{**kw, "budget": Budget(16.0)}, optimizer="random_search")
     (tmp_path / "result.json").unlink()
     (tmp_path / "checkpoint.pkl").write_bytes(b"\x80\x05garbage")
-    with pytest.raises(ValueError, match="checkpoint .* is corrupt"):
+    with pytest.raises(ValueError, match="checkpoint .* is not signed, so it is not loaded"):
         run("random_search", **kw)
 
 

@@ -65,7 +65,8 @@ def test_logs_a_curve_point_every_tenth_of_the_budget(runs):
 def test_best_json_replays_to_the_logged_fitness(runs):
     run_dir = runs[0].run_dir
     doc = json.loads((run_dir / "best.json").read_text())
-    assert doc["kind"] == KIND and doc["model"] == "best_model.zip" and doc["vecnormalize"] == "best_vecnormalize.pkl"
+    assert doc["kind"] == KIND and doc["policy"] == "best_policy.pt" and doc["normalization"] == "best_normalization.npz"
+    assert doc["sb3_model"] == "best_model.zip" and doc["sb3_vecnormalize"] == "best_vecnormalize.pkl"  # for PPO.load
     controller, problem = load_controller(run_dir / "best.json")
     assert isinstance(controller, SB3PolicyController) and problem == PROBLEM
     env = problem.make_env()
@@ -103,10 +104,17 @@ def test_one_env_runs_in_process(tmp_path, monkeypatch):
 
 def test_loader_is_registered_and_refuses_missing_files(tmp_path):
     assert controller_kind(KIND).__module__ == "optimizers.ppo"
-    (tmp_path / "best.json").write_text(json.dumps({
-        "schema_version": 1, "kind": KIND, "problem": PROBLEM.to_dict(),
-        "model": "best_model.zip", "vecnormalize": "best_vecnormalize.pkl"}))
-    with pytest.raises(ValueError, match="missing"):
+    doc = {"schema_version": 2, "kind": KIND, "problem": PROBLEM.to_dict(), "policy": "best_policy.pt",
+           "architecture": {"net_arch": [64, 64], "activation": "tanh"}, "normalization": None}
+    (tmp_path / "best.json").write_text(json.dumps(doc))
+    with pytest.raises(ValueError, match="best_policy.pt is missing"):
+        load_controller(tmp_path / "best.json")
+    (tmp_path / "best.json").write_text(json.dumps({**doc, "policy": "../best_policy.pt"}))
+    with pytest.raises(ValueError, match="must be a plain file name"):
+        load_controller(tmp_path / "best.json")
+    old = {"schema_version": 1, "kind": KIND, "problem": PROBLEM.to_dict(), "model": "best_model.zip"}
+    (tmp_path / "best.json").write_text(json.dumps(old))
+    with pytest.raises(ValueError, match="names only SB3's pickled files"):
         load_controller(tmp_path / "best.json")
 
 

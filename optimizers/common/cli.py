@@ -18,8 +18,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 import tomllib
+import traceback
 from pathlib import Path
 from typing import Any
 
@@ -68,6 +70,15 @@ def _add_problem_options(p: argparse.ArgumentParser) -> None:
                         "ENTRY.KEY=VALUE, e.g. cma.population_size=100)")
     p.add_argument("--config", type=Path, help="TOML file of options (flags win)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.add_argument("--trust-checkpoint", action="store_true",
+                   help="resume from a checkpoint that this user's key did not sign (one you made on another "
+                        "machine): it is a pickle, and unpickling runs code")
+
+
+def _add_allow_env_id(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--allow-env-id", action="append", default=[], metavar="ID",
+                   help="load files naming this env id (default: only HumanoidCrawl-v0; an id module:Name "
+                        "imports module)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -102,6 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=int, default=15, help="frames per second of the GIF/MP4 (default 15)")
     p.add_argument("--strip", type=Path, help="write a PNG of frames side by side instead (a gait at a glance)")
     p.add_argument("--strip-frames", type=int, default=6, help="frames in the strip, start to end (default 6)")
+    _add_allow_env_id(p)
 
     p = sub.add_parser("plot", help="fitness curves of run folders")
     p.add_argument("runs", nargs="+", type=Path, help="run folders")
@@ -109,6 +121,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("summary", help="table and plot of a compare folder's finished runs, running nothing")
     p.add_argument("folder", type=Path, help="a compare --out folder")
+    _add_allow_env_id(p)
 
     p = sub.add_parser("bench", help="speed: env vs raw physics, evaluators, GA")
     p.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per env timing")
@@ -125,8 +138,9 @@ def _settings(args: argparse.Namespace) -> dict[str, Any]:
             settings = tomllib.loads(args.config.read_text())
         except FileNotFoundError:
             raise ValueError(f"config file not found: {args.config}") from None
-        except tomllib.TOMLDecodeError as e:
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
             raise ValueError(f"config file {args.config} is not valid TOML: {e}") from None
+        _check_toml(settings, args.config)
     for key in ("budget", "fitness", "episode_seconds", "evaluator", "workers", "ray_address", "seeds",
                 "out", "final_episodes", "seed"):
         value = getattr(args, key, None)
@@ -136,6 +150,32 @@ def _settings(args: argparse.Namespace) -> dict[str, Any]:
         settings["optimizers"] = args.optimizers
     settings["env_kwargs"] = {**settings.get("env_kwargs", {}), **dict(args.env_kw)}
     return settings
+
+
+TOML_KEYS: dict[str, tuple[type, ...]] = {
+    "optimizers": (list,), "seeds": (int,), "seed": (int,), "budget": (str, int, float), "fitness": (str,),
+    "episode_seconds": (int, float), "evaluator": (str,), "workers": (int,), "ray_address": (str,),
+    "out": (str,), "final_episodes": (int,), "env_kwargs": (dict,), "options": (dict,),
+}
+"""The keys a --config file may hold, and the TOML types of each."""
+
+
+def _check_toml(settings: dict[str, Any], path: Path) -> None:
+    """Unknown keys and values of the wrong type are refused, in one line each (never ignored)."""
+    unknown = sorted(set(settings) - set(TOML_KEYS))
+    if unknown:
+        raise ValueError(f"config file {path}: unknown key(s) {unknown}; accepted: {sorted(TOML_KEYS)}")
+    for key, value in settings.items():
+        types = TOML_KEYS[key]
+        if isinstance(value, bool) or not isinstance(value, types):
+            names = " or ".join({list: "an array", int: "an integer", float: "a number", str: "a string",
+                                 dict: "a table"}[t] for t in types)
+            raise ValueError(f"config file {path}: {key} must be {names}; got {value!r}")
+    if "optimizers" in settings and not all(isinstance(e, str) for e in settings["optimizers"]):
+        raise ValueError(f"config file {path}: optimizers must be an array of strings; got {settings['optimizers']!r}")
+    for entry, values in settings.get("options", {}).items():
+        if not isinstance(values, dict):
+            raise ValueError(f"config file {path}: [options.{entry}] must be a table of config fields; got {values!r}")
 
 
 def _problem(settings: dict[str, Any], entries: list[str]) -> Problem:
@@ -207,7 +247,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     _say_smoke(budget, [args.optimizer])
     try:
         result = run(args.optimizer, _problem(s, [args.optimizer]), budget, seed, out,
-                     options=options, progress=not args.no_progress, **_evaluator(s))
+                     options=options, progress=not args.no_progress, trust_checkpoint=args.trust_checkpoint,
+                     **_evaluator(s))
     except RunFailed:
         return 1  # the run said why, in one line, and left failed.txt
     best = result.best or {}
@@ -253,7 +294,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     _say_smoke(budget, entries)
     comparison = compare(entries, _problem(s, entries), budget, list(range(seeds)), out,
                          options=options, final_episodes=int(s.get("final_episodes", 1)),
-                         progress=not args.no_progress, **_evaluator(s))
+                         progress=not args.no_progress, trust_checkpoint=args.trust_checkpoint, **_evaluator(s))
     print((out / "summary.md").read_text(), end="")
     print(f"table: {out / 'summary.md'} and .csv; curves: {out / 'curves.png'}; runs in {out}/")
     if comparison.failed:
@@ -271,7 +312,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     if len(outputs) > 1:
         raise ValueError("choose one of --gif, --mp4 and --strip")
     measures = replay(args.controller, gif=args.gif, mp4=args.mp4, fps=args.fps, strip=args.strip,
-                      strip_frames=args.strip_frames)
+                      strip_frames=args.strip_frames, allow_env_ids=tuple(args.allow_env_id))
     print(f"distance {measures['distance']:.3f} m, energy {measures['energy']:.0f} N·m·s, "
           f"efficiency {measures['efficiency']:.4g} m/(N·m·s)" + (f"; wrote {outputs[0]}" if outputs else ""))
     return 0
@@ -291,7 +332,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 def cmd_summary(args: argparse.Namespace) -> int:
     from .comparison import summarize
 
-    comparison, unfinished = summarize(args.folder)
+    comparison, unfinished = summarize(args.folder, tuple(args.allow_env_id))
     out = comparison.out_dir
     print((out / "summary.md").read_text(), end="")
     print(f"table: {out / 'summary.md'} and .csv; curves: {out / 'curves.png'}")
@@ -311,16 +352,44 @@ COMMANDS = {"list": cmd_list, "describe": cmd_describe, "run": cmd_run, "compare
             "plot": cmd_plot, "summary": cmd_summary, "bench": cmd_bench}
 
 
+class _Stopped(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, handled as SIGINT is: evaluators closed, the resume line, 128 + signal."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _stop(signum: int, frame: Any) -> None:
+    raise _Stopped(signum)
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an error (default: one line)")
+    args = parser.parse_args(argv)
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, _stop)
     try:
         return COMMANDS[args.command](args)
-    except (ValueError, OSError, ImportError, RuntimeError, PluginError) as e:
-        print(f"humanoid-crawl: error: {e}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
+        code = 128 + (e.signum if isinstance(e, _Stopped) else signal.SIGINT)
         print("humanoid-crawl: interrupted; rerun the same command to resume", file=sys.stderr)
-        return 130
+        return code
+    except BaseException as e:  # every error is one line; --debug shows where it came from
+        if getattr(args, "debug", False):
+            traceback.print_exc()
+        if isinstance(e, SystemExit):
+            if e.code in (None, 0):
+                return 0
+            print(f"humanoid-crawl: error: stopped by SystemExit({e.code!r})", file=sys.stderr)
+            return 2
+        expected = isinstance(e, (ValueError, OSError, ImportError, RuntimeError, PluginError))
+        message = str(e) if expected and str(e) else f"{type(e).__name__}: {e}"
+        message = " ".join(message.split())  # one line, whatever the exception wrote
+        print(f"humanoid-crawl: error: {message}" + ("" if expected or args.debug else " (--debug for the traceback)"),
+              file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import statistics
+import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -14,10 +15,10 @@ from .controller_files import load_controller
 from .controllers import JsonController
 from .evaluation import Evaluator, SerialEvaluator, make_evaluator
 from .plugin import AskTellOptimizer
-from .problem import Budget, Problem
+from .problem import Budget, Problem, check_env_id
 from .records import Comparison, RunResult
 from .results import write_json
-from .runner import (Plan, RunFailed, RunSpec, _check_run_dir, _jsonable, _run_planned, _too_small, mark_failed,
+from .runner import (Plan, RunFailed, RunRefused, RunSpec, _check_run_dir, _jsonable, _run_planned, _too_small, mark_failed,
                      parse_entry, plan, smallest_budget)
 
 PERTURBATION_RAD = 1e-3
@@ -25,7 +26,7 @@ PERTURBATION_RAD = 1e-3
 
 
 def final_evaluation(run_dir: Path, problem: Problem, episodes: int = 1, perturbed: int = 3,
-                     evaluator: Evaluator | None = None) -> dict[str, Any]:
+                     evaluator: Evaluator | None = None, allow_env_ids: tuple[str, ...] = ()) -> dict[str, Any]:
     """The one protocol every optimiser's best is judged by, charged to no budget.
 
     ``best.json`` (the file a user replays, so the evaluation judges exactly that) is run for
@@ -39,7 +40,7 @@ def final_evaluation(run_dir: Path, problem: Problem, episodes: int = 1, perturb
     A JSON controller's trials run on ``evaluator`` when it is given (the comparison's open
     pool, in parallel); any other (a trainer's policy) runs in this process.
     """
-    controller, made_for = load_controller(run_dir / "best.json")
+    controller, made_for = load_controller(run_dir / "best.json", allow_env_ids)
     if _jsonable(made_for.to_dict()) != _jsonable(problem.to_dict()):
         raise ValueError(f"{run_dir}/best.json was made for another problem: {made_for} != {problem}")
     noisy = problem.with_env_kwargs(reset_noise_scale=PERTURBATION_RAD)
@@ -65,7 +66,7 @@ def final_evaluation(run_dir: Path, problem: Problem, episodes: int = 1, perturb
 def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Sequence[int],
             out_dir: str | Path, *, options: Mapping[str, Mapping[str, Any]] | None = None,
             evaluator: str = "process", workers: int | None = None, ray_address: str | None = None,
-            final_episodes: int = 1, progress: bool = False) -> Comparison:
+            final_episodes: int = 1, progress: bool = False, trust_checkpoint: bool = False) -> Comparison:
     """Every entry (``"ga"``, ``"ga:annealed"``, ``"cma"``, ...) x every seed on one problem and
     budget, each into ``out_dir/<entry>-seed<seed>``; then the final evaluation of every best, a
     summary table (Markdown + CSV) and a curve plot. Finished runs are reused on a rerun.
@@ -97,12 +98,15 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
             if needs_evaluator and shared is None:
                 shared = make_evaluator(evaluator, problem, workers, ray_address)
             try:
-                result = _run_planned(p, run_dir, shared or "serial", workers, ray_address, progress)
+                result = _run_planned(p, run_dir, shared or "serial", workers, ray_address, progress, trust_checkpoint)
                 if (run_dir / "best.json").exists():
                     final[run_dir.name] = final_evaluation(run_dir, problem, final_episodes, evaluator=shared)
                     write_json(run_dir / "final.json", final[run_dir.name])
             except RunFailed as e:
                 result = e.result
+            except RunRefused as e:  # a folder in use, a checkpoint refused: its files are left as they are
+                result = RunResult(p.spec.label, p.spec.seed, run_dir, "failed", error=str(e))
+                print(f"run {run_dir.name} refused: {e}", file=sys.stderr)
             except Exception as e:  # the harness's own side of the run (e.g. its final evaluation)
                 result = mark_failed(p.spec, run_dir, e)
             if result.status != "done":
@@ -119,7 +123,7 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
     return comparison
 
 
-def summarize(out_dir: str | Path) -> tuple[Comparison, list[str]]:
+def summarize(out_dir: str | Path, allow_env_ids: tuple[str, ...] = ()) -> tuple[Comparison, list[str]]:
     """The table and the plot of a comparison folder's finished runs, running nothing (a look
     at a comparison still under way, or at one whose runs came from several machines).
     Returns the comparison and the names of the unfinished run folders, which are left out."""
@@ -130,7 +134,9 @@ def summarize(out_dir: str | Path) -> tuple[Comparison, list[str]]:
     runs, final, unfinished, problems = [], {}, [], []
     for run_dir in run_dirs:
         try:
-            problem = Problem.from_dict(json.loads((run_dir / "run.json").read_text())["problem"])
+            problem_doc = json.loads((run_dir / "run.json").read_text())["problem"]
+            check_env_id(problem_doc.get("env_id", Problem.env_id), str(run_dir / "run.json"), allow_env_ids)
+            problem = Problem.from_dict(problem_doc)
             if not (run_dir / "result.json").exists():
                 unfinished.append(run_dir.name)
                 continue
@@ -140,7 +146,7 @@ def summarize(out_dir: str | Path) -> tuple[Comparison, list[str]]:
                 if (run_dir / "final.json").exists():
                     final[run_dir.name] = json.loads((run_dir / "final.json").read_text())
                 else:
-                    final[run_dir.name] = final_evaluation(run_dir, problem)
+                    final[run_dir.name] = final_evaluation(run_dir, problem, allow_env_ids=allow_env_ids)
                     write_json(run_dir / "final.json", final[run_dir.name])
         except (json.JSONDecodeError, KeyError, TypeError) as e:
             raise ValueError(f"{run_dir} holds a corrupt file ({type(e).__name__}: {e})") from None

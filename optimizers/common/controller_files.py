@@ -25,7 +25,7 @@ from . import oscillator_graph  # noqa: F401  (registers the built-in controller
 from . import registry
 from .controllers import Controller, JsonController, controller_kind, controller_kinds
 from .plugin import PluginError
-from .problem import Problem
+from .problem import Problem, check_env_id
 from .results import write_json
 
 SCHEMA_VERSION = 2
@@ -86,8 +86,26 @@ def _resolve_kind(path: Path, doc: Mapping[str, Any], kind: Any) -> Any:
     return loader
 
 
-def load_controller(path: str | Path) -> tuple[Controller, Problem]:
-    """Read a controller file written by :func:`save_controller` (or a trainer's ``best.json``)."""
+def _check_kind_of_optimizer(path: Path, doc: Mapping[str, Any], kind: Any) -> None:
+    """A file whose optimiser declares the kinds it makes (``CONTROLLER_KINDS``) may hold only those."""
+    record = doc.get("optimizer")
+    if not (isinstance(record, Mapping) and isinstance(record.get("name"), str)):
+        return
+    try:
+        declared = registry.get(record["name"]).CONTROLLER_KINDS
+    except (PluginError, ValueError):
+        return  # resolving the kind already said what is missing
+    if declared and kind not in declared:
+        raise ValueError(f"{path} says it was made by optimizer {record['name']!r}, which makes controllers of kind "
+                         f"{', '.join(declared)}, not {kind!r}; it is not loaded")
+
+
+def load_controller(path: str | Path, allow_env_ids: tuple[str, ...] = ()) -> tuple[Controller, Problem]:
+    """Read a controller file written by :func:`save_controller` (or a trainer's ``best.json``).
+
+    Nothing in the file runs code: its env id must be this package's (or in ``allow_env_ids``),
+    its controller kind one the optimiser that made it declares, and a kind kept in files
+    loads them as plain data (see each loader)."""
     path = Path(path)
     try:
         doc = json.loads(path.read_text())
@@ -97,11 +115,15 @@ def load_controller(path: str | Path) -> tuple[Controller, Problem]:
         raise ValueError(f"controller file {path} is not valid JSON: {e}") from None
     if not isinstance(doc, dict) or doc.get("schema_version") not in READABLE_VERSIONS:
         raise ValueError(f"{path}: not a controller file of schema version {', '.join(map(str, READABLE_VERSIONS))}")
+    problem_doc = doc.get("problem")
+    if isinstance(problem_doc, dict):
+        check_env_id(problem_doc.get("env_id", Problem.env_id), str(path), allow_env_ids)
     try:
         problem = Problem.from_dict(doc["problem"])
     except (KeyError, TypeError, ValueError) as e:
         raise ValueError(f"{path}: missing or corrupt problem: {e}") from None
     kind = doc.get("kind")
+    _check_kind_of_optimizer(path, doc, kind)
     loader = _resolve_kind(path, doc, kind)
     if isinstance(loader, type) and issubclass(loader, JsonController):
         try:

@@ -20,6 +20,8 @@ import json
 import multiprocessing
 import os
 import sys
+import threading
+import time
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -125,9 +127,24 @@ class SerialEvaluator(Evaluator):
 _worker: dict[str, _Envs] = {}
 
 
-def _start_worker(problem: dict[str, Any]) -> None:
-    """Pool initializer: build the environment this worker keeps for its whole life."""
+def _start_worker(problem: dict[str, Any], parent: int | None = None) -> None:
+    """Pool initializer: build the environment this worker keeps for its whole life, and watch
+    ``parent`` (the process that made the pool): when it is gone, however it died, the worker
+    exits within a second instead of living on as an orphan."""
     _worker["envs"] = _Envs(Problem.from_dict(problem))
+    if parent is not None:
+        threading.Thread(target=_exit_with, args=(parent,), daemon=True, name="parent-watchdog").start()
+
+
+def _exit_with(parent: int, every: float = 0.5) -> None:
+    while True:
+        time.sleep(every)
+        try:
+            os.kill(parent, 0)
+        except ProcessLookupError:
+            os._exit(1)
+        except PermissionError:  # the pid was reused by a process of another user: the parent is gone
+            os._exit(1)
 
 
 def _evaluate_in_worker(trials: Sequence[Trial]) -> list[EpisodeResult]:
@@ -149,7 +166,7 @@ class ProcessEvaluator(Evaluator):
         super().__init__(problem, workers)
         context = multiprocessing.get_context(_start_method())
         self._pool = ProcessPoolExecutor(self.workers, mp_context=context,
-                                         initializer=_start_worker, initargs=(problem.to_dict(),))
+                                         initializer=_start_worker, initargs=(problem.to_dict(), os.getpid()))
 
     def _run(self, trials: list[Trial]) -> list[EpisodeResult]:
         return [r for one in self._pool.map(_evaluate_in_worker, [[t] for t in trials]) for r in one]

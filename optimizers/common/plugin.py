@@ -173,6 +173,9 @@ class Optimizer(ABC):
     SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {}
     """Config overrides that keep a run tiny: applied by the harness on the ``smoke`` budget,
     and used by the conformance test."""
+    CONTROLLER_KINDS: ClassVar[tuple[str, ...]] = ()
+    """The controller kinds this optimiser saves; a ``best.json`` that names this optimiser and
+    another kind is refused. Empty: not declared (any kind)."""
 
     def __init__(self, config: OptimizerConfig, problem: Problem, seed: int, budget: Budget | None = None) -> None:
         self.config, self.problem, self.seed, self.budget = config, problem, seed, budget
@@ -359,6 +362,9 @@ def class_problems(cls: Any) -> list[str]:
     for attr in ("PRESETS", "SMOKE_OPTIONS", "PRESET_FITNESS"):
         if not isinstance(getattr(cls, attr, None), dict):
             problems.append(f"`{attr}` must be a dict")
+    kinds = getattr(cls, "CONTROLLER_KINDS", ())
+    if not (isinstance(kinds, tuple) and all(isinstance(k, str) for k in kinds)):
+        problems.append("`CONTROLLER_KINDS` must be a tuple of kind names")
     presets = getattr(cls, "PRESETS", {})
     if isinstance(presets, dict) and not all(isinstance(v, dict) for v in presets.values()):
         problems.append("every preset in `PRESETS` must be a dict of config overrides")

@@ -15,6 +15,20 @@ FITNESSES = ("distance", "efficiency")
 Higher is better for both."""
 
 
+TRUSTED_ENV_IDS = ("humanoid_crawl_env:HumanoidCrawl-v0", "HumanoidCrawl-v0")
+"""Env ids a file (best.json, run.json) may name without a flag: an id of the form
+``module:Name`` makes Gymnasium import ``module``, so a file naming any other could make the
+tool import any module."""
+
+
+def check_env_id(env_id: Any, what: str, allowed: tuple[str, ...] = ()) -> None:
+    """Refuse an env id from a file unless it is this package's or one the user allowed."""
+    if env_id not in TRUSTED_ENV_IDS and env_id not in allowed:
+        raise ValueError(f"{what} names env id {env_id!r}, which is not this package's "
+                         f"({', '.join(TRUSTED_ENV_IDS)}); it is not imported. Pass --allow-env-id {env_id} "
+                         f"if you trust it")
+
+
 @dataclass(frozen=True)
 class Problem:
     """What every optimiser in a comparison is judged on: one environment, one trial length, one fitness."""

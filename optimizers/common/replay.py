@@ -14,14 +14,14 @@ from .controllers import OpenLoopController
 
 
 def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, fps: int = 15,
-           strip: Path | None = None, strip_frames: int = 6) -> dict[str, Any]:
+           strip: Path | None = None, strip_frames: int = 6, allow_env_ids: tuple[str, ...] = ()) -> dict[str, Any]:
     """Run one trial of the controller in ``path`` on the problem it was made for; return its measures.
 
     With ``gif`` or ``mp4``, frames from the following camera are written there; with
     ``strip``, a PNG of ``strip_frames`` frames side by side, from the start to the end of
     the trial at equal steps (a gait at a glance, small enough for a README); otherwise the
     PyBullet GUI shows the trial in real time (needs a display)."""
-    controller, problem = load_controller(path)
+    controller, problem = load_controller(path, allow_env_ids)
     if sum(x is not None for x in (gif, mp4, strip)) > 1:
         raise ValueError("choose one of gif, mp4 and strip")
     if strip is not None:

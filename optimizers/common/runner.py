@@ -23,9 +23,11 @@ output that breaks the contract, fails the run with one line naming the plugin a
 from __future__ import annotations
 
 import dataclasses
+import fcntl
 import functools
 import json
 import math
+import os
 import pickle
 import statistics
 import sys
@@ -38,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import hashlib
 
 from . import registry
 from .controller_files import SCHEMA_VERSION, controller_document, optimizer_record
@@ -48,6 +51,7 @@ from .plugin import (AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError
 from .problem import Budget, EpisodeResult, Problem
 from .records import RunResult
 from .results import read_jsonl, write_bytes, write_json, write_jsonl
+from .signing import UntrustedFile, sign, verify
 
 CHECKPOINT_VERSION = 3
 """2: trainer checkpoints (with the best policy files); 3: the framework in ``optimizers.common``,
@@ -225,8 +229,10 @@ class _Best:
 def run(optimizer: str | RunSpec, problem: Problem | None = None, budget: Budget | None = None,
         seed: int = 0, run_dir: str | Path = "results/run", *, preset: str | None = None,
         options: Mapping[str, Any] | None = None, evaluator: str | Evaluator = "process",
-        workers: int | None = None, ray_address: str | None = None, progress: bool = False) -> RunResult:
-    """Run one optimiser on one seed into ``run_dir``; resume it if the folder holds a checkpoint.
+        workers: int | None = None, ray_address: str | None = None, progress: bool = False,
+        trust_checkpoint: bool = False) -> RunResult:
+    """Run one optimiser on one seed into ``run_dir``; resume it if the folder holds a checkpoint
+    (signed with this user's key, and of this very run; ``trust_checkpoint`` skips the signature).
 
     ``optimizer`` is a registered name (``"ga"``, ``"ga:annealed"`` with a preset) or a RunSpec.
     Bad input (an unknown optimiser, preset or option, a budget too small for one generation)
@@ -242,11 +248,48 @@ def run(optimizer: str | RunSpec, problem: Problem | None = None, budget: Budget
                        preset or entry_preset, dict(options or {}))
     p = plan(spec)
     spec.problem.check()
-    return _run_planned(p, Path(run_dir), evaluator, workers, ray_address, progress)
+    return _run_planned(p, Path(run_dir), evaluator, workers, ray_address, progress, trust_checkpoint)
 
 
 def _run_planned(p: Plan, run_dir: Path, evaluator: str | Evaluator, workers: int | None,
-                 ray_address: str | None, progress: bool) -> RunResult:
+                 ray_address: str | None, progress: bool, trust: bool = False) -> RunResult:
+    with RunLock(run_dir):
+        return _run_locked(p, run_dir, evaluator, workers, ray_address, progress, trust)
+
+
+class RunLock:
+    """The run folder, locked for the run's life (``run.lock``, an exclusive ``flock``): a second
+    command on the same folder is refused with the process that holds it."""
+
+    def __init__(self, run_dir: Path) -> None:
+        self.path = Path(run_dir) / "run.lock"
+        self._fd: int | None = None
+
+    def __enter__(self) -> RunLock:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(fd, 64).decode(errors="replace").strip() or "another process"
+            os.close(fd)
+            raise RunRefused(f"run folder {self.path.parent} is in use by process {holder}; wait for it to end, "
+                             f"or choose another folder") from None
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        self._fd = fd
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._fd is not None:
+            os.ftruncate(self._fd, 0)
+            fcntl.flock(self._fd, fcntl.LOCK_UN)
+            os.close(self._fd)
+            self._fd = None
+
+
+def _run_locked(p: Plan, run_dir: Path, evaluator: str | Evaluator, workers: int | None,
+                ray_address: str | None, progress: bool, trust: bool) -> RunResult:
     spec = p.spec
     created = _claim_run_dir(run_dir, p.doc)
     finished = run_dir / "result.json"
@@ -261,10 +304,10 @@ def _run_planned(p: Plan, run_dir: Path, evaluator: str | Evaluator, workers: in
     ev: Evaluator | None = None
     try:
         if issubclass(p.cls, Trainer):
-            result = _run_trainer(p, run_dir, progress=progress)
+            result = _run_trainer(p, run_dir, progress=progress, trust=trust)
         else:
             ev = make_evaluator(evaluator, spec.problem, workers, ray_address) if own_evaluator else evaluator
-            result = _run_ask_tell(p, run_dir, evaluator=ev, progress=progress)
+            result = _run_ask_tell(p, run_dir, evaluator=ev, progress=progress, trust=trust)
     except (KeyboardInterrupt, RunRefused):
         if created and not any((run_dir / f).exists() for f in ("checkpoint.pkl", "curve.jsonl")):
             (run_dir / "run.json").unlink()  # nothing was done: leave the folder free for another run
@@ -334,10 +377,10 @@ def _evaluate_batch(label: str, evaluator: Evaluator, controllers: list) -> list
         raise PluginError(f"{label}: a trial of a controller from ask() raised {type(e).__name__}: {e}") from e
 
 
-def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: bool) -> RunResult:
+def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: bool, trust: bool = False) -> RunResult:
     spec, label = p.spec, p.spec.label
     checkpoint = run_dir / "checkpoint.pkl"
-    state = _load_checkpoint(checkpoint) if checkpoint.exists() else None
+    state = _load_checkpoint(checkpoint, p, trust) if checkpoint.exists() else None
     if state is None:
         optimizer = p.build()
         curve: list[dict[str, Any]] = []
@@ -379,7 +422,7 @@ def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: boo
                           "batch_best": max(fitness), "median": statistics.median(fitness), **extra})
             write_jsonl(run_dir / "curve.jsonl", curve)
             _plugin(label, "pickling it for the checkpoint", _save_checkpoint, checkpoint, {
-                "optimizer": optimizer, "curve": curve, "best_result": best.result, "best_doc": best_doc,
+                "run": run_fingerprint(p.doc), "optimizer_class": _class_path(p.cls), "optimizer": optimizer, "curve": curve, "best_result": best.result, "best_doc": best_doc,
                 "sim_seconds_used": meter.used, "wall_seconds": time.perf_counter() - start})
     finally:
         bar.close()
@@ -398,28 +441,51 @@ def _finish(spec: RunSpec, run_dir: Path, best: EpisodeResult | None, used: floa
     return result
 
 
+def run_fingerprint(doc: Mapping[str, Any]) -> str:
+    """SHA-256 of a run's ``run.json``: a checkpoint belongs to exactly one run."""
+    return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
+
+
 def _save_checkpoint(path: Path, state: dict[str, Any]) -> None:
-    # pickle: a checkpoint is the optimiser's whole live state, read back only by the harness
-    # that wrote it. Controllers for people to share are JSON (best.json), never pickles.
-    write_bytes(path, pickle.dumps({"version": CHECKPOINT_VERSION, **state}, protocol=pickle.HIGHEST_PROTOCOL))
+    # pickle: a checkpoint is the optimiser's whole live state, signed with this user's key
+    # (optimizers.common.signing) and read back only when the signature holds. Controllers for
+    # people to share are plain data (best.json), never pickles.
+    write_bytes(path, sign(pickle.dumps({"version": CHECKPOINT_VERSION, **state}, protocol=pickle.HIGHEST_PROTOCOL)))
 
 
-def _load_checkpoint(path: Path) -> dict[str, Any]:
+def _load_checkpoint(path: Path, plan: Plan | None = None, trust: bool = False) -> dict[str, Any]:
+    """The state in a checkpoint, once its signature holds (or ``trust``), and only if it is of
+    this very run (``plan``): its run.json fingerprint and optimiser class."""
     try:
-        state = pickle.loads(path.read_bytes())
+        data = verify(path.read_bytes(), f"checkpoint {path}", trust)
+    except UntrustedFile as e:
+        raise RunRefused(str(e)) from None
+    try:
+        state = pickle.loads(data)
     except (ModuleNotFoundError, AttributeError):  # classes that moved: an older layout's checkpoint
         raise RunRefused(f"checkpoint {path} is from another version; delete it to restart the run") from None
     except Exception as e:  # a truncated or foreign file: say so in one line
         raise RunRefused(f"checkpoint {path} is corrupt ({type(e).__name__}); delete it to restart the run") from None
     if not isinstance(state, dict) or state.get("version") != CHECKPOINT_VERSION:
         raise RunRefused(f"checkpoint {path} is from another version; delete it to restart the run")
+    if plan is not None:
+        if state.get("run") != run_fingerprint(plan.doc):
+            raise RunRefused(f"checkpoint {path} is of another run than {path.parent / 'run.json'} (another "
+                             f"optimiser, seed, problem or budget); delete it to restart the run")
+        if state.get("optimizer_class") != _class_path(plan.cls):
+            raise RunRefused(f"checkpoint {path} was written by {state.get('optimizer_class')}, not "
+                             f"{_class_path(plan.cls)}; delete it to restart the run")
     return state
+
+
+def _class_path(cls: type) -> str:
+    return f"{cls.__module__}:{cls.__qualname__}"
 
 
 # -- trainers ---------------------------------------------------------------------------------------
 
 RUN_FILES = frozenset({"run.json", "curve.jsonl", "best.json", "checkpoint.pkl", "result.json", "final.json",
-                       "failed.txt"})
+                       "failed.txt", "run.lock"})
 """The harness's own files in a run folder; a trainer's best files must have other names."""
 
 
@@ -433,8 +499,9 @@ class HarnessTrainingContext(TrainingContext):
     """The harness's side of a :class:`Trainer` run: charged envs and evaluations, the curve, the best."""
 
     def __init__(self, spec: RunSpec, run_dir: Path, meter: BudgetMeter,
-                 checkpoint: Mapping[str, Any] | None = None) -> None:
+                 checkpoint: Mapping[str, Any] | None = None, fingerprint: tuple[str, str] | None = None) -> None:
         self.problem, self.budget, self.seed, self.run_dir = spec.problem, spec.budget, spec.seed, run_dir
+        self._fingerprint = fingerprint or (None, None)
         self.label, self.meter = spec.label, meter
         self._record = optimizer_record(spec.optimizer)
         saved = checkpoint or {}
@@ -528,7 +595,7 @@ class HarnessTrainingContext(TrainingContext):
 
     def save_checkpoint(self, state: Any) -> None:
         _save_checkpoint(self.run_dir / "checkpoint.pkl", {
-            "trainer": state, "curve": self.curve, "best_result": self.best.result, "best_doc": self.best_doc,
+            "run": self._fingerprint[0], "optimizer_class": self._fingerprint[1], "trainer": state, "curve": self.curve, "best_result": self.best.result, "best_doc": self.best_doc,
             "best_files": self.best_files, "sim_seconds_used": self.meter.used, "wall_seconds": self.wall_seconds})
 
     def load_checkpoint(self) -> Any | None:
@@ -539,13 +606,13 @@ class HarnessTrainingContext(TrainingContext):
             self._evaluator.close()
 
 
-def _run_trainer(p: Plan, run_dir: Path, *, progress: bool) -> RunResult:
+def _run_trainer(p: Plan, run_dir: Path, *, progress: bool, trust: bool = False) -> RunResult:
     """A trainer saves its state through ``ctx.save_checkpoint`` (PPO: after every update); a
     killed run resumes from the last one, with the harness's counters (budget used, curve,
     best) as they were then, and ends as an uninterrupted run would."""
     spec = p.spec
     checkpoint = run_dir / "checkpoint.pkl"
-    state = _load_checkpoint(checkpoint) if checkpoint.exists() else None
+    state = _load_checkpoint(checkpoint, p, trust) if checkpoint.exists() else None
     trainer = p.build()
     assert isinstance(trainer, Trainer)
     if state is None:
@@ -555,7 +622,8 @@ def _run_trainer(p: Plan, run_dir: Path, *, progress: bool) -> RunResult:
     used = state["sim_seconds_used"] if state else 0.0
     bar = _progress_bar(spec, progress)
     bar.update(used)
-    ctx = HarnessTrainingContext(spec, run_dir, BudgetMeter(spec.budget, used, bar.update), state)
+    ctx = HarnessTrainingContext(spec, run_dir, BudgetMeter(spec.budget, used, bar.update), state,
+                                 fingerprint=(run_fingerprint(p.doc), _class_path(p.cls)))
     try:
         _plugin(spec.label, "train()", trainer.train, ctx)
     except BudgetSpent:

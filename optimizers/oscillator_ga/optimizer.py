@@ -52,6 +52,7 @@ class OscillatorGA(AskTellOptimizer):
     Config: ClassVar[type[OptimizerConfig]] = GAConfig
     PRESETS: ClassVar[dict[str, dict[str, Any]]] = PRESETS
     PRESET_FITNESS: ClassVar[dict[str, str]] = PRESET_FITNESS
+    CONTROLLER_KINDS: ClassVar[tuple[str, ...]] = ("oscillator_graph",)
     SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {"population_size": 4, "survivors": 2, "offspring_per_survivor": 1}
     """A population of 4 (2 survivors x (1 + 1)): generation 0 is 4 trials, each later one 2, so
     the ``smoke`` budget (120 sim s) holds two generations of 20 s trials."""

@@ -1,0 +1,77 @@
+"""Signed checkpoints: a checkpoint is a pickle (an optimiser's whole live state), so it is
+read back only if this user's own key signed it.
+
+The key is 32 random bytes in ``$XDG_CONFIG_HOME/humanoid-crawl/checkpoint.key`` (default
+``~/.config/humanoid-crawl/checkpoint.key``, or ``$HUMANOID_CRAWL_KEY_FILE``), created on first
+use with mode 0600, outside every run folder. A checkpoint file is ``MAGIC``, the HMAC-SHA256
+of the pickle under that key, then the pickle. One that is unsigned, signed with another key
+or changed after signing is refused before anything is unpickled; ``--trust-checkpoint``
+(``trust=True``) reads it anyway, for a checkpoint of your own from another machine.
+
+Why a signature and not a pickle-free format: an optimiser's state is whatever its plugin
+keeps (pycma's whole strategy object, SB3's model and optimiser, generators), and only pickle
+captures all of it for an exact resume; the signature keeps that exactness and still runs no
+code from a file someone else wrote.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import os
+import secrets
+from pathlib import Path
+
+MAGIC = b"HCCKPT1\n"
+DIGEST = hashlib.sha256().digest_size
+
+
+def key_path() -> Path:
+    """Where this user's checkpoint key lives."""
+    explicit = os.environ.get("HUMANOID_CRAWL_KEY_FILE")
+    if explicit:
+        return Path(explicit)
+    config = Path(os.environ.get("XDG_CONFIG_HOME") or Path.home() / ".config")
+    return config / "humanoid-crawl" / "checkpoint.key"
+
+
+def _key() -> bytes:
+    path = key_path()
+    try:
+        return path.read_bytes()
+    except FileNotFoundError:
+        pass
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:  # created exclusively: two processes starting at once agree on one key
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except FileExistsError:
+        return path.read_bytes()
+    with os.fdopen(fd, "wb") as f:
+        f.write(secrets.token_bytes(32))
+        f.flush()
+        os.fsync(f.fileno())
+    return path.read_bytes()
+
+
+def sign(data: bytes) -> bytes:
+    """``data`` with its signature in front, as a checkpoint file holds it."""
+    return MAGIC + hmac.new(_key(), data, hashlib.sha256).digest() + data
+
+
+class UntrustedFile(ValueError):
+    """A signed file whose signature is missing, foreign or broken."""
+
+
+def verify(blob: bytes, what: str, trust: bool = False) -> bytes:
+    """The data of a signed ``blob``, or :class:`UntrustedFile` naming ``what`` and the way out."""
+    if blob.startswith(MAGIC) and len(blob) >= len(MAGIC) + DIGEST:
+        signature, data = blob[len(MAGIC):len(MAGIC) + DIGEST], blob[len(MAGIC) + DIGEST:]
+        if trust or hmac.compare_digest(signature, hmac.new(_key(), data, hashlib.sha256).digest()):
+            return data
+        reason = "is signed with another key or was changed after it was written"
+    else:
+        if trust:
+            return blob
+        reason = "is not signed"
+    raise UntrustedFile(f"{what} {reason}, so it is not loaded (a checkpoint is a pickle, and unpickling runs "
+                        f"code); delete it to restart the run, or pass --trust-checkpoint if you made it yourself")
