@@ -94,6 +94,12 @@ the ground (centre of mass below 1.2 m). Raise it with ``joint_strength=`` toget
 StrengthSpec = Union[float, Sequence[float], Mapping[str, float]]
 
 
+MAX_STRENGTH = 1000.0
+"""N·m, the largest accepted motor strength: 20x the default and 5x a human hip's peak
+(about 200 N·m); above it a 240 Hz step cannot integrate the limbs (already at 100 N·m the GA
+exploited the integrator, see DEFAULT_STRENGTH), so a larger number is a typo, not a body."""
+
+
 def strengths(spec: StrengthSpec) -> np.ndarray:
     """Per-motor maximum torque (N·m) from one number (equal strength, §4), a sequence of 20,
     or a mapping from motor or joint names to N·m (motors not named keep ``DEFAULT_STRENGTH``)."""
@@ -112,8 +118,8 @@ def strengths(spec: StrengthSpec) -> np.ndarray:
             raise ValueError(f"joint_strength must be one number, {NUM_MOTORS} numbers or a "
                              f"name -> N·m mapping; got an array of shape {arr.shape}")
         out = np.broadcast_to(arr, (NUM_MOTORS,)).copy()
-    if not np.all(np.isfinite(out)) or np.any(out < 0):
-        raise ValueError(f"joint_strength must be finite and >= 0 N·m; got {out.tolist()}")
+    if not np.all(np.isfinite(out)) or np.any(out < 0) or np.any(out > MAX_STRENGTH):
+        raise ValueError(f"joint_strength must be finite, >= 0 and <= {MAX_STRENGTH:g} N·m; got {out.tolist()}")
     return out
 
 

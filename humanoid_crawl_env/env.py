@@ -206,6 +206,13 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                 raise ValueError(f"{name} must be a finite number >= 0; got {value!r}")
         if efficiency_k == 0:
             raise ValueError("efficiency_k must be > 0: it keeps distance / (energy + k) finite (§3)")
+        if not isinstance(self_collision, (bool, np.bool_)):
+            raise ValueError(f"self_collision must be True or False; got {self_collision!r}")
+        for name, value in (("friction", friction), ("energy_weight", energy_weight), ("efficiency_k", efficiency_k),
+                            ("start_time", start_time), ("reset_noise_scale", reset_noise_scale),
+                            ("phase_frequency", phase_frequency)):
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+                raise ValueError(f"{name} must be a number; got {value!r}")
 
         self.render_mode = render_mode
         self.physics_hz, self.control_hz = int(physics_hz), int(control_hz)
@@ -283,7 +290,10 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
 
     def step(self, action):
         self._check_open("step")
-        a = np.asarray(action, dtype=np.float64)
+        a = np.asarray(action)
+        if a.dtype.kind not in "fiu":
+            raise ValueError(f"action must be numbers in [-1, 1] (a fraction of each motor's strength); got {a.dtype}")
+        a = np.asarray(a, dtype=np.float64)
         if a.shape != (NUM_MOTORS,):
             raise ValueError(f"Action dimension mismatch. Expected ({NUM_MOTORS},), found {a.shape}: the action has "
                              f"one value per motor, {NUM_MOTORS} motors")
@@ -320,7 +330,10 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         ends it early with ``terminated``. The per-step reward terms are not kept.
         """
         self._check_open("play")
-        a = np.asarray(actions, dtype=np.float64)
+        a = np.asarray(actions)
+        if a.dtype.kind not in "fiu":
+            raise ValueError(f"actions must be numbers in [-1, 1]; got {a.dtype}")
+        a = np.asarray(a, dtype=np.float64)
         if a.ndim != 2 or a.shape[1] != NUM_MOTORS:
             raise ValueError(f"actions must have shape (n, {NUM_MOTORS}); got {a.shape}")
         if not np.isfinite(a).all():

@@ -49,6 +49,11 @@ def test_list_shows_optimizers_with_descriptions():
     (["run", "cma", "--option", "bounds=5"], "CMAConfig(bounds=5) failed: TypeError"),
     (["run", "ga:distance", "--fitness", "efficiency"], "ga:distance is meant for fitness 'distance'"),
     (["run", "random_search", "--episode-seconds", "0.01"], "whole number of control steps"),
+    (["run", "random_search", "--episode-seconds", "2"], "episode_seconds must be longer than the env's start_time"),
+    (["run", "random_search", "--episode-seconds", "1e5"], "episode_seconds must be <= 600 s"),
+    (["run", "random_search", "--env-kw", "self_collision=\"no\""], "self_collision must be True or False"),
+    (["run", "random_search", "--env-kw", "joint_strength=1e300"], "joint_strength must be finite, >= 0 and <= 1000"),
+    (["compare", "random_search", "--final-episodes", "0"], "final_episodes must be an integer in 1..100"),
 ])
 def test_bad_values_give_one_clear_line(tmp_path, args, message):
     out = cli(*args, cwd=tmp_path)
@@ -119,7 +124,7 @@ sys.exit(main(sys.argv[1:]))
 def test_run_and_compare_fail_a_plugin_alike(tmp_path):
     """``run`` and ``compare`` both write failed.txt and print the same line, for an exception
     from the plugin's constructor too; the other runs of a comparison go on."""
-    common = ["--budget", "16", "--episode-seconds", "2", "--evaluator", "serial", "--no-progress"]
+    common = ["--budget", "16", "--episode-seconds", "2", "--env-kw", "start_time=0.5", "--evaluator", "serial", "--no-progress"]
     out = subprocess.run([sys.executable, "-c", FAILING_PLUGIN, "run", "failing_search", *common,
                           "--out", str(tmp_path / "run")], capture_output=True, text=True)
     assert out.returncode == 1

@@ -77,6 +77,7 @@ def test_out_of_range_actions_are_clipped(env):
     (np.zeros((2, 20)), r"Action dimension mismatch. Expected \(20,\), found \(2, 20\): the action has one value per motor, 20 motors"),
     (np.array([np.nan] + [0.0] * 19), "finite.*waist_flexion"),
     (np.array([0.0] * 19 + [np.inf]), "finite.*right_ankle_dorsiflexion"),
+    (np.ones(20, dtype=bool), "action must be numbers in \\[-1, 1\\].*got bool"),
 ])
 def test_bad_actions_raise_value_error_naming_the_problem(env, action, message):
     env.reset(seed=0)

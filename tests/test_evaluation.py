@@ -52,3 +52,46 @@ def _worker_identity(_):
 def test_bad_evaluator_settings_are_clear(tiny_problem, kind, workers, message):
     with pytest.raises(ValueError, match=message):
         make_evaluator(kind, tiny_problem, workers=workers)
+
+
+class DiesOnce(SineGait):
+    """A gait whose first trial kills the worker process running it (as an OOM kill or a crash
+    would); every later trial runs normally."""
+
+    kind = "dies_once_sine_gait"
+
+    def __init__(self, amplitude, phase, marker: str) -> None:
+        super().__init__(amplitude, phase)
+        self.marker = marker
+
+    def actions(self, times):
+        import os
+
+        if not os.path.exists(self.marker):
+            open(self.marker, "w").close()
+            os._exit(1)
+        return super().actions(times)
+
+    def to_dict(self) -> dict:
+        return super().to_dict() | {"marker": self.marker}
+
+    @classmethod
+    def from_dict(cls, d):
+        return cls(d["amplitude"], d["phase"], d["marker"])
+
+
+@pytest.mark.parametrize("kind", ["process", "ray"])
+def test_a_dead_worker_gets_the_generation_run_again_on_fresh_workers(kind, tiny_problem, tmp_path, capsys):
+    from optimizers.common.runner import WorkersDied, _evaluate_batch
+
+    gaits = _gaits(4)
+    with make_evaluator("serial", tiny_problem) as serial:
+        expected = serial.evaluate(gaits)
+    with make_evaluator(kind, tiny_problem, workers=2) as ev:
+        dying = [DiesOnce(g.amplitude, g.phase, str(tmp_path / "first")) for g in gaits]
+        assert _evaluate_batch("test", ev, dying, 0) == expected  # a worker died: the batch ran again, identically
+        assert "test: a worker died" in capsys.readouterr().err
+    with make_evaluator(kind, tiny_problem, workers=1) as ev:  # one worker: the deaths come one attempt each
+        twice = [DiesOnce(g.amplitude, g.phase, str(tmp_path / f"second-{i}")) for i, g in enumerate(gaits[:2])]
+        with pytest.raises(WorkersDied, match="died twice in generation 1"):
+            _evaluate_batch("test", ev, twice, 0)

@@ -114,7 +114,7 @@ def test_list_shows_a_broken_plugin_inline_and_the_others_run(broken_site, tmp_p
     assert "BROKEN: optimizer name 'twice' is claimed twice" in rows["twice"]
     assert "Random search over 1 Hz sine gaits" in rows["random_search"]
     assert "also claimed by other_package.module:Fast (entry point of plugin_b): ignored" in rows["ga"]
-    out = subprocess.run(cli + ["run", "random_search", "--budget", "8", "--episode-seconds", "2", "--evaluator",
+    out = subprocess.run(cli + ["run", "random_search", "--budget", "8", "--episode-seconds", "2", "--env-kw", "start_time=0.5", "--evaluator",
                                 "serial", "--no-progress", "--option", "batch_size=4", "--out", str(tmp_path / "r")],
                          capture_output=True, text=True, env=env)
     assert out.returncode == 0, out.stderr

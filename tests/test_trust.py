@@ -224,3 +224,38 @@ def test_pool_workers_exit_when_the_main_process_is_killed(tmp_path):
     if left:
         os.killpg(main.pid, signal.SIGKILL)
     assert left == []
+
+
+@pytest.mark.skipif(os.geteuid() != 0 or shutil.which("mount") is None, reason="mounting a small tmpfs needs root")
+@pytest.mark.parametrize("suffix", ["mp4", "gif"])
+def test_a_video_on_a_full_disk_is_reported_and_leaves_no_file(tmp_path, suffix):
+    from optimizers.common import Problem, save_controller
+    from optimizers.common.oscillator_bank import OscillatorBank
+
+    import numpy as np
+
+    problem = Problem(episode_seconds=4.0, env_kwargs={"start_time": 0.5})
+    save_controller(tmp_path / "best.json", OscillatorBank.from_vector(np.full(60, 0.3), 1, True).controller(), problem)
+    tiny = tmp_path / "tiny"
+    tiny.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=32k", "tmpfs", str(tiny)], capture_output=True).returncode:
+        pytest.skip("this machine does not let a test mount a tmpfs")
+    try:
+        out = cli("replay", str(tmp_path / "best.json"), f"--{suffix}", str(tiny / f"gait.{suffix}"))
+        assert f"writing {tiny / f'gait.{suffix}'} failed" in one_line_error(out) and "wrote" not in out.stdout
+        assert list(tiny.iterdir()) == []
+    finally:
+        subprocess.run(["umount", str(tiny)], check=True)
+
+
+def test_a_saved_graph_beyond_the_schemas_limits_is_refused(tmp_path):
+    from optimizers.common import Problem
+
+    nodes = [{"frequency_hz": 1.0, "offset_rad": 0.0}] * 1001
+    doc = {"schema_version": 2, "kind": "oscillator_graph", "problem": Problem().to_dict(),
+           "controller": {"nodes": nodes, "edges": []}}
+    (tmp_path / "big.json").write_text(json.dumps(doc))
+    assert "at most 1000 nodes" in one_line_error(cli("replay", str(tmp_path / "big.json")))
+    doc["controller"] = {"nodes": nodes[:1], "edges": [{"source": 0, "target": "left_knee_flexion", "weight": 1e20}]}
+    (tmp_path / "big.json").write_text(json.dumps(doc))
+    assert "every weight must be a number of magnitude <= 1000" in one_line_error(cli("replay", str(tmp_path / "big.json")))

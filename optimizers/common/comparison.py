@@ -76,6 +76,8 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
     that fails once started is marked failed (``failed.txt``) and the others go on."""
     from tqdm.auto import tqdm
 
+    if isinstance(final_episodes, bool) or not isinstance(final_episodes, int) or not 1 <= final_episodes <= 100:
+        raise ValueError(f"final_episodes must be an integer in 1..100; got {final_episodes!r}")
     out_dir = Path(out_dir)
     plans: list[Plan] = []
     for entry in entries:

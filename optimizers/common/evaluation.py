@@ -24,7 +24,7 @@ import threading
 import time
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import BrokenExecutor, ProcessPoolExecutor
 from typing import Any
 
 from .controllers import Controller, rollout
@@ -91,6 +91,20 @@ class Evaluator(ABC):
 
     @abstractmethod
     def _run(self, trials: list[Trial]) -> list[EpisodeResult]: ...
+
+    def restart(self) -> None:
+        """Replace the workers (after one died); the next batch runs on fresh ones."""
+
+    @staticmethod
+    def worker_died(e: BaseException) -> bool:
+        """Whether ``e`` says a worker process or actor died (rather than a trial raising)."""
+        if isinstance(e, BrokenExecutor):
+            return True
+        try:
+            from ray.exceptions import RayActorError
+        except ImportError:
+            return False
+        return isinstance(e, RayActorError)
 
     def close(self) -> None:
         pass
@@ -164,12 +178,19 @@ class ProcessEvaluator(Evaluator):
 
     def __init__(self, problem: Problem, workers: int | None = None) -> None:
         super().__init__(problem, workers)
+        self._pool = self._new_pool()
+
+    def _new_pool(self) -> ProcessPoolExecutor:
         context = multiprocessing.get_context(_start_method())
-        self._pool = ProcessPoolExecutor(self.workers, mp_context=context,
-                                         initializer=_start_worker, initargs=(problem.to_dict(), os.getpid()))
+        return ProcessPoolExecutor(self.workers, mp_context=context,
+                                   initializer=_start_worker, initargs=(self.problem.to_dict(), os.getpid()))
 
     def _run(self, trials: list[Trial]) -> list[EpisodeResult]:
         return [r for one in self._pool.map(_evaluate_in_worker, [[t] for t in trials]) for r in one]
+
+    def restart(self) -> None:
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        self._pool = self._new_pool()
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
@@ -197,6 +218,8 @@ class RayEvaluator(Evaluator):
         from ray.util import ActorPool
 
         self._ray = ray
+        self._started_ray = not ray.is_initialized()
+        """Whether this evaluator started Ray (then :meth:`close` shuts it down, on every exit path)."""
         if not ray.is_initialized():
             if address is None:
                 # A local Ray's workers import what this process can: controllers from
@@ -207,18 +230,34 @@ class RayEvaluator(Evaluator):
                          configure_logging=False, runtime_env={"env_vars": path})
             else:
                 ray.init(address=address, log_to_driver=False)
-        actor = ray.remote(num_cpus=1)(_RolloutActor)
-        self._actors = [actor.remote(problem.to_dict()) for _ in range(self.workers)]
-        self._pool = ActorPool(self._actors)
+        self._actor_pool = ActorPool
+        self._start_actors()
+
+    def _start_actors(self) -> None:
+        actor = self._ray.remote(num_cpus=1)(_RolloutActor)
+        self._actors = [actor.remote(self.problem.to_dict()) for _ in range(self.workers)]
+        self._pool = self._actor_pool(self._actors)
 
     def _run(self, trials: list[Trial]) -> list[EpisodeResult]:
         done = self._pool.map(lambda actor, one: actor.evaluate.remote(one), [[t] for t in trials])
         return [r for one in done for r in one]
 
-    def close(self) -> None:
+    def _kill_actors(self) -> None:
         for a in self._actors:
-            self._ray.kill(a)
+            try:
+                self._ray.kill(a)
+            except Exception:  # an actor that already died
+                pass
         self._actors = []
+
+    def restart(self) -> None:
+        self._kill_actors()
+        self._start_actors()
+
+    def close(self) -> None:
+        self._kill_actors()
+        if self._started_ray and self._ray.is_initialized():
+            self._ray.shutdown()  # a local Ray the tool started leaves no agents behind
 
 
 def make_evaluator(kind: str, problem: Problem, workers: int | None = None,

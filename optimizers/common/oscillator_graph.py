@@ -44,6 +44,10 @@ from .oscillator_constraints import Constraints
 
 TWO_PI = 2.0 * math.pi
 WAVEFORM = "sine"
+FILE_LIMITS = {"nodes": 1_000, "edges": 10_000, "frequency_hz": 1_000.0, "offset_rad": 1_000.0, "weight": 1_000.0}
+"""What a saved graph may hold (a file someone sent must not cost gigabytes to replay): 1,000
+nodes and 10,000 edges (evolved graphs have tens; replaying the limit holds 12 M numbers), and
+frequencies, offsets and weights of magnitude up to 1,000 (evolved ones are below 10)."""
 
 
 def _frozen(values: Any, dtype: type) -> np.ndarray:
@@ -151,6 +155,19 @@ class OscillatorGraphController(OpenLoopController):
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> OscillatorGraphController:
+        """A controller from its JSON, within the schema's limits (:data:`FILE_LIMITS`)."""
+        if not isinstance(d, Mapping) or not isinstance(d.get("nodes"), list) or not isinstance(d.get("edges"), list):
+            raise ValueError("an oscillator graph is {'nodes': [...], 'edges': [...], ...}")
+        if len(d["nodes"]) > FILE_LIMITS["nodes"] or len(d["edges"]) > FILE_LIMITS["edges"]:
+            raise ValueError(f"a saved graph has at most {FILE_LIMITS['nodes']} nodes and {FILE_LIMITS['edges']} "
+                             f"edges; got {len(d['nodes'])} and {len(d['edges'])}")
+        for what, values in (("frequency_hz", [n.get("frequency_hz") for n in d["nodes"] if isinstance(n, Mapping)]),
+                             ("offset_rad", [n.get("offset_rad") for n in d["nodes"] if isinstance(n, Mapping)]),
+                             ("weight", [e.get("weight") for e in d["edges"] if isinstance(e, Mapping)])):
+            bad = [v for v in values if isinstance(v, bool) or not isinstance(v, (int, float))
+                   or not abs(v) <= FILE_LIMITS[what]]
+            if bad:
+                raise ValueError(f"every {what} must be a number of magnitude <= {FILE_LIMITS[what]:g}; got {bad[:3]}")
         if d.get("waveform", WAVEFORM) != WAVEFORM:
             raise ValueError(f"unknown waveform {d['waveform']!r}; only {WAVEFORM!r} is known")
         unknown = [e["target"] for e in d["edges"] if e["target"] not in MOTOR_NAMES]

@@ -15,6 +15,10 @@ FITNESSES = ("distance", "efficiency")
 Higher is better for both."""
 
 
+MAX_EPISODE_SECONDS = 600.0
+"""s, the longest accepted trial: 30x the paper's 20 s (§2.3); an open-loop controller's whole
+action sequence is held in memory (600 s is 36,000 steps x 20 motors)."""
+
 TRUSTED_ENV_IDS = ("humanoid_crawl_env:HumanoidCrawl-v0", "HumanoidCrawl-v0")
 """Env ids a file (best.json, run.json) may name without a flag: an id of the form
 ``module:Name`` makes Gymnasium import ``module``, so a file naming any other could make the
@@ -44,13 +48,21 @@ class Problem:
     def __post_init__(self) -> None:
         if self.fitness not in FITNESSES:
             raise ValueError(f"fitness must be one of {FITNESSES}; got {self.fitness!r}")
-        if not (math.isfinite(self.episode_seconds) and self.episode_seconds > 0):
+        if isinstance(self.episode_seconds, bool) or not isinstance(self.episode_seconds, (int, float)) \
+                or not (math.isfinite(self.episode_seconds) and self.episode_seconds > 0):
             raise ValueError(f"episode_seconds must be > 0; got {self.episode_seconds!r}")
         object.__setattr__(self, "env_kwargs", dict(self.env_kwargs))
+        if self.episode_seconds > MAX_EPISODE_SECONDS:
+            raise ValueError(f"episode_seconds must be <= {MAX_EPISODE_SECONDS:g} s; got {self.episode_seconds!r}")
         steps = self.episode_seconds * self.control_hz
         if abs(steps - round(steps)) > 1e-9:
             raise ValueError(f"episode_seconds must be a whole number of control steps (1/{self.control_hz} s); "
                              f"got {self.episode_seconds!r}")
+        start = self.env_kwargs.get("start_time", 2.0)
+        if isinstance(start, (int, float)) and not isinstance(start, bool) and self.episode_seconds <= start:
+            raise ValueError(f"episode_seconds must be longer than the env's start_time ({start:g} s, when the "
+                             f"start point is taken, §2.4): a shorter trial scores every controller 0; got "
+                             f"{self.episode_seconds!r}")
 
     def check(self) -> None:
         """Build the environment once, so a bad keyword is one clear error before any run starts."""

@@ -60,25 +60,41 @@ def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, f
 
 
 def write_video(path: Path, frames: list[np.ndarray], fps: float) -> None:
-    """Write frames as a GIF or (by the suffix) an MP4, through a temporary file and a rename."""
+    """Write frames as a GIF or (by the suffix) an MP4, through a temporary file that is read back
+    (every frame there, else ``OSError``: a full disk must not leave a cut video) and renamed."""
     import imageio.v2 as imageio
+    import imageio.v3 as iio
+
+    from .results import write_bytes
 
     suffix = path.suffix.lower()
     if suffix not in (".gif", ".mp4"):
         raise ValueError(f"video file must end in .gif or .mp4; got {path}")
+    if suffix == ".gif":  # encoded in memory, then written atomically like every file of the tool
+        data = iio.imwrite("<bytes>", frames, extension=".gif", duration=1000.0 / fps, loop=0)
+        try:
+            write_bytes(path, data)
+        except OSError as e:
+            raise OSError(f"writing {path} failed: {e.strerror or e}") from None
+        return
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=suffix)
     os.close(fd)
     try:
-        if suffix == ".gif":
-            imageio.mimsave(tmp, frames, duration=1000.0 / fps, loop=0)
-        else:  # imageio-ffmpeg's bundled ffmpeg; 320x240 frames are multiples of the 8-pixel macro block
-            imageio.mimsave(tmp, frames, fps=fps, macro_block_size=8)
+        # imageio-ffmpeg's bundled ffmpeg; 320x240 frames are multiples of the 8-pixel macro block
+        imageio.mimsave(tmp, frames, fps=fps, macro_block_size=8, ffmpeg_log_level="quiet")
+        with imageio.get_reader(tmp) as reader:
+            written = reader.count_frames()
+        if written != len(frames):
+            raise OSError(f"{path}: the video was cut short, {written} of {len(frames)} frames (is the disk full?)")
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(e, OSError) and not str(e).startswith(str(path)):
+            why = "is the disk full?" if e.errno in (28, 32) else " ".join(str(e).split())[:200]
+            raise OSError(f"writing {path} failed: ffmpeg could not write it ({why})") from None
         raise
 
 

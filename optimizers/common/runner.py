@@ -34,7 +34,6 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Mapping
-from concurrent.futures import BrokenExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -368,13 +367,30 @@ def _progress_bar(spec: RunSpec, enabled: bool):
                 disable=not enabled, leave=False, dynamic_ncols=True)
 
 
-def _evaluate_batch(label: str, evaluator: Evaluator, controllers: list) -> list[EpisodeResult]:
-    try:
-        return evaluator.evaluate(controllers)
-    except (BrokenExecutor, KeyboardInterrupt):
-        raise
-    except Exception as e:  # a controller that cannot be sent to a worker, or whose actions raise
-        raise PluginError(f"{label}: a trial of a controller from ask() raised {type(e).__name__}: {e}") from e
+class WorkersDied(RuntimeError):
+    """The evaluator's workers died twice in one generation."""
+
+
+def _evaluate_batch(label: str, evaluator: Evaluator, controllers: list, generation: int) -> list[EpisodeResult]:
+    """The batch's results. A worker that dies (a killed process, a dead Ray actor) gets the
+    generation run once more on fresh workers, from the same state (the batch asked after the
+    last checkpoint); a second death fails the run in one line."""
+    for attempt in (1, 2):
+        try:
+            return evaluator.evaluate(controllers)
+        except KeyboardInterrupt:
+            raise
+        except Exception as e:
+            if not Evaluator.worker_died(e):  # a controller that cannot be sent to a worker, or whose actions raise
+                raise PluginError(f"{label}: a trial of a controller from ask() raised {type(e).__name__}: {e}") from e
+            if attempt == 2:
+                raise WorkersDied(f"the evaluator's workers died twice in generation {generation + 1} "
+                                  f"({type(e).__name__}); rerun the same command to resume from the last "
+                                  f"checkpoint") from e
+            print(f"{label}: a worker died ({type(e).__name__}); running generation {generation + 1} again on "
+                  f"fresh workers", file=sys.stderr)
+            evaluator.restart()
+    raise AssertionError("unreachable")
 
 
 def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: bool, trust: bool = False) -> RunResult:
@@ -407,7 +423,7 @@ def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: boo
             controllers = _plugin(label, "ask()", optimizer.ask)
             if not meter.fits(len(controllers) * trial):
                 break
-            results = _evaluate_batch(label, evaluator, controllers)
+            results = _evaluate_batch(label, evaluator, controllers, optimizer.generation)
             meter.charge(sum(r.sim_seconds for r in results))
             fitness = [r.fitness for r in results]
             extra = _plugin(label, "tell()", optimizer.tell, controllers, fitness)
