@@ -259,3 +259,39 @@ def test_a_saved_graph_beyond_the_schemas_limits_is_refused(tmp_path):
     doc["controller"] = {"nodes": nodes[:1], "edges": [{"source": 0, "target": "left_knee_flexion", "weight": 1e20}]}
     (tmp_path / "big.json").write_text(json.dumps(doc))
     assert "every weight must be a number of magnitude <= 1000" in one_line_error(cli("replay", str(tmp_path / "big.json")))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_a_local_ray_leaves_no_process_when_the_main_process_is_killed(tmp_path, sig):
+    """SIGKILL or SIGTERM of the main process alone: the local Ray it started (head processes,
+    agents, actors) is gone a few seconds later; SIGTERM ends as Ctrl-C does, without Ray's
+    C++ stack dump."""
+    args = ["run", "ga", "--evaluator", "ray", "--workers", "2", "--episode-seconds", "2", "--env-kw", "start_time=0.5",
+            "--no-progress", "--budget", "2000", "--option", "population_size=4", "--option", "survivors=2",
+            "--option", "offspring_per_survivor=1", "--option", "generations=1000", "--out", str(tmp_path / "run")]
+    main = subprocess.Popen(CLI + args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    curve = tmp_path / "run" / "curve.jsonl"
+    deadline = time.time() + 120
+    while time.time() < deadline and not (curve.exists() and curve.read_text().strip()):
+        time.sleep(0.1)
+
+    def session() -> list[int]:
+        ps = subprocess.run(["ps", "-eo", "pid=,sess=,stat="], capture_output=True, text=True).stdout.split("\n")
+        return [int(f[0]) for f in (line.split() for line in ps) if len(f) == 3 and int(f[1]) == main.pid
+                and int(f[0]) != main.pid and not f[2].startswith("Z")]
+
+    assert len(session()) >= 4, "Ray did not start"
+    os.kill(main.pid, sig)
+    _, err = main.communicate(timeout=60)
+    if sig == signal.SIGTERM:
+        assert main.returncode == 128 + signal.SIGTERM and "interrupted; rerun the same command" in err
+        assert "SIGTERM received" not in err and "failed" not in err
+    deadline = time.time() + 15
+    while time.time() < deadline and session():
+        time.sleep(0.2)
+    left = session()
+    if left:
+        os.killpg(main.pid, signal.SIGKILL)
+    assert left == []

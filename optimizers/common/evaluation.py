@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import signal
 import sys
 import threading
 import time
@@ -221,17 +222,29 @@ class RayEvaluator(Evaluator):
         self._started_ray = not ray.is_initialized()
         """Whether this evaluator started Ray (then :meth:`close` shuts it down, on every exit path)."""
         if not ray.is_initialized():
-            if address is None:
-                # A local Ray's workers import what this process can: controllers from
-                # scripts and test folders as well as from installed packages. On a cluster,
-                # install the package (and any plugin) on every node.
-                path = {"PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
-                ray.init(num_cpus=self.workers, include_dashboard=False, log_to_driver=False,
-                         configure_logging=False, runtime_env={"env_vars": path})
-            else:
-                ray.init(address=address, log_to_driver=False)
+            # ray.init installs its own SIGTERM handler (a C++ stack dump, then sys.exit): keep the
+            # caller's, so that SIGTERM stops a run as Ctrl-C does (closed evaluators, the resume line)
+            kept = {}
+            if threading.current_thread() is threading.main_thread():
+                kept = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGINT)}
+            self._init_ray(ray, address)
+            for sig, handler in kept.items():
+                if handler is not None:
+                    signal.signal(sig, handler)
         self._actor_pool = ActorPool
+        self._watcher = _watch_ray_session() if self._started_ray else None
         self._start_actors()
+
+    def _init_ray(self, ray: Any, address: str | None) -> None:
+        if address is None:
+            # A local Ray's workers import what this process can: controllers from
+            # scripts and test folders as well as from installed packages. On a cluster,
+            # install the package (and any plugin) on every node.
+            path = {"PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+            ray.init(num_cpus=self.workers, include_dashboard=False, log_to_driver=False,
+                     configure_logging=False, runtime_env={"env_vars": path})
+        else:
+            ray.init(address=address, log_to_driver=False)
 
     def _start_actors(self) -> None:
         actor = self._ray.remote(num_cpus=1)(_RolloutActor)
@@ -258,6 +271,63 @@ class RayEvaluator(Evaluator):
         self._kill_actors()
         if self._started_ray and self._ray.is_initialized():
             self._ray.shutdown()  # a local Ray the tool started leaves no agents behind
+        if self._watcher is not None:
+            self._watcher.kill()
+            self._watcher.wait()
+            self._watcher = None
+
+
+_RAY_WATCHER = """
+import os, signal, sys, time
+driver = int(sys.argv[1])
+
+
+def table():
+    out = {}
+    for pid in os.listdir("/proc"):
+        if pid.isdigit():
+            try:
+                with open(f"/proc/{pid}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+                if fields[0] not in "ZX":  # a zombie is dead: its children are already re-parented
+                    out[int(pid)] = (int(fields[1]), fields[19])  # parent, start time
+            except (OSError, IndexError, ValueError):
+                pass
+    return out
+
+
+known = {}
+while True:
+    procs = table()
+    if driver not in procs:
+        break
+    family = {driver}
+    for _ in range(8):  # the driver's descendants: Ray's head processes, their agents and workers
+        family |= {pid for pid, (parent, _) in procs.items() if parent in family}
+    known = {pid: procs[pid][1] for pid in family - {driver, os.getpid()}}
+    time.sleep(0.5)
+now = table()
+for pid, started in known.items():  # the same processes (same start time), not reused pids
+    if pid in now and now[pid][1] == started:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except OSError:
+            pass
+"""
+
+
+def _watch_ray_session() -> Any:
+    """A watcher of the local Ray this process started: it keeps the list of this process's
+    descendants (Ray's head processes, their agents and workers, which Ray re-parents as it
+    goes), and when this process dies, however it died (SIGKILL included), it kills them.
+    Linux only (``/proc``); :meth:`RayEvaluator.close` stops it after a clean shutdown."""
+    import subprocess
+
+    if not os.path.isdir("/proc"):
+        return None
+    return subprocess.Popen([sys.executable, "-c", _RAY_WATCHER, str(os.getpid())],
+                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
 
 
 def make_evaluator(kind: str, problem: Problem, workers: int | None = None,
