@@ -295,3 +295,17 @@ def test_a_local_ray_leaves_no_process_when_the_main_process_is_killed(tmp_path,
     if left:
         os.killpg(main.pid, signal.SIGKILL)
     assert left == []
+
+
+@pytest.mark.parametrize("controller, message", [
+    ([], "an oscillator graph is"),
+    ({"nodes": [{"frequency_hz": 1.0, "offset_rad": 0.0}],
+      "edges": [{"source": 1e20, "target": "left_knee_flexion", "weight": 0.5}]}, "corrupt oscillator_graph controller"),
+    ({"nodes": [{"frequency_hz": "fast", "offset_rad": 0.0}], "edges": []}, "every frequency_hz must be a number"),
+])
+def test_a_malformed_graph_is_one_line(tmp_path, controller, message):
+    from optimizers.common import Problem
+
+    (tmp_path / "best.json").write_text(json.dumps({"schema_version": 2, "kind": "oscillator_graph",
+                                                    "problem": Problem().to_dict(), "controller": controller}))
+    assert message in one_line_error(cli("replay", str(tmp_path / "best.json")))

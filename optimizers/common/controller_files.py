@@ -128,7 +128,7 @@ def load_controller(path: str | Path, allow_env_ids: tuple[str, ...] = ()) -> tu
     if isinstance(loader, type) and issubclass(loader, JsonController):
         try:
             return loader.from_dict(doc["controller"]), problem
-        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as e:
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError) as e:
             raise ValueError(f"{path}: corrupt {kind} controller: {type(e).__name__}: {e}") from None
     try:
         return loader(path, doc), problem
