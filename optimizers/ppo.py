@@ -182,6 +182,8 @@ def _plain_file(path: Path, doc: Mapping[str, Any], key: str) -> Path:
     if not isinstance(name, str) or not name or Path(name).name != name or name in (".", ".."):
         raise ValueError(f"{path}: {key!r} must be a plain file name in the folder of best.json; got {name!r}")
     file = Path(path).parent / name
+    if file.is_symlink():
+        raise ValueError(f"{path}: the policy file {name} is a symbolic link; only a file beside best.json is read")
     if not file.is_file():
         raise ValueError(f"{path}: the policy file {name} is missing beside it")
     return file
@@ -202,10 +204,14 @@ def load_sb3_ppo(path: Path, doc: Mapping[str, Any]) -> SB3PolicyController:
     architecture = doc.get("architecture")
     if not isinstance(architecture, Mapping) or architecture.get("activation") not in ACTIVATIONS \
             or not isinstance(architecture.get("net_arch"), list) \
-            or not all(isinstance(n, int) and 0 < n <= 4096 for n in architecture["net_arch"]) \
-            or len(architecture["net_arch"]) > 16:
-        raise ValueError(f"{path}: 'architecture' must be {{'net_arch': [up to 16 layer widths of 1..4096], "
+            or not all(isinstance(n, int) and not isinstance(n, bool) and 0 < n <= 1024 for n in architecture["net_arch"]) \
+            or len(architecture["net_arch"]) > 8:
+        raise ValueError(f"{path}: 'architecture' must be {{'net_arch': [up to 8 layer widths of 1..1024], "
                          f"'activation': one of {sorted(ACTIVATIONS)}}}; got {architecture!r}")
+    for key in ("epsilon", "clip_obs") if doc.get("normalization") is not None else ():
+        value = doc.get(key)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{path}: {key!r} must be a finite number > 0; got {value!r}")
     weights = _plain_file(path, doc, "policy")
     normalization_file = _plain_file(path, doc, "normalization") if doc.get("normalization") is not None else None
     problem = Problem.from_dict(doc["problem"])
@@ -213,12 +219,14 @@ def load_sb3_ppo(path: Path, doc: Mapping[str, Any]) -> SB3PolicyController:
     spaces = env.observation_space, env.action_space
     env.close()
     try:
-        net = list(architecture["net_arch"])
-        policy = ActorCriticPolicy(*spaces, lr_schedule=lambda _: 0.0, net_arch={"pi": net, "vf": net},
-                                   activation_fn=ACTIVATIONS[architecture["activation"]])
         with warnings.catch_warnings():  # torch warns about foreign pickle protocols before refusing them
             warnings.simplefilter("ignore")
-            policy.load_state_dict(torch.load(weights, map_location="cpu", weights_only=True))
+            state = torch.load(weights, map_location="cpu", weights_only=True)  # tensors, nothing else
+        net = list(architecture["net_arch"])
+        # ortho_init=False: the weights are loaded next, so no time or global random numbers go to initialising them
+        policy = ActorCriticPolicy(*spaces, lr_schedule=lambda _: 0.0, net_arch={"pi": net, "vf": net},
+                                   activation_fn=ACTIVATIONS[architecture["activation"]], ortho_init=False)
+        policy.load_state_dict(state)  # strict: every tensor of the architecture, of its shape
         normalization = None
         if normalization_file is not None:
             with np.load(normalization_file, allow_pickle=False) as stats:

@@ -309,3 +309,19 @@ def test_a_malformed_graph_is_one_line(tmp_path, controller, message):
     (tmp_path / "best.json").write_text(json.dumps({"schema_version": 2, "kind": "oscillator_graph",
                                                     "problem": Problem().to_dict(), "controller": controller}))
     assert message in one_line_error(cli("replay", str(tmp_path / "best.json")))
+
+
+def test_a_lock_that_is_a_symlink_is_refused_and_its_target_left_alone(tmp_path):
+    precious = tmp_path / "precious.txt"
+    precious.write_text("keep me")
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "run.lock").symlink_to(precious)
+    assert "cannot be used as the run's lock" in one_line_error(cli(*RUN, "--budget", "8", "--out", str(tmp_path / "run")))
+    assert precious.read_text() == "keep me"
+
+
+def test_a_checkpoint_key_of_the_wrong_length_is_refused(tmp_path):
+    empty = tmp_path / "empty.key"
+    empty.write_bytes(b"")
+    out = cli(*RUN, "--budget", "8", "--out", str(tmp_path / "run"), env={"HUMANOID_CRAWL_KEY_FILE": str(empty)})
+    assert "is not 32 bytes" in one_line_error(out) and "pickling" not in out.stderr

@@ -368,8 +368,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error (default: one line)")
     args = parser.parse_args(argv)
+    previous = {}
     for sig in (signal.SIGTERM, signal.SIGHUP):
-        signal.signal(sig, _stop)
+        if signal.getsignal(sig) is not signal.SIG_IGN:  # nohup's ignored SIGHUP stays ignored
+            previous[sig] = signal.signal(sig, _stop)
     try:
         return COMMANDS[args.command](args)
     except KeyboardInterrupt as e:
@@ -390,6 +392,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"humanoid-crawl: error: {message}" + ("" if expected or args.debug else " (--debug for the traceback)"),
               file=sys.stderr)
         return 2
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 if __name__ == "__main__":

@@ -150,7 +150,7 @@ def summarize(out_dir: str | Path, allow_env_ids: tuple[str, ...] = ()) -> tuple
                 else:
                     final[run_dir.name] = final_evaluation(run_dir, problem, allow_env_ids=allow_env_ids)
                     write_json(run_dir / "final.json", final[run_dir.name])
-        except (json.JSONDecodeError, KeyError, TypeError) as e:
+        except (json.JSONDecodeError, KeyError, TypeError, AttributeError) as e:
             raise ValueError(f"{run_dir} holds a corrupt file ({type(e).__name__}: {e})") from None
         problems.append(problem)
         runs.append(result)

@@ -219,6 +219,8 @@ class RayEvaluator(Evaluator):
         from ray.util import ActorPool
 
         self._ray = ray
+        self._actors: list[Any] = []
+        self._watcher: Any = None
         self._started_ray = not ray.is_initialized()
         """Whether this evaluator started Ray (then :meth:`close` shuts it down, on every exit path)."""
         if not ray.is_initialized():
@@ -227,13 +229,19 @@ class RayEvaluator(Evaluator):
             kept = {}
             if threading.current_thread() is threading.main_thread():
                 kept = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGINT)}
+            before = _children(os.getpid())
             self._init_ray(ray, address)
+            heads = sorted(_children(os.getpid()) - before)  # the local Ray's head processes, started just now
             for sig, handler in kept.items():
                 if handler is not None:
                     signal.signal(sig, handler)
         self._actor_pool = ActorPool
-        self._watcher = _watch_ray_session() if self._started_ray else None
-        self._start_actors()
+        self._watcher = _watch_ray(heads) if self._started_ray and address is None else None
+        try:
+            self._start_actors()
+        except BaseException:
+            self.close()
+            raise
 
     def _init_ray(self, ray: Any, address: str | None) -> None:
         if address is None:
@@ -277,9 +285,24 @@ class RayEvaluator(Evaluator):
             self._watcher = None
 
 
+def _children(pid: int) -> set[int]:
+    """The live child processes of ``pid`` (Linux ``/proc``; empty elsewhere)."""
+    out = set()
+    for entry in os.listdir("/proc") if os.path.isdir("/proc") else []:
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+                if int(fields[1]) == pid and fields[0] not in "ZX":
+                    out.add(int(entry))
+            except (OSError, IndexError, ValueError):
+                pass
+    return out
+
+
 _RAY_WATCHER = """
 import os, signal, sys, time
-driver = int(sys.argv[1])
+driver, heads = int(sys.argv[1]), {int(p) for p in sys.argv[2:]}
 
 
 def table():
@@ -301,10 +324,11 @@ while True:
     procs = table()
     if driver not in procs:
         break
-    family = {driver}
-    for _ in range(8):  # the driver's descendants: Ray's head processes, their agents and workers
+    family = {p for p in heads if p in procs}
+    for _ in range(8):  # Ray's head processes and what they started: agents, workers, actors
         family |= {pid for pid, (parent, _) in procs.items() if parent in family}
-    known = {pid: procs[pid][1] for pid in family - {driver, os.getpid()}}
+    known |= {pid: procs[pid][1] for pid in family - {driver, os.getpid()}}
+    known = {pid: started for pid, started in known.items() if procs.get(pid, (0, None))[1] == started}
     time.sleep(0.5)
 now = table()
 for pid, started in known.items():  # the same processes (same start time), not reused pids
@@ -316,16 +340,17 @@ for pid, started in known.items():  # the same processes (same start time), not 
 """
 
 
-def _watch_ray_session() -> Any:
-    """A watcher of the local Ray this process started: it keeps the list of this process's
-    descendants (Ray's head processes, their agents and workers, which Ray re-parents as it
-    goes), and when this process dies, however it died (SIGKILL included), it kills them.
-    Linux only (``/proc``); :meth:`RayEvaluator.close` stops it after a clean shutdown."""
+def _watch_ray(heads: list[int]) -> Any:
+    """A watcher of the local Ray this process started: it follows Ray's head processes (the
+    children ``ray.init`` started) and everything they start (agents re-parented as they go,
+    workers, actors), and when this process dies, however it died (SIGKILL included), it kills
+    them, and only them. Linux only (``/proc``); :meth:`RayEvaluator.close` stops it after a
+    clean shutdown."""
     import subprocess
 
-    if not os.path.isdir("/proc"):
+    if not os.path.isdir("/proc") or not heads:
         return None
-    return subprocess.Popen([sys.executable, "-c", _RAY_WATCHER, str(os.getpid())],
+    return subprocess.Popen([sys.executable, "-c", _RAY_WATCHER, str(os.getpid()), *map(str, heads)],
                             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
 

@@ -29,6 +29,7 @@ import json
 import math
 import os
 import pickle
+import stat
 import statistics
 import sys
 import time
@@ -50,7 +51,7 @@ from .plugin import (AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError
 from .problem import Budget, EpisodeResult, Problem
 from .records import RunResult
 from .results import read_jsonl, write_bytes, write_json, write_jsonl
-from .signing import UntrustedFile, sign, verify
+from .signing import UntrustedFile, check_key, sign, verify
 
 CHECKPOINT_VERSION = 3
 """2: trainer checkpoints (with the best policy files); 3: the framework in ``optimizers.common``,
@@ -266,16 +267,24 @@ class RunLock:
 
     def __enter__(self) -> RunLock:
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:  # never through a symlink: a folder someone sent could point run.lock at any file of yours
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NOCTTY, 0o644)
+        except OSError as e:
+            raise RunRefused(f"{self.path} cannot be used as the run's lock ({e.strerror}); remove it") from None
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = os.read(fd, 64).decode(errors="replace").strip() or "another process"
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                raise RunRefused(f"{self.path} is not a regular file; remove it")
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = os.read(fd, 64).decode(errors="replace").strip() or "another process"
+                raise RunRefused(f"run folder {self.path.parent} is in use by process {holder}; wait for it to "
+                                 f"end, or choose another folder") from None
+            os.ftruncate(fd, 0)
+            os.write(fd, f"{os.getpid()}\n".encode())
+        except BaseException:
             os.close(fd)
-            raise RunRefused(f"run folder {self.path.parent} is in use by process {holder}; wait for it to end, "
-                             f"or choose another folder") from None
-        os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()}\n".encode())
+            raise
         self._fd = fd
         return self
 
@@ -290,6 +299,10 @@ class RunLock:
 def _run_locked(p: Plan, run_dir: Path, evaluator: str | Evaluator, workers: int | None,
                 ray_address: str | None, progress: bool, trust: bool) -> RunResult:
     spec = p.spec
+    try:
+        check_key()  # a broken key refuses the run before any work, not at its first checkpoint
+    except (ValueError, OSError) as e:
+        raise RunRefused(str(e)) from None
     created = _claim_run_dir(run_dir, p.doc)
     finished = run_dir / "result.json"
     if finished.exists():
@@ -437,9 +450,10 @@ def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: boo
                           "best": best.result.fitness if best.result else float("nan"),
                           "batch_best": max(fitness), "median": statistics.median(fitness), **extra})
             write_jsonl(run_dir / "curve.jsonl", curve)
-            _plugin(label, "pickling it for the checkpoint", _save_checkpoint, checkpoint, {
-                "run": run_fingerprint(p.doc), "optimizer_class": _class_path(p.cls), "optimizer": optimizer, "curve": curve, "best_result": best.result, "best_doc": best_doc,
-                "sim_seconds_used": meter.used, "wall_seconds": time.perf_counter() - start})
+            state = {"run": run_fingerprint(p.doc), "optimizer_class": _class_path(p.cls), "optimizer": optimizer,
+                     "curve": curve, "best_result": best.result, "best_doc": best_doc,
+                     "sim_seconds_used": meter.used, "wall_seconds": time.perf_counter() - start}
+            _save_checkpoint(checkpoint, _plugin(label, "pickling it for the checkpoint", _pickle_state, state))
     finally:
         bar.close()
     if best_doc is not None:  # a resumed run rewrites what the checkpoint knows, in case a kill cut it
@@ -462,11 +476,15 @@ def run_fingerprint(doc: Mapping[str, Any]) -> str:
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
 
 
-def _save_checkpoint(path: Path, state: dict[str, Any]) -> None:
+def _pickle_state(state: dict[str, Any]) -> bytes:
+    return pickle.dumps({"version": CHECKPOINT_VERSION, **state}, protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def _save_checkpoint(path: Path, state: dict[str, Any] | bytes) -> None:
     # pickle: a checkpoint is the optimiser's whole live state, signed with this user's key
     # (optimizers.common.signing) and read back only when the signature holds. Controllers for
     # people to share are plain data (best.json), never pickles.
-    write_bytes(path, sign(pickle.dumps({"version": CHECKPOINT_VERSION, **state}, protocol=pickle.HIGHEST_PROTOCOL)))
+    write_bytes(path, sign(state if isinstance(state, bytes) else _pickle_state(state)))
 
 
 def _load_checkpoint(path: Path, plan: Plan | None = None, trust: bool = False) -> dict[str, Any]:

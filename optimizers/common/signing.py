@@ -20,6 +20,7 @@ import hashlib
 import hmac
 import os
 import secrets
+import tempfile
 from pathlib import Path
 
 MAGIC = b"HCCKPT1\n"
@@ -35,22 +36,45 @@ def key_path() -> Path:
     return config / "humanoid-crawl" / "checkpoint.key"
 
 
+KEY_BYTES = 32
+
+
+def _read_key(path: Path) -> bytes:
+    key = path.read_bytes()
+    if len(key) != KEY_BYTES:
+        raise ValueError(f"the checkpoint key {path} is not {KEY_BYTES} bytes; remove it (a new one is made, and "
+                         f"checkpoints signed with the old one are refused)")
+    return key
+
+
 def _key() -> bytes:
     path = key_path()
     try:
-        return path.read_bytes()
+        return _read_key(path)
     except FileNotFoundError:
         pass
     path.parent.mkdir(parents=True, exist_ok=True)
-    try:  # created exclusively: two processes starting at once agree on one key
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
-    except FileExistsError:
-        return path.read_bytes()
-    with os.fdopen(fd, "wb") as f:
-        f.write(secrets.token_bytes(32))
-        f.flush()
-        os.fsync(f.fileno())
-    return path.read_bytes()
+    # written whole to a temporary file, then linked into place: no process ever reads half a key,
+    # and of two processes starting at once the first link wins and both use its key
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".checkpoint-key.")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(secrets.token_bytes(KEY_BYTES))
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o600)
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            pass
+    finally:
+        os.unlink(tmp)
+    return _read_key(path)
+
+
+def check_key() -> None:
+    """Make the key if there is none; ``ValueError`` if the one there is broken."""
+    _key()
 
 
 def sign(data: bytes) -> bytes:
