@@ -243,7 +243,7 @@ def test_human_render_mode_without_display_is_a_clear_error(monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     if sys.platform in ("darwin", "win32"):
         pytest.skip("a display is always there")
-    with pytest.raises(RuntimeError, match="needs a display.*rgb_array"):
+    with pytest.raises(RuntimeError, match="needs a display.*rgb_array.*xvfb-run"):
         HumanoidCrawlEnv(render_mode="human")
 
 

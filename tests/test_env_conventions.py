@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import data_equivalence
 
-from humanoid_crawl_env import ENV_ID, HumanoidCrawlEnv
+from humanoid_crawl_env import ENV_ID
 
 
 def _trajectory(env: gym.Env, seed: int, steps: int = 40) -> list:
@@ -136,11 +136,3 @@ def test_the_gui_opens_and_check_env_passes_for_every_render_mode_under_xvfb(tmp
     out = subprocess.run([XVFB, "-a", sys.executable, "-c", GUI_SCRIPT], capture_output=True, text=True,
                          cwd=tmp_path, timeout=300)
     assert out.returncode == 0 and "GUI OK" in out.stdout, out.stdout[-3000:] + out.stderr[-3000:]
-
-
-def test_human_mode_without_a_display_names_the_way_out(monkeypatch):
-    monkeypatch.delenv("DISPLAY", raising=False)
-    if sys.platform in ("darwin", "win32"):
-        pytest.skip("a display is always there")
-    with pytest.raises(RuntimeError, match="needs a display.*xvfb-run"):
-        HumanoidCrawlEnv(render_mode="human")

@@ -36,6 +36,22 @@ def cli(*args, cwd=None, env=None):
                           env={**os.environ, **(env or {})})
 
 
+def wait_until(condition, seconds: float, every: float = 0.05) -> None:
+    """Poll ``condition`` until it holds or ``seconds`` pass (the test's own assertions then say what failed)."""
+    deadline = time.time() + seconds
+    while time.time() < deadline and not condition():
+        time.sleep(every)
+
+
+def assert_all_exit(processes, group: int, seconds: float) -> None:
+    """Every process ``processes()`` lists is gone within ``seconds`` (any left are killed with ``group``)."""
+    wait_until(lambda: not processes(), seconds, every=0.2)
+    left = processes()
+    if left:
+        os.killpg(group, signal.SIGKILL)
+    assert left == []
+
+
 def one_line_error(out) -> str:
     lines = out.stderr.strip().splitlines()
     assert out.returncode == 2 and len(lines) == 1 and lines[0].startswith("humanoid-crawl: error: "), out.stderr
@@ -149,9 +165,7 @@ def test_a_run_folder_is_locked_for_the_life_of_its_run(tmp_path):
     args = [*RUN, "--budget", "600", "--out", str(tmp_path / "run")]
     first = subprocess.Popen(CLI + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     lock = tmp_path / "run" / "run.lock"
-    deadline = time.time() + 60
-    while time.time() < deadline and not (lock.exists() and lock.read_text().strip()):
-        time.sleep(0.05)
+    wait_until(lambda: lock.exists() and lock.read_text().strip(), 60)
     try:
         second = cli(*args)
         assert f"is in use by process {first.pid}" in one_line_error(second)
@@ -165,9 +179,7 @@ def test_sigterm_is_handled_like_sigint_and_the_run_resumes(tmp_path):
     assert cli(*RUN, "--budget", "120", "--out", str(tmp_path / "whole")).returncode == 0
     proc = subprocess.Popen(CLI + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     curve = tmp_path / "cut" / "curve.jsonl"
-    deadline = time.time() + 60
-    while time.time() < deadline and not (curve.exists() and len(curve.read_text().splitlines()) >= 2):
-        time.sleep(0.05)
+    wait_until(lambda: curve.exists() and len(curve.read_text().splitlines()) >= 2, 60)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + signal.SIGTERM
@@ -206,9 +218,7 @@ def test_pool_workers_exit_when_the_main_process_is_killed(tmp_path):
             "--option", "generations=1000", "--out", str(tmp_path / "run")]
     main = subprocess.Popen(CLI + args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     curve = tmp_path / "run" / "curve.jsonl"
-    deadline = time.time() + 60
-    while time.time() < deadline and not (curve.exists() and curve.read_text().strip()):
-        time.sleep(0.05)
+    wait_until(lambda: curve.exists() and curve.read_text().strip(), 60)
 
     def group() -> list[int]:
         ps = subprocess.run(["ps", "-o", "pid=", "-g", str(main.pid)], capture_output=True, text=True).stdout
@@ -217,13 +227,7 @@ def test_pool_workers_exit_when_the_main_process_is_killed(tmp_path):
     assert len(group()) >= 3  # forkserver, resource tracker, workers
     os.kill(main.pid, signal.SIGKILL)
     main.wait()
-    deadline = time.time() + 10
-    while time.time() < deadline and group():
-        time.sleep(0.2)
-    left = group()
-    if left:
-        os.killpg(main.pid, signal.SIGKILL)
-    assert left == []
+    assert_all_exit(group, main.pid, 10)
 
 
 @pytest.mark.skipif(os.geteuid() != 0 or shutil.which("mount") is None, reason="mounting a small tmpfs needs root")
@@ -273,9 +277,7 @@ def test_a_local_ray_leaves_no_process_when_the_main_process_is_killed(tmp_path,
     main = subprocess.Popen(CLI + args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     curve = tmp_path / "run" / "curve.jsonl"
-    deadline = time.time() + 120
-    while time.time() < deadline and not (curve.exists() and curve.read_text().strip()):
-        time.sleep(0.1)
+    wait_until(lambda: curve.exists() and curve.read_text().strip(), 120)
 
     def session() -> list[int]:
         ps = subprocess.run(["ps", "-eo", "pid=,sess=,stat="], capture_output=True, text=True).stdout.split("\n")
@@ -288,13 +290,7 @@ def test_a_local_ray_leaves_no_process_when_the_main_process_is_killed(tmp_path,
     if sig == signal.SIGTERM:
         assert main.returncode == 128 + signal.SIGTERM and "interrupted; rerun the same command" in err
         assert "SIGTERM received" not in err and "failed" not in err
-    deadline = time.time() + 15
-    while time.time() < deadline and session():
-        time.sleep(0.2)
-    left = session()
-    if left:
-        os.killpg(main.pid, signal.SIGKILL)
-    assert left == []
+    assert_all_exit(session, main.pid, 15)
 
 
 @pytest.mark.parametrize("controller, message", [

@@ -131,8 +131,6 @@ class Budget:
         """A preset name (smoke, quick, paper) or a number of simulated seconds."""
         if isinstance(value, str) and value in BUDGET_PRESETS:
             return cls(BUDGET_PRESETS[value], value)
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            return cls(float(value))
         try:
             return cls(float(value))
         except (TypeError, ValueError) as e:
