@@ -17,9 +17,9 @@ from typing import Union
 
 import numpy as np
 import pybullet as p
-import pybullet_data
 
 from .anthropometry import JOINTS, SEGMENTS, STANDING_PELVIS_HEIGHT, URDF_PATH
+from .terrain import Ground, build_ground
 
 
 @dataclass(frozen=True)
@@ -124,17 +124,22 @@ def strengths(spec: StrengthSpec) -> np.ndarray:
 
 
 class Humanoid:
-    """The URDF humanoid and a friction plane, loaded into one PyBullet client."""
+    """The URDF humanoid standing on the ground (default: the paper's friction plane), loaded
+    into one PyBullet client."""
 
-    def __init__(self, client: int, *, friction: float, self_collision: bool = True) -> None:
+    def __init__(self, client: int, *, friction: float, self_collision: bool = True,
+                 ground: Ground | None = None) -> None:
         self.client = client
         c = {"physicsClientId": client}
-        self.plane = p.loadURDF(str(pybullet_data.getDataPath() + "/plane.urdf"), **c)
+        self.ground = ground if ground is not None else build_ground(client, "flat")
+        self.plane = self.ground.bodies[0]
         flags = p.URDF_USE_INERTIA_FROM_FILE
         if self_collision:
             flags |= p.URDF_USE_SELF_COLLISION | p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
         self.body = p.loadURDF(str(URDF_PATH), [0, 0, STANDING_PELVIS_HEIGHT + 0.005],
                                flags=flags, **c)
+        if self.ground.kind != "flat":
+            self._stand_on_ground()
         n = p.getNumJoints(self.body, **c)
         names = tuple(p.getJointInfo(self.body, i, **c)[1].decode() for i in range(n))
         if names != MOTOR_NAMES:  # the URDF and the table must agree, index by index
@@ -142,7 +147,8 @@ class Humanoid:
         self.link_names = tuple(p.getJointInfo(self.body, i, **c)[12].decode() for i in range(n))
         # Bullet multiplies the two bodies' friction coefficients: 1.0 on the body makes
         # `friction` the effective coefficient of every body-plane contact.
-        p.changeDynamics(self.plane, -1, lateralFriction=friction, **c)
+        for ground_body in self.ground.bodies:
+            p.changeDynamics(ground_body, -1, lateralFriction=friction, **c)
         for link in range(-1, n):
             p.changeDynamics(self.body, link, lateralFriction=1.0, **c)
         if self_collision:
@@ -160,6 +166,25 @@ class Humanoid:
         )
         self.total_mass = float(self.link_masses.sum())
         self._mass_fractions = (self.link_masses / self.total_mass).tolist()  # pelvis, links 0..19
+
+    def link_index(self, name: str) -> int:
+        """PyBullet link index of a segment (-1: the pelvis, the base)."""
+        return -1 if name == "pelvis" else self.link_names.index(name)
+
+    def _stand_on_ground(self) -> None:
+        """Lift the standing body by the height of the ground under it above the flat plane,
+        so that it starts as high above the slope or the bumps as it does above the plane
+        (else its feet would start inside them). Each link's box is tested at its corners
+        and centre; the lift is the largest rise under any link."""
+        c = {"physicsClientId": self.client}
+        rise, flat = -np.inf, -np.inf
+        for link in range(-1, p.getNumJoints(self.body, **c)):
+            (x0, y0, z0), (x1, y1, _) = p.getAABB(self.body, link, **c)
+            points = [(x0, y0), (x0, y1), (x1, y0), (x1, y1), ((x0 + x1) / 2, (y0 + y1) / 2)]
+            rise = max(rise, max(self.ground.height(x, y) for x, y in points) - z0)
+            flat = max(flat, -z0)
+        pos, orn = p.getBasePositionAndOrientation(self.body, **c)
+        p.resetBasePositionAndOrientation(self.body, [pos[0], pos[1], pos[2] + max(rise - flat, 0.0)], orn, **c)
 
     def read_state(self, forward_kinematics: bool = False) -> tuple[list[float], tuple[float, float, float]]:
         """The body's state in one pass, kept lean because it runs after every control step.

@@ -7,6 +7,7 @@ import os
 import sys
 import time as _time
 import weakref
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -16,7 +17,10 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from .body import DEFAULT_STRENGTH, MOTOR_NAMES, NUM_MOTORS, Humanoid, StrengthSpec, strengths
-from .tally import DEFAULT_EFFICIENCY_K, DEFAULT_START_TIME, EpisodeTally, step_energy
+from .injury import InjuryTally
+from .tally import DEFAULT_EFFICIENCY_K, DEFAULT_START_TIME, EpisodeTally, safe_efficiency, step_energy
+from .terrain import (DEFAULT_ROUGH_AMPLITUDE, DEFAULT_ROUGH_WAVELENGTH, DEFAULT_SLOPE_DEGREES, TERRAINS,
+                      build_ground)
 
 OBS_SIZE = 2 * NUM_MOTORS + 4 + 3 + 3 + 1 + 2
 DEFAULT_ENERGY_WEIGHT = 1e-4
@@ -26,6 +30,13 @@ the other. The paper has no reward, only the fitness; this weight is ours."""
 DEFAULT_FRICTION = 0.8
 """Coefficient of friction of every body-plane contact (rubber on concrete is ~0.6 to 0.9).
 The paper says only "a flat plane with friction" (§2.1)."""
+DEFAULT_PUSH_INTERVAL = 4.0
+"""s, the mean time between pushes (each gap drawn from 0.5 to 1.5 times it): four or five
+pushes in a 20 s trial, the first after ``start_time``, so that every gait meets several
+and none can be tuned to one moment."""
+MAX_PUSH = 200.0
+"""N·s, the largest accepted push: it gives the 70 kg body about 3 m/s, a shove that would
+fell a standing person; a larger number is a typo."""
 
 
 def _has_display() -> bool:
@@ -41,6 +52,37 @@ connection per process), or None."""
 def _window_holder_env() -> HumanoidCrawlEnv | None:
     env = _window_holder() if _window_holder is not None else None
     return env if env is not None and env._client is not None else None
+
+
+def _is_number(x: Any) -> bool:
+    return not isinstance(x, (bool, np.bool_)) and isinstance(x, (int, float, np.integer, np.floating))
+
+
+class _Pushes:
+    """The pushes of one episode: impulses of ``impulse`` N·s on the pelvis, horizontal, in a
+    direction drawn uniformly, at times after ``start_time`` whose gaps are drawn from 0.5 to
+    1.5 x ``interval``. Each is a force of impulse / dt held for one physics step."""
+
+    def __init__(self, rng: np.random.Generator, impulse: float, interval: float, start_time: float,
+                 physics_hz: int) -> None:
+        self.rng, self.impulse, self.interval, self.hz = rng, impulse, interval, physics_hz
+        self.done: list[dict[str, float]] = []
+        """The pushes so far: time (s), direction (rad from +x), impulse (N·s)."""
+        self._time = start_time
+        self.next_substep = self._draw()
+
+    def _draw(self) -> int:
+        self._time += self.interval * float(self.rng.uniform(0.5, 1.5))
+        return int(math.ceil(self._time * self.hz))
+
+    def apply(self, client: int, body: int) -> None:
+        angle = float(self.rng.uniform(0.0, 2.0 * math.pi))
+        force = self.impulse * self.hz
+        pos = p.getBasePositionAndOrientation(body, physicsClientId=client)[0]
+        p.applyExternalForce(body, -1, [force * math.cos(angle), force * math.sin(angle), 0.0], pos, p.WORLD_FRAME,
+                             physicsClientId=client)
+        self.done.append({"time": self.next_substep / self.hz, "direction": angle, "impulse": self.impulse})
+        self.next_substep = self._draw()
 
 
 class HumanoidCrawlEnv(gym.Env, EzPickle):
@@ -108,13 +150,41 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     | ``step_energy`` | this step's share of ``energy`` | N·m·s |
     | ``reward_progress``, ``reward_energy`` | the reward's two terms | m |
     | ``com`` | whole-body centre of mass (x, y, z), mass-weighted over all links | m |
-    | ``start_point`` | planar (x, y) of the centre of mass at ``start_time``, or None before it | m |
+    | ``start_point`` | planar (x, y) of the centre of mass at ``start_time`` (on a slope: in the slope's plane), or None before it | m |
     | ``termination_reason`` | only when ``terminated``: why | - |
 
+    With ``injury=True`` (§4, "penalizing injury"; :mod:`humanoid_crawl_env.injury`), also:
+
+    | key | meaning | unit |
+    |---|---|---|
+    | ``injury_head`` | contact impulse on the head and neck above 1000 N (resting or pressing it down gives less; a fall's blow more) | N·s |
+    | ``injury_back`` | friction work on the back and trunk (chest, pelvis): sliding on them, not resting | J |
+    | ``injury`` | 100 x ``injury_head`` + 1 x ``injury_back``, on the energy's scale | N·m·s |
+    | ``safe_efficiency`` | distance / (energy + k + ``injury_weight`` x injury) | m/(N·m·s) |
+
     ## Starting State
-    Standing upright at the origin facing +x, every joint at 0 rad and at rest; with
-    ``reset_noise_scale > 0``, joint angles get uniform noise of that many rad drawn from
-    ``self.np_random``. The default is 0 (the paper's trials are deterministic, §2.3).
+    Standing upright at the origin facing +x, every joint at 0 rad and at rest, 5 mm above
+    the ground under it; with ``start_noise``, joint angles (and velocities) get uniform noise
+    drawn from ``self.np_random``. The default is none (the paper's trials are deterministic, §2.3).
+
+    ## Varied environments (§4)
+    Every keyword below is off by default, so the default env is the paper's flat,
+    deterministic problem. What they draw comes from ``reset(seed=...)``'s generator, in this
+    order: friction, the rough ground, start angles, start velocities, the pushes; so every
+    episode is bit-identical for a seed. ``env.unwrapped.scenario`` says what was drawn.
+
+    | keyword | default | accepted | meaning |
+    |---|---|---|---|
+    | ``start_noise`` | 0.0 | number >= 0, or [rad, rad/s] | uniform noise of up to this many rad on each starting joint angle (and rad/s on each velocity) |
+    | ``terrain`` | ``"flat"`` | ``"flat"``, ``"rough"``, ``"slope"`` | the ground (:mod:`humanoid_crawl_env.terrain`) |
+    | ``rough_amplitude`` | 0.03 | 0 < m <= 0.3 | rough ground: heights span 0 to 2x this (a foot is 7 cm high) |
+    | ``rough_wavelength`` | 1.0 | 0.2 <= m <= 10 | rough ground: typical distance between bumps (about a stride); a new patch per seed |
+    | ``slope_degrees`` | 5.0 | -30 .. 30 | slope: degrees, positive uphill along +x; distance is measured in the slope's plane |
+    | ``friction_range`` | None | [low, high], 0 <= low <= high <= 10 | friction drawn uniformly per episode, instead of ``friction`` |
+    | ``pushes`` | 0.0 | 0 <= N·s <= 200 | horizontal impulses of this size on the pelvis, in random directions, after ``start_time`` |
+    | ``push_interval`` | 4.0 | s > 0 | mean time between pushes (each gap 0.5 to 1.5 x it) |
+    | ``injury`` | False | True, False | tally injury into ``info`` (costs contact queries every physics step) |
+    | ``injury_weight`` | 1.0 | >= 0 | the weight of injury in ``safe_efficiency`` |
 
     ## Episode End
     Falling over does not end the episode (crawling is the point). ``truncated`` after 20 s
@@ -136,7 +206,8 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     | ``start_time`` | 2.0 | s; when the start point is taken (§2.4) |
     | ``phase_frequency`` | 1.0 | Hz of the observation's phase clock |
     | ``self_collision`` | True | whether body parts collide with each other (not with neighbours) |
-    | ``reset_noise_scale`` | 0.0 | rad of uniform noise on the starting joint angles |
+    | ``reset_noise_scale`` | 0.0 | Gymnasium's name for ``start_noise``'s angles (give one of the two) |
+    | ``start_noise``, ``terrain``, ... | off | the varied environments above |
     | ``render_width``, ``render_height`` | 320, 240 | pixels of ``rgb_array`` frames |
 
     ## Rendering
@@ -186,11 +257,22 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         reset_noise_scale: float = 0.0,
         render_width: int = 320,
         render_height: int = 240,
+        start_noise: float | Sequence[float] = 0.0,
+        terrain: str = "flat",
+        rough_amplitude: float = DEFAULT_ROUGH_AMPLITUDE,
+        rough_wavelength: float = DEFAULT_ROUGH_WAVELENGTH,
+        slope_degrees: float = DEFAULT_SLOPE_DEGREES,
+        friction_range: Sequence[float] | None = None,
+        pushes: float = 0.0,
+        push_interval: float = DEFAULT_PUSH_INTERVAL,
+        injury: bool = False,
+        injury_weight: float = 1.0,
     ) -> None:
         EzPickle.__init__(
             self, render_mode, physics_hz, control_hz, friction, joint_strength, energy_weight,
             efficiency_k, start_time, phase_frequency, self_collision, reset_noise_scale,
-            render_width, render_height,
+            render_width, render_height, start_noise, terrain, rough_amplitude, rough_wavelength,
+            slope_degrees, friction_range, pushes, push_interval, injury, injury_weight,
         )
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None, 'human' or 'rgb_array'; got {render_mode!r}")
@@ -234,17 +316,60 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         self.observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float32)
 
         self._friction, self._self_collision = float(friction), bool(self_collision)
+        self._check_variations(start_noise, reset_noise_scale, terrain, rough_amplitude, rough_wavelength,
+                               slope_degrees, friction_range, pushes, push_interval, injury, injury_weight)
         if render_mode == "human" and not _has_display():
             raise RuntimeError("render_mode='human' opens the PyBullet GUI, which needs a display "
                                "(DISPLAY is not set); use render_mode='rgb_array' for frames without one, "
                                "or run under a virtual display (xvfb-run)")
         self._client: int | None = None
         self._connect()
+        self.scenario: dict[str, Any] = {}
+        """What this episode drew: friction, terrain, start noise, pushes (see the table above)."""
+        self._pushes: _Pushes | None = None
+        self._injury: InjuryTally | None = None
         self.humanoid = self._build_world()
-        self._tally = EpisodeTally(self.start_time, self.efficiency_k)
+        self._tally = EpisodeTally(self.start_time, self.efficiency_k, axes=self.humanoid.ground.axes)
         self._substeps = 0
         self._com = np.zeros(3)
         self._wall_clock: float | None = None
+
+    def _check_variations(self, start_noise: Any, reset_noise_scale: float, terrain: Any, rough_amplitude: Any,
+                          rough_wavelength: Any, slope_degrees: Any, friction_range: Any, pushes: Any,
+                          push_interval: Any, injury: Any, injury_weight: Any) -> None:
+        """Check the varied-environment keywords, one clear error each; keep them on ``self``."""
+        noise = start_noise if isinstance(start_noise, (list, tuple, np.ndarray)) else [start_noise]
+        if not 1 <= len(noise) <= 2 or not all(_is_number(x) and math.isfinite(x) and x >= 0 for x in noise):
+            raise ValueError(f"start_noise must be a number >= 0 (rad on the starting joint angles) or "
+                             f"[rad, rad/s] (angles and velocities); got {start_noise!r}")
+        if reset_noise_scale > 0 and noise[0] > 0:
+            raise ValueError("give start_noise or reset_noise_scale (its Gymnasium name), not both")
+        self.start_noise = (float(noise[0]) or float(reset_noise_scale), float(noise[1]) if len(noise) == 2 else 0.0)
+        if terrain not in TERRAINS:
+            raise ValueError(f"terrain must be one of {', '.join(map(repr, TERRAINS))}; got {terrain!r}")
+        for name, value, lo, hi, low_open in (("rough_amplitude", rough_amplitude, 0.0, 0.3, True),
+                                              ("rough_wavelength", rough_wavelength, 0.2, 10.0, False),
+                                              ("slope_degrees", slope_degrees, -30.0, 30.0, False),
+                                              ("pushes", pushes, 0.0, MAX_PUSH, False),
+                                              ("injury_weight", injury_weight, 0.0, math.inf, False)):
+            if not (_is_number(value) and lo <= value <= hi and not (low_open and value == lo)):
+                bound = "inf" if hi == math.inf else f"{hi:g}"
+                raise ValueError(f"{name} must be a number in {'(' if low_open else '['}{lo:g}, {bound}]; got {value!r}")
+        if not (_is_number(push_interval) and math.isfinite(push_interval) and push_interval > 0):
+            raise ValueError(f"push_interval must be a number of seconds > 0; got {push_interval!r}")
+        if friction_range is not None:
+            ok = isinstance(friction_range, (list, tuple, np.ndarray)) and len(friction_range) == 2 and \
+                all(_is_number(x) and 0 <= x <= 10 for x in friction_range) and friction_range[0] <= friction_range[1]
+            if not ok:
+                raise ValueError(f"friction_range must be [low, high] with 0 <= low <= high <= 10, or None; "
+                                 f"got {friction_range!r}")
+            friction_range = (float(friction_range[0]), float(friction_range[1]))
+        if not isinstance(injury, (bool, np.bool_)):
+            raise ValueError(f"injury must be True or False; got {injury!r}")
+        self.terrain, self.rough_amplitude, self.rough_wavelength = terrain, float(rough_amplitude), float(rough_wavelength)
+        self.slope_degrees, self.friction_range = float(slope_degrees), friction_range
+        self.pushes, self.push_interval = float(pushes), float(push_interval)
+        self.injury, self.injury_weight = bool(injury), float(injury_weight)
 
     def _connect(self) -> None:
         """A PyBullet client of this env's own: the GUI for ``human`` if this process's one
@@ -275,12 +400,8 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         if self._client is None:  # closed: connect again, as a new env would
             self._connect()
         self.humanoid = self._build_world()
-        if self.reset_noise_scale > 0:
-            noise = self.np_random.uniform(-self.reset_noise_scale, self.reset_noise_scale, NUM_MOTORS)
-            for i, q in enumerate(noise):
-                p.resetJointState(self.humanoid.body, i, float(q), 0.0, physicsClientId=self._client)
         self._substeps = 0
-        self._tally = EpisodeTally(self.start_time, self.efficiency_k)
+        self._tally = EpisodeTally(self.start_time, self.efficiency_k, axes=self.humanoid.ground.axes)
         obs = self._observe(forward_kinematics=True)
         self._wall_clock = None
         info = self._info(0.0, 0.0, 0.0)
@@ -323,7 +444,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         """Step a whole open-loop action sequence, shape (n, 20), from the current state.
 
         Returns ``(terminated, measures)``: the ``time``, ``distance``, ``energy``,
-        ``efficiency``, ``com`` and ``start_point`` that ``info`` holds after the same n calls
+        ``efficiency``, ``com``, ``start_point`` (and the injury keys, with ``injury=True``) that ``info`` holds after the same n calls
         of :meth:`step`, bit for bit, without building the n observations and infos that an
         open-loop controller never reads (they cost about a tenth of the physics). Actions
         are checked and clipped as in :meth:`step`; a blow-up (a non-finite pelvis position)
@@ -359,7 +480,8 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
             self._observe()
         return terminated, {"time": self._substeps / self.physics_hz, "distance": tally.distance,
                             "energy": tally.energy, "efficiency": tally.efficiency, "com": self._com,
-                            "start_point": None if tally.start_point is None else tally.start_point.copy()}
+                            "start_point": None if tally.start_point is None else tally.start_point.copy(),
+                            **self._injury_info()}
 
     def render(self):
         self._check_open("render")
@@ -387,21 +509,59 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     # -- internals -------------------------------------------------------------------------
 
     def _build_world(self) -> Humanoid:
-        """A fresh world with the humanoid standing. Rebuilt at every reset: PyBullet's
-        restoreState keeps contact caches from before, so a restored episode is not bit-identical
-        to a fresh one; a rebuild (about 10 ms, ~1% of a 20 s trial) is."""
+        """A fresh world with the humanoid standing, and this episode's draws (friction, rough
+        ground, start noise, pushes, in that order, from ``self.np_random``). Rebuilt at every
+        reset: PyBullet's restoreState keeps contact caches from before, so a restored episode is
+        not bit-identical to a fresh one; a rebuild (about 10 ms, ~1% of a 20 s trial) is."""
         c = {"physicsClientId": self._client}
         p.resetSimulation(**c)
         p.setPhysicsEngineParameter(fixedTimeStep=self.physics_dt, deterministicOverlappingPairs=1, **c)
         p.setGravity(0, 0, -9.81, **c)
-        return Humanoid(self._client, friction=self._friction, self_collision=self._self_collision)
+        rng = self.np_random
+        friction = self._friction if self.friction_range is None else float(rng.uniform(*self.friction_range))
+        ground = build_ground(self._client, self.terrain, rng=rng, amplitude=self.rough_amplitude,
+                              wavelength=self.rough_wavelength, slope_degrees=self.slope_degrees)
+        humanoid = Humanoid(self._client, friction=friction, self_collision=self._self_collision, ground=ground)
+        angle_noise, velocity_noise = self.start_noise
+        if angle_noise > 0 or velocity_noise > 0:
+            q = rng.uniform(-angle_noise, angle_noise, NUM_MOTORS) if angle_noise > 0 else np.zeros(NUM_MOTORS)
+            v = rng.uniform(-velocity_noise, velocity_noise, NUM_MOTORS) if velocity_noise > 0 else np.zeros(NUM_MOTORS)
+            for i in range(NUM_MOTORS):
+                p.resetJointState(humanoid.body, i, float(q[i]), float(v[i]), **c)
+        self._pushes = None
+        if self.pushes > 0:
+            self._pushes = _Pushes(np.random.default_rng(int(rng.integers(2**63))), self.pushes, self.push_interval,
+                                   self.start_time, self.physics_hz)
+        self._injury = None
+        if self.injury:
+            head = humanoid.link_index("head")
+            self._injury = InjuryTally(self._client, humanoid.body, ground.bodies, head,
+                                       (humanoid.link_index("pelvis"), humanoid.link_index("chest")), self.physics_dt)
+        self.scenario = {"friction": friction, "terrain": self.terrain}
+        if self.terrain == "slope":
+            self.scenario["slope_degrees"] = self.slope_degrees
+        if self._pushes is not None:
+            self.scenario["pushes"] = self._pushes.done
+        return humanoid
 
     def _simulate(self, torques: list[float]) -> None:
-        """Hold the torques for one control step: TORQUE_CONTROL lasts one physics step, so set it every substep."""
+        """Hold the torques for one control step: TORQUE_CONTROL lasts one physics step, so set it
+        every substep (and push, and tally injury, where they are on)."""
         body, joints, client = self.humanoid.body, self.humanoid.joint_indices, self._client
-        for _ in range(self.frame_skip):
+        if self._pushes is None and self._injury is None:
+            for _ in range(self.frame_skip):
+                p.setJointMotorControlArray(body, joints, p.TORQUE_CONTROL, forces=torques, physicsClientId=client)
+                p.stepSimulation(physicsClientId=client)
+            self._substeps += self.frame_skip
+            return
+        pushes, injury = self._pushes, self._injury
+        for k in range(self._substeps, self._substeps + self.frame_skip):
             p.setJointMotorControlArray(body, joints, p.TORQUE_CONTROL, forces=torques, physicsClientId=client)
+            if pushes is not None and k == pushes.next_substep:
+                pushes.apply(client, body)
             p.stepSimulation(physicsClientId=client)
+            if injury is not None:
+                injury.after_step()
         self._substeps += self.frame_skip
 
     def _observe(self, forward_kinematics: bool = False) -> np.ndarray:
@@ -424,7 +584,16 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
             "reward_energy": reward_energy,
             "com": self._com,  # a new array every step
             "start_point": None if t.start_point is None else t.start_point.copy(),
+            **self._injury_info(),
         }
+
+    def _injury_info(self) -> dict[str, float]:
+        j = self._injury
+        if j is None:
+            return {}
+        t = self._tally
+        return {"injury_head": j.head, "injury_back": j.back, "injury": j.total,
+                "safe_efficiency": safe_efficiency(t.distance, t.energy, j.total, t.k, self.injury_weight)}
 
     def rgb_frame(self) -> np.ndarray:
         """(height, width, 3) uint8 frame from a camera following the centre of mass."""

@@ -35,14 +35,23 @@ def efficiency(distance: float, energy: float, k: float = DEFAULT_EFFICIENCY_K) 
     return distance / (energy + k)
 
 
+def safe_efficiency(distance: float, energy: float, injury: float, k: float = DEFAULT_EFFICIENCY_K,
+                    injury_weight: float = 1.0) -> float:
+    """Efficiency with injury charged like energy (§4, "penalizing injury"):
+    distance / (energy + k + injury_weight x injury), in m per N·m·s; ``injury`` is in
+    N·m·s-equivalents (:mod:`humanoid_crawl_env.injury`)."""
+    return distance / (energy + k + injury_weight * injury)
+
+
 @dataclass
 class EpisodeTally:
     """Distance, energy and efficiency of one trial so far.
 
     Call :meth:`record` after every control step with the elapsed time, the whole-body
-    centre of mass's planar position and the step's energy. Before ``start_time`` the
-    distance is 0; at the first step at or after it the start point is fixed; after it the
-    distance is the planar displacement of the centre of mass from the start point.
+    centre of mass (x, y, z) and the step's energy. Before ``start_time`` the distance is 0;
+    at the first step at or after it the start point is fixed; after it the distance is the
+    planar displacement of the centre of mass from the start point: in the horizontal (x, y)
+    plane, or with ``axes`` (two unit vectors, e.g. along a slope and across it) in their plane.
     """
 
     start_time: float = DEFAULT_START_TIME
@@ -50,15 +59,23 @@ class EpisodeTally:
     energy: float = 0.0
     distance: float = 0.0
     start_point: np.ndarray | None = field(default=None)
+    axes: np.ndarray | None = None
 
-    def record(self, time: float, com_xy: np.ndarray, energy: float) -> float:
+    def _planar(self, com: np.ndarray) -> tuple[float, float]:
+        if self.axes is None:
+            return com[0], com[1]
+        (ux, uy, uz), (vx, vy, vz) = self.axes
+        return ux * com[0] + uy * com[1] + uz * com[2], vx * com[0] + vy * com[1] + vz * com[2]
+
+    def record(self, time: float, com: np.ndarray, energy: float) -> float:
         """Add one control step; return the progress in distance it made (m, may be negative)."""
         self.energy += energy
+        x, y = self._planar(com)
         if self.start_point is None:
             if time >= self.start_time:
-                self.start_point = np.array(com_xy[:2], dtype=np.float64)
+                self.start_point = np.array((x, y), dtype=np.float64)
             return 0.0
-        distance = math.hypot(com_xy[0] - self.start_point[0], com_xy[1] - self.start_point[1])
+        distance = math.hypot(x - self.start_point[0], y - self.start_point[1])
         progress = distance - self.distance
         self.distance = distance
         return progress

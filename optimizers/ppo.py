@@ -257,12 +257,12 @@ def _set_generators(state: Mapping[str, Any]) -> None:
 
 def _fits(ctx: TrainingContext, step_cost: float) -> bool:
     """Whether one more vector step, and then the evaluation of the policy training ends with
-    (charged like any trial: ``problem.episode_seconds``), keep the charged simulated seconds
+    (charged like any evaluation: ``problem.evaluation_seconds``, K trials), keep the charged simulated seconds
     within the budget.
 
     Exact, with no tolerance: stricter than the harness's own check, so the harness never has
     to refuse a step (``BudgetSpent``), and the run never charges more than its budget."""
-    return ctx.sim_seconds_used + step_cost + ctx.problem.episode_seconds <= ctx.budget.sim_seconds
+    return ctx.sim_seconds_used + step_cost + ctx.problem.evaluation_seconds <= ctx.budget.sim_seconds
 
 
 class _BudgetCallback(BaseCallback):
@@ -324,7 +324,7 @@ class PPOTrainer(Trainer):
     def min_budget_seconds(self) -> float:
         """One rollout of ``n_envs x n_steps`` steps and the evaluation of the policy it trains."""
         cfg: PPOConfig = self.config
-        return cfg.n_envs * cfg.n_steps / self.problem.control_hz + self.problem.episode_seconds
+        return cfg.n_envs * cfg.n_steps / self.problem.control_hz + self.problem.evaluation_seconds
 
     def train(self, ctx: TrainingContext) -> None:
         cfg: PPOConfig = self.config
@@ -333,7 +333,7 @@ class PPOTrainer(Trainer):
         step_cost = cfg.n_envs * (1.0 / ctx.problem.control_hz)
         if not _fits(ctx, step_cost):
             raise ValueError(f"budget {ctx.budget.sim_seconds:g} sim s leaves no room for one step and the "
-                             f"evaluation of its policy ({step_cost + ctx.problem.episode_seconds:g} sim s)")
+                             f"evaluation of its policy ({step_cost + ctx.problem.evaluation_seconds:g} sim s)")
         if cfg.tensorboard_log is not None:
             try:
                 from torch.utils.tensorboard import SummaryWriter  # noqa: F401

@@ -82,16 +82,18 @@ class DiesOnce(SineGait):
 
 @pytest.mark.parametrize("kind", ["process", "ray"])
 def test_a_dead_worker_gets_the_generation_run_again_on_fresh_workers(kind, tiny_problem, tmp_path, capsys):
-    from optimizers.common.runner import WorkersDied, _evaluate_batch
+    from optimizers import Budget
+    from optimizers.common.runner import RunSpec, WorkersDied, _evaluate_batch
 
     gaits = _gaits(4)
     with make_evaluator("serial", tiny_problem) as serial:
         expected = serial.evaluate(gaits)
     with make_evaluator(kind, tiny_problem, workers=2) as ev:
         dying = [DiesOnce(g.amplitude, g.phase, str(tmp_path / "first")) for g in gaits]
-        assert _evaluate_batch("test", ev, dying, 0) == expected  # a worker died: the batch ran again, identically
+        spec = RunSpec("test", tiny_problem, Budget(100.0), 0)
+        assert _evaluate_batch(spec, ev, dying, 0) == expected  # a worker died: the batch ran again, identically
         assert "test: a worker died" in capsys.readouterr().err
     with make_evaluator(kind, tiny_problem, workers=1) as ev:  # one worker: the deaths come one attempt each
         twice = [DiesOnce(g.amplitude, g.phase, str(tmp_path / f"second-{i}")) for i, g in enumerate(gaits[:2])]
         with pytest.raises(WorkersDied, match="died twice in generation 1"):
-            _evaluate_batch("test", ev, twice, 0)
+            _evaluate_batch(spec, ev, twice, 0)

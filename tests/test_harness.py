@@ -133,8 +133,9 @@ def test_compare_marks_a_failing_plugin_and_goes_on(tmp_path, tiny_problem, caps
     for seed in (0, 1):
         final = json.loads((tmp_path / f"random_search-seed{seed}" / "final.json").read_text())
         assert final["fitness"] == result.final[f"random_search-seed{seed}"]["fitness"]
-        # the perturbed replays really start elsewhere: an open-loop gait ends somewhere else
-        assert final["perturbed_episodes"] == 3 and final["perturbed_distance"] != final["distance"]
+        # the suite's nudged starts really start elsewhere: an open-loop gait ends somewhere else
+        assert final["suite"]["nudge_1e-2"]["episodes"] == 10
+        assert final["suite"]["nudge_1e-2"]["distance"] != final["distance"]
     table = (tmp_path / "summary.md").read_text()
     assert "| random_search | 2 (0) |" in table and "| failing_search | 2 (2) |" in table
     csv = (tmp_path / "summary.csv").read_text().splitlines()

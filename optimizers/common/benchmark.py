@@ -8,6 +8,9 @@
    per wall second; evaluators are timed after start-up (reported apart), since a run starts
    them once.
 3. From the process-pool rate: how long the paper's protocol (10,000 trials of 20 s) takes here.
+4. Varied worlds (§4): the same GA trials on rough ground and with the injury tally against
+   the flat plane without it, in one process; an evaluation of K = 3 scenarios against the
+   same 3 trials run one by one; the robustness suite on the process pool against serial.
 """
 
 from __future__ import annotations
@@ -25,6 +28,8 @@ from . import registry
 from .controllers import OpenLoopController
 from .problem import Problem
 from .evaluation import _start_method, make_evaluator
+from .robustness import run_suite
+from .scenarios import evaluate_on_scenarios, scenario_seeds
 
 PAPER_TRIALS = 10_000
 
@@ -92,6 +97,55 @@ def evaluator_rates(trials: int = 24, workers: int = 2, problem: Problem | None 
     return rates
 
 
+WORLDS = {"flat (the paper's)": {}, "rough ground": {"terrain": "rough"}, "injury tally": {"injury": True},
+          "slope 5 degrees": {"terrain": "slope"}}
+
+
+def varied_world_rates(trials: int = 12, workers: int = 2, repeats: int = 2) -> dict[str, Any]:
+    """Simulated seconds per wall second of GA trials in each world of :data:`WORLDS` (one
+    process, reset included: a rough world is drawn and built at every reset); the wall
+    seconds of K = 3 scenario evaluations against the same trials one by one, and of the
+    robustness suite serially and on the pool."""
+    problem = Problem()
+    ga = registry.get("ga")
+    controllers = ga(ga.Config(), problem, seed=0).ask()[:trials]
+    sim = trials * problem.episode_seconds
+    evaluators = {name: make_evaluator("serial", problem.with_env_kwargs(**kw)) for name, kw in WORLDS.items()}
+    for ev in evaluators.values():
+        ev.evaluate(controllers[:1])
+    best = {name: float("inf") for name in WORLDS}
+    for _ in range(repeats):  # interleaved; the fastest of each is the least disturbed
+        for name, ev in evaluators.items():
+            best[name] = min(best[name], _timed(ev.evaluate, controllers, None, list(range(trials))))
+    for ev in evaluators.values():
+        ev.close()
+    out: dict[str, Any] = {name: sim / seconds for name, seconds in best.items()}
+
+    robust = Problem.preset("robust")
+    k = robust.scenarios
+    few = controllers[: max(1, trials // k)]
+    seeds = scenario_seeds(0, 0, k)
+    pool = make_evaluator("process", robust, workers=workers)
+    serial = make_evaluator("serial", robust)
+    try:
+        pool.evaluate(controllers[:workers])
+        scenario_fn = functools.partial(evaluate_on_scenarios, lambda cs, ss: pool.evaluate(cs, seeds=ss), few,
+                                        robust, seeds)
+        one_by_one = functools.partial(pool.evaluate, [c for c in few for _ in seeds], None, seeds * len(few))
+        suite_pool = functools.partial(run_suite, controllers[0], problem, pool, 2)
+        suite_serial = functools.partial(run_suite, controllers[0], problem, serial, 2)
+        timings = {"K=3 scenario evaluations": scenario_fn, "the same trials, one batch": one_by_one,
+                   "suite, process pool": suite_pool, "suite, serial": suite_serial}
+        wall = {name: float("inf") for name in timings}
+        for _ in range(repeats):
+            for name, fn in timings.items():
+                wall[name] = min(wall[name], _timed(fn))
+    finally:
+        pool.close()
+        serial.close()
+    return out | {f"{name} s": seconds for name, seconds in wall.items()} | {"scenario controllers": len(few)}
+
+
 def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int = 2) -> None:
     from humanoid_crawl_env import bench as env_bench
 
@@ -112,3 +166,16 @@ def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int
     for n, what in ((PAPER_TRIALS, "the paper's 100 x 100 trials"), (ga_trials, "our GA, survivors not re-run")):
         print(f"paper protocol, {what} ({n} x 20 s) on the process pool: "
               f"about {n * 20.0 / r['process'] / 3600:.1f} h here")
+    v = varied_world_rates(max(3, trials // 2), workers)
+    flat = v["flat (the paper's)"]
+    print(f"\nvaried worlds (§4): GA trials ({max(3, trials // 2)} x 20 s, resets included), one process")
+    print(f"{'world':24s} {'sim s / s':>10s} {'cost / flat':>12s}")
+    for name in WORLDS:
+        print(f"{name:24s} {v[name]:10.1f} {flat / v[name]:12.3f}")
+    print("ratios")
+    print(f"  rough / flat, per sim s         {flat / v['rough ground']:6.3f}   (goal <= 1.3)")
+    print(f"  injury tally / none, per sim s  {flat / v['injury tally']:6.3f}   (goal <= 1.1)")
+    print(f"  K=3 evaluations / their trials  {v['K=3 scenario evaluations s'] / v['the same trials, one batch s']:6.3f}"
+          f"   (goal 1.0: K scenarios cost K trials; {v['scenario controllers']} controllers, robust problem, pool)")
+    print(f"  suite: serial / process pool    {v['suite, serial s'] / v['suite, process pool s']:6.3f}"
+          f"   (goal >= 1.8 on 2 cores; {v['suite, process pool s']:.1f} s for one best, 2 episodes a condition)")

@@ -7,6 +7,7 @@ option names with underscores (flags given on the command line win), e.g.::
     optimizers = ["ga:integral", "cma", "ppo"]
     seeds = 3
     budget = "quick"
+    problem = "robust"
     fitness = "efficiency"
     [env_kwargs]
     friction = 0.8
@@ -27,7 +28,8 @@ from typing import Any
 
 from . import registry
 from .plugin import AskTellOptimizer, PluginError, config_fields
-from .problem import BUDGET_PRESETS, FITNESSES, Budget, Problem
+from .problem import BUDGET_PRESETS, FITNESSES, PROBLEM_PRESETS, Budget, Problem
+from .robustness import DEFAULT_SUITE_EPISODES
 from .runner import RunFailed
 
 EPILOG = """examples:
@@ -38,7 +40,9 @@ EPILOG = """examples:
   humanoid-crawl compare ga cma ppo --budget quick --seeds 3 --out results/compare
   humanoid-crawl replay results/compare/ga-seed0/best.json --gif gait.gif
   humanoid-crawl plot results/compare/*-seed* --out curves.png
+  humanoid-crawl compare ga:integral cma ppo --problem robust --budget quick --seeds 3
   humanoid-crawl summary results/compare      (the table of the runs finished so far)
+  humanoid-crawl evaluate results/compare     (the final evaluation and robustness suite, run again)
 budgets (simulated seconds): """ + ", ".join(f"{k}={v:g}" for k, v in BUDGET_PRESETS.items())
 
 
@@ -54,10 +58,16 @@ def _key_value(text: str) -> tuple[str, Any]:
 
 def _add_problem_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("problem and budget (the same for every optimiser)")
+    g.add_argument("--problem", choices=tuple(PROBLEM_PRESETS),
+                   help="paper (default: flat, deterministic, §2.3) or robust (start noise, rough ground, a "
+                        "friction range, pushes; 3 scenarios per evaluation, §4)")
+    g.add_argument("--scenarios", type=int, help="K: trials per evaluation, fitness their mean (default: the "
+                                                 "problem's, 1 for paper)")
     g.add_argument("--budget", help=f"simulated seconds per run, or a preset: {', '.join(BUDGET_PRESETS)} "
                                     "(default quick)")
     g.add_argument("--fitness", choices=FITNESSES,
-                   help="paper §2.4 (default: what the presets are meant for, e.g. ga:distance, else efficiency)")
+                   help="paper §2.4 (default: what the presets are meant for, e.g. ga:distance, else efficiency); "
+                        "safe_efficiency charges injury (§4)")
     g.add_argument("--episode-seconds", type=float, help="simulated seconds per trial (default 20, §2.3)")
     g.add_argument("--env-kw", action="append", type=_key_value, default=[], metavar="KEY=VALUE",
                    help="environment keyword, e.g. friction=0.5 (repeatable)")
@@ -103,8 +113,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("optimizers", nargs="*", help="names, optionally with presets (or `optimizers` in --config)")
     p.add_argument("--seeds", type=int, help="number of seeds, 0 .. N-1 (default 3)")
     p.add_argument("--out", type=Path, help="output folder (default results/compare)")
-    p.add_argument("--final-episodes", type=int, help="trials per final evaluation (default 1: the env is deterministic)")
+    p.add_argument("--final-episodes", type=int,
+                   help="trials of the problem per final evaluation (default 1 if deterministic, else 10)")
+    p.add_argument("--suite-episodes", type=int,
+                   help="episodes per robustness condition that draws from its seed (default 10; 1 on --budget smoke)")
     _add_problem_options(p)
+
+    p = sub.add_parser("evaluate", help="run the final evaluation and robustness suite again on finished runs")
+    p.add_argument("folder", type=Path, help="a compare --out folder, or one run folder")
+    p.add_argument("--final-episodes", type=int,
+                   help="trials of the problem per final evaluation (default 1 if deterministic, else 10)")
+    p.add_argument("--suite-episodes", type=int,
+                   help="episodes per robustness condition that draws from its seed (default 10)")
+    p.add_argument("--evaluator", choices=("serial", "process", "ray"), help="default process")
+    p.add_argument("--workers", type=int, help="worker processes / Ray actors (default: one per core)")
+    p.add_argument("--ray-address", help="join this Ray cluster (implies --evaluator ray)")
+    _add_allow_env_id(p)
 
     p = sub.add_parser("replay", help="play a saved controller: GUI, or --gif / --mp4")
     p.add_argument("controller", type=Path, help="a best.json")
@@ -142,7 +166,7 @@ def _settings(args: argparse.Namespace) -> dict[str, Any]:
             raise ValueError(f"config file {args.config} is not valid TOML: {e}") from None
         _check_toml(settings, args.config)
     for key in ("budget", "fitness", "episode_seconds", "evaluator", "workers", "ray_address", "seeds",
-                "out", "final_episodes", "seed"):
+                "out", "final_episodes", "seed", "problem", "scenarios", "suite_episodes"):
         value = getattr(args, key, None)
         if value is not None:
             settings[key] = value
@@ -156,6 +180,7 @@ TOML_KEYS: dict[str, tuple[type, ...]] = {
     "optimizers": (list,), "seeds": (int,), "seed": (int,), "budget": (str, int, float), "fitness": (str,),
     "episode_seconds": (int, float), "evaluator": (str,), "workers": (int,), "ray_address": (str,),
     "out": (str,), "final_episodes": (int,), "env_kwargs": (dict,), "options": (dict,),
+    "problem": (str,), "scenarios": (int,), "suite_episodes": (int,),
 }
 """The keys a --config file may hold, and the TOML types of each."""
 
@@ -187,8 +212,11 @@ def _problem(settings: dict[str, Any], entries: list[str]) -> Problem:
         wanted = {registry.get(n).PRESET_FITNESS.get(p) for n, p in map(parse_entry, entries)}
         wanted.discard(None)
         fitness = wanted.pop() if len(wanted) == 1 else "efficiency"
-    return Problem(env_kwargs=settings["env_kwargs"], fitness=fitness,
-                   episode_seconds=float(settings.get("episode_seconds", 20.0)))
+    overrides: dict[str, Any] = {"env_kwargs": settings["env_kwargs"], "fitness": fitness,
+                                 "episode_seconds": float(settings.get("episode_seconds", 20.0))}
+    if "scenarios" in settings:
+        overrides["scenarios"] = settings["scenarios"]
+    return Problem.preset(settings.get("problem", "paper"), **overrides)
 
 
 def _evaluator(settings: dict[str, Any]) -> dict[str, Any]:
@@ -293,7 +321,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     budget = Budget.parse(s.get("budget", "quick"))
     _say_smoke(budget, entries)
     comparison = compare(entries, _problem(s, entries), budget, list(range(seeds)), out,
-                         options=options, final_episodes=int(s.get("final_episodes", 1)),
+                         options=options, final_episodes=s.get("final_episodes"),
+                         suite_episodes=s.get("suite_episodes"),
                          progress=not args.no_progress, trust_checkpoint=args.trust_checkpoint, **_evaluator(s))
     print((out / "summary.md").read_text(), end="")
     print(f"table: {out / 'summary.md'} and .csv; curves: {out / 'curves.png'}; runs in {out}/")
@@ -341,6 +370,25 @@ def cmd_summary(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from .comparison import evaluate_runs
+
+    kind = args.evaluator or ("ray" if args.ray_address else "process")
+    done, errors = evaluate_runs(args.folder, evaluator=kind, workers=args.workers, ray_address=args.ray_address,
+                                 final_episodes=args.final_episodes,
+                                 suite_episodes=DEFAULT_SUITE_EPISODES if args.suite_episodes is None else args.suite_episodes,
+                                 allow_env_ids=tuple(args.allow_env_id))
+    if (args.folder / "summary.md").exists() and not (args.folder / "run.json").exists():
+        print((args.folder / "summary.md").read_text(), end="")
+    for run_dir in done:
+        final = json.loads((run_dir / "final.json").read_text())
+        print(f"{run_dir.name}: fitness {final['fitness']:.4g}, robust {final['robust_fitness']:.4g}, "
+              f"retention {final['retention']:.2f}; wrote {run_dir / 'final.json'}")
+    for name, error in errors.items():
+        print(f"humanoid-crawl: {name}: {error}", file=sys.stderr)
+    return 1 if errors else 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from .benchmark import main as bench_main
 
@@ -349,7 +397,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 COMMANDS = {"list": cmd_list, "describe": cmd_describe, "run": cmd_run, "compare": cmd_compare, "replay": cmd_replay,
-            "plot": cmd_plot, "summary": cmd_summary, "bench": cmd_bench}
+            "plot": cmd_plot, "summary": cmd_summary, "evaluate": cmd_evaluate, "bench": cmd_bench}
 
 
 class _Stopped(KeyboardInterrupt):

@@ -18,24 +18,25 @@ from .plugin import AskTellOptimizer
 from .problem import Budget, Problem, check_env_id
 from .records import Comparison, RunResult
 from .results import write_json
+from .robustness import DEFAULT_SUITE_EPISODES, FINAL_SEED_BASE, run_suite, suite_trials
 from .runner import (Plan, RunFailed, RunRefused, RunSpec, _check_run_dir, _jsonable, _run_planned, _too_small, mark_failed,
                      parse_entry, plan, smallest_budget)
 
-PERTURBATION_RAD = 1e-3
-"""rad of uniform noise on the starting joint angles in the perturbed replays of the final evaluation."""
+FINAL_EPISODES_STOCHASTIC = 10
+"""Trials of the problem itself in a final evaluation when its trials differ by seed (on the
+paper's deterministic problem one trial is the whole story)."""
 
 
-def final_evaluation(run_dir: Path, problem: Problem, episodes: int = 1, perturbed: int = 3,
-                     evaluator: Evaluator | None = None, allow_env_ids: tuple[str, ...] = ()) -> dict[str, Any]:
+def final_evaluation(run_dir: Path, problem: Problem, episodes: int | None = None,
+                     evaluator: Evaluator | None = None, allow_env_ids: tuple[str, ...] = (),
+                     suite_episodes: int = DEFAULT_SUITE_EPISODES) -> dict[str, Any]:
     """The one protocol every optimiser's best is judged by, charged to no budget.
 
     ``best.json`` (the file a user replays, so the evaluation judges exactly that) is run for
-    ``episodes`` trials of ``problem`` (reset seeds 0, 1, ...; the env is deterministic, so with
-    no reset noise one trial is the whole story), averaged: ``fitness``, ``distance``,
-    ``energy``, ``efficiency``. Then ``perturbed`` more trials start from joint angles off by up
-    to ``PERTURBATION_RAD`` (seeds 1, 2, ...): an open-loop gait evolved on one exact trajectory
-    can lose most of its distance to such a nudge, and ``perturbed_fitness`` /
-    ``perturbed_distance`` (medians) say how much of it is robust.
+    ``episodes`` trials of ``problem`` (default: 1 on a deterministic problem, else
+    ``FINAL_EPISODES_STOCHASTIC``; held-out seeds), averaged: ``fitness``, ``distance``,
+    ``energy``, ``efficiency``. Then the robustness suite (:mod:`.robustness`): ``suite``
+    (each condition's mean fitness and distance), ``robust_fitness`` and ``retention``.
 
     A JSON controller's trials run on ``evaluator`` when it is given (the comparison's open
     pool, in parallel); any other (a trainer's policy) runs in this process.
@@ -43,41 +44,47 @@ def final_evaluation(run_dir: Path, problem: Problem, episodes: int = 1, perturb
     controller, made_for = load_controller(run_dir / "best.json", allow_env_ids)
     if _jsonable(made_for.to_dict()) != _jsonable(problem.to_dict()):
         raise ValueError(f"{run_dir}/best.json was made for another problem: {made_for} != {problem}")
-    noisy = problem.with_env_kwargs(reset_noise_scale=PERTURBATION_RAD)
-    batches = [(problem, list(range(episodes)), "", statistics.fmean),
-               (noisy, list(range(1, perturbed + 1)), "perturbed_", statistics.median)]
+    if episodes is None:
+        episodes = FINAL_EPISODES_STOCHASTIC if problem.stochastic else 1
     use = evaluator if isinstance(controller, JsonController) and evaluator is not None else None
     own = SerialEvaluator(problem) if use is None else None
-    out: dict[str, Any] = {}
+    ev = use or own
+    assert ev is not None
     try:
-        for prob, seeds, prefix, mean in batches:
-            if not seeds:
-                continue
-            results = (use or own).evaluate([controller] * len(seeds), problem=prob, seeds=seeds)
-            for key in ("fitness", "distance", "energy", "efficiency"):
-                if not prefix or key in ("fitness", "distance"):
-                    out[prefix + key] = mean(getattr(r, key) for r in results)
+        results = ev.evaluate([controller] * episodes, seeds=[FINAL_SEED_BASE + j for j in range(episodes)])
+        out: dict[str, Any] = {key: statistics.fmean(getattr(r, key) for r in results)
+                               for key in ("fitness", "distance", "energy", "efficiency")}
+        suite = run_suite(controller, problem, ev, suite_episodes)
     finally:
         if own is not None:
             own.close()
-    return out | {"episodes": episodes, "perturbed_episodes": perturbed}
+    return out | {"episodes": episodes, "suite": suite["conditions"], "robust_fitness": suite["robust_fitness"],
+                  "retention": suite["retention"], "suite_episodes": suite_episodes}
 
 
 def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Sequence[int],
             out_dir: str | Path, *, options: Mapping[str, Mapping[str, Any]] | None = None,
             evaluator: str = "process", workers: int | None = None, ray_address: str | None = None,
-            final_episodes: int = 1, progress: bool = False, trust_checkpoint: bool = False) -> Comparison:
+            final_episodes: int | None = None, progress: bool = False, trust_checkpoint: bool = False,
+            suite_episodes: int | None = None) -> Comparison:
     """Every entry (``"ga"``, ``"ga:annealed"``, ``"cma"``, ...) x every seed on one problem and
     budget, each into ``out_dir/<entry>-seed<seed>``; then the final evaluation of every best, a
     summary table (Markdown + CSV) and a curve plot. Finished runs are reused on a rerun.
+
+    ``suite_episodes``: episodes per robustness condition that draws from its seed (default 10;
+    1 on the ``smoke`` budget, which checks that everything runs).
 
     Every run is checked before any starts (the optimiser, preset and options, its folder, and
     that one generation fits the budget); a bad one is refused with one line naming it. A run
     that fails once started is marked failed (``failed.txt``) and the others go on."""
     from tqdm.auto import tqdm
 
-    if isinstance(final_episodes, bool) or not isinstance(final_episodes, int) or not 1 <= final_episodes <= 100:
+    if final_episodes is not None and (isinstance(final_episodes, bool) or not isinstance(final_episodes, int)
+                                       or not 1 <= final_episodes <= 100):
         raise ValueError(f"final_episodes must be an integer in 1..100; got {final_episodes!r}")
+    if suite_episodes is None:  # the smoke budget checks that everything runs: one episode a condition
+        suite_episodes = 1 if budget.smoke else DEFAULT_SUITE_EPISODES
+    suite_trials(problem, suite_episodes)  # a bad suite size is refused before any run
     out_dir = Path(out_dir)
     plans: list[Plan] = []
     for entry in entries:
@@ -102,7 +109,8 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
             try:
                 result = _run_planned(p, run_dir, shared or "serial", workers, ray_address, progress, trust_checkpoint)
                 if (run_dir / "best.json").exists():
-                    final[run_dir.name] = final_evaluation(run_dir, problem, final_episodes, evaluator=shared)
+                    final[run_dir.name] = final_evaluation(run_dir, problem, final_episodes, evaluator=shared,
+                                                           suite_episodes=suite_episodes)
                     write_json(run_dir / "final.json", final[run_dir.name])
             except RunFailed as e:
                 result = e.result
@@ -159,6 +167,50 @@ def summarize(out_dir: str | Path, allow_env_ids: tuple[str, ...] = ()) -> tuple
     comparison = Comparison(runs, final, out_dir)
     _report(comparison, f"{problems[0].fitness if problems else 'fitness'} over simulated time, finished runs")
     return comparison, unfinished
+
+
+def evaluate_runs(folder: str | Path, *, evaluator: str = "process", workers: int | None = None,
+                  ray_address: str | None = None, final_episodes: int | None = None,
+                  suite_episodes: int = DEFAULT_SUITE_EPISODES, allow_env_ids: tuple[str, ...] = ()
+                  ) -> tuple[list[Path], dict[str, str]]:
+    """The final evaluation, robustness suite included, of finished runs, run again: ``folder``
+    is one run folder or a comparison folder (then its summary is rewritten too). Each run's
+    ``final.json`` is replaced; a run whose evaluation fails is reported and the others go on.
+    Returns the run folders evaluated and the error of each that failed."""
+    folder = Path(folder)
+    single = (folder / "run.json").exists()
+    run_dirs = [folder] if single else sorted(p for p in folder.iterdir() if (p / "run.json").exists()) \
+        if folder.is_dir() else []
+    if not run_dirs:
+        raise ValueError(f"{folder} is neither a run folder nor holds any (folders with a run.json)")
+    suite_trials(Problem(), suite_episodes)
+    done, errors = [], {}
+    evaluators: dict[str, Evaluator] = {}
+    try:
+        for run_dir in run_dirs:
+            try:
+                doc = json.loads((run_dir / "run.json").read_text())["problem"]
+                check_env_id(doc.get("env_id", Problem.env_id), str(run_dir / "run.json"), allow_env_ids)
+                problem = Problem.from_dict(doc)
+                result = json.loads((run_dir / "result.json").read_text()) if (run_dir / "result.json").exists() else {}
+                if result.get("status") != "done" or not (run_dir / "best.json").exists():
+                    errors[run_dir.name] = "not finished (no result.json saying done, or no best.json)"
+                    continue
+                key = json.dumps(problem.to_dict(), sort_keys=True)
+                if key not in evaluators:
+                    evaluators[key] = make_evaluator(evaluator, problem, workers, ray_address)
+                final = final_evaluation(run_dir, problem, final_episodes, evaluator=evaluators[key],
+                                         allow_env_ids=allow_env_ids, suite_episodes=suite_episodes)
+                write_json(run_dir / "final.json", final)
+                done.append(run_dir)
+            except Exception as e:  # one run's bad files must not stop the others
+                errors[run_dir.name] = " ".join(f"{type(e).__name__}: {e}".split())
+    finally:
+        for ev in evaluators.values():
+            ev.close()
+    if not single and done:
+        summarize(folder, allow_env_ids)
+    return done, errors
 
 
 def _report(comparison: Comparison, title: str) -> None:

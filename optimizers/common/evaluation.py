@@ -90,6 +90,11 @@ class Evaluator(ABC):
         seed ``seeds[i]`` (default 0)."""
         return self._run(_trials(controllers, problem, seeds))
 
+    def evaluate_trials(self, trials: Sequence[tuple[Controller, Problem, int]]) -> list[EpisodeResult]:
+        """Trials of several problems in one batch (in parallel on a pool): each a controller,
+        a problem (a variant of the evaluator's: the same env id) and a reset seed."""
+        return self._run([(c, p.to_dict(), int(s)) for c, p, s in trials])
+
     @abstractmethod
     def _run(self, trials: list[Trial]) -> list[EpisodeResult]: ...
 

@@ -301,8 +301,9 @@ class TrainingContext(ABC):
 
     @abstractmethod
     def evaluate(self, controller: Controller) -> EpisodeResult:
-        """One trial of the problem by the harness's protocol, charged to the budget like any
-        other (``problem.episode_seconds``); :class:`BudgetSpent` if it does not fit."""
+        """One evaluation of the problem by the harness's protocol (the mean over its K
+        scenarios), charged to the budget like any other (``problem.evaluation_seconds``);
+        :class:`BudgetSpent` if it does not fit."""
 
     @abstractmethod
     def log(self, result: EpisodeResult, **extra: float) -> None:

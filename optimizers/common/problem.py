@@ -10,9 +10,19 @@ from typing import Any
 
 import gymnasium as gym
 
-FITNESSES = ("distance", "efficiency")
-"""The paper's two fitness functions (§2.4): distance moved, and distance / (energy + k).
-Higher is better for both."""
+FITNESSES = ("distance", "efficiency", "safe_efficiency")
+"""The paper's two fitness functions (§2.4), distance moved and distance / (energy + k), and
+§4's proposal, injury penalised: distance / (energy + k + injury_weight x injury) (the env's
+``info["safe_efficiency"]``, with its ``injury`` keyword on). Higher is better for all."""
+
+VARIATION_KEYS = ("start_noise", "reset_noise_scale", "terrain", "rough_amplitude", "rough_wavelength",
+                  "slope_degrees", "friction_range", "pushes", "push_interval")
+"""The env keywords of the varied environments (§4): what a robustness condition sets."""
+
+_DRAWING_KEYS = {"start_noise": lambda v: v not in (0, 0.0, [0], [0, 0], (0, 0)),
+                 "reset_noise_scale": lambda v: v != 0, "terrain": lambda v: v == "rough",
+                 "friction_range": lambda v: v is not None, "pushes": lambda v: v != 0}
+"""The keywords with which an episode draws from its reset seed (a slope draws nothing)."""
 
 
 MAX_EPISODE_SECONDS = 600.0
@@ -43,15 +53,26 @@ class Problem:
     episode_seconds: float = 20.0
     """Simulated seconds of one trial (§2.3: 20 s)."""
     fitness: str = "efficiency"
-    """``"distance"`` (Fig. 4) or ``"efficiency"`` = distance / (energy + k) (Fig. 7); higher is better."""
+    """``"distance"`` (Fig. 4), ``"efficiency"`` = distance / (energy + k) (Fig. 7) or
+    ``"safe_efficiency"`` (§4, injury penalised); higher is better."""
+    scenarios: int = 1
+    """K: trials per controller evaluation, each from its own reset seed (its own start noise,
+    ground, friction, pushes where the env keywords draw them); the fitness is their mean and
+    all K are charged. See :mod:`optimizers.common.scenarios` for the seeds."""
 
     def __post_init__(self) -> None:
         if self.fitness not in FITNESSES:
             raise ValueError(f"fitness must be one of {FITNESSES}; got {self.fitness!r}")
+        if isinstance(self.scenarios, bool) or not isinstance(self.scenarios, int) or not 1 <= self.scenarios <= 100:
+            raise ValueError(f"scenarios must be an integer in 1..100 (trials per evaluation); got {self.scenarios!r}")
         if isinstance(self.episode_seconds, bool) or not isinstance(self.episode_seconds, (int, float)) \
                 or not (math.isfinite(self.episode_seconds) and self.episode_seconds > 0):
             raise ValueError(f"episode_seconds must be > 0; got {self.episode_seconds!r}")
         object.__setattr__(self, "env_kwargs", dict(self.env_kwargs))
+        if self.fitness == "safe_efficiency":  # the env tallies injury only when asked to
+            if self.env_kwargs.get("injury", True) is not True:
+                raise ValueError("fitness safe_efficiency needs the env's injury tally: drop injury=False")
+            self.env_kwargs.setdefault("injury", True)
         if self.episode_seconds > MAX_EPISODE_SECONDS:
             raise ValueError(f"episode_seconds must be <= {MAX_EPISODE_SECONDS:g} s; got {self.episode_seconds!r}")
         steps = self.episode_seconds * self.control_hz
@@ -72,6 +93,17 @@ class Problem:
             raise ValueError(f"bad environment keywords {dict(self.env_kwargs)}: {e}") from None
 
     @property
+    def stochastic(self) -> bool:
+        """Whether trials differ by reset seed (an env keyword draws from it) or K > 1."""
+        return self.scenarios > 1 or any(key in self.env_kwargs and drawn(self.env_kwargs[key])
+                                         for key, drawn in _DRAWING_KEYS.items())
+
+    @property
+    def evaluation_seconds(self) -> float:
+        """Simulated seconds one controller evaluation costs: K trials."""
+        return self.episode_seconds * self.scenarios
+
+    @property
     def control_hz(self) -> int:
         return int(self.env_kwargs.get("control_hz", 60))
 
@@ -89,12 +121,50 @@ class Problem:
         return dataclasses.replace(self, env_kwargs={**self.env_kwargs, **kwargs})
 
     def to_dict(self) -> dict[str, Any]:
-        return {"env_id": self.env_id, "env_kwargs": dict(self.env_kwargs),
-                "episode_seconds": self.episode_seconds, "fitness": self.fitness}
+        d = {"env_id": self.env_id, "env_kwargs": dict(self.env_kwargs),
+             "episode_seconds": self.episode_seconds, "fitness": self.fitness}
+        return d | ({"scenarios": self.scenarios} if self.scenarios != 1 else {})  # run.json of K = 1 as before
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> Problem:
-        return cls(**{k: d[k] for k in ("env_id", "env_kwargs", "episode_seconds", "fitness") if k in d})
+        return cls(**{k: d[k] for k in ("env_id", "env_kwargs", "episode_seconds", "fitness", "scenarios") if k in d})
+
+    @classmethod
+    def preset(cls, name: str, **overrides: Any) -> Problem:
+        """A named problem (:data:`PROBLEM_PRESETS`); ``env_kwargs`` in ``overrides`` are laid over its own."""
+        if name not in PROBLEM_PRESETS:
+            raise ValueError(f"problem must be one of {', '.join(PROBLEM_PRESETS)}; got {name!r}")
+        base = dict(PROBLEM_PRESETS[name])
+        env_kwargs = {**base.pop("env_kwargs", {}), **overrides.pop("env_kwargs", {})}
+        return cls(**{**base, **overrides, "env_kwargs": env_kwargs})
+
+
+ROBUST_ENV_KWARGS: dict[str, Any] = {
+    "start_noise": [0.01, 0.1],
+    "terrain": "rough",
+    "friction_range": [0.5, 1.1],
+    "pushes": 20.0,
+}
+"""The ``robust`` problem's world: every start nudged (up to 0.01 rad on each joint angle,
+0.1 rad/s on each velocity: ten times the nudge that cost CMA-ES's best 70 % of its
+efficiency), rough ground (heights spanning 6 cm, bumps about a metre apart, a new patch per seed), friction drawn
+from 0.5 (wet tiles) to 1.1 (rubber on dry concrete) around the paper's 0.8, and a 20 N·s
+push (0.3 m/s to the whole body) every 4 s or so."""
+
+ROBUST_SCENARIOS = 3
+"""K of the ``robust`` problem. Each evaluation costs K trials, so K trades generations for
+a less noisy fitness: at the ``quick`` budget K = 3 leaves the GA (100 trials a generation,
+survivors re-evaluated on each generation's scenarios) 5 generations and CMA-ES (18) 27; the
+mean of 3 scenarios has 1/1.7 of the spread of one. A larger K suits larger budgets
+(``--scenarios``)."""
+
+PROBLEM_PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {},
+    "robust": {"env_kwargs": ROBUST_ENV_KWARGS, "scenarios": ROBUST_SCENARIOS},
+}
+"""Named problems: ``paper`` (the default: the paper's flat, deterministic trials, §2.3) and
+``robust`` (§4's "more varied environments": :data:`ROBUST_ENV_KWARGS`, K =
+:data:`ROBUST_SCENARIOS`). Either takes ``--fitness``, ``--env-kw`` and ``--scenarios`` on top."""
 
 
 BUDGET_PRESETS: dict[str, float] = {

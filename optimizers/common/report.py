@@ -14,9 +14,22 @@ from typing import Any
 import numpy as np
 
 from .records import Comparison
+from .robustness import CONDITIONS
 from .results import read_jsonl, write_bytes, write_text
 
-COLUMNS = ("fitness", "distance", "energy", "perturbed_fitness")
+COLUMNS = ("fitness", "distance", "energy")
+"""The final evaluation's measures of the problem itself."""
+ROBUSTNESS_COLUMNS = (*(f"suite_{c}" for c in CONDITIONS if c != "nominal"), "robust_fitness", "retention")
+"""The robustness suite's (:mod:`.robustness`): each condition's fitness, the robust fitness
+(their median) and the retention (robust / nominal)."""
+
+
+def _final_value(final: dict[str, Any], key: str) -> float | None:
+    if key.startswith("suite_"):
+        value = final.get("suite", {}).get(key[len("suite_"):], {}).get("fitness")
+    else:
+        value = final.get(key)
+    return None if value is None else float(value)
 
 
 def _median_iqr(values: Sequence[float]) -> tuple[float, float, float]:
@@ -36,9 +49,9 @@ def summary_rows(comparison: Comparison) -> list[dict[str, Any]]:
     for label, runs in by_label.items():
         done = [r for r in runs if r.status == "done" and r.run_dir.name in comparison.final]
         row: dict[str, Any] = {"optimizer": label, "runs": len(runs), "failed": len(runs) - len(done)}
-        for key in COLUMNS:
-            med, q1, q3 = _median_iqr([comparison.final[r.run_dir.name][key] for r in done
-                                       if key in comparison.final[r.run_dir.name]])
+        for key in COLUMNS + ROBUSTNESS_COLUMNS:
+            values = [_final_value(comparison.final[r.run_dir.name], key) for r in done]
+            med, q1, q3 = _median_iqr([v for v in values if v is not None and v == v])
             row |= {f"{key}_median": med, f"{key}_q1": q1, f"{key}_q3": q3}
         row["sim_seconds_median"] = _median_iqr([r.sim_seconds_used for r in done])[0]
         row["wall_seconds_median"] = _median_iqr([r.wall_seconds for r in done])[0]
@@ -60,11 +73,21 @@ def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
         writer.writerows(rows)
     write_text(out / "summary.csv", buf.getvalue())
     lines = ["| optimizer | runs (failed) | final fitness, median [IQR] | distance m | energy N·m·s "
-             "| fitness, start nudged 1e-3 rad | budget used, sim s | wall s |", "|---|---|---|---|---|---|---|---|"]
+             "| budget used, sim s | wall s |", "|---|---|---|---|---|---|---|"]
     for r in rows:
         cells = [f"{_fmt(r[f'{k}_median'])} [{_fmt(r[f'{k}_q1'])}, {_fmt(r[f'{k}_q3'])}]" for k in COLUMNS]
         lines.append(f"| {r['optimizer']} | {r['runs']} ({r['failed']}) | " + " | ".join(cells)
                      + f" | {_fmt(r['sim_seconds_median'])} | {_fmt(r['wall_seconds_median'])} |")
+    names = [c for c in CONDITIONS if c != "nominal"]
+    lines += ["", "Robustness suite (held-out worlds, one change each; fitness, median over seeds; "
+              "robust = median over the conditions; retention = robust / nominal):", "",
+              "| optimizer | " + " | ".join(names) + " | robust fitness [IQR] | retention [IQR] |",
+              "|---|" + "---|" * (len(names) + 2)]
+    for r in rows:
+        cells = [_fmt(r[f"suite_{n}_median"]) for n in names]
+        cells += [f"{_fmt(r[f'{k}_median'])} [{_fmt(r[f'{k}_q1'])}, {_fmt(r[f'{k}_q3'])}]"
+                  for k in ("robust_fitness", "retention")]
+        lines.append(f"| {r['optimizer']} | " + " | ".join(cells) + " |")
     write_text(out / "summary.md", "\n".join(lines) + "\n")
     write_text(out / "summary.json", json.dumps(rows, indent=2) + "\n")
     return rows

@@ -51,6 +51,7 @@ from .plugin import (AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError
 from .problem import Budget, EpisodeResult, Problem
 from .records import RunResult
 from .results import read_jsonl, write_bytes, write_json, write_jsonl
+from .scenarios import evaluate_on_scenarios, scenario_seeds
 from .signing import UntrustedFile, check_key, sign, verify
 
 CHECKPOINT_VERSION = 3
@@ -170,7 +171,7 @@ def smallest_budget(p: Plan) -> float | None:
     try:
         optimizer = p.build()
         if isinstance(optimizer, AskTellOptimizer):
-            return len(_plugin(p.spec.label, "ask()", optimizer.ask)) * p.spec.problem.episode_seconds
+            return len(_plugin(p.spec.label, "ask()", optimizer.ask)) * p.spec.problem.evaluation_seconds
         return _min_budget(p.spec.label, optimizer)
     except PluginError:
         return None
@@ -384,13 +385,17 @@ class WorkersDied(RuntimeError):
     """The evaluator's workers died twice in one generation."""
 
 
-def _evaluate_batch(label: str, evaluator: Evaluator, controllers: list, generation: int) -> list[EpisodeResult]:
-    """The batch's results. A worker that dies (a killed process, a dead Ray actor) gets the
+def _evaluate_batch(spec: RunSpec, evaluator: Evaluator, controllers: list, generation: int) -> list[EpisodeResult]:
+    """The batch's results, each the mean over the problem's K scenarios of this generation
+    (:mod:`.scenarios`). A worker that dies (a killed process, a dead Ray actor) gets the
     generation run once more on fresh workers, from the same state (the batch asked after the
     last checkpoint); a second death fails the run in one line."""
+    label = spec.label
+    seeds = scenario_seeds(spec.seed, generation, spec.problem.scenarios)
     for attempt in (1, 2):
         try:
-            return evaluator.evaluate(controllers)
+            return evaluate_on_scenarios(lambda cs, ss: evaluator.evaluate(cs, seeds=ss), controllers,
+                                         spec.problem, seeds)
         except KeyboardInterrupt:
             raise
         except Exception as e:
@@ -419,13 +424,15 @@ def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: boo
         best.result = state["best_result"]
         used, wall = state["sim_seconds_used"], state["wall_seconds"]
     assert isinstance(optimizer, AskTellOptimizer)
-    trial = spec.problem.episode_seconds
+    trial = spec.problem.evaluation_seconds  # K trials per controller
     record = optimizer_record(spec.optimizer)
     meter = BudgetMeter(spec.budget, used)
     if optimizer.generation == 0 and not _plugin(label, "done", lambda: optimizer.done):
         first = len(_plugin(label, "ask()", optimizer.ask))
         if not meter.fits(first * trial):
-            raise _too_small(spec, first * trial, f"one generation of {first} trials of {trial:g} s")
+            k = spec.problem.scenarios
+            what = f"{first} trials of {trial:g} s" if k == 1 else f"{first} evaluations of {k} x {trial / k:g} s"
+            raise _too_small(spec, first * trial, f"one generation of {what}")
     bar = _progress_bar(spec, progress)
     bar.update(used)
     meter._on_charge = bar.update
@@ -436,7 +443,7 @@ def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: boo
             controllers = _plugin(label, "ask()", optimizer.ask)
             if not meter.fits(len(controllers) * trial):
                 break
-            results = _evaluate_batch(label, evaluator, controllers, optimizer.generation)
+            results = _evaluate_batch(spec, evaluator, controllers, optimizer.generation)
             meter.charge(sum(r.sim_seconds for r in results))
             fitness = [r.fitness for r in results]
             extra = _plugin(label, "tell()", optimizer.tell, controllers, fitness)
@@ -545,6 +552,8 @@ class HarnessTrainingContext(TrainingContext):
         self.best_doc: dict[str, Any] | None = saved.get("best_doc")
         self.best_files: dict[str, bytes] = dict(saved.get("best_files", {}))
         self._trainer_state = saved.get("trainer")
+        self.evaluations: int = saved.get("evaluations", 0)
+        """Calls of :meth:`evaluate` so far (they pick each evaluation's scenarios)."""
         self._start = time.perf_counter() - saved.get("wall_seconds", 0.0)
         self._evaluator: SerialEvaluator | None = None
         if checkpoint:  # undo whatever the killed run wrote after its last checkpoint
@@ -571,16 +580,22 @@ class HarnessTrainingContext(TrainingContext):
         return ChargedVecEnv(vec, self.meter, 1.0 / self.problem.control_hz)
 
     def evaluate(self, controller: Controller) -> EpisodeResult:
-        """One trial, in this process (a trainer's policy is not sent to workers), charged."""
+        """One evaluation, in this process (a trainer's policy is not sent to workers), charged:
+        the mean over the problem's K scenarios, the n-th evaluation meeting the worlds of
+        generation n (:mod:`.scenarios`), as an ask/tell optimiser's n-th batch does."""
         if not isinstance(controller, Controller):
             raise PluginError(f"{self.label}: ctx.evaluate() needs a Controller; got {type(controller).__name__}")
-        cost = self.problem.episode_seconds
+        cost = self.problem.evaluation_seconds
         if not self.meter.fits(cost):
             raise BudgetSpent(f"budget spent: {self.meter.used:g} of {self.budget.sim_seconds:g} sim s used, "
                               f"an evaluation costs {cost:g}")
         if self._evaluator is None:
             self._evaluator = SerialEvaluator(self.problem)
-        result = self._evaluator.evaluate([controller])[0]
+        evaluator = self._evaluator
+        seeds = scenario_seeds(self.seed, self.evaluations, self.problem.scenarios)
+        result = evaluate_on_scenarios(lambda cs, ss: evaluator.evaluate(cs, seeds=ss), [controller],
+                                       self.problem, seeds)[0]
+        self.evaluations += 1
         self.meter.charge(result.sim_seconds)
         return result
 
@@ -630,7 +645,8 @@ class HarnessTrainingContext(TrainingContext):
     def save_checkpoint(self, state: Any) -> None:
         _save_checkpoint(self.run_dir / "checkpoint.pkl", {
             "run": self._fingerprint[0], "optimizer_class": self._fingerprint[1], "trainer": state, "curve": self.curve, "best_result": self.best.result, "best_doc": self.best_doc,
-            "best_files": self.best_files, "sim_seconds_used": self.meter.used, "wall_seconds": self.wall_seconds})
+            "best_files": self.best_files, "sim_seconds_used": self.meter.used, "wall_seconds": self.wall_seconds,
+            "evaluations": self.evaluations})
 
     def load_checkpoint(self) -> Any | None:
         return self._trainer_state

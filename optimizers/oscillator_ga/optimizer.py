@@ -12,7 +12,9 @@ of equal fitness; every fitness is finite, the base class checks), the best ``su
 bit-identical after every reset), so a survivor's fitness is already known: it is
 remembered and never simulated again, and each later :meth:`~OscillatorGA.ask` returns only
 the new offspring (80 with the defaults, instead of 100). The paper lost fitness at
-generation 69 to a physics-engine fault (§3); a deterministic re-simulation cannot.
+generation 69 to a physics-engine fault (§3); a deterministic re-simulation cannot. On a
+stochastic problem (varied worlds, §4) survivors are simulated again each generation, on
+that generation's worlds (``reevaluate_survivors``).
 
 With ``annealing`` (§2.4), the offspring of generation ``g`` are mutated at temperature
 ``initial_temperature x temperature_decay ** g`` (2.0 x 0.98^g: 2.0 for the first offspring,
@@ -67,6 +69,11 @@ class OscillatorGA(AskTellOptimizer):
         free = self.constraints.free_motors
         self._pending: list[OscillatorGraphController] = [
             self._controller(random_graph(self.rng, config, free)) for _ in range(config.population_size)]
+        self.reevaluate_survivors = problem.stochastic
+        """On a problem whose trials differ by seed (start noise, rough ground, ..., or K > 1
+        scenarios), each generation meets new worlds, so a survivor's old fitness is one lucky or
+        unlucky draw: survivors are simulated again beside their offspring, on the same
+        scenarios, and ranked on the new fitness. On the paper's deterministic problem they never are."""
 
     @classmethod
     def preset(cls, name: str, **overrides: Any) -> GAConfig:
@@ -103,8 +110,10 @@ class OscillatorGA(AskTellOptimizer):
         return self._survivors[0][1] if self._survivors else -math.inf
 
     def _ask(self) -> list[OscillatorGraphController]:
-        """The controllers to simulate next: every one in generation 0, then only the new
-        offspring (survivors are never simulated again)."""
+        """The controllers to simulate next: every one in generation 0, then the new offspring
+        (after the survivors, on a stochastic problem: see ``reevaluate_survivors``)."""
+        if getattr(self, "reevaluate_survivors", False):
+            return [c for c, _ in self._survivors] + list(self._pending)
         return list(self._pending)
 
     def _tell(self, controllers: list[OscillatorGraphController], fitness: list[float]) -> dict[str, float]:
@@ -118,7 +127,12 @@ class OscillatorGA(AskTellOptimizer):
         values = [float(f) for f in fitness]
         ranked_values = [-math.inf if math.isnan(v) else v for v in values]
 
-        pool = self._survivors + list(zip(pending, ranked_values))
+        if getattr(self, "reevaluate_survivors", False):  # the survivors first, on this generation's worlds
+            n = len(self._survivors)
+            pool = [(c, v) for (c, _), v in zip(self._survivors, ranked_values[:n])]
+            pool += list(zip(pending, ranked_values[n:]))
+        else:
+            pool = self._survivors + list(zip(pending, ranked_values))
         order = sorted(range(len(pool)), key=lambda i: (-pool[i][1], i))  # ties: the earlier one first
         self._survivors = [pool[i] for i in order[: self.config.survivors]]
 

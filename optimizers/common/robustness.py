@@ -1,0 +1,109 @@
+"""The robustness suite: the same held-out worlds for every optimiser's best, in every final
+evaluation (§4: the method "does not yet create robust movements").
+
+An open-loop gait evolved on one exact start can be an exploit of one trajectory: nudged by
+1e-3 rad, CMA-ES's quick-budget bests kept 30 % of their efficiency. The suite asks each best
+to walk in conditions it was not trained on, each changing one thing of the problem's
+nominal world (the problem's env keywords without the varied-environment ones):
+
+=================  ===================================================  ========
+condition          what changes                                         episodes
+=================  ===================================================  ========
+``nominal``        nothing: the exact start on the flat plane           1
+``nudge_1e-3``     start angles nudged by up to 1e-3 rad                10
+``nudge_1e-2``     start angles nudged by up to 1e-2 rad                10
+``rough``          rough ground (6 cm high, bumps 1 m apart), per seed  10
+``slope_up_5``     a 5 degree slope, uphill along +x                    1
+``slope_down_5``   a 5 degree slope, downhill along +x                  1
+``friction_0.5``   friction 0.5 (the paper's default is 0.8)            1
+``friction_1.1``   friction 1.1                                         1
+``pushes``         20 N·s pushes on the pelvis, about every 4 s         10
+=================  ===================================================  ========
+
+A condition that draws nothing from its seed (a slope, a friction) gives a deterministic
+controller the same trial every time, so one episode is the whole story; a condition that
+draws gets ``episodes`` (default 10). Seeds are held out: condition ``i``'s episode ``j``
+starts from seed 10^9 + 10^6 + 1000 i + j, above every training seed
+(:data:`~optimizers.common.scenarios.TRAINING_SEED_LIMIT`).
+
+Measures: each condition's mean fitness (the problem's fitness) and distance; the **robust
+fitness**, the median over the eight conditions other than ``nominal`` of their mean fitness
+(each condition counts once, however many episodes it has); and the **retention**, robust
+fitness / nominal fitness (1 = as good anywhere as on the exact start).
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from .controllers import Controller
+from .evaluation import Evaluator
+from .problem import VARIATION_KEYS, Problem
+from .scenarios import TRAINING_SEED_LIMIT
+
+SUITE_SEED_BASE = TRAINING_SEED_LIMIT + 1_000_000
+FINAL_SEED_BASE = TRAINING_SEED_LIMIT
+"""Seeds of the final evaluation's trials of the problem itself (held out, like the suite's)."""
+
+
+@dataclass(frozen=True)
+class Condition:
+    name: str
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    draws: bool = False
+    """Whether the condition draws from its seed (then it gets the suite's episodes, else one)."""
+
+
+SUITE: tuple[Condition, ...] = (
+    Condition("nominal"),
+    Condition("nudge_1e-3", {"start_noise": 1e-3}, True),
+    Condition("nudge_1e-2", {"start_noise": 1e-2}, True),
+    Condition("rough", {"terrain": "rough"}, True),
+    Condition("slope_up_5", {"terrain": "slope", "slope_degrees": 5.0}),
+    Condition("slope_down_5", {"terrain": "slope", "slope_degrees": -5.0}),
+    Condition("friction_0.5", {"friction": 0.5}),
+    Condition("friction_1.1", {"friction": 1.1}),
+    Condition("pushes", {"pushes": 20.0}, True),
+)
+CONDITIONS = tuple(c.name for c in SUITE)
+DEFAULT_SUITE_EPISODES = 10
+
+
+def nominal_problem(problem: Problem) -> Problem:
+    """The problem's world without its variations (start noise, terrain, friction range,
+    pushes), one scenario: what every condition changes one thing of."""
+    kwargs = {k: v for k, v in problem.env_kwargs.items() if k not in VARIATION_KEYS}
+    return Problem(problem.env_id, kwargs, problem.episode_seconds, problem.fitness)
+
+
+def suite_trials(problem: Problem, episodes: int = DEFAULT_SUITE_EPISODES) -> list[tuple[str, Problem, int]]:
+    """(condition, problem, reset seed) of every trial of the suite, in order."""
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or not 1 <= episodes <= 1000:
+        raise ValueError(f"suite episodes must be an integer in 1..1000; got {episodes!r}")
+    base = nominal_problem(problem)
+    out = []
+    for i, condition in enumerate(SUITE):
+        varied = base.with_env_kwargs(**condition.env_kwargs)
+        out += [(condition.name, varied, SUITE_SEED_BASE + 1000 * i + j) for j in range(episodes if condition.draws else 1)]
+    return out
+
+
+def run_suite(controller: Controller, problem: Problem, evaluator: Evaluator,
+              episodes: int = DEFAULT_SUITE_EPISODES) -> dict[str, Any]:
+    """The suite's measures for one controller: ``{"conditions": {name: {fitness, distance,
+    episodes}}, "robust_fitness", "retention", "suite_episodes"}``. Every trial goes to
+    ``evaluator`` in one batch (in parallel on a pool)."""
+    trials = suite_trials(problem, episodes)
+    results = evaluator.evaluate_trials([(controller, prob, seed) for _, prob, seed in trials])
+    conditions: dict[str, Any] = {}
+    for name in CONDITIONS:
+        mine = [r for (cond, _, _), r in zip(trials, results) if cond == name]
+        conditions[name] = {"fitness": statistics.fmean(r.fitness for r in mine),
+                            "distance": statistics.fmean(r.distance for r in mine), "episodes": len(mine)}
+    robust = statistics.median(conditions[n]["fitness"] for n in CONDITIONS if n != "nominal")
+    nominal = conditions["nominal"]["fitness"]
+    return {"conditions": conditions, "robust_fitness": robust,
+            "retention": robust / nominal if nominal > 0 else float("nan"), "suite_episodes": episodes}

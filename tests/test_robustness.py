@@ -1,0 +1,205 @@
+"""Varied worlds in the problem and the harness: problem presets, K training scenarios (common
+random numbers, charged), the GA on a stochastic problem, the robustness suite in every final
+evaluation, and `humanoid-crawl evaluate`."""
+
+import json
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from optimizers import Budget, Problem, compare, run
+from optimizers.common import load_controller, load_curve
+from optimizers.common.evaluation import ProcessEvaluator, SerialEvaluator
+from optimizers.common.problem import PROBLEM_PRESETS, ROBUST_ENV_KWARGS
+from optimizers.common.robustness import CONDITIONS, SUITE_SEED_BASE, run_suite, suite_trials
+from optimizers.common.scenarios import TRAINING_SEED_LIMIT, mean_result, scenario_seeds
+
+
+@pytest.fixture
+def varied_problem():
+    """A 2 s trial with nudged starts and pushes: trials differ by seed, K = 2."""
+    return Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5, "start_noise": 0.02, "pushes": 20.0,
+                                                     "push_interval": 0.5}, scenarios=2)
+
+
+def _without_wall(curve):
+    return [{k: v for k, v in line.items() if k != "wall_seconds"} for line in curve]
+
+
+def test_problem_presets():
+    paper, robust = Problem.preset("paper"), Problem.preset("robust")
+    assert paper == Problem() and not paper.stochastic and "scenarios" not in paper.to_dict()
+    assert robust.env_kwargs == ROBUST_ENV_KWARGS and robust.scenarios == 3 and robust.stochastic
+    assert Problem.from_dict(robust.to_dict()) == robust
+    assert robust.evaluation_seconds == 60.0
+    tweaked = Problem.preset("robust", env_kwargs={"pushes": 5.0}, scenarios=2, fitness="distance")
+    assert tweaked.env_kwargs["pushes"] == 5.0 and tweaked.env_kwargs["terrain"] == "rough" and tweaked.scenarios == 2
+    assert Problem(env_kwargs={"terrain": "slope"}).stochastic is False  # a slope draws nothing
+    with pytest.raises(ValueError, match="problem must be one of paper, robust"):
+        Problem.preset("hard")
+    with pytest.raises(ValueError, match="scenarios must be an integer in 1..100"):
+        Problem(scenarios=0)
+    assert set(PROBLEM_PRESETS) == {"paper", "robust"}
+
+
+def test_safe_efficiency_turns_the_injury_tally_on():
+    problem = Problem(fitness="safe_efficiency")
+    assert problem.env_kwargs["injury"] is True
+    with pytest.raises(ValueError, match="needs the env's injury tally"):
+        Problem(fitness="safe_efficiency", env_kwargs={"injury": False})
+
+
+def test_scenario_seeds_are_common_per_generation_new_each_generation_and_held_out():
+    a = scenario_seeds(0, 3, 4)
+    assert a == scenario_seeds(0, 3, 4) and len(set(a)) == 4
+    assert scenario_seeds(0, 4, 4) != a and scenario_seeds(1, 3, 4) != a
+    everything = {s for run_seed in range(5) for g in range(200) for s in scenario_seeds(run_seed, g, 3)}
+    assert max(everything) < TRAINING_SEED_LIMIT
+    held_out = {seed for _, _, seed in suite_trials(Problem(), 10)}
+    assert min(held_out) >= SUITE_SEED_BASE > TRAINING_SEED_LIMIT
+
+
+def test_k_scenarios_charge_k_trials_and_the_fitness_is_their_mean(tmp_path, varied_problem):
+    result = run("random_search", varied_problem, Budget(32.0), seed=5, run_dir=tmp_path / "r",
+                 options={"batch_size": 4}, evaluator="serial")
+    curve = load_curve(tmp_path / "r")
+    assert [c["sim_seconds"] for c in curve] == [16.0, 32.0]  # 4 controllers x K = 2 x 2 s per generation
+    assert result.sim_seconds_used == 32.0
+    # the best's reported fitness is the mean over its generation's two worlds, which every
+    # controller of that generation met (common random numbers)
+    best = json.loads((tmp_path / "r" / "best.json").read_text())
+    controller, problem = load_controller(tmp_path / "r" / "best.json")
+    generation = next(i for i, c in enumerate(curve) if c["batch_best"] == best["result"]["fitness"])
+    seeds = scenario_seeds(5, generation, 2)
+    with SerialEvaluator(problem) as ev:
+        trials = ev.evaluate([controller, controller], seeds=seeds)
+        other = ev.evaluate([controller, controller], seeds=scenario_seeds(5, generation + 1, 2))
+    assert trials[0].fitness != trials[1].fitness  # two different worlds
+    assert mean_result(trials).fitness == best["result"]["fitness"]
+    assert mean_result(other).fitness != best["result"]["fitness"]
+
+
+def test_a_k_scenario_run_is_bit_identical_serial_and_on_the_pool(tmp_path, varied_problem):
+    kw = dict(problem=varied_problem, budget=Budget(64.0), seed=1, options={"population_size": 4, "survivors": 2,
+                                                                            "offspring_per_survivor": 1})
+    run("ga", run_dir=tmp_path / "s", evaluator="serial", **kw)
+    run("ga", run_dir=tmp_path / "p", evaluator="process", workers=2, **kw)
+    assert _without_wall(load_curve(tmp_path / "s")) == _without_wall(load_curve(tmp_path / "p"))
+    assert (tmp_path / "s" / "best.json").read_text() == (tmp_path / "p" / "best.json").read_text()
+
+
+def test_the_ga_re_evaluates_survivors_only_on_a_stochastic_problem(varied_problem):
+    from optimizers.oscillator_ga import GAConfig, OscillatorGA
+
+    config = GAConfig(population_size=4, survivors=2, offspring_per_survivor=1)
+    for problem, reevaluates in ((varied_problem, True), (Problem(), False)):
+        ga = OscillatorGA(config, problem, seed=0)
+        first = ga.ask()
+        ga.tell(first, [1.0, 4.0, 3.0, 2.0])
+        second = ga.ask()
+        survivors = [c for c, _ in ga.survivors]
+        assert survivors == [first[1], first[2]]
+        if reevaluates:  # the survivors again, then their offspring; ranked on the new fitness
+            assert second[:2] == survivors and len(second) == 4
+            ga.tell(second, [0.5, 0.1, 9.0, 0.2])
+            assert [f for _, f in ga.survivors] == [9.0, 0.5]
+        else:
+            assert len(second) == 2 and not any(c in survivors for c in second)
+
+
+def _best_of_a_tiny_run(tmp_path, problem):
+    run("random_search", problem, Budget(8.0), seed=0, run_dir=tmp_path / "r", options={"batch_size": 4},
+        evaluator="serial")
+    return load_controller(tmp_path / "r" / "best.json")[0]
+
+
+def test_the_suite_holds_every_condition_and_is_the_same_serial_and_on_the_pool(tmp_path, tiny_problem):
+    controller = _best_of_a_tiny_run(tmp_path, tiny_problem)
+    with SerialEvaluator(tiny_problem) as serial:
+        a = run_suite(controller, tiny_problem, serial, episodes=3)
+    with ProcessEvaluator(tiny_problem, workers=2) as pool:
+        b = run_suite(controller, tiny_problem, pool, episodes=3)
+    assert a == b
+    assert list(a["conditions"]) == list(CONDITIONS)
+    drawn = {"nudge_1e-3", "nudge_1e-2", "rough", "pushes"}
+    assert {n: c["episodes"] for n, c in a["conditions"].items()} == {n: 3 if n in drawn else 1 for n in CONDITIONS}
+    values = sorted(c["fitness"] for n, c in a["conditions"].items() if n != "nominal")
+    assert a["robust_fitness"] == pytest.approx((values[3] + values[4]) / 2)
+    assert a["retention"] == pytest.approx(a["robust_fitness"] / a["conditions"]["nominal"]["fitness"])
+    # a condition changes one thing of the nominal world: the slopes differ from it and each other
+    fitness = {n: c["fitness"] for n, c in a["conditions"].items()}
+    assert len({fitness["nominal"], fitness["slope_up_5"], fitness["slope_down_5"]}) == 3
+
+
+def test_the_suite_starts_from_the_problems_nominal_world(varied_problem):
+    for condition, problem, _ in suite_trials(varied_problem, 2):
+        kwargs = problem.env_kwargs
+        assert kwargs["start_time"] == 0.5 and problem.scenarios == 1
+        if condition != "pushes":
+            assert "pushes" not in kwargs
+        if condition == "nominal":
+            assert not problem.stochastic
+
+
+def test_compare_puts_the_suite_in_every_final_evaluation_and_the_table(tmp_path, tiny_problem):
+    out = tmp_path / "cmp"
+    comparison = compare(["random_search", "cma"], tiny_problem, Budget(16.0), [0], out,
+                         options={"random_search": {"batch_size": 4}, "cma": {"population_size": 4}},
+                         evaluator="serial", suite_episodes=2)
+    assert not comparison.failed
+    for name in ("random_search-seed0", "cma-seed0"):
+        final = json.loads((out / name / "final.json").read_text())
+        assert list(final["suite"]) == list(CONDITIONS) and final["suite_episodes"] == 2
+        assert final["suite"]["nominal"]["fitness"] == final["fitness"]  # the paper's world is the nominal one
+    table = (out / "summary.md").read_text()
+    assert "Robustness suite" in table and "| random_search |" in table and "| cma |" in table
+    assert all(c in table for c in CONDITIONS if c != "nominal")
+    rows = json.loads((out / "summary.json").read_text())
+    assert {"robust_fitness_median", "retention_median", "suite_rough_median"} <= set(rows[0])
+
+
+def _cli(*args, check=True):
+    out = subprocess.run([sys.executable, "-m", "optimizers.common.cli", *map(str, args)], capture_output=True,
+                         text=True, timeout=600)
+    if check:
+        assert out.returncode == 0, out.stderr
+    return out
+
+
+def test_evaluate_runs_the_suite_again_on_finished_runs(tmp_path, tiny_problem):
+    out = tmp_path / "cmp"
+    compare(["random_search"], tiny_problem, Budget(8.0), [0, 1], out, options={"random_search": {"batch_size": 4}},
+            evaluator="serial", suite_episodes=2)
+    before = json.loads((out / "random_search-seed0" / "final.json").read_text())
+    (out / "random_search-seed0" / "final.json").unlink()
+    (out / "random_search-seed1" / "final.json").write_text('{"fitness": 1.0}\n')  # an old-style final.json
+    shutil.copytree(out / "random_search-seed1", out / "unfinished")
+    (out / "unfinished" / "result.json").unlink()
+    done = _cli("evaluate", out, "--suite-episodes", 2, "--workers", 2, check=False)
+    assert done.returncode == 1 and "unfinished: not finished" in done.stderr  # reported; the others evaluated
+    assert json.loads((out / "random_search-seed0" / "final.json").read_text()) == before  # bit-identical on the pool
+    assert "suite" in json.loads((out / "random_search-seed1" / "final.json").read_text())
+    assert "Robustness suite" in done.stdout and "retention" in done.stdout
+    one = _cli("evaluate", out / "random_search-seed0", "--suite-episodes", 2, "--evaluator", "serial")
+    assert "random_search-seed0: fitness" in one.stdout
+    assert json.loads((out / "random_search-seed0" / "final.json").read_text()) == before
+    bad = _cli("evaluate", tmp_path / "nothing-here", check=False)
+    assert bad.returncode == 2 and "neither a run folder nor holds any" in bad.stderr
+
+
+def test_the_robust_problem_from_the_command_line_and_toml(tmp_path):
+    _cli("run", "random_search", "--problem", "robust", "--scenarios", 2, "--episode-seconds", 2,
+         "--env-kw", "start_time=0.5", "--budget", 8, "--option", "batch_size=2", "--evaluator", "serial",
+         "--out", tmp_path / "r", "--no-progress")
+    problem = json.loads((tmp_path / "r" / "run.json").read_text())["problem"]
+    assert problem["scenarios"] == 2 and problem["env_kwargs"] == {**ROBUST_ENV_KWARGS, "start_time": 0.5}
+    (tmp_path / "c.toml").write_text('problem = "robust"\nscenarios = 1\nepisode_seconds = 2\nbudget = 4\n'
+                                     '[env_kwargs]\nstart_time = 0.5\n')
+    _cli("run", "random_search", "--config", tmp_path / "c.toml", "--option", "batch_size=2", "--evaluator", "serial",
+         "--out", tmp_path / "t", "--no-progress")
+    problem = json.loads((tmp_path / "t" / "run.json").read_text())["problem"]
+    assert problem["env_kwargs"]["terrain"] == "rough" and "scenarios" not in problem
+    bad = _cli("run", "random_search", "--problem", "hard", check=False)
+    assert bad.returncode == 2 and "invalid choice: 'hard'" in bad.stderr
