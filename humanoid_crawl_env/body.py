@@ -172,16 +172,14 @@ class Humanoid:
         return -1 if name == "pelvis" else self.link_names.index(name)
 
     def _stand_on_ground(self) -> None:
-        """Lift the standing body by the height of the ground under it above the flat plane,
-        so that it starts as high above the slope or the bumps as it does above the plane
-        (else its feet would start inside them). Each link's box is tested at its corners
-        and centre; the lift is the largest rise under any link."""
+        """Lift the standing body by the rise of the ground under it above the flat plane, so
+        that no link starts nearer the slope or the bumps than it does the plane (else the feet
+        would start inside them): for each link, the highest ground under its box."""
         c = {"physicsClientId": self.client}
         rise, flat = -np.inf, -np.inf
         for link in range(-1, p.getNumJoints(self.body, **c)):
             (x0, y0, z0), (x1, y1, _) = p.getAABB(self.body, link, **c)
-            points = [(x0, y0), (x0, y1), (x1, y0), (x1, y1), ((x0 + x1) / 2, (y0 + y1) / 2)]
-            rise = max(rise, max(self.ground.height(x, y) for x, y in points) - z0)
+            rise = max(rise, self.ground.max_height(x0, y0, x1, y1) - z0)
             flat = max(flat, -z0)
         pos, orn = p.getBasePositionAndOrientation(self.body, **c)
         p.resetBasePositionAndOrientation(self.body, [pos[0], pos[1], pos[2] + max(rise - flat, 0.0)], orn, **c)

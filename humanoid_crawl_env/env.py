@@ -34,6 +34,9 @@ DEFAULT_PUSH_INTERVAL = 4.0
 """s, the mean time between pushes (each gap drawn from 0.5 to 1.5 times it): four or five
 pushes in a 20 s trial, the first after ``start_time``, so that every gait meets several
 and none can be tuned to one moment."""
+MIN_PUSH_INTERVAL = 0.05
+"""s, the shortest accepted mean time between pushes (gaps of at least 25 ms, six physics
+steps): a push is one physics step of force, and shorter gaps would be a steady wind."""
 MAX_PUSH = 200.0
 """N·s, the largest accepted push: it gives the 70 kg body about 3 m/s, a shove that would
 fell a standing person; a larger number is a typo."""
@@ -182,9 +185,9 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     | ``slope_degrees`` | 5.0 | -30 .. 30 | slope: degrees, positive uphill along +x; distance is measured in the slope's plane |
     | ``friction_range`` | None | [low, high], 0 <= low <= high <= 10 | friction drawn uniformly per episode, instead of ``friction`` |
     | ``pushes`` | 0.0 | 0 <= N·s <= 200 | horizontal impulses of this size on the pelvis, in random directions, after ``start_time`` |
-    | ``push_interval`` | 4.0 | s > 0 | mean time between pushes (each gap 0.5 to 1.5 x it) |
+    | ``push_interval`` | 4.0 | 0.05 <= s | mean time between pushes (each gap 0.5 to 1.5 x it) |
     | ``injury`` | False | True, False | tally injury into ``info`` (costs contact queries every physics step) |
-    | ``injury_weight`` | 1.0 | >= 0 | the weight of injury in ``safe_efficiency`` |
+    | ``injury_weight`` | 1.0 | 0 .. 1e6 | the weight of injury in ``safe_efficiency`` |
 
     ## Episode End
     Falling over does not end the episode (crawling is the point). ``truncated`` after 20 s
@@ -325,7 +328,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         self._client: int | None = None
         self._connect()
         self.scenario: dict[str, Any] = {}
-        """What this episode drew: friction, terrain, start noise, pushes (see the table above)."""
+        """What this episode drew or stands on: friction, terrain (and slope), the pushes so far."""
         self._pushes: _Pushes | None = None
         self._injury: InjuryTally | None = None
         self.humanoid = self._build_world()
@@ -351,12 +354,10 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                                               ("rough_wavelength", rough_wavelength, 0.2, 10.0, False),
                                               ("slope_degrees", slope_degrees, -30.0, 30.0, False),
                                               ("pushes", pushes, 0.0, MAX_PUSH, False),
-                                              ("injury_weight", injury_weight, 0.0, math.inf, False)):
+                                              ("injury_weight", injury_weight, 0.0, 1e6, False),
+                                              ("push_interval", push_interval, MIN_PUSH_INTERVAL, 1e6, False)):
             if not (_is_number(value) and lo <= value <= hi and not (low_open and value == lo)):
-                bound = "inf" if hi == math.inf else f"{hi:g}"
-                raise ValueError(f"{name} must be a number in {'(' if low_open else '['}{lo:g}, {bound}]; got {value!r}")
-        if not (_is_number(push_interval) and math.isfinite(push_interval) and push_interval > 0):
-            raise ValueError(f"push_interval must be a number of seconds > 0; got {push_interval!r}")
+                raise ValueError(f"{name} must be a number in {'(' if low_open else '['}{lo:g}, {hi:g}]; got {value!r}")
         if friction_range is not None:
             ok = isinstance(friction_range, (list, tuple, np.ndarray)) and len(friction_range) == 2 and \
                 all(_is_number(x) and 0 <= x <= 10 for x in friction_range) and friction_range[0] <= friction_range[1]
@@ -520,7 +521,8 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         rng = self.np_random
         friction = self._friction if self.friction_range is None else float(rng.uniform(*self.friction_range))
         ground = build_ground(self._client, self.terrain, rng=rng, amplitude=self.rough_amplitude,
-                              wavelength=self.rough_wavelength, slope_degrees=self.slope_degrees)
+                              wavelength=self.rough_wavelength, slope_degrees=self.slope_degrees,
+                              textured=self.render_mode is not None)
         humanoid = Humanoid(self._client, friction=friction, self_collision=self._self_collision, ground=ground)
         angle_noise, velocity_noise = self.start_noise
         if angle_noise > 0 or velocity_noise > 0:
@@ -557,7 +559,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         pushes, injury = self._pushes, self._injury
         for k in range(self._substeps, self._substeps + self.frame_skip):
             p.setJointMotorControlArray(body, joints, p.TORQUE_CONTROL, forces=torques, physicsClientId=client)
-            if pushes is not None and k == pushes.next_substep:
+            if pushes is not None and k >= pushes.next_substep:
                 pushes.apply(client, body)
             p.stepSimulation(physicsClientId=client)
             if injury is not None:

@@ -70,6 +70,24 @@ class Ground:
         a = math.radians(self.slope_degrees)
         return np.array([[math.cos(a), 0.0, math.sin(a)], [0.0, 1.0, 0.0]])
 
+    def max_height(self, x0: float, y0: float, x1: float, y1: float) -> float:
+        """The highest the ground gets (m) over the box [x0, x1] x [y0, y1]: exact on flat ground
+        and slopes; on rough ground the highest grid point of the cells the box touches, an
+        upper bound (Bullet's triangles lie below their corners)."""
+        if self.kind == "slope":
+            return max(self.height(x0, y0), self.height(x1, y0))
+        if self.kind == "flat" or self.heights is None or self.xs is None:
+            return 0.0
+        xs, step = self.xs, self.xs[1] - self.xs[0]
+        i0, i1 = (int(np.floor((v - xs[0]) / step)) for v in (x0, x1))
+        j0, j1 = (int(np.floor((v - xs[0]) / step)) for v in (y0, y1))
+        n = len(xs)
+        i0, j0 = max(i0, 0), max(j0, 0)
+        i1, j1 = min(i1 + 1, n - 1), min(j1 + 1, n - 1)
+        if i0 > i1 or j0 > j1:  # beyond the patch: the flat ground
+            return 0.0
+        return float(self.heights[j0:j1 + 1, i0:i1 + 1].max())
+
     def height(self, x: float, y: float) -> float:
         """The ground's height (m) at (x, y), bilinear between grid points on rough ground."""
         if self.kind == "slope":
@@ -112,9 +130,10 @@ def rough_heights(rng: np.random.Generator, amplitude: float, wavelength: float)
 
 def build_ground(client: int, kind: str, *, rng: np.random.Generator | None = None,
                  amplitude: float = DEFAULT_ROUGH_AMPLITUDE, wavelength: float = DEFAULT_ROUGH_WAVELENGTH,
-                 slope_degrees: float = DEFAULT_SLOPE_DEGREES) -> Ground:
+                 slope_degrees: float = DEFAULT_SLOPE_DEGREES, textured: bool = False) -> Ground:
     """Load the ground into ``client``: PyBullet's plane (flat), the plane tilted (slope), or
-    the plane with a heightfield patch on it (rough, drawn from ``rng``)."""
+    the plane with a heightfield patch on it (rough, drawn from ``rng``). ``textured``: give
+    the patch the plane's checker texture, so that its facets show in frames (rendering only)."""
     c = {"physicsClientId": client}
     plane_urdf = pybullet_data.getDataPath() + "/plane.urdf"
     if kind == "flat":
@@ -133,7 +152,9 @@ def build_ground(client: int, kind: str, *, rng: np.random.Generator | None = No
                                        numHeightfieldColumns=len(xs), **c)
         # Bullet centres a heightfield on the middle of its height range.
         body = p.createMultiBody(0, shape, basePosition=[0.0, 0.0, float(heights.max() + heights.min()) / 2], **c)
-        p.changeVisualShape(body, -1, rgbaColor=[0.55, 0.6, 0.5, 1.0], **c)
+        if textured:
+            texture = p.loadTexture(pybullet_data.getDataPath() + "/checker_blue.png", **c)
+            p.changeVisualShape(body, -1, textureUniqueId=texture, rgbaColor=[1.0, 1.0, 1.0, 1.0], **c)
         beyond = p.loadURDF(plane_urdf, **c)
         return Ground((body, beyond), kind, heights=heights, xs=xs)
     raise ValueError(f"terrain must be one of {TERRAINS}; got {kind!r}")

@@ -2,6 +2,7 @@
 tally, on real PyBullet: determinism per seed, bad values, and the scripted falls."""
 
 import math
+import re
 
 import numpy as np
 import pybullet as p
@@ -95,37 +96,44 @@ def test_start_noise_with_velocities():
     ({"friction_range": 0.5}, "friction_range must be"),
     ({"pushes": -1}, "pushes must be a number in [0, 200]"),
     ({"pushes": 1e4}, "pushes must be"),
-    ({"push_interval": 0}, "push_interval must be a number of seconds > 0"),
+    ({"push_interval": 0.01}, "push_interval must be a number in [0.05, 1e+06]"),
     ({"injury": "yes"}, "injury must be True or False"),
     ({"injury_weight": -1}, "injury_weight must be"),
+    ({"injury_weight": float("inf")}, "injury_weight must be a number in [0, 1e+06]"),
 ])
 def test_bad_variation_keywords_are_clear_errors(kwargs, message):
-    with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("(", r"\(").replace("]", r"\]")
-                       .replace(")", r"\)")):
+    with pytest.raises(ValueError, match=re.escape(message)):
         HumanoidCrawlEnv(**kwargs)
 
 
-def _lowest_point_above_ground(env: HumanoidCrawlEnv) -> float:
-    """The smallest gap (m) between a link's box bottom and the ground under its corners."""
-    body, c, ground = env.humanoid.body, env._client, env.humanoid.ground
+def _start_gap(env: HumanoidCrawlEnv) -> float:
+    """The smallest gap (m) between the standing body and the ground PyBullet collides with,
+    by ray tests straight down through each foot's sole (the lowest links)."""
+    body, c = env.humanoid.body, env._client
     gaps = []
-    for link in range(-1, 20):
+    for link in (env.humanoid.link_index("left_foot"), env.humanoid.link_index("right_foot")):
         (x0, y0, z0), (x1, y1, _) = p.getAABB(body, link, physicsClientId=c)
-        gaps.append(z0 - max(ground.height(x, y) for x in (x0, x1) for y in (y0, y1)))
+        points = [(x, y) for x in np.linspace(x0, x1, 7) for y in np.linspace(y0, y1, 4)]
+        hits = p.rayTestBatch([(x, y, z0 + 0.001) for x, y in points], [(x, y, z0 - 1.0) for x, y in points],
+                              physicsClientId=c)
+        gaps += [z0 - h[3][2] for h in hits if h[0] in env.humanoid.ground.bodies]
     return min(gaps)
 
 
-@pytest.mark.parametrize("kwargs", [{"terrain": "slope"}, {"terrain": "slope", "slope_degrees": -5.0},
-                                    {"terrain": "rough"}])
-def test_the_body_starts_standing_just_above_any_ground(kwargs):
-    flat, env = HumanoidCrawlEnv(), HumanoidCrawlEnv(**kwargs)
+@pytest.mark.parametrize("kwargs", [{"terrain": "slope"}, {"terrain": "slope", "slope_degrees": -20.0},
+                                    {"terrain": "rough"}, {"terrain": "rough", "rough_amplitude": 0.3}])
+def test_the_body_starts_standing_above_any_ground(kwargs):
+    flat = HumanoidCrawlEnv()
+    flat.reset(seed=2)
+    flat_gap = _start_gap(flat)
+    flat.close()
+    env = HumanoidCrawlEnv(**kwargs)
     try:
-        flat.reset(seed=2)
-        env.reset(seed=2)
-        assert _lowest_point_above_ground(env) >= _lowest_point_above_ground(flat) - 1e-9
-        assert _lowest_point_above_ground(env) < _lowest_point_above_ground(flat) + 0.01
+        for seed in range(5):
+            env.reset(seed=seed)
+            gap = _start_gap(env)
+            assert flat_gap - 1e-9 <= gap < flat_gap + 4 * env.rough_amplitude + 0.03
     finally:
-        flat.close()
         env.close()
 
 
@@ -312,3 +320,14 @@ def test_injury_keys_only_with_the_tally_and_play_matches_step():
     finally:
         plain.close()
     assert "injury" not in info
+
+
+def test_rendering_rough_ground_changes_no_physics():
+    drawn, plain = HumanoidCrawlEnv(terrain="rough", render_mode="rgb_array"), HumanoidCrawlEnv(terrain="rough")
+    try:
+        a, b = _play(drawn, 3, 120), _play(plain, 3, 120)
+        frame = drawn.render()
+    finally:
+        drawn.close()
+        plain.close()
+    assert np.array_equal(a["com"], b["com"]) and frame.shape == (240, 320, 3)

@@ -203,3 +203,36 @@ def test_the_robust_problem_from_the_command_line_and_toml(tmp_path):
     assert problem["env_kwargs"]["terrain"] == "rough" and "scenarios" not in problem
     bad = _cli("run", "random_search", "--problem", "hard", check=False)
     assert bad.returncode == 2 and "invalid choice: 'hard'" in bad.stderr
+
+
+def test_k_scenarios_on_a_world_that_draws_nothing_is_refused():
+    with pytest.raises(ValueError, match="scenarios=3 needs a world that differs by reset seed"):
+        Problem(scenarios=3)
+    with pytest.raises(ValueError, match="would be the same trial"):
+        Problem(env_kwargs={"terrain": "slope", "start_noise": [0.0, 0.0]}, scenarios=2)
+    assert Problem(env_kwargs={"start_noise": [0.0, 0.1]}, scenarios=2).stochastic
+    assert not Problem(env_kwargs={"start_noise": (0.0,)}).stochastic
+
+
+@pytest.mark.parametrize("varied", [False, True])
+def test_a_version_3_checkpoint_resumes_only_where_seeds_change_nothing(tmp_path, tiny_problem, varied_problem,
+                                                                         varied):
+    """Version 3 trained on reset seed 0 only: on a deterministic problem its trials are this
+    version's, so it resumes; on a varied one it would mix two protocols, so it is refused."""
+    import pickle
+
+    from optimizers.common.runner import RunRefused, _save_checkpoint
+    from optimizers.common.signing import verify
+
+    problem = varied_problem if varied else tiny_problem
+    kw = dict(problem=problem, seed=0, run_dir=tmp_path / "r", options={"batch_size": 2}, evaluator="serial")
+    run("random_search", budget=Budget(16.0), **kw)
+    checkpoint = tmp_path / "r" / "checkpoint.pkl"
+    state = pickle.loads(verify(checkpoint.read_bytes(), "test"))
+    _save_checkpoint(checkpoint, pickle.dumps({**state, "version": 3}))
+    (tmp_path / "r" / "result.json").unlink()  # unfinished: the next command resumes it
+    if varied:
+        with pytest.raises(RunRefused, match="from another version"):
+            run("random_search", budget=Budget(16.0), **kw)
+    else:
+        assert run("random_search", budget=Budget(16.0), **kw).sim_seconds_used == 16.0

@@ -46,6 +46,7 @@ def final_evaluation(run_dir: Path, problem: Problem, episodes: int | None = Non
         raise ValueError(f"{run_dir}/best.json was made for another problem: {made_for} != {problem}")
     if episodes is None:
         episodes = FINAL_EPISODES_STOCHASTIC if problem.stochastic else 1
+    _check_final_episodes(episodes)
     use = evaluator if isinstance(controller, JsonController) and evaluator is not None else None
     own = SerialEvaluator(problem) if use is None else None
     ev = use or own
@@ -60,6 +61,11 @@ def final_evaluation(run_dir: Path, problem: Problem, episodes: int | None = Non
             own.close()
     return out | {"episodes": episodes, "suite": suite["conditions"], "robust_fitness": suite["robust_fitness"],
                   "retention": suite["retention"], "suite_episodes": suite_episodes}
+
+
+def _check_final_episodes(episodes: Any) -> None:
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or not 1 <= episodes <= 100:
+        raise ValueError(f"final_episodes must be an integer in 1..100; got {episodes!r}")
 
 
 def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Sequence[int],
@@ -79,9 +85,8 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
     that fails once started is marked failed (``failed.txt``) and the others go on."""
     from tqdm.auto import tqdm
 
-    if final_episodes is not None and (isinstance(final_episodes, bool) or not isinstance(final_episodes, int)
-                                       or not 1 <= final_episodes <= 100):
-        raise ValueError(f"final_episodes must be an integer in 1..100; got {final_episodes!r}")
+    if final_episodes is not None:
+        _check_final_episodes(final_episodes)
     if suite_episodes is None:  # the smoke budget checks that everything runs: one episode a condition
         suite_episodes = 1 if budget.smoke else DEFAULT_SUITE_EPISODES
     suite_trials(problem, suite_episodes)  # a bad suite size is refused before any run
@@ -133,10 +138,13 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
     return comparison
 
 
-def summarize(out_dir: str | Path, allow_env_ids: tuple[str, ...] = ()) -> tuple[Comparison, list[str]]:
-    """The table and the plot of a comparison folder's finished runs, running nothing (a look
-    at a comparison still under way, or at one whose runs came from several machines).
-    Returns the comparison and the names of the unfinished run folders, which are left out."""
+def summarize(out_dir: str | Path, allow_env_ids: tuple[str, ...] = (),
+              evaluate_missing: bool = True) -> tuple[Comparison, list[str]]:
+    """The table and the plot of a comparison folder's finished runs, running no run (a look
+    at a comparison still under way, or at one whose runs came from several machines): a
+    finished run without a ``final.json`` gets its final evaluation here, unless
+    ``evaluate_missing`` is False (then it has no row values). Returns the comparison and the
+    names of the unfinished run folders, which are left out."""
     out_dir = Path(out_dir)
     run_dirs = sorted(p for p in out_dir.iterdir() if (p / "run.json").exists()) if out_dir.is_dir() else []
     if not run_dirs:
@@ -155,7 +163,7 @@ def summarize(out_dir: str | Path, allow_env_ids: tuple[str, ...] = ()) -> tuple
             if result.status == "done" and (run_dir / "best.json").exists():
                 if (run_dir / "final.json").exists():
                     final[run_dir.name] = json.loads((run_dir / "final.json").read_text())
-                else:
+                elif evaluate_missing:
                     final[run_dir.name] = final_evaluation(run_dir, problem, allow_env_ids=allow_env_ids)
                     write_json(run_dir / "final.json", final[run_dir.name])
         except (json.JSONDecodeError, KeyError, TypeError, AttributeError) as e:
@@ -184,6 +192,8 @@ def evaluate_runs(folder: str | Path, *, evaluator: str = "process", workers: in
     if not run_dirs:
         raise ValueError(f"{folder} is neither a run folder nor holds any (folders with a run.json)")
     suite_trials(Problem(), suite_episodes)
+    if final_episodes is not None:
+        _check_final_episodes(final_episodes)
     done, errors = [], {}
     evaluators: dict[str, Evaluator] = {}
     try:
@@ -204,12 +214,16 @@ def evaluate_runs(folder: str | Path, *, evaluator: str = "process", workers: in
                 write_json(run_dir / "final.json", final)
                 done.append(run_dir)
             except Exception as e:  # one run's bad files must not stop the others
-                errors[run_dir.name] = " ".join(f"{type(e).__name__}: {e}".split())
+                kept = " (its old final.json is left as it was)" if (run_dir / "final.json").exists() else ""
+                errors[run_dir.name] = " ".join(f"{type(e).__name__}: {e}".split()) + kept
     finally:
         for ev in evaluators.values():
             ev.close()
     if not single and done:
-        summarize(folder, allow_env_ids)
+        try:
+            summarize(folder, allow_env_ids, evaluate_missing=False)
+        except ValueError as e:  # e.g. runs of several problems: each final.json is written all the same
+            errors["summary"] = str(e)
     return done, errors
 
 

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 FITNESSES = ("distance", "efficiency", "safe_efficiency")
 """The paper's two fitness functions (§2.4), distance moved and distance / (energy + k), and
@@ -19,9 +20,15 @@ VARIATION_KEYS = ("start_noise", "reset_noise_scale", "terrain", "rough_amplitud
                   "slope_degrees", "friction_range", "pushes", "push_interval")
 """The env keywords of the varied environments (§4): what a robustness condition sets."""
 
-_DRAWING_KEYS = {"start_noise": lambda v: v not in (0, 0.0, [0], [0, 0], (0, 0)),
-                 "reset_noise_scale": lambda v: v != 0, "terrain": lambda v: v == "rough",
-                 "friction_range": lambda v: v is not None, "pushes": lambda v: v != 0}
+def _nonzero(value: Any) -> bool:
+    try:
+        return bool(np.any(np.asarray(value, dtype=np.float64) != 0))
+    except (TypeError, ValueError):  # not numbers: the env will refuse it, say it draws
+        return True
+
+
+_DRAWING_KEYS = {"start_noise": _nonzero, "reset_noise_scale": _nonzero, "terrain": lambda v: v == "rough",
+                 "friction_range": lambda v: v is not None, "pushes": _nonzero}
 """The keywords with which an episode draws from its reset seed (a slope draws nothing)."""
 
 
@@ -70,9 +77,13 @@ class Problem:
             raise ValueError(f"episode_seconds must be > 0; got {self.episode_seconds!r}")
         object.__setattr__(self, "env_kwargs", dict(self.env_kwargs))
         if self.fitness == "safe_efficiency":  # the env tallies injury only when asked to
-            if self.env_kwargs.get("injury", True) is not True:
+            if not bool(self.env_kwargs.get("injury", True)):
                 raise ValueError("fitness safe_efficiency needs the env's injury tally: drop injury=False")
             self.env_kwargs.setdefault("injury", True)
+        if self.scenarios > 1 and self.env_id in TRUSTED_ENV_IDS and not self.varied:
+            raise ValueError(f"scenarios={self.scenarios} needs a world that differs by reset seed (env keywords "
+                             f"start_noise, terrain='rough', friction_range or pushes, e.g. --problem robust): "
+                             f"on this one the {self.scenarios} trials would be the same trial")
         if self.episode_seconds > MAX_EPISODE_SECONDS:
             raise ValueError(f"episode_seconds must be <= {MAX_EPISODE_SECONDS:g} s; got {self.episode_seconds!r}")
         steps = self.episode_seconds * self.control_hz
@@ -93,10 +104,15 @@ class Problem:
             raise ValueError(f"bad environment keywords {dict(self.env_kwargs)}: {e}") from None
 
     @property
+    def varied(self) -> bool:
+        """Whether one of this package's env keywords draws the world from the reset seed."""
+        return any(key in self.env_kwargs and drawn(self.env_kwargs[key]) for key, drawn in _DRAWING_KEYS.items())
+
+    @property
     def stochastic(self) -> bool:
-        """Whether trials differ by reset seed (an env keyword draws from it) or K > 1."""
-        return self.scenarios > 1 or any(key in self.env_kwargs and drawn(self.env_kwargs[key])
-                                         for key, drawn in _DRAWING_KEYS.items())
+        """Whether trials differ by reset seed: a keyword draws from it, or (another env, which
+        this package cannot look into) K > 1 says so."""
+        return self.varied or self.scenarios > 1
 
     @property
     def evaluation_seconds(self) -> float:

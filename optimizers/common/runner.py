@@ -54,9 +54,11 @@ from .results import read_jsonl, write_bytes, write_json, write_jsonl
 from .scenarios import evaluate_on_scenarios, scenario_seeds
 from .signing import UntrustedFile, check_key, sign, verify
 
-CHECKPOINT_VERSION = 3
+CHECKPOINT_VERSION = 4
 """2: trainer checkpoints (with the best policy files); 3: the framework in ``optimizers.common``,
-the ask/tell base class keeping the generation count and the pending batch."""
+the ask/tell base class keeping the generation count and the pending batch; 4: training
+scenarios (each generation's reset seeds; a version-3 checkpoint of a deterministic problem,
+whose trials do not depend on the seed, still resumes)."""
 
 
 @dataclass(frozen=True)
@@ -507,7 +509,11 @@ def _load_checkpoint(path: Path, plan: Plan | None = None, trust: bool = False) 
         raise RunRefused(f"checkpoint {path} is from another version; delete it to restart the run") from None
     except Exception as e:  # a truncated or foreign file: say so in one line
         raise RunRefused(f"checkpoint {path} is corrupt ({type(e).__name__}); delete it to restart the run") from None
-    if not isinstance(state, dict) or state.get("version") != CHECKPOINT_VERSION:
+    version = state.get("version") if isinstance(state, dict) else None
+    # Version 3 trained every trial on reset seed 0; 4 draws each generation's scenario seeds. On a
+    # deterministic problem the two are the same trials, so a version-3 checkpoint of one resumes.
+    deterministic = plan is not None and not plan.spec.problem.stochastic
+    if version != CHECKPOINT_VERSION and not (version == 3 and deterministic):
         raise RunRefused(f"checkpoint {path} is from another version; delete it to restart the run")
     if plan is not None:
         if state.get("run") != run_fingerprint(plan.doc):
