@@ -5,8 +5,9 @@
 Runs ``ga:integral`` (the paper's GA with integral frequencies, §2.4) and ``cma`` on the
 paper's problem (20 s trials, efficiency fitness), each with a population of 20 and
 ``--budget`` simulated seconds per run, over ``--seeds`` seeds, through the harness (the
-process pool). Leaves in ``--out``: ``summary.md`` / ``summary.csv``, ``curves.png``,
-``best_gait.gif`` (the best run's best controller), and one folder per run. A rerun reuses
+process pool). Leaves in ``--out``: ``report.html`` (everything in one page), ``summary.md``
+/ ``summary.csv``, ``curves.png``, ``best_gait.gif`` (the best run's best controller), and one
+folder per run. A rerun reuses
 finished runs. The paper-scale runs are ``humanoid-crawl compare ... --budget paper``.
 """
 
@@ -41,7 +42,7 @@ def main(argv: list[str] | None = None) -> None:
     measures = replay(args.out / best / "best.json", gif=gif)
     print(f"best gait: {best}, distance {measures['distance']:.2f} m, energy {measures['energy']:.0f} N·m·s, "
           f"efficiency {measures['efficiency']:.3g} m/(N·m·s)")
-    print(f"wrote {args.out / 'summary.md'}, {args.out / 'curves.png'}, {gif}")
+    print(f"wrote {args.out / 'report.html'}, {args.out / 'summary.md'}, {args.out / 'curves.png'}, {gif}")
     if comparison.failed:
         raise SystemExit(f"{len(comparison.failed)} run(s) failed; see failed.txt in their folders")
 

@@ -187,6 +187,60 @@ def test_annealing_temperature_is_2_times_0_98_to_the_generation():
     assert [plain.tell(plain.ask(), fake_fitness(len(plain.ask()), g))["temperature"] for g in range(3)] == [1.0] * 3
 
 
+def _generations_run(spec) -> tuple[OscillatorGA, list[float]]:
+    """The GA of ``spec`` as the harness builds it, told made-up fitness until the budget
+    (charged as the harness charges it) or the generations run out: the temperatures it used."""
+    from optimizers.common.runner import plan
+
+    ga = plan(spec).build()
+    charged, temperatures = 0.0, []
+    while not ga.done:
+        controllers = ga.ask()
+        cost = len(controllers) * spec.problem.evaluation_seconds
+        if charged + cost > spec.budget.sim_seconds + 1e-9:
+            break
+        charged += cost
+        temperatures.append(ga.tell(controllers, fake_fitness(len(controllers), ga.generation))["temperature"])
+    return ga, temperatures
+
+
+def test_annealing_at_the_paper_budget_is_the_papers_schedule_exactly():
+    from optimizers import Budget
+    from optimizers.common.runner import RunSpec, plan
+
+    spec = RunSpec("ga", Problem(), Budget.parse("paper"), 0, "integral")
+    info = plan(spec).doc["run_info"]["annealing"]
+    assert info["generations_that_fit"] == 100 and info["temperature_decay"] == 0.98
+    assert not info["fitted_to_budget"] and info["last_temperature"] == pytest.approx(0.2706, abs=1e-4)
+    ga = plan(spec).build()
+    assert [ga.temperature(g) for g in range(100)] == [2.0 * 0.98 ** g for g in range(100)]
+
+
+def test_annealing_on_a_short_budget_still_cools_to_the_papers_last_temperature():
+    """quick: 30,000 sim s of 20 s trials hold 18 generations (100 + 17 x 80 trials); the
+    temperature runs from 2.0 to 2.0 x 0.98^99 over them, and run.json says so."""
+    from optimizers import Budget
+    from optimizers.common.runner import RunSpec, plan
+
+    spec = RunSpec("ga", Problem(), Budget.parse("quick"), 0, "integral")
+    info = plan(spec).doc["run_info"]["annealing"]
+    assert info["generations_that_fit"] == 18 and info["fitted_to_budget"]
+    assert info["temperature_decay"] == pytest.approx(0.98 ** (99 / 17))
+    ga, temperatures = _generations_run(spec)
+    assert len(temperatures) == 18 == ga.generation  # the budget stopped it where run_info said
+    assert temperatures[0] == 2.0 and temperatures[-1] == pytest.approx(2.0 * 0.98 ** 99)
+    assert all(a > b for a, b in zip(temperatures, temperatures[1:]))
+    # on a varied problem survivors are simulated again (100 trials a generation): fewer fit
+    robust = RunSpec("ga", Problem.preset("robust"), Budget.parse("quick"), 0, "integral")
+    assert plan(robust).doc["run_info"]["annealing"]["generations_that_fit"] == 1 + (30000 - 6000) // 6000
+    # the paper's per-generation factor, whatever the budget, when asked for
+    literal = RunSpec("ga", Problem(), Budget.parse("quick"), 0, "integral", {"anneal_to_budget": False})
+    ga, temperatures = _generations_run(literal)
+    assert temperatures == [2.0 * 0.98 ** g for g in range(18)]
+    assert not plan(literal).doc["run_info"]["annealing"]["fitted_to_budget"]
+    assert "run_info" not in plan(RunSpec("ga", Problem(), Budget.parse("quick"), 0)).doc  # no annealing
+
+
 def test_annealed_offspring_change_more_early_than_late():
     """At temperature 2 about 40% of a parent's weights change, by ~0.4; near 0.27, ~5% by ~0.05."""
     def weight_changes(generation: int) -> tuple[float, float]:

@@ -42,6 +42,7 @@ EPILOG = """examples:
   humanoid-crawl plot results/compare/*-seed* --out curves.png
   humanoid-crawl compare ga:integral cma ppo --problem robust --budget quick --seeds 3
   humanoid-crawl summary results/compare      (the table of the runs finished so far)
+  humanoid-crawl report results/compare       (report.html: table, intervals, curves, gaits in one file)
   humanoid-crawl evaluate results/compare     (the final evaluation and robustness suite, run again)
 budgets (simulated seconds): """ + ", ".join(f"{k}={v:g}" for k, v in BUDGET_PRESETS.items())
 
@@ -144,6 +145,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("curves.png"))
 
     p = sub.add_parser("summary", help="table and plot of a compare folder's finished runs, running nothing")
+    p.add_argument("folder", type=Path, help="a compare --out folder")
+    _add_allow_env_id(p)
+
+    p = sub.add_parser("report", help="report.html of a compare folder (table, intervals, curves, gaits), running nothing")
     p.add_argument("folder", type=Path, help="a compare --out folder")
     _add_allow_env_id(p)
 
@@ -325,7 +330,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
                          suite_episodes=s.get("suite_episodes"),
                          progress=not args.no_progress, trust_checkpoint=args.trust_checkpoint, **_evaluator(s))
     print((out / "summary.md").read_text(), end="")
-    print(f"table: {out / 'summary.md'} and .csv; curves: {out / 'curves.png'}; runs in {out}/")
+    print(f"table: {out / 'summary.md'} and .csv; curves: {out / 'curves.png'}; report: {out / 'report.html'}; "
+          f"runs in {out}/")
     if comparison.failed:
         names = ", ".join(r.run_dir.name for r in comparison.failed)
         print(f"humanoid-crawl: {len(comparison.failed)} run(s) failed: {names} (see failed.txt in each)",
@@ -364,7 +370,17 @@ def cmd_summary(args: argparse.Namespace) -> int:
     comparison, unfinished = summarize(args.folder, tuple(args.allow_env_id))
     out = comparison.out_dir
     print((out / "summary.md").read_text(), end="")
-    print(f"table: {out / 'summary.md'} and .csv; curves: {out / 'curves.png'}")
+    print(f"table: {out / 'summary.md'} and .csv; curves: {out / 'curves.png'}; report: {out / 'report.html'}")
+    if unfinished:
+        print(f"left out, not finished: {', '.join(unfinished)}")
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from .comparison import summarize
+
+    comparison, unfinished = summarize(args.folder, tuple(args.allow_env_id))
+    print(f"wrote {comparison.out_dir / 'report.html'}")
     if unfinished:
         print(f"left out, not finished: {', '.join(unfinished)}")
     return 0
@@ -397,7 +413,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 COMMANDS = {"list": cmd_list, "describe": cmd_describe, "run": cmd_run, "compare": cmd_compare, "replay": cmd_replay,
-            "plot": cmd_plot, "summary": cmd_summary, "evaluate": cmd_evaluate, "bench": cmd_bench}
+            "plot": cmd_plot, "summary": cmd_summary, "report": cmd_report, "evaluate": cmd_evaluate, "bench": cmd_bench}
 
 
 class _Stopped(KeyboardInterrupt):

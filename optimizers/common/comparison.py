@@ -16,6 +16,7 @@ from .controllers import JsonController
 from .evaluation import Evaluator, SerialEvaluator, make_evaluator
 from .plugin import AskTellOptimizer
 from .problem import Budget, Problem, check_env_id
+from .provenance import provenance
 from .records import Comparison, RunResult
 from .results import write_json
 from .robustness import DEFAULT_SUITE_EPISODES, FINAL_SEED_BASE, run_suite, suite_trials
@@ -134,6 +135,12 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
         if shared is not None:
             shared.close()
     comparison = Comparison(runs, final, out_dir)
+    write_json(out_dir / "comparison.json", {
+        "entries": list(entries), "seeds": list(seeds),
+        "budget": {"sim_seconds": budget.sim_seconds, "preset": budget.preset},
+        "problem": problem.to_dict(), "options": _jsonable(dict(options or {})),
+        "evaluator": evaluator, "workers": workers, "ray_address": ray_address,
+        "final_episodes": final_episodes, "suite_episodes": suite_episodes, "provenance": provenance()})
     _report(comparison, f"{problem.fitness} over simulated time, {len(seeds)} seed(s)")
     return comparison
 
@@ -172,9 +179,25 @@ def summarize(out_dir: str | Path, allow_env_ids: tuple[str, ...] = (),
         runs.append(result)
     if any(p != problems[0] for p in problems):
         raise ValueError(f"{out_dir} holds runs of different problems; a table compares runs of one")
-    comparison = Comparison(runs, final, out_dir)
+    comparison = Comparison(_in_compare_order(runs, out_dir), final, out_dir)
     _report(comparison, f"{problems[0].fitness if problems else 'fitness'} over simulated time, finished runs")
     return comparison, unfinished
+
+
+def _in_compare_order(runs: list[RunResult], out_dir: Path) -> list[RunResult]:
+    """Runs in the order of the last ``compare``'s entries and seeds (its ``comparison.json``),
+    so that its table and a later summary's list the optimisers alike; else by folder name."""
+    try:
+        made = json.loads((out_dir / "comparison.json").read_text())
+        entries, seeds = list(made["entries"]), list(made["seeds"])
+    except (OSError, json.JSONDecodeError, KeyError, TypeError):
+        return runs
+
+    def place(r: RunResult) -> tuple[int, int, str]:
+        return (entries.index(r.label) if r.label in entries else len(entries),
+                seeds.index(r.seed) if r.seed in seeds else len(seeds), r.run_dir.name)
+
+    return sorted(runs, key=place)
 
 
 def evaluate_runs(folder: str | Path, *, evaluator: str = "process", workers: int | None = None,
@@ -228,11 +251,15 @@ def evaluate_runs(folder: str | Path, *, evaluator: str = "process", workers: in
 
 
 def _report(comparison: Comparison, title: str) -> None:
-    from .report import plot_curves, write_summary
+    """summary.md/.csv/.json, curves.png, profile.png and report.html of a comparison folder."""
+    from .report import plot_curves, plot_profiles, write_summary
+    from .report_page import write_report
 
-    write_summary(comparison)
+    rows = write_summary(comparison)
     plot_curves([r.run_dir for r in comparison.runs if r.status == "done"], comparison.out_dir / "curves.png",
                 title=title)
+    plot_profiles(comparison, comparison.out_dir / "profile.png")
+    write_report(comparison, rows, title)
 
 
 def run_folder_name(spec: RunSpec) -> str:

@@ -184,6 +184,13 @@ class Optimizer(ABC):
     def label(cls) -> str:
         return getattr(cls, "name", cls.__name__)
 
+    @classmethod
+    def run_info(cls, config: OptimizerConfig, problem: Problem, budget: Budget) -> Mapping[str, Any] | None:
+        """What a run will do that its config alone does not say, worked out from the config,
+        problem and budget before it starts (for example a schedule fitted to the budget): the
+        harness writes it to ``run.json`` as ``run_info``. None (the default): nothing to add."""
+        return None
+
 
 def _batch_problem(owner: str, batch: Any) -> str | None:
     """Why ``batch`` is not a non-empty list of JSON controllers, or None."""

@@ -1,4 +1,6 @@
-"""What a comparison shows: the summary table (Markdown and CSV) and the curve plot."""
+"""What a comparison shows: the summary table (Markdown, CSV and JSON) with interval
+statistics (:mod:`.intervals`), the curve plot and the performance profile plot; the HTML
+report is :mod:`.report_page`."""
 
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from .intervals import CONFIDENCE, improvement_intervals, iqm_intervals, performance_profiles, profile_thresholds
 from .records import Comparison
 from .robustness import CONDITIONS
 from .results import read_jsonl, write_bytes, write_text
@@ -39,12 +42,29 @@ def _median_iqr(values: Sequence[float]) -> tuple[float, float, float]:
     return float(med), float(q1), float(q3)
 
 
+def final_scores(comparison: Comparison) -> dict[str, list[float]]:
+    """Per optimiser entry, the final fitness of each of its finished runs (in run order)."""
+    scores: dict[str, list[float]] = {}
+    for r in comparison.runs:
+        scores.setdefault(r.label, [])
+        if r.status == "done" and r.run_dir.name in comparison.final:
+            value = _final_value(comparison.final[r.run_dir.name], "fitness")
+            if value is not None and value == value:
+                scores[r.label].append(value)
+    return scores
+
+
 def summary_rows(comparison: Comparison) -> list[dict[str, Any]]:
     """One row per optimiser entry: median and interquartile range over seeds of the final
-    evaluation's fitness, distance and energy, and the median budget used and wall time."""
+    evaluation's fitness, distance and energy (and of the robustness suite's measures), the
+    final fitness's interquartile mean with its 95 % bootstrap interval, the probability of
+    improving on each other entry with its interval (:mod:`.intervals`), and the median budget
+    used and wall time."""
     by_label: dict[str, list] = defaultdict(list)
     for r in comparison.runs:
         by_label[r.label].append(r)
+    scores = final_scores(comparison)
+    iqms, improvements = iqm_intervals(scores), improvement_intervals(scores)
     rows = []
     for label, runs in by_label.items():
         done = [r for r in runs if r.status == "done" and r.run_dir.name in comparison.final]
@@ -53,8 +73,15 @@ def summary_rows(comparison: Comparison) -> list[dict[str, Any]]:
             values = [_final_value(comparison.final[r.run_dir.name], key) for r in done]
             med, q1, q3 = _median_iqr([v for v in values if v is not None and v == v])
             row |= {f"{key}_median": med, f"{key}_q1": q1, f"{key}_q3": q3}
+        iqm = iqms[label]
+        row |= {"fitness_iqm": iqm.value, "fitness_iqm_low": iqm.low, "fitness_iqm_high": iqm.high}
         row["sim_seconds_median"] = _median_iqr([r.sim_seconds_used for r in done])[0]
         row["wall_seconds_median"] = _median_iqr([r.wall_seconds for r in done])[0]
+        for other in by_label:
+            if (label, other) in improvements:
+                p = improvements[label, other]
+                row |= {f"p_improvement_over_{other}": p.value, f"p_improvement_over_{other}_low": p.low,
+                        f"p_improvement_over_{other}_high": p.high}
         rows.append(row)
     return rows
 
@@ -63,21 +90,46 @@ def _fmt(x: float) -> str:
     return "-" if x != x else f"{x:.4g}"
 
 
+def _interval(value: float, low: float, high: float) -> str:
+    return _fmt(value) if low != low else f"{_fmt(value)} [{_fmt(low)}, {_fmt(high)}]"
+
+
+def improvement_table(rows: Sequence[dict[str, Any]]) -> list[list[str]]:
+    """The probability-of-improvement matrix as text cells: row X, column Y, P(X improves on Y)."""
+    labels = [r["optimizer"] for r in rows]
+    table = []
+    for r in rows:
+        cells = [r["optimizer"]]
+        for other in labels:
+            key = f"p_improvement_over_{other}"
+            cells.append(_interval(r[key], r[f"{key}_low"], r[f"{key}_high"]) if key in r else "-")
+        table.append(cells)
+    return table
+
+
 def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
     rows = summary_rows(comparison)
     out = comparison.out_dir
     buf = io.StringIO()
     if rows:
-        writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+        fields = list(dict.fromkeys(key for r in rows for key in r))  # a row has no P(improvement) over itself
+        writer = csv.DictWriter(buf, fieldnames=fields, restval="")
         writer.writeheader()
         writer.writerows(rows)
     write_text(out / "summary.csv", buf.getvalue())
-    lines = ["| optimizer | runs (failed) | final fitness, median [IQR] | distance m | energy N·m·s "
-             "| budget used, sim s | wall s |", "|---|---|---|---|---|---|---|"]
+    ci = f"{CONFIDENCE:.0%} CI"
+    lines = [f"| optimizer | runs (failed) | final fitness, median [IQR] | final fitness, IQM [{ci}] | distance m "
+             "| energy N·m·s | budget used, sim s | wall s |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         cells = [f"{_fmt(r[f'{k}_median'])} [{_fmt(r[f'{k}_q1'])}, {_fmt(r[f'{k}_q3'])}]" for k in COLUMNS]
+        cells.insert(1, _interval(r["fitness_iqm"], r["fitness_iqm_low"], r["fitness_iqm_high"]))
         lines.append(f"| {r['optimizer']} | {r['runs']} ({r['failed']}) | " + " | ".join(cells)
                      + f" | {_fmt(r['sim_seconds_median'])} | {_fmt(r['wall_seconds_median'])} |")
+    if len(rows) > 1:
+        lines += ["", f"Probability of improvement, P(row's final fitness > column's) [{ci}], over pairs of runs "
+                  "(ties count half):", "",
+                  "| optimizer | " + " | ".join(r["optimizer"] for r in rows) + " |", "|---|" + "---|" * len(rows)]
+        lines += ["| " + " | ".join(cells) + " |" for cells in improvement_table(rows)]
     names = [c for c in CONDITIONS if c != "nominal"]
     lines += ["", "Robustness suite (held-out worlds, one change each; fitness, median over seeds; "
               "robust = median over the conditions; retention = robust / nominal):", "",
@@ -91,6 +143,28 @@ def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
     write_text(out / "summary.md", "\n".join(lines) + "\n")
     write_text(out / "summary.json", json.dumps(rows, indent=2) + "\n")
     return rows
+
+
+def plot_profiles(comparison: Comparison, path: Path) -> None:
+    """The performance profile of the final fitness: per optimiser, the fraction of its runs
+    scoring above each threshold, with the 95 % bootstrap band (Agarwal et al. 2021)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scores = final_scores(comparison)
+    taus = profile_thresholds(scores)
+    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
+    for label, (fraction, low, high) in sorted(performance_profiles(scores, taus).items()):
+        line, = ax.plot(taus, fraction, label=f"{label} (n={len(scores[label])})", drawstyle="steps-post")
+        if np.isfinite(low).all():
+            ax.fill_between(taus, low, high, color=line.get_color(), alpha=0.15, linewidth=0, step="post")
+    ax.set_xlabel("final fitness threshold tau")
+    ax.set_ylabel("fraction of runs with final fitness > tau")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title("performance profile of the final fitness")
+    _finish(fig, ax, bool(scores), path)
 
 
 def _best_so_far_on(grid: np.ndarray, curve: list[dict[str, Any]], key: str) -> np.ndarray:
@@ -130,8 +204,15 @@ def plot_curves(run_dirs: Sequence[Path], path: Path, key: str = "best", title: 
     ax.set_xlabel("simulated seconds of budget spent")
     ax.set_ylabel(f"{key} fitness so far")
     ax.set_title(title or "fitness over simulated time")
+    _finish(fig, ax, bool(groups), path)
+
+
+def _finish(fig: Any, ax: Any, legend: bool, path: Path) -> None:
+    """Grid, legend (if any line), and the figure written as a PNG, atomically."""
+    import matplotlib.pyplot as plt
+
     ax.grid(alpha=0.3)
-    if groups:
+    if legend:
         ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     buf = io.BytesIO()

@@ -123,6 +123,11 @@ def plan(spec: RunSpec) -> Plan:
            "budget_sim_seconds": spec.budget.sim_seconds, "seed": spec.seed}
     if smoke is not None:
         doc["smoke_options"] = _jsonable(smoke)
+    info = _plugin(spec.label, "run_info()", cls.run_info, config, spec.problem, spec.budget)
+    if info is not None:
+        if not isinstance(info, Mapping):
+            raise PluginError(f"{spec.label}: run_info() must return a dict or None; got {type(info).__name__}")
+        doc["run_info"] = _jsonable(dict(info))
     return Plan(spec, cls, config, smoke, doc)
 
 

@@ -75,6 +75,16 @@ class GAConfig(OptimizerConfig):
     """Temperature of generation 0's offspring (§2.4: 2.0)."""
     temperature_decay: float = 0.98
     """Factor per generation (§2.4: 0.98; 2.0 x 0.98^99 is about 0.27)."""
+    anneal_to_budget: bool = True
+    """When the run's budget holds fewer generations than ``generations``, fit the schedule to
+    the generations that fit: the temperature still runs from ``initial_temperature`` down to
+    the value the full schedule ends at (2.0 x 0.98^99, about 0.27), at the last generation
+    that fits, with the factor per generation ``temperature_decay ** ((generations - 1) /
+    (fitting - 1))``. The paper ran every variant for 100 generations (§2.3), so annealing
+    always reached its cool end; cut short, the paper's factor would stop hot (about 1.4
+    after the 18 generations of the ``quick`` budget) and the run would never fine-tune. When
+    all ``generations`` fit (the ``paper`` budget) this is the paper's schedule exactly.
+    False: ``temperature_decay`` per generation whatever the budget."""
 
     # -- search-space constraints (§2.4) --
     integral_frequencies: bool = False

@@ -19,7 +19,10 @@ that generation's worlds (``reevaluate_survivors``).
 With ``annealing`` (§2.4), the offspring of generation ``g`` are mutated at temperature
 ``initial_temperature x temperature_decay ** g`` (2.0 x 0.98^g: 2.0 for the first offspring,
 about 0.27 by generation 99), which multiplies every mutation probability (capped at 1) and
-magnitude; without it the temperature is 1.
+magnitude; without it the temperature is 1. When the budget holds fewer than ``generations``
+generations, ``anneal_to_budget`` (the default) fits the factor so that the temperature still
+reaches the schedule's last value at the last generation that fits (:func:`generations_that_fit`,
+:meth:`OscillatorGA.run_info`, written to ``run.json``).
 """
 
 from __future__ import annotations
@@ -36,6 +39,29 @@ from optimizers.common import (AskTellOptimizer, Budget, OptimizerConfig, Oscill
 from .config import GAConfig
 from .mutation import mutate, random_graph
 from .presets import PRESET_FITNESS, PRESETS
+
+
+def generations_that_fit(config: GAConfig, problem: Problem, budget: Budget | None) -> int:
+    """How many of ``config.generations`` the budget pays for (all of them without a budget):
+    generation 0 simulates the whole population, each later one the offspring (and the
+    survivors again on a stochastic problem), each an evaluation of ``problem.evaluation_seconds``;
+    the harness stops before a generation that would overspend."""
+    if budget is None:
+        return config.generations
+    cost = problem.evaluation_seconds
+    first = config.population_size * cost
+    later = (config.population_size if problem.stochastic else config.population_size - config.survivors) * cost
+    room = budget.sim_seconds + 1e-9 - first  # the harness's own tolerance (BudgetMeter.fits)
+    if room < 0:
+        return 1  # the harness refuses such a run before it starts
+    return max(1, min(config.generations, 1 + math.floor(room / later)))
+
+
+def temperature_decay(config: GAConfig, fitting: int) -> float:
+    """The factor per generation when ``fitting`` generations fit (see ``anneal_to_budget``)."""
+    if not config.anneal_to_budget or fitting >= config.generations or fitting < 2:
+        return config.temperature_decay
+    return config.temperature_decay ** ((config.generations - 1) / (fitting - 1))
 
 
 class OscillatorGA(AskTellOptimizer):
@@ -69,6 +95,8 @@ class OscillatorGA(AskTellOptimizer):
         free = self.constraints.free_motors
         self._pending: list[OscillatorGraphController] = [
             self._controller(random_graph(self.rng, config, free)) for _ in range(config.population_size)]
+        self.decay = temperature_decay(config, generations_that_fit(config, problem, budget))
+        """The annealing factor per generation: ``temperature_decay``, or fitted to the budget."""
         self.reevaluate_survivors = problem.stochastic
         """On a problem whose trials differ by seed (start noise, rough ground, ..., or K > 1
         scenarios), each generation meets new worlds, so a survivor's old fitness is one lucky or
@@ -85,11 +113,27 @@ class OscillatorGA(AskTellOptimizer):
     def _controller(self, graph: OscillatorGraph) -> OscillatorGraphController:
         return OscillatorGraphController(graph, self.constraints)
 
+    @classmethod
+    def run_info(cls, config: GAConfig, problem: Problem, budget: Budget) -> dict[str, Any] | None:  # type: ignore[override]
+        """With annealing, the schedule this run follows: how many generations fit the budget,
+        the factor per generation, and the first and last temperatures (§2.4)."""
+        if not config.annealing:
+            return None
+        fitting = generations_that_fit(config, problem, budget)
+        decay = temperature_decay(config, fitting)
+        return {"annealing": {
+            "generations_that_fit": fitting,
+            "temperature_decay": decay,
+            "fitted_to_budget": decay != config.temperature_decay,
+            "first_temperature": config.initial_temperature,
+            "last_temperature": config.initial_temperature * decay ** (fitting - 1),
+        }}
+
     def temperature(self, generation: int) -> float:
         """The temperature the offspring of ``generation``'s survivors are mutated at (§2.4)."""
         if not self.config.annealing:
             return 1.0
-        return self.config.initial_temperature * self.config.temperature_decay ** generation
+        return self.config.initial_temperature * self.decay ** generation
 
     @property
     def done(self) -> bool:

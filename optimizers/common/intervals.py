@@ -1,0 +1,130 @@
+"""Interval statistics of a comparison's final fitness, after Agarwal et al., "Deep Reinforcement
+Learning at the Edge of the Statistical Precipice" (NeurIPS 2021): the interquartile mean (IQM)
+with a 95 % bootstrap interval per optimiser, the probability of improvement of each over each
+other, and the performance profile.
+
+The definitions are rliable's (the paper's library): the IQM is the mean of the middle half of
+the runs' scores (``scipy.stats.trim_mean(x, 0.25)``: with 3 runs nothing is trimmed and it is
+the mean; with 4, the middle two); the probability that optimiser X improves on Y is
+P(x > y) + P(x = y) / 2 over a run x of X and a run y of Y, the Mann-Whitney U statistic over
+n x m; the performance profile of X is the fraction of its runs whose score exceeds tau, for
+every tau. Intervals are percentile bootstrap intervals over runs, each optimiser's runs
+resampled on their own: "stratified" in rliable's sense, with one task (one problem) there is
+one stratum.
+
+The bootstrap is ``scipy.stats.bootstrap`` (vectorised), not rliable's own: rliable 1.2.0
+installs against our pins only with pandas < 3 (its dependency arch 7.2 breaks on pandas 3),
+brings arch, statsmodels, pandas and seaborn, and its bootstrap runs one Python call per
+resample. On this machine (2 cores, beside a running experiment) its 2,000 resamples of
+three optimisers' IQM took 3.1 s and of the six probabilities of improvement 21.6 s, against
+0.013 s for scipy's 50,000 of one IQM; ``compare`` and ``summary`` compute these every time.
+The numbers are deterministic: every bootstrap draws from ``BOOTSTRAP_SEED``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+CONFIDENCE = 0.95
+"""Width of every interval (Agarwal et al.: 95 %)."""
+BOOTSTRAP_RESAMPLES = 50_000
+"""Resamples of each interval of the IQM and of the probability of improvement (rliable's
+default for interval estimates)."""
+PROFILE_RESAMPLES = 2_000
+"""Resamples of each point of a performance profile's band (rliable's default for profiles)."""
+BOOTSTRAP_SEED = 0
+"""Seed of every bootstrap: one comparison folder, one set of intervals."""
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A point estimate and its bootstrap interval (``low``, ``high``; NaN with fewer than 2 runs)."""
+
+    value: float
+    low: float
+    high: float
+
+    def to_dict(self) -> dict[str, float]:
+        return {"value": self.value, "low": self.low, "high": self.high}
+
+
+def iqm(scores: Sequence[float] | np.ndarray, axis: int = -1) -> np.ndarray | float:
+    """The interquartile mean: the mean of the middle half (25 % trimmed from each end)."""
+    from scipy import stats
+
+    return stats.trim_mean(np.asarray(scores, dtype=float), 0.25, axis=axis)
+
+
+def improvement_probability(x: np.ndarray, y: np.ndarray, axis: int = -1) -> np.ndarray | float:
+    """P(a run of X scores above a run of Y), ties counting half (the U statistic / (n m))."""
+    a = np.expand_dims(np.moveaxis(np.asarray(x, dtype=float), axis, -1), -1)
+    b = np.expand_dims(np.moveaxis(np.asarray(y, dtype=float), axis, -1), -2)
+    return ((a > b) + 0.5 * (a == b)).mean(axis=(-2, -1))
+
+
+def _bootstrap(samples: tuple[np.ndarray, ...], statistic, resamples: int) -> tuple[float, float]:
+    from scipy import stats
+
+    if any(len(s) < 2 for s in samples):
+        return math.nan, math.nan
+    if all(np.all(s == s[0]) for s in samples):  # every resample is the sample: no spread to show
+        value = float(statistic(*samples))
+        return value, value
+    result = stats.bootstrap(samples, statistic, n_resamples=resamples, confidence_level=CONFIDENCE,
+                             method="percentile", vectorized=True, paired=False,
+                             rng=np.random.default_rng(BOOTSTRAP_SEED))
+    return float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
+def _clean(scores: Mapping[str, Sequence[float]]) -> dict[str, np.ndarray]:
+    return {k: np.array([v for v in values if math.isfinite(v)], dtype=float) for k, values in scores.items()}
+
+
+def iqm_intervals(scores: Mapping[str, Sequence[float]]) -> dict[str, Interval]:
+    """Per optimiser, the IQM of its runs' scores and its 95 % bootstrap interval (NaN without runs)."""
+    out = {}
+    for label, x in _clean(scores).items():
+        value = float(iqm(x)) if len(x) else math.nan
+        low, high = _bootstrap((x,), iqm, BOOTSTRAP_RESAMPLES)
+        out[label] = Interval(value, low, high)
+    return out
+
+
+def improvement_intervals(scores: Mapping[str, Sequence[float]]) -> dict[tuple[str, str], Interval]:
+    """For every ordered pair (X, Y) of different optimisers with runs, P(X improves on Y) and
+    its 95 % bootstrap interval (the runs of X and of Y each resampled)."""
+    clean = {k: v for k, v in _clean(scores).items() if len(v)}
+    out = {}
+    for x_label, x in clean.items():
+        for y_label, y in clean.items():
+            if x_label != y_label:
+                low, high = _bootstrap((x, y), improvement_probability, BOOTSTRAP_RESAMPLES)
+                out[x_label, y_label] = Interval(float(improvement_probability(x, y)), low, high)
+    return out
+
+
+def profile_thresholds(scores: Mapping[str, Sequence[float]], points: int = 101) -> np.ndarray:
+    """The taus of a performance profile: from just below the lowest score to the highest."""
+    values = np.concatenate([v for v in _clean(scores).values() if len(v)] or [np.zeros(1)])
+    low, high = float(values.min()), float(values.max())
+    pad = 0.02 * (high - low) if high > low else max(abs(high), 1e-12) * 0.02
+    return np.linspace(low - pad, high, points)
+
+
+def performance_profiles(scores: Mapping[str, Sequence[float]], taus: np.ndarray
+                         ) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Per optimiser with runs: the fraction of its runs scoring above each tau, and the 95 %
+    bootstrap band (low, high) of that fraction (NaN with fewer than 2 runs)."""
+    out = {}
+    for label, x in _clean(scores).items():
+        if not len(x):
+            continue
+        fraction = (x[:, None] > taus[None, :]).mean(axis=0)
+        band = [_bootstrap((x,), lambda s, axis=-1, t=t: (s > t).mean(axis=axis), PROFILE_RESAMPLES)
+                for t in taus]
+        out[label] = (fraction, np.array([b[0] for b in band]), np.array([b[1] for b in band]))
+    return out

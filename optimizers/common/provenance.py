@@ -1,0 +1,68 @@
+"""Where a result came from: the code's commit, the package versions and the machine."""
+
+from __future__ import annotations
+
+import os
+import platform
+import subprocess
+import sys
+from datetime import datetime, timezone
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+PACKAGES = ("humanoid-crawl", "gymnasium", "pybullet", "numpy", "stable-baselines3", "torch", "cma", "ray",
+            "scipy", "matplotlib", "Jinja2")
+"""The distributions whose versions decide a result (or its report)."""
+
+SOURCE = Path(__file__).resolve().parents[2]
+"""The folder this package's code was loaded from (a git checkout, when it is one)."""
+
+
+def _git(*args: str) -> str | None:
+    try:
+        out = subprocess.run(["git", "-C", str(SOURCE), *args], capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() if out.returncode == 0 else None
+
+
+def code_commit() -> dict[str, Any]:
+    """The commit of the code that is running, and whether its tracked files were edited
+    (``commit`` None when it is not a git checkout, e.g. an installed wheel)."""
+    commit = _git("rev-parse", "HEAD")
+    if commit is None:
+        return {"commit": None, "modified": None}
+    status = _git("status", "--porcelain", "--untracked-files=no")
+    return {"commit": commit, "modified": bool(status) if status is not None else None}
+
+
+def package_versions() -> dict[str, str | None]:
+    versions: dict[str, str | None] = {}
+    for name in PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+    return versions
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.lower().startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def machine() -> dict[str, Any]:
+    return {"platform": platform.platform(), "cpu": _cpu_model(), "cpus": os.cpu_count(),
+            "python": sys.version.split()[0]}
+
+
+def provenance() -> dict[str, Any]:
+    """Commit, package versions, machine and the time, as plain JSON data."""
+    return {**code_commit(), "packages": package_versions(), "machine": machine(),
+            "time": datetime.now(timezone.utc).isoformat(timespec="seconds")}

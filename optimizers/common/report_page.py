@@ -1,0 +1,142 @@
+"""The HTML report of a comparison folder: ``report.html``, one self-contained file.
+
+It holds, with every image embedded (it opens offline, sent on its own): the problem, budget,
+seeds and provenance (commit, package versions, machine, evaluator: the ``comparison.json``
+that ``compare`` writes, and the same of the code that wrote the report); the summary table
+with the interquartile mean and its interval (:mod:`.intervals`); the probability of
+improvement of each optimiser over each other; the curves and the performance profile; each
+optimiser's best gait (the run with the highest final fitness) as an animation and a strip;
+the robustness suite where the final evaluations hold it; each run's ``run.json`` and a link
+to its folder.
+
+The page is a Jinja2 template (``templates/report.html.j2``) with autoescaping on: every string
+from a run folder (optimiser names, options, errors) is text in the page, never markup. It
+has no script. Gait animations are rendered once per ``best.json`` and kept in
+``report_media/`` under a name made from the file's hash, so a rerun of ``summary`` renders
+only the bests that changed.
+"""
+
+from __future__ import annotations
+
+import base64
+import hashlib
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from .provenance import provenance
+from .records import Comparison
+from .report import COLUMNS, _fmt, _interval, improvement_table
+from .results import write_text
+from .robustness import CONDITIONS
+
+REPORT_FILE = "report.html"
+MEDIA_DIR = "report_media"
+GAIT_FPS = 10
+"""Frames per second of the embedded gait animations: a 20 s trial is 200 frames, about 1 MB."""
+STRIP_FRAMES = 6
+TEMPLATE = "report.html.j2"
+
+
+def _data_uri(path: Path, mime: str) -> str | None:
+    if not path.exists():
+        return None
+    return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode("ascii")
+
+
+def _gait_media(run_dir: Path, media: Path) -> dict[str, Any]:
+    """The animation and strip of ``run_dir``'s best, rendered once per best.json (by its hash)."""
+    from .replay import replay
+
+    best = run_dir / "best.json"
+    key = hashlib.sha256(best.read_bytes()).hexdigest()[:16]
+    gif, strip = media / f"{run_dir.name}-{key}.gif", media / f"{run_dir.name}-{key}.png"
+    try:
+        if not gif.exists():
+            replay(best, gif=gif, fps=GAIT_FPS)
+        if not strip.exists():
+            replay(best, strip=strip, strip_frames=STRIP_FRAMES)
+    except Exception as e:  # a best that cannot be replayed is said so in the page; the rest is shown
+        return {"error": " ".join(f"{type(e).__name__}: {e}".split())}
+    return {"gif": _data_uri(gif, "image/gif"), "strip": _data_uri(strip, "image/png"), "error": None}
+
+
+def _environment():
+    import jinja2
+
+    return jinja2.Environment(loader=jinja2.PackageLoader("optimizers.common", "templates"),
+                              autoescape=True, undefined=jinja2.StrictUndefined,
+                              trim_blocks=True, lstrip_blocks=True)
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+
+
+def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title: str,
+                   gaits: bool = True) -> dict[str, Any]:
+    """Everything the template shows, as plain data (strings and numbers)."""
+    out = comparison.out_dir
+    specs = {r.run_dir.name: _read_json(r.run_dir / "run.json") or {} for r in comparison.runs}
+    first = next((s for s in specs.values() if s), {})
+    media = out / MEDIA_DIR
+    best_gaits = []
+    for label in dict.fromkeys(r.label for r in comparison.runs):
+        done = [r for r in comparison.runs if r.label == label and r.run_dir.name in comparison.final]
+        if not done:
+            continue
+        top = max(done, key=lambda r: comparison.final[r.run_dir.name]["fitness"])
+        entry = {"label": label, "run": top.run_dir.name, "fitness": _fmt(comparison.final[top.run_dir.name]["fitness"])}
+        best_gaits.append({**entry, **(_gait_media(top.run_dir, media) if gaits else {"error": "not rendered"})})
+    summary = [{"optimizer": r["optimizer"], "runs": r["runs"], "failed": r["failed"],
+                "iqm": _interval(r["fitness_iqm"], r["fitness_iqm_low"], r["fitness_iqm_high"]),
+                **{k: f"{_fmt(r[f'{k}_median'])} [{_fmt(r[f'{k}_q1'])}, {_fmt(r[f'{k}_q3'])}]" for k in COLUMNS},
+                "sim_seconds": _fmt(r["sim_seconds_median"]), "wall_seconds": _fmt(r["wall_seconds_median"])}
+               for r in rows]
+    has_suite = any("suite" in f for f in comparison.final.values())
+    conditions = [c for c in CONDITIONS if c != "nominal"]
+    robustness = [{"optimizer": r["optimizer"], "cells": [_fmt(r[f"suite_{c}_median"]) for c in conditions],
+                   **{k: f"{_fmt(r[f'{k}_median'])} [{_fmt(r[f'{k}_q1'])}, {_fmt(r[f'{k}_q3'])}]"
+                      for k in ("robust_fitness", "retention")}} for r in rows] if has_suite else []
+    runs = []
+    for r in comparison.runs:
+        final = comparison.final.get(r.run_dir.name)
+        options = specs[r.run_dir.name].get("options") or {}
+        runs.append({"name": r.run_dir.name, "label": r.label, "seed": r.seed, "status": r.status,
+                     "options": ", ".join(f"{k}={v}" for k, v in options.items()) or "-",
+                     "error": r.error or "", "fitness": _fmt(final["fitness"]) if final else "-",
+                     "retention": _fmt(final["retention"]) if final and "retention" in final else "-",
+                     "spec": json.dumps(specs[r.run_dir.name], indent=2, sort_keys=False)})
+    budgets = sorted({s.get("budget_sim_seconds") for s in specs.values() if s.get("budget_sim_seconds")})
+    made = _read_json(out / "comparison.json")
+    return {
+        "title": title,
+        "folder": out.name,
+        "problem": json.dumps(first.get("problem", {}), indent=2),
+        "budget": ", ".join(f"{b:g} sim s" for b in budgets) or "-",
+        "seeds": ", ".join(str(s) for s in sorted({r.seed for r in comparison.runs})),
+        "optimizers": [r["optimizer"] for r in rows],
+        "made": json.dumps(made, indent=2) if made else None,
+        "this_report": json.dumps(provenance(), indent=2),
+        "summary": summary,
+        "improvement_labels": [r["optimizer"] for r in rows],
+        "improvement": improvement_table(rows) if len(rows) > 1 else [],
+        "curves": _data_uri(out / "curves.png", "image/png"),
+        "profile": _data_uri(out / "profile.png", "image/png"),
+        "conditions": conditions,
+        "robustness": robustness,
+        "gaits": best_gaits,
+        "runs": runs,
+    }
+
+
+def write_report(comparison: Comparison, rows: Sequence[dict[str, Any]], title: str, gaits: bool = True) -> Path:
+    """Write ``report.html`` into the comparison folder (atomically) and return its path."""
+    page = _environment().get_template(TEMPLATE).render(**report_context(comparison, rows, title, gaits))
+    path = comparison.out_dir / REPORT_FILE
+    write_text(path, page)
+    return path

@@ -1,0 +1,150 @@
+"""The comparison report: interval statistics in summary.md/.csv, and report.html, checked in a
+real headless Chromium (Debian's chromium and chromium-driver, through Selenium)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+from custom_optimizer import RandomSearch, RandomSearchConfig
+from scipy import stats
+
+from optimizers import Budget, Problem, compare, registry
+from optimizers.common.comparison import summarize
+from optimizers.common.intervals import improvement_probability, iqm, iqm_intervals
+
+HOSTILE = """</pre><script>window.pwned = 1</script><img src=x onerror="window.pwned = 2">'&amp;"""
+"""An option value that would run script if the page built HTML from strings."""
+
+CHROMIUM, CHROMEDRIVER = shutil.which("chromium"), shutil.which("chromedriver")
+
+
+@dataclass
+class NotedConfig(RandomSearchConfig):
+    note: str = ""
+    """Free text, for the escaping test."""
+
+
+class NotedSearch(RandomSearch):
+    description = "Random search with a free-text option (the report's escaping test)."
+    Config = NotedConfig
+
+
+@pytest.fixture(scope="module")
+def comparison(tmp_path_factory):
+    """A small real comparison: two optimisers x 3 seeds, 2 s trials, one with a hostile option."""
+    out = tmp_path_factory.mktemp("report")
+    problem = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})
+    with registry.registered("noted_search", NotedSearch):
+        result = compare(["random_search", "noted_search"], problem, Budget(8.0), seeds=[0, 1, 2], out_dir=out,
+                         options={"random_search": {"batch_size": 4}, "noted_search": {"batch_size": 4, "note": HOSTILE}},
+                         evaluator="serial", suite_episodes=1)
+    assert not result.failed
+    return result
+
+
+def _finals(comparison, label: str) -> np.ndarray:
+    return np.array([comparison.final[r.run_dir.name]["fitness"] for r in comparison.runs if r.label == label])
+
+
+def test_summary_holds_the_interquartile_mean_and_probability_of_improvement(comparison):
+    out = comparison.out_dir
+    rows = {r["optimizer"]: r for r in csv.DictReader((out / "summary.csv").open())}
+    x, y = _finals(comparison, "random_search"), _finals(comparison, "noted_search")
+    for label, scores in (("random_search", x), ("noted_search", y)):
+        row = rows[label]
+        assert float(row["fitness_iqm"]) == pytest.approx(stats.trim_mean(scores, 0.25))  # with 3 runs: their mean
+        assert float(row["fitness_iqm_low"]) <= float(row["fitness_iqm"]) <= float(row["fitness_iqm_high"])
+        assert scores.min() <= float(row["fitness_iqm_low"]) and float(row["fitness_iqm_high"]) <= scores.max()
+    # P(X > Y) is the Mann-Whitney U statistic over n x m, and P(Y > X) its complement
+    u = stats.mannwhitneyu(x, y).statistic / (len(x) * len(y))
+    assert float(rows["random_search"]["p_improvement_over_noted_search"]) == pytest.approx(u)
+    assert float(rows["noted_search"]["p_improvement_over_random_search"]) == pytest.approx(1 - u)
+    assert rows["random_search"]["p_improvement_over_random_search"] == ""  # not over itself
+    table = (out / "summary.md").read_text()
+    assert "final fitness, IQM [95% CI]" in table and "Probability of improvement" in table
+    assert (out / "profile.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_intervals_are_the_same_every_time(comparison, tmp_path):
+    """The bootstrap has its own seed: a summary written again is byte-identical."""
+    out = comparison.out_dir
+    before = {name: (out / name).read_bytes() for name in ("summary.csv", "summary.md", "summary.json")}
+    summarize(out)
+    assert {name: (out / name).read_bytes() for name in before} == before
+
+
+def test_interval_statistics_definitions():
+    assert iqm([1.0, 2.0, 3.0, 100.0]) == 2.5  # the middle two of four
+    assert improvement_probability(np.array([1.0, 2.0]), np.array([2.0, 0.0])) == pytest.approx((0 + 1 + 0.5 + 1) / 4)  # 1>2 no, 1>0, 2=2 half, 2>0
+    one = iqm_intervals({"a": [1.0], "b": [2.0, 2.0, 2.0], "c": []})
+    assert one["a"].value == 1.0 and np.isnan(one["a"].low)  # one run: no interval
+    assert (one["b"].low, one["b"].high) == (2.0, 2.0) and np.isnan(one["c"].value)
+
+
+def test_report_is_one_file_with_every_image_embedded_and_every_string_escaped(comparison):
+    page = (comparison.out_dir / "report.html").read_text()
+    assert HOSTILE not in page and "<script" not in page
+    assert "&lt;/pre&gt;&lt;script&gt;window.pwned = 1&lt;/script&gt;" in page
+    assert 'src="http' not in page and "src='http" not in page  # nothing fetched: it opens offline
+    images = page.count('<img src="data:image/')
+    assert images == 2 + 2 * 2  # curves, profile, and an animation and a strip per optimiser
+    assert page.count('class="optimizer-row"') == 2
+    assert 'href="random_search-seed0/"' in page and "comparison.json" in page
+
+
+def _chromium():
+    webdriver = pytest.importorskip("selenium.webdriver", reason="selenium is not installed (pip install '.[browser]')")
+    from selenium.webdriver.chrome.service import Service
+
+    if not (CHROMIUM and CHROMEDRIVER):
+        pytest.skip("headless Chromium is not installed: apt-get install chromium chromium-driver (.ci/run does)")
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    profile = tempfile.mkdtemp(prefix="humanoid-crawl-chromium-")
+    # as root, without a sandbox; no background connections (this machine's network is closed)
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic",
+                 "--no-first-run", "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync", f"--user-data-dir={profile}", "--window-size=1280,1000"):
+        options.add_argument(flag)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    return webdriver.Chrome(service=Service(CHROMEDRIVER), options=options), profile
+
+
+def test_report_in_a_real_browser(comparison):
+    driver, profile = _chromium()
+    try:
+        driver.get((comparison.out_dir / "report.html").resolve().as_uri())
+        images = driver.execute_script(
+            "return Array.from(document.images).map(i => [i.alt, i.complete, i.naturalWidth])")
+        assert len(images) == 6 and all(complete and width > 0 for _, complete, width in images), images
+        rows = driver.execute_script("return document.querySelectorAll('#summary tbody tr').length")
+        assert rows == 2  # one row per optimiser
+        assert driver.execute_script("return window.pwned === undefined && document.scripts.length === 0")
+        assert HOSTILE in driver.execute_script("return document.body.innerText")  # shown as the text it is
+        errors = [e for e in driver.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
+        assert errors == []
+    finally:
+        driver.quit()
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+def test_report_command_writes_the_report_of_a_folder(comparison, tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "copy"
+    shutil.copytree(comparison.out_dir, out)
+    (out / "report.html").unlink()
+    done = subprocess.run([sys.executable, "-m", "optimizers.common.cli", "report", str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert f"wrote {out / 'report.html'}" in done.stdout
+    page = (out / "report.html").read_text()
+    assert page.count('class="optimizer-row"') == 2 and json.loads((out / "comparison.json").read_text())["seeds"] == [0, 1, 2]
