@@ -44,6 +44,7 @@ EPILOG = """examples:
   humanoid-crawl summary results/compare      (the table of the runs finished so far)
   humanoid-crawl report results/compare       (report.html: table, intervals, curves, gaits in one file)
   humanoid-crawl evaluate results/compare     (the final evaluation and robustness suite, run again)
+  humanoid-crawl sweep cma --grid sigma0=[0.3,0.15,0.6] --budget 6000 --seeds 2   (the tuning rule)
 budgets (simulated seconds): """ + ", ".join(f"{k}={v:g}" for k, v in BUDGET_PRESETS.items())
 
 
@@ -118,6 +119,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="trials of the problem per final evaluation (default 1 if deterministic, else 10)")
     p.add_argument("--suite-episodes", type=int,
                    help="episodes per robustness condition that draws from its seed (default 10; 1 on --budget smoke)")
+    _add_problem_options(p)
+
+    p = sub.add_parser("sweep", help="the tuning rule: one optimiser x a small grid of its options x seeds "
+                                     "100.., charged, the best setting chosen by its median final fitness")
+    p.add_argument("optimizer", help="name, optionally with a preset: ga:integral, cma, ppo, ...")
+    p.add_argument("--grid", action="append", type=_key_value, default=[], metavar="KEY=[V1,V2,...]",
+                   help="an option and its values, the default first (repeatable: every combination runs)")
+    p.add_argument("--seeds", type=int, help="seeds per setting, 100 .. 100+N-1 (default 2)")
+    p.add_argument("--out", type=Path, help="output folder (default results/sweep-<optimizer>)")
+    p.add_argument("--suite-episodes", type=int, help="episodes per drawing robustness condition (default 1)")
     _add_problem_options(p)
 
     p = sub.add_parser("evaluate", help="run the final evaluation and robustness suite again on finished runs")
@@ -340,6 +351,23 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import SWEEP_SUITE_EPISODES, sweep
+
+    s = _settings(args)
+    options = {**s.get("options", {}).get(args.optimizer, {}), **dict(args.option)}
+    grid = dict(args.grid)
+    out = Path(s.get("out") or f"results/sweep-{args.optimizer.replace(':', '-')}")
+    budget = Budget.parse(s.get("budget", "quick"))
+    _say_smoke(budget, [args.optimizer])
+    result = sweep(args.optimizer, grid, _problem(s, [args.optimizer]), budget, int(s.get("seeds", 2)), out,
+                   base_options=options, progress=not args.no_progress, trust_checkpoint=args.trust_checkpoint,
+                   suite_episodes=s.get("suite_episodes", SWEEP_SUITE_EPISODES), **_evaluator(s))
+    print((out / "sweep.md").read_text(), end="")
+    print(f"sweep: {out / 'sweep.md'} and .json; each setting's comparison in {out}/NN-.../")
+    return 0 if result.chosen is not None and not any(r["failed"] for r in result.rows) else 1
+
+
 def cmd_replay(args: argparse.Namespace) -> int:
     from .replay import replay
 
@@ -413,7 +441,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 COMMANDS = {"list": cmd_list, "describe": cmd_describe, "run": cmd_run, "compare": cmd_compare, "replay": cmd_replay,
-            "plot": cmd_plot, "summary": cmd_summary, "report": cmd_report, "evaluate": cmd_evaluate, "bench": cmd_bench}
+            "plot": cmd_plot, "summary": cmd_summary, "report": cmd_report, "sweep": cmd_sweep, "evaluate": cmd_evaluate, "bench": cmd_bench}
 
 
 class _Stopped(KeyboardInterrupt):
