@@ -18,8 +18,21 @@ A hinge-2 joint (neck, waist, shoulders, hips) is two revolute joints through a 
 chest so the whole body weighs exactly M. So the URDF holds 15 capsule bodies + 6 cross
 links = 21 links, and 8 + 2 x 6 = 20 revolute joints, one motor each.
 
-``python -m humanoid_crawl_env.anthropometry`` rewrites ``assets/humanoid.urdf``; a test
-checks the shipped file matches this module.
+The same table also gives ``assets/humanoid.xml``, the body as MJCF for MuJoCo
+(:func:`build_mjcf`): the same capsules, masses, inertias, joint axes, limits and motor
+names. A hinge-2 there is two hinge joints in one body, in the same order, with no cross
+link: MuJoCo composes a body's joints one after the other, each axis in the frame the ones
+before it turned, as the URDF's cross link does. What differs: each cross link's
+``CROSS_LINK_MASS`` (0.05 kg) and its 1e-5 kg m^2 moments go to the child segment, as a
+point mass at the joint centre (a point that is fixed in parent and child alike) plus those
+moments, so every body's mass, and the whole body's 70 kg, agree to the gram; what changes is
+only that the cross link's 1e-5 kg m^2 turns with the child's second axis too (against
+segment moments of 1e-3 to 1.6 kg m^2). Contacts: MuJoCo leaves out parent-child pairs by
+default, which is what the PyBullet body sets up (the URDF's direct pairs by Bullet's flag,
+the hinge-2 pairs by a filter).
+
+``python -m humanoid_crawl_env.anthropometry`` rewrites ``assets/humanoid.urdf`` and
+``assets/humanoid.xml``; a test checks the shipped files match this module.
 """
 
 from __future__ import annotations
@@ -34,6 +47,9 @@ CROSS_LINK_MASS = 0.05
 """kg of each hinge-2's light cross link (taken off the chest); small next to any segment."""
 
 URDF_PATH = Path(__file__).parent / "assets" / "humanoid.urdf"
+MJCF_PATH = Path(__file__).parent / "assets" / "humanoid.xml"
+CROSS_LINK_MOMENT = 1e-5
+"""kg m^2, each principal moment of a cross link (a token: Bullet needs a positive inertia)."""
 
 # Winter (2009) Table 4.1: segment mass / body mass.
 MASS_FRACTION = {
@@ -265,7 +281,7 @@ def _link_xml(seg: Segment) -> str:
 
 
 def _cross_link_xml(name: str) -> str:
-    i = 1e-5
+    i = CROSS_LINK_MOMENT
     return (
         f'  <link name="{name}"><inertial><mass value="{CROSS_LINK_MASS}"/>'
         f'<inertia ixx="{i}" iyy="{i}" izz="{i}" ixy="0" ixz="0" iyz="0"/></inertial></link>\n'
@@ -297,6 +313,75 @@ def build_urdf() -> str:
     return "".join(parts)
 
 
+def lumped_inertial(seg: Segment, cross_links: int) -> tuple[float, tuple[float, float, float],
+                                                             tuple[float, float, float]]:
+    """Mass, centre of mass and principal moments of ``seg`` with ``cross_links`` cross links
+    lumped in as point masses at its origin (the joint centre), each with its own moments."""
+    com, moments = segment_inertial(seg)
+    extra = cross_links * CROSS_LINK_MASS
+    mass = seg.mass + extra
+    new_com = tuple(seg.mass * x / mass for x in com)
+    if any(abs(x) > 1e-12 for x in com[:2]) and cross_links:  # the lumped inertia stays diagonal only on z
+        raise ValueError(f"{seg.name}: a cross link lumped off the z axis would need a full inertia")
+    out = list(moments)
+    for i in range(3):
+        d_seg = [com[k] - new_com[k] for k in range(3)]
+        d_cross = [-new_com[k] for k in range(3)]
+        out[i] += seg.mass * (sum(x * x for x in d_seg) - d_seg[i] ** 2)
+        out[i] += extra * (sum(x * x for x in d_cross) - d_cross[i] ** 2) + cross_links * CROSS_LINK_MOMENT
+    return mass, new_com, tuple(out)  # type: ignore[return-value]
+
+
+_UNIT = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+
+def _mjcf_body(seg: Segment, cross_links: int, indent: str) -> list[str]:
+    """The inertial and capsule geoms of one MJCF body (its joints are added by the caller)."""
+    mass, com, (ixx, iyy, izz) = lumped_inertial(seg, cross_links)
+    lines = [f'{indent}<inertial pos="{_f(*com)}" mass="{mass:.6g}" diaginertia="{_f(ixx, iyy, izz)}"/>']
+    for c in seg.capsules:
+        u = _UNIT[c.axis]
+        a = [c.centre[i] - u[i] * c.length / 2 for i in range(3)]
+        b = [c.centre[i] + u[i] * c.length / 2 for i in range(3)]
+        lines.append(f'{indent}<geom type="capsule" size="{c.radius:.6g}" fromto="{_f(*a, *b)}" '
+                     f'rgba="{_f(*seg.colour)}" mass="0"/>')
+    return lines
+
+
+def build_mjcf() -> str:
+    """The humanoid as MJCF text (MuJoCo): one body per segment, nested as the joints are,
+    a free joint at the pelvis, the URDF's revolute axes as hinge joints (a hinge-2's two in
+    the child's body), and a torque motor per joint named after its Axis (gear 1: the env
+    sets the torque in N·m). The world (ground, physics step) is the env's."""
+    children: dict[str, list[Joint]] = {}
+    for j in JOINTS:
+        children.setdefault(j.parent, []).append(j)
+
+    def body(name: str, joint: Joint | None, indent: str) -> list[str]:
+        seg = SEGMENTS[name]
+        if joint is None:
+            lines = [f'{indent}<body name="{name}" pos="0 0 {STANDING_PELVIS_HEIGHT + 0.005:.6g}">',
+                     f'{indent}  <freejoint name="root"/>']
+        else:
+            lines = [f'{indent}<body name="{name}" pos="{_f(*joint.origin)}">']
+            for ax in joint.axes:
+                lines.append(f'{indent}  <joint name="{ax.name}" type="hinge" axis="{_f(*ax.axis)}" '
+                             f'range="{ax.lower:.6g} {ax.upper:.6g}"/>')
+        lines += _mjcf_body(seg, 1 if joint is not None and joint.kind == "hinge-2" else 0, indent + "  ")
+        for child in children.get(name, []):
+            lines += body(child.child, child, indent + "  ")
+        lines.append(f"{indent}</body>")
+        return lines
+
+    motors = [f'    <motor name="{ax.name}" joint="{ax.name}" gear="1"/>' for j in JOINTS for ax in j.axes]
+    parts = ['<!-- generated by humanoid_crawl_env/anthropometry.py -->', '<mujoco model="humanoid_crawl">',
+             '  <compiler angle="radian" autolimits="true"/>', "  <worldbody>",
+             *body("pelvis", None, "    "), "  </worldbody>", "  <actuator>", *motors, "  </actuator>",
+             "</mujoco>"]
+    return "\n".join(parts) + "\n"
+
+
 if __name__ == "__main__":
     URDF_PATH.write_text(build_urdf())
-    print(f"wrote {URDF_PATH}")
+    MJCF_PATH.write_text(build_mjcf())
+    print(f"wrote {URDF_PATH} and {MJCF_PATH}")

@@ -211,24 +211,27 @@ def test_annealing_at_the_paper_budget_is_the_papers_schedule_exactly():
     spec = RunSpec("ga", Problem(), Budget.parse("paper"), 0, "integral")
     info = plan(spec).doc["run_info"]["annealing"]
     assert info["generations_that_fit"] == 100 and info["temperature_decay"] == 0.98
-    assert not info["fitted_to_budget"] and info["last_temperature"] == pytest.approx(0.2706, abs=1e-4)
+    assert not info["fitted_to_budget"] and info["last_temperature"] == pytest.approx(2.0 * 0.98 ** 98)
     ga = plan(spec).build()
     assert [ga.temperature(g) for g in range(100)] == [2.0 * 0.98 ** g for g in range(100)]
 
 
 def test_annealing_on_a_short_budget_still_cools_to_the_papers_last_temperature():
     """quick: 30,000 sim s of 20 s trials hold 18 generations (100 + 17 x 80 trials); the
-    temperature runs from 2.0 to 2.0 x 0.98^99 over them, and run.json says so."""
+    offspring simulated in them are bred from 2.0 down to 2.0 x 0.98^98, the temperature of
+    the paper's last offspring, and run.json says so."""
     from optimizers import Budget
     from optimizers.common.runner import RunSpec, plan
 
     spec = RunSpec("ga", Problem(), Budget.parse("quick"), 0, "integral")
     info = plan(spec).doc["run_info"]["annealing"]
     assert info["generations_that_fit"] == 18 and info["fitted_to_budget"]
-    assert info["temperature_decay"] == pytest.approx(0.98 ** (99 / 17))
+    assert info["temperature_decay"] == pytest.approx(0.98 ** (98 / 16))
+    assert info["last_temperature"] == pytest.approx(2.0 * 0.98 ** 98)
     ga, temperatures = _generations_run(spec)
     assert len(temperatures) == 18 == ga.generation  # the budget stopped it where run_info said
-    assert temperatures[0] == 2.0 and temperatures[-1] == pytest.approx(2.0 * 0.98 ** 99)
+    # the offspring of generation g are bred at temperatures[g]; the last simulated ones at [16]
+    assert temperatures[0] == 2.0 and temperatures[16] == pytest.approx(2.0 * 0.98 ** 98)
     assert all(a > b for a, b in zip(temperatures, temperatures[1:]))
     # on a varied problem survivors are simulated again (100 trials a generation): fewer fit
     robust = RunSpec("ga", Problem.preset("robust"), Budget.parse("quick"), 0, "integral")
@@ -319,3 +322,19 @@ def test_uses_no_global_randomness():
         a.tell(a.ask(), fitness)
         b.tell(b.ask(), fitness)
     assert [c.to_dict() for c in a.ask()] == [c.to_dict() for c in b.ask()]
+
+
+def test_the_harness_stops_an_annealed_run_where_run_info_said(tmp_path):
+    """Through the real run loop (its own budget meter, real trials): as many generations as
+    run_info planned, and the last simulated offspring bred at the paper's last temperature."""
+    import json
+
+    from optimizers import Budget, run
+
+    tiny = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})
+    small = {"population_size": 4, "survivors": 2, "offspring_per_survivor": 1}
+    run("ga:integral", tiny, Budget(8.0 + 6 * 4.0), 0, tmp_path, options=small, evaluator="serial")
+    info = json.loads((tmp_path / "run.json").read_text())["run_info"]["annealing"]
+    curve = [json.loads(line) for line in (tmp_path / "curve.jsonl").read_text().splitlines()]
+    assert info["generations_that_fit"] == 7 == len(curve)
+    assert [c["temperature"] for c in curve][-2] == pytest.approx(2.0 * 0.98 ** 98) == info["last_temperature"]

@@ -148,3 +148,32 @@ def test_report_command_writes_the_report_of_a_folder(comparison, tmp_path):
     assert f"wrote {out / 'report.html'}" in done.stdout
     page = (out / "report.html").read_text()
     assert page.count('class="optimizer-row"') == 2 and json.loads((out / "comparison.json").read_text())["seeds"] == [0, 1, 2]
+
+
+class BrokenSearch(RandomSearch):
+    description = "Random search that fails in tell (the report's failed-run test)."
+
+    def _tell(self, controllers, fitness):
+        raise RuntimeError("broken on purpose <b>bold</b>")
+
+
+def test_report_of_one_seed_with_a_failed_run(tmp_path):
+    """One seed (no intervals), one optimiser whose every run failed: every file is still
+    written, summary.json is strict JSON (no NaN), the page says what failed."""
+    problem = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})
+    with registry.registered("broken_search", BrokenSearch):
+        result = compare(["random_search", "broken_search"], problem, Budget(8.0), seeds=[0], out_dir=tmp_path,
+                         options={"random_search": {"batch_size": 4}, "broken_search": {"batch_size": 4}},
+                         evaluator="serial", suite_episodes=1)
+    assert [r.run_dir.name for r in result.failed] == ["broken_search-seed0"]
+
+    def no_nan(token):
+        raise AssertionError(f"summary.json holds {token}")
+
+    rows = {r["optimizer"]: r for r in json.loads((tmp_path / "summary.json").read_text(), parse_constant=no_nan)}
+    assert rows["random_search"]["fitness_iqm_low"] is None and rows["broken_search"]["fitness_iqm"] is None
+    page = (tmp_path / "report.html").read_text()
+    assert page.count('class="optimizer-row"') == 2
+    assert page.count('alt="gait of ') == 1  # only the optimiser with a finished run
+    assert "broken on purpose &lt;b&gt;bold&lt;/b&gt;" in page and "<b>bold</b>" not in page
+    assert (tmp_path / "profile.png").read_bytes()[:4] == b"\x89PNG"

@@ -159,7 +159,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("folder", type=Path, help="a compare --out folder")
     _add_allow_env_id(p)
 
-    p = sub.add_parser("report", help="report.html of a compare folder (table, intervals, curves, gaits), running nothing")
+    p = sub.add_parser("report", help="report.html of a compare folder (table, intervals, curves, gaits); runs no "
+                                      "optimiser (only a missing final evaluation, and the gait replays)")
     p.add_argument("folder", type=Path, help="a compare --out folder")
     _add_allow_env_id(p)
 

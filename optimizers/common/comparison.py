@@ -30,12 +30,12 @@ paper's deterministic problem one trial is the whole story)."""
 
 def final_evaluation(run_dir: Path, problem: Problem, episodes: int | None = None,
                      evaluator: Evaluator | None = None, allow_env_ids: tuple[str, ...] = (),
-                     suite_episodes: int = DEFAULT_SUITE_EPISODES) -> dict[str, Any]:
+                     suite_episodes: int = DEFAULT_SUITE_EPISODES, seed_base: int = FINAL_SEED_BASE) -> dict[str, Any]:
     """The one protocol every optimiser's best is judged by, charged to no budget.
 
     ``best.json`` (the file a user replays, so the evaluation judges exactly that) is run for
     ``episodes`` trials of ``problem`` (default: 1 on a deterministic problem, else
-    ``FINAL_EPISODES_STOCHASTIC``; held-out seeds), averaged: ``fitness``, ``distance``,
+    ``FINAL_EPISODES_STOCHASTIC``; held-out seeds from ``seed_base``), averaged: ``fitness``, ``distance``,
     ``energy``, ``efficiency``. Then the robustness suite (:mod:`.robustness`): ``suite``
     (each condition's mean fitness and distance), ``robust_fitness`` and ``retention``.
 
@@ -53,7 +53,7 @@ def final_evaluation(run_dir: Path, problem: Problem, episodes: int | None = Non
     ev = use or own
     assert ev is not None
     try:
-        results = ev.evaluate([controller] * episodes, seeds=[FINAL_SEED_BASE + j for j in range(episodes)])
+        results = ev.evaluate([controller] * episodes, seeds=[seed_base + j for j in range(episodes)])
         out: dict[str, Any] = {key: statistics.fmean(getattr(r, key) for r in results)
                                for key in ("fitness", "distance", "energy", "efficiency")}
         suite = run_suite(controller, problem, ev, suite_episodes)
@@ -73,13 +73,14 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
             out_dir: str | Path, *, options: Mapping[str, Mapping[str, Any]] | None = None,
             evaluator: str = "process", workers: int | None = None, ray_address: str | None = None,
             final_episodes: int | None = None, progress: bool = False, trust_checkpoint: bool = False,
-            suite_episodes: int | None = None) -> Comparison:
+            suite_episodes: int | None = None, final_seed_base: int = FINAL_SEED_BASE) -> Comparison:
     """Every entry (``"ga"``, ``"ga:annealed"``, ``"cma"``, ...) x every seed on one problem and
     budget, each into ``out_dir/<entry>-seed<seed>``; then the final evaluation of every best, a
     summary table (Markdown + CSV) and a curve plot. Finished runs are reused on a rerun.
 
     ``suite_episodes``: episodes per robustness condition that draws from its seed (default 10;
-    1 on the ``smoke`` budget, which checks that everything runs).
+    1 on the ``smoke`` budget, which checks that everything runs). ``final_seed_base``: the
+    first seed of the final evaluation's trials of the problem (a tuning sweep's are its own).
 
     Every run is checked before any starts (the optimiser, preset and options, its folder, and
     that one generation fits the budget); a bad one is refused with one line naming it. A run
@@ -116,7 +117,7 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
                 result = _run_planned(p, run_dir, shared or "serial", workers, ray_address, progress, trust_checkpoint)
                 if (run_dir / "best.json").exists():
                     final[run_dir.name] = final_evaluation(run_dir, problem, final_episodes, evaluator=shared,
-                                                           suite_episodes=suite_episodes)
+                                                           suite_episodes=suite_episodes, seed_base=final_seed_base)
                     write_json(run_dir / "final.json", final[run_dir.name])
             except RunFailed as e:
                 result = e.result
@@ -140,7 +141,8 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
         "budget": {"sim_seconds": budget.sim_seconds, "preset": budget.preset},
         "problem": problem.to_dict(), "options": _jsonable(dict(options or {})),
         "evaluator": evaluator, "workers": workers, "ray_address": ray_address,
-        "final_episodes": final_episodes, "suite_episodes": suite_episodes, "provenance": provenance()})
+        "final_episodes": final_episodes, "suite_episodes": suite_episodes, "final_seed_base": final_seed_base,
+        "provenance": provenance()})
     _report(comparison, f"{problem.fitness} over simulated time, {len(seeds)} seed(s)")
     return comparison
 
@@ -171,7 +173,8 @@ def summarize(out_dir: str | Path, allow_env_ids: tuple[str, ...] = (),
                 if (run_dir / "final.json").exists():
                     final[run_dir.name] = json.loads((run_dir / "final.json").read_text())
                 elif evaluate_missing:
-                    final[run_dir.name] = final_evaluation(run_dir, problem, allow_env_ids=allow_env_ids)
+                    final[run_dir.name] = final_evaluation(run_dir, problem, allow_env_ids=allow_env_ids,
+                                                           seed_base=_final_seed_base(run_dir))
                     write_json(run_dir / "final.json", final[run_dir.name])
         except (json.JSONDecodeError, KeyError, TypeError, AttributeError) as e:
             raise ValueError(f"{run_dir} holds a corrupt file ({type(e).__name__}: {e})") from None
@@ -180,8 +183,19 @@ def summarize(out_dir: str | Path, allow_env_ids: tuple[str, ...] = (),
     if any(p != problems[0] for p in problems):
         raise ValueError(f"{out_dir} holds runs of different problems; a table compares runs of one")
     comparison = Comparison(_in_compare_order(runs, out_dir), final, out_dir)
-    _report(comparison, f"{problems[0].fitness if problems else 'fitness'} over simulated time, finished runs")
+    _report(comparison, f"{problems[0].fitness if problems else 'fitness'} over simulated time, finished runs",
+            allow_env_ids)
     return comparison, unfinished
+
+
+def _final_seed_base(run_dir: Path) -> int:
+    """The final evaluation's first seed for a run: what its comparison recorded (a sweep's
+    setting records its own), else the held-out default."""
+    try:
+        value = json.loads((run_dir.parent / "comparison.json").read_text()).get("final_seed_base")
+    except (OSError, json.JSONDecodeError, AttributeError):
+        return FINAL_SEED_BASE
+    return value if isinstance(value, int) and not isinstance(value, bool) else FINAL_SEED_BASE
 
 
 def _in_compare_order(runs: list[RunResult], out_dir: Path) -> list[RunResult]:
@@ -233,7 +247,8 @@ def evaluate_runs(folder: str | Path, *, evaluator: str = "process", workers: in
                 if key not in evaluators:
                     evaluators[key] = make_evaluator(evaluator, problem, workers, ray_address)
                 final = final_evaluation(run_dir, problem, final_episodes, evaluator=evaluators[key],
-                                         allow_env_ids=allow_env_ids, suite_episodes=suite_episodes)
+                                         allow_env_ids=allow_env_ids, suite_episodes=suite_episodes,
+                                         seed_base=_final_seed_base(run_dir))
                 write_json(run_dir / "final.json", final)
                 done.append(run_dir)
             except Exception as e:  # one run's bad files must not stop the others
@@ -250,7 +265,7 @@ def evaluate_runs(folder: str | Path, *, evaluator: str = "process", workers: in
     return done, errors
 
 
-def _report(comparison: Comparison, title: str) -> None:
+def _report(comparison: Comparison, title: str, allow_env_ids: tuple[str, ...] = ()) -> None:
     """summary.md/.csv/.json, curves.png, profile.png and report.html of a comparison folder."""
     from .report import plot_curves, plot_profiles, write_summary
     from .report_page import write_report
@@ -259,7 +274,7 @@ def _report(comparison: Comparison, title: str) -> None:
     plot_curves([r.run_dir for r in comparison.runs if r.status == "done"], comparison.out_dir / "curves.png",
                 title=title)
     plot_profiles(comparison, comparison.out_dir / "profile.png")
-    write_report(comparison, rows, title)
+    write_report(comparison, rows, title, allow_env_ids=allow_env_ids)
 
 
 def run_folder_name(spec: RunSpec) -> str:

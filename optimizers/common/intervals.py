@@ -38,6 +38,9 @@ PROFILE_RESAMPLES = 2_000
 """Resamples of each point of a performance profile's band (rliable's default for profiles)."""
 BOOTSTRAP_SEED = 0
 """Seed of every bootstrap: one comparison folder, one set of intervals."""
+BOOTSTRAP_BATCH = 2_000
+"""Resamples computed at once: the probability of improvement holds batch x n x m pairs in
+memory (50 runs each: 40 MB a batch, instead of 1 GB for all 50,000 at once)."""
 
 
 @dataclass(frozen=True)
@@ -75,7 +78,7 @@ def _bootstrap(samples: tuple[np.ndarray, ...], statistic, resamples: int) -> tu
         value = float(statistic(*samples))
         return value, value
     result = stats.bootstrap(samples, statistic, n_resamples=resamples, confidence_level=CONFIDENCE,
-                             method="percentile", vectorized=True, paired=False,
+                             method="percentile", vectorized=True, paired=False, batch=BOOTSTRAP_BATCH,
                              rng=np.random.default_rng(BOOTSTRAP_SEED))
     return float(result.confidence_interval.low), float(result.confidence_interval.high)
 

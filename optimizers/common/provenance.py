@@ -28,12 +28,14 @@ def _git(*args: str) -> str | None:
 
 
 def code_commit() -> dict[str, Any]:
-    """The commit of the code that is running, and whether its tracked files were edited
-    (``commit`` None when it is not a git checkout, e.g. an installed wheel)."""
-    commit = _git("rev-parse", "HEAD")
-    if commit is None:
+    """The commit of the code that is running, and whether its code (the two packages) differs
+    from it, new files included (``commit`` None when the code is not a git checkout's, e.g. an
+    installed wheel inside some other repository)."""
+    top = _git("rev-parse", "--show-toplevel")
+    if top is None or Path(top).resolve() != SOURCE:
         return {"commit": None, "modified": None}
-    status = _git("status", "--porcelain", "--untracked-files=no")
+    commit = _git("rev-parse", "HEAD")
+    status = _git("status", "--porcelain", "--", "optimizers", "humanoid_crawl_env")
     return {"commit": commit, "modified": bool(status) if status is not None else None}
 
 

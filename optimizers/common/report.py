@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import warnings
 from collections import defaultdict
 from collections.abc import Sequence
@@ -90,6 +91,17 @@ def _fmt(x: float) -> str:
     return "-" if x != x else f"{x:.4g}"
 
 
+def _nulls(x: Any) -> Any:
+    """NaN (no value: no runs, or no interval from one run) as JSON's null, which every JSON reader takes."""
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {k: _nulls(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_nulls(v) for v in x]
+    return x
+
+
 def _interval(value: float, low: float, high: float) -> str:
     return _fmt(value) if low != low else f"{_fmt(value)} [{_fmt(low)}, {_fmt(high)}]"
 
@@ -141,7 +153,7 @@ def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
                   for k in ("robust_fitness", "retention")]
         lines.append(f"| {r['optimizer']} | " + " | ".join(cells) + " |")
     write_text(out / "summary.md", "\n".join(lines) + "\n")
-    write_text(out / "summary.json", json.dumps(rows, indent=2) + "\n")
+    write_text(out / "summary.json", json.dumps(_nulls(rows), indent=2, allow_nan=False) + "\n")
     return rows
 
 
@@ -164,7 +176,7 @@ def plot_profiles(comparison: Comparison, path: Path) -> None:
     ax.set_ylabel("fraction of runs with final fitness > tau")
     ax.set_ylim(-0.02, 1.02)
     ax.set_title("performance profile of the final fitness")
-    _finish(fig, ax, bool(scores), path)
+    _finish(fig, ax, any(len(v) for v in scores.values()), path)
 
 
 def _best_so_far_on(grid: np.ndarray, curve: list[dict[str, Any]], key: str) -> np.ndarray:

@@ -21,6 +21,7 @@ from __future__ import annotations
 import base64
 import hashlib
 import json
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -45,18 +46,19 @@ def _data_uri(path: Path, mime: str) -> str | None:
     return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode("ascii")
 
 
-def _gait_media(run_dir: Path, media: Path) -> dict[str, Any]:
-    """The animation and strip of ``run_dir``'s best, rendered once per best.json (by its hash)."""
+def _gait_media(run_dir: Path, media: Path, allow_env_ids: tuple[str, ...] = ()) -> dict[str, Any]:
+    """The animation and strip of ``run_dir``'s best, rendered once per best.json and frame
+    settings (the hash of both names the files)."""
     from .replay import replay
 
     best = run_dir / "best.json"
-    key = hashlib.sha256(best.read_bytes()).hexdigest()[:16]
+    key = hashlib.sha256(best.read_bytes() + f"{GAIT_FPS}/{STRIP_FRAMES}".encode()).hexdigest()[:16]
     gif, strip = media / f"{run_dir.name}-{key}.gif", media / f"{run_dir.name}-{key}.png"
     try:
         if not gif.exists():
-            replay(best, gif=gif, fps=GAIT_FPS)
+            replay(best, gif=gif, fps=GAIT_FPS, allow_env_ids=allow_env_ids)
         if not strip.exists():
-            replay(best, strip=strip, strip_frames=STRIP_FRAMES)
+            replay(best, strip=strip, strip_frames=STRIP_FRAMES, allow_env_ids=allow_env_ids)
     except Exception as e:  # a best that cannot be replayed is said so in the page; the rest is shown
         return {"error": " ".join(f"{type(e).__name__}: {e}".split())}
     return {"gif": _data_uri(gif, "image/gif"), "strip": _data_uri(strip, "image/png"), "error": None}
@@ -78,7 +80,7 @@ def _read_json(path: Path) -> Any:
 
 
 def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title: str,
-                   gaits: bool = True) -> dict[str, Any]:
+                   gaits: bool = True, allow_env_ids: tuple[str, ...] = ()) -> dict[str, Any]:
     """Everything the template shows, as plain data (strings and numbers)."""
     out = comparison.out_dir
     specs = {r.run_dir.name: _read_json(r.run_dir / "run.json") or {} for r in comparison.runs}
@@ -86,12 +88,14 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
     media = out / MEDIA_DIR
     best_gaits = []
     for label in dict.fromkeys(r.label for r in comparison.runs):
-        done = [r for r in comparison.runs if r.label == label and r.run_dir.name in comparison.final]
+        done = [r for r in comparison.runs if r.label == label and r.run_dir.name in comparison.final
+                and math.isfinite(comparison.final[r.run_dir.name]["fitness"])]
         if not done:
             continue
         top = max(done, key=lambda r: comparison.final[r.run_dir.name]["fitness"])
         entry = {"label": label, "run": top.run_dir.name, "fitness": _fmt(comparison.final[top.run_dir.name]["fitness"])}
-        best_gaits.append({**entry, **(_gait_media(top.run_dir, media) if gaits else {"error": "not rendered"})})
+        best_gaits.append({**entry, **(_gait_media(top.run_dir, media, allow_env_ids) if gaits
+                                       else {"error": "not rendered"})})
     summary = [{"optimizer": r["optimizer"], "runs": r["runs"], "failed": r["failed"],
                 "iqm": _interval(r["fitness_iqm"], r["fitness_iqm_low"], r["fitness_iqm_high"]),
                 **{k: f"{_fmt(r[f'{k}_median'])} [{_fmt(r[f'{k}_q1'])}, {_fmt(r[f'{k}_q3'])}]" for k in COLUMNS},
@@ -134,9 +138,11 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
     }
 
 
-def write_report(comparison: Comparison, rows: Sequence[dict[str, Any]], title: str, gaits: bool = True) -> Path:
+def write_report(comparison: Comparison, rows: Sequence[dict[str, Any]], title: str, gaits: bool = True,
+                 allow_env_ids: tuple[str, ...] = ()) -> Path:
     """Write ``report.html`` into the comparison folder (atomically) and return its path."""
-    page = _environment().get_template(TEMPLATE).render(**report_context(comparison, rows, title, gaits))
+    page = _environment().get_template(TEMPLATE).render(**report_context(comparison, rows, title, gaits,
+                                                                         allow_env_ids))
     path = comparison.out_dir / REPORT_FILE
     write_text(path, page)
     return path

@@ -367,7 +367,7 @@ def _check_run_dir(run_dir: Path, spec_doc: dict[str, Any]) -> bool:
         existing = json.loads(path.read_text())
     except json.JSONDecodeError:
         raise ValueError(f"{path} is corrupt; remove the folder to start this run afresh") from None
-    if existing != spec_doc:
+    if _identity(existing) != _identity(spec_doc):
         raise ValueError(f"{run_dir} holds a different run (see its run.json); choose another folder")
     return True
 
@@ -485,9 +485,15 @@ def _finish(spec: RunSpec, run_dir: Path, best: EpisodeResult | None, used: floa
     return result
 
 
+def _identity(doc: Mapping[str, Any]) -> dict[str, Any]:
+    """What makes a run the run it is: its ``run.json`` but for ``run_info``, which is worked
+    out from the rest (and may differ in the last bit between machines)."""
+    return {k: v for k, v in doc.items() if k != "run_info"}
+
+
 def run_fingerprint(doc: Mapping[str, Any]) -> str:
-    """SHA-256 of a run's ``run.json``: a checkpoint belongs to exactly one run."""
-    return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
+    """SHA-256 of a run's ``run.json`` (but ``run_info``): a checkpoint belongs to exactly one run."""
+    return hashlib.sha256(json.dumps(_identity(doc), sort_keys=True).encode()).hexdigest()
 
 
 def _pickle_state(state: dict[str, Any]) -> bytes:

@@ -8,10 +8,13 @@ any other and the sweep's total simulated seconds are reported beside the choice
 
 **The rule.** The chosen setting is the one with the highest median final fitness over its
 seeds (the statistic the comparison tables lead with), among the settings whose runs all
-finished; a tie goes to the setting earlier in the grid, so with the default first a sweep
-that finds nothing better keeps the default. The sweep's seeds start at
-:data:`SWEEP_SEED_BASE`, apart from a comparison's 0, 1, 2, ...: tuning never sees the seeds
-the verdict is measured on.
+finished with a finite fitness; a tie goes to the setting earlier in the grid, so with the
+default first a sweep that finds nothing better keeps the default. The sweep's optimiser
+seeds start at :data:`SWEEP_SEED_BASE`, apart from a comparison's 0, 1, 2, ..., and its final
+evaluations draw their worlds from
+:data:`~optimizers.common.robustness.VALIDATION_SEED_BASE`, apart from the comparison's held-out
+ones (on the paper's deterministic problem every trial is the same world anyway): tuning never
+chooses on the runs or the worlds the verdict is measured on.
 
 It writes ``out/sweep.json`` and ``out/sweep.md`` (every setting, its runs, median [IQR] and
 IQM of the final fitness, simulated seconds used; the choice and the options to pass to
@@ -35,6 +38,7 @@ from .intervals import iqm_intervals
 from .problem import Budget, Problem
 from .records import Comparison
 from .results import write_json, write_text
+from .robustness import VALIDATION_SEED_BASE
 from .runner import RunSpec, parse_entry, plan
 
 SWEEP_SEED_BASE = 100
@@ -110,9 +114,11 @@ def sweep(entry: str, grid: Mapping[str, Sequence[Any]], problem: Problem, budge
                                          options={entry: {**dict(base_options or {}), **setting}},
                                          evaluator=evaluator, workers=workers, ray_address=ray_address,
                                          progress=progress, trust_checkpoint=trust_checkpoint,
-                                         suite_episodes=suite_episodes)
+                                         suite_episodes=suite_episodes, final_seed_base=VALIDATION_SEED_BASE)
         done = [r for r in comparison.runs if r.status == "done" and r.run_dir.name in comparison.final]
         scores = [float(comparison.final[r.run_dir.name]["fitness"]) for r in done]
+        done = [r for r, f in zip(done, scores) if math.isfinite(f)]
+        scores = [f for f in scores if math.isfinite(f)]
         spent += sum(r.sim_seconds_used for r in comparison.runs)
         med, q1, q3 = _median_iqr(scores)
         iqm = iqm_intervals({"x": scores})["x"]
@@ -137,8 +143,9 @@ def _write(result: SweepResult, problem: Problem, budget: Budget, seeds: list[in
     write_json(result.out_dir / "sweep.json", {
         "entry": result.entry, "base_options": base, "problem": problem.to_dict(),
         "budget_sim_seconds": budget.sim_seconds, "seeds": seeds,
-        "rule": "highest median final fitness over seeds, among settings whose runs all finished; "
-                "ties to the setting earlier in the grid",
+        "rule": "highest median final fitness over seeds, among settings whose runs all finished with a "
+                "finite fitness; ties to the setting earlier in the grid",
+        "final_seed_base": VALIDATION_SEED_BASE,
         "settings": result.rows, "chosen": result.chosen, "chosen_options": chosen,
         "sim_seconds_total": result.sim_seconds})
     lines = [f"Sweep of {result.entry}: {len(result.settings)} setting(s) x {len(seeds)} seed(s) "

@@ -78,13 +78,14 @@ class GAConfig(OptimizerConfig):
     anneal_to_budget: bool = True
     """When the run's budget holds fewer generations than ``generations``, fit the schedule to
     the generations that fit: the temperature still runs from ``initial_temperature`` down to
-    the value the full schedule ends at (2.0 x 0.98^99, about 0.27), at the last generation
-    that fits, with the factor per generation ``temperature_decay ** ((generations - 1) /
-    (fitting - 1))``. The paper ran every variant for 100 generations (§2.3), so annealing
-    always reached its cool end; cut short, the paper's factor would stop hot (about 1.4
-    after the 18 generations of the ``quick`` budget) and the run would never fine-tune. When
-    all ``generations`` fit (the ``paper`` budget) this is the paper's schedule exactly.
-    False: ``temperature_decay`` per generation whatever the budget."""
+    where the full schedule ends, the last offspring simulated being bred at the temperature
+    of the full schedule's last ones (2.0 x 0.98^98, about 0.28), with the factor per
+    generation ``temperature_decay ** ((generations - 2) / (fitting - 2))``. The paper ran
+    every variant for 100 generations (§2.3), so annealing always reached its cool end; cut
+    short, the paper's factor would stop hot (about 1.4 after the 18 generations of the
+    ``quick`` budget) and the run would never fine-tune. When all ``generations`` fit (the
+    ``paper`` budget) this is the paper's schedule exactly. False: ``temperature_decay`` per
+    generation whatever the budget."""
 
     # -- search-space constraints (§2.4) --
     integral_frequencies: bool = False

@@ -20,9 +20,11 @@ With ``annealing`` (§2.4), the offspring of generation ``g`` are mutated at tem
 ``initial_temperature x temperature_decay ** g`` (2.0 x 0.98^g: 2.0 for the first offspring,
 about 0.27 by generation 99), which multiplies every mutation probability (capped at 1) and
 magnitude; without it the temperature is 1. When the budget holds fewer than ``generations``
-generations, ``anneal_to_budget`` (the default) fits the factor so that the temperature still
-reaches the schedule's last value at the last generation that fits (:func:`generations_that_fit`,
-:meth:`OscillatorGA.run_info`, written to ``run.json``).
+generations, ``anneal_to_budget`` (the default) fits the factor so that the last offspring the
+run simulates are bred at the temperature of the full schedule's last ones (:func:`temperature_decay`,
+:func:`generations_that_fit`, :meth:`OscillatorGA.run_info`, written to ``run.json``). The fit
+counts every trial at its full length; a trial cut short by a blow-up costs less, so a run
+with blow-ups may fit a generation more, and cool a little further, than planned.
 """
 
 from __future__ import annotations
@@ -58,10 +60,16 @@ def generations_that_fit(config: GAConfig, problem: Problem, budget: Budget | No
 
 
 def temperature_decay(config: GAConfig, fitting: int) -> float:
-    """The factor per generation when ``fitting`` generations fit (see ``anneal_to_budget``)."""
-    if not config.anneal_to_budget or fitting >= config.generations or fitting < 2:
+    """The factor per generation when ``fitting`` generations fit (see ``anneal_to_budget``).
+
+    The offspring simulated in generation g + 1 are bred at ``temperature(g)``, so the last
+    ones a run simulates (in generation ``fitting - 1``) are bred at ``temperature(fitting -
+    2)``; the factor makes that the temperature the full schedule's last offspring are bred at,
+    ``initial x decay ** (generations - 2)`` (2.0 x 0.98^98, about 0.28). With fewer than 3
+    generations there is at most one breeding, at the initial temperature."""
+    if not config.anneal_to_budget or fitting >= config.generations or fitting < 3:
         return config.temperature_decay
-    return config.temperature_decay ** ((config.generations - 1) / (fitting - 1))
+    return config.temperature_decay ** ((config.generations - 2) / (fitting - 2))
 
 
 class OscillatorGA(AskTellOptimizer):
@@ -116,7 +124,8 @@ class OscillatorGA(AskTellOptimizer):
     @classmethod
     def run_info(cls, config: GAConfig, problem: Problem, budget: Budget) -> dict[str, Any] | None:  # type: ignore[override]
         """With annealing, the schedule this run follows: how many generations fit the budget,
-        the factor per generation, and the first and last temperatures (§2.4)."""
+        the factor per generation, and the temperatures its first and its last simulated
+        offspring are bred at (§2.4)."""
         if not config.annealing:
             return None
         fitting = generations_that_fit(config, problem, budget)
@@ -126,7 +135,7 @@ class OscillatorGA(AskTellOptimizer):
             "temperature_decay": decay,
             "fitted_to_budget": decay != config.temperature_decay,
             "first_temperature": config.initial_temperature,
-            "last_temperature": config.initial_temperature * decay ** (fitting - 1),
+            "last_temperature": config.initial_temperature * decay ** max(fitting - 2, 0),
         }}
 
     def temperature(self, generation: int) -> float:
