@@ -1,0 +1,73 @@
+"""The humanoid in MuJoCo: ``assets/humanoid.xml`` in a world like the PyBullet env's (issue 14,
+the start of a second engine; the env does not use it yet).
+
+:func:`build_model` puts the body on a friction plane under gravity with the env's physics
+step, or hangs it by the pelvis (``fixed_base``), and :func:`whole_body_com` is the centre of
+mass the env's tally measures. The contact choices that make it the PyBullet world's twin:
+
+- friction: Bullet multiplies the two coefficients (the body's are 1, the plane's is the
+  env's ``friction``); MuJoCo takes the larger one by default, so the plane gets a higher
+  ``priority`` and its ``friction`` is used for every body-plane contact, and body-body
+  contacts keep 1 x 1 = 1 as in Bullet;
+- sliding friction only (``condim`` 3), as Bullet's default spinning and rolling friction 0;
+- parent-child pairs do not collide (MuJoCo's default filter), as in the PyBullet body.
+
+What is not twinned: PyBullet gives every multibody link a velocity damping of
+0.04 x (1 + |v|) per second, linear and angular, by default (the env keeps it: the paper's
+problem and every recorded number run with it); MuJoCo has no such term. Over 0.5 s of free
+fall the PyBullet body falls 2.7 cm less (1.209 m against 1.236 m), and a joint driven alone
+turns about 1 % less; with that damping off the two engines agree to 1e-5
+(``tests/test_mujoco_parity.py``). Joint limits are a hard constraint in Bullet and a soft
+one in MuJoCo.
+
+MuJoCo is optional for users (``pip install 'humanoid-crawl[mujoco]'``); importing this module
+without it raises an ImportError that says so.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .anthropometry import MJCF_PATH
+
+try:
+    import mujoco
+except ImportError as e:  # pragma: no cover - the test install has it
+    raise ImportError("the MuJoCo twin needs the mujoco package: pip install 'humanoid-crawl[mujoco]'") from e
+
+GRAVITY = 9.81
+"""m/s^2, as the PyBullet env's."""
+
+
+def build_model(physics_hz: int = 240, friction: float = 0.8, *, fixed_base: bool = False,
+                gravity: bool = True, floor: bool = True, contacts: bool = True) -> mujoco.MjModel:
+    """The body of ``assets/humanoid.xml`` in a world: a plane of ``friction`` (unless not
+    ``floor``), gravity (unless not ``gravity``), a physics step of 1 / ``physics_hz`` s, and the
+    pelvis free (or welded where it stands, with ``fixed_base``; then MuJoCo counts the pelvis
+    as the world and no longer leaves out its children's contacts with it: pass ``contacts=False``
+    for a test of the joints alone)."""
+    if not (isinstance(physics_hz, int) and physics_hz > 0):
+        raise ValueError(f"physics_hz must be a positive integer; got {physics_hz!r}")
+    if not (np.isfinite(friction) and 0 <= friction <= 10):
+        raise ValueError(f"friction must be in [0, 10]; got {friction!r}")
+    xml = MJCF_PATH.read_text()
+    g = -GRAVITY if gravity else 0.0
+    flags = "" if contacts else '<flag contact="disable"/>'
+    world = (f'  <option timestep="{1.0 / physics_hz!r}" gravity="0 0 {g!r}">{flags}</option>\n'
+             '  <default><geom condim="3" friction="1 0 0"/></default>\n  <worldbody>\n')
+    if floor:
+        world += (f'    <geom name="floor" type="plane" size="0 0 1" priority="1" friction="{friction!r} 0 0" '
+                  'rgba="0.8 0.8 0.8 1"/>\n')
+    xml = xml.replace("  <worldbody>\n", world, 1)
+    if fixed_base:
+        xml = xml.replace('      <freejoint name="root"/>\n', "", 1)
+    return mujoco.MjModel.from_xml_string(xml)
+
+
+def whole_body_com(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """The whole body's centre of mass (m) at ``data``'s positions. (``mj_step`` leaves
+    ``subtree_com`` at the positions before its last integration: kinematics run again here.)"""
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    pelvis = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "pelvis")
+    return data.subtree_com[pelvis].copy()

@@ -1,0 +1,123 @@
+"""The same body in two engines (issue 14): PyBullet's URDF and MuJoCo's MJCF move alike.
+
+Tolerances and why:
+- standing centre of mass: 1e-6 m, the MJCF's numbers being written to 6 significant digits;
+- free fall and one joint under torque: PyBullet gives every multibody link a velocity damping
+  of 0.04 x (1 + |v|) per second (linear and angular) by default, which MuJoCo has not. With it
+  switched off the engines agree to 1e-5 (both step semi-implicit Euler); with it on, as the
+  env runs, the body falls 2.7 cm less in 0.5 s (1.209 m against 1.236) and a joint turns
+  about 1 % less: these tests pin both facts;
+- joint limits are left out of the torque test (a hard limit in Bullet, a soft constraint in
+  MuJoCo: they differ by design), and so are contacts (a welded pelvis counts as the world
+  in MuJoCo, whose parent-child filter then no longer applies to it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as p
+import pytest
+
+from humanoid_crawl_env.anthropometry import STANDING_PELVIS_HEIGHT, URDF_PATH
+from humanoid_crawl_env.body import MOTOR_NAMES
+
+mujoco = pytest.importorskip("mujoco", reason="mujoco is not installed (it is in the test install: pip install '.[test]')")
+from humanoid_crawl_env.mujoco_twin import build_model, whole_body_com  # noqa: E402
+
+DT, STEPS = 1 / 240, 120  # 0.5 s at the env's physics rate
+G = 9.81
+
+
+class Bullet:
+    """The URDF body in a PyBullet world like the env's, but with no ground."""
+
+    def __init__(self, *, fixed_base: bool = False, gravity: bool = True, damping: bool = True) -> None:
+        self.c = p.connect(p.DIRECT)
+        p.setPhysicsEngineParameter(fixedTimeStep=DT, physicsClientId=self.c)
+        p.setGravity(0, 0, -G if gravity else 0.0, physicsClientId=self.c)
+        self.body = p.loadURDF(str(URDF_PATH), [0, 0, STANDING_PELVIS_HEIGHT + 0.005], useFixedBase=fixed_base,
+                               flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=self.c)
+        self.n = p.getNumJoints(self.body, physicsClientId=self.c)
+        p.setJointMotorControlArray(self.body, list(range(self.n)), p.VELOCITY_CONTROL, forces=[0.0] * self.n,
+                                    physicsClientId=self.c)
+        if not damping:
+            for link in range(-1, self.n):
+                p.changeDynamics(self.body, link, linearDamping=0.0, angularDamping=0.0, physicsClientId=self.c)
+        self.masses = [p.getDynamicsInfo(self.body, i, physicsClientId=self.c)[0] for i in range(-1, self.n)]
+
+    def step(self, torques: list[float], steps: int) -> None:
+        for _ in range(steps):
+            p.setJointMotorControlArray(self.body, list(range(self.n)), p.TORQUE_CONTROL, forces=torques,
+                                        physicsClientId=self.c)
+            p.stepSimulation(physicsClientId=self.c)
+
+    def com(self) -> np.ndarray:
+        links = p.getLinkStates(self.body, list(range(self.n)), computeForwardKinematics=1, physicsClientId=self.c)
+        base = p.getBasePositionAndOrientation(self.body, physicsClientId=self.c)[0]
+        return np.average(np.array([base] + [s[0] for s in links]), axis=0, weights=self.masses)
+
+    def angles(self) -> np.ndarray:
+        return np.array([s[0] for s in p.getJointStates(self.body, list(range(self.n)), physicsClientId=self.c)])
+
+    def close(self) -> None:
+        p.disconnect(self.c)
+
+
+def test_the_standing_body_has_one_centre_of_mass():
+    bullet = Bullet()
+    model = build_model()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    np.testing.assert_allclose(whole_body_com(model, data), bullet.com(), atol=1e-6)
+    assert model.body_mass.sum() == pytest.approx(sum(bullet.masses), abs=1e-6)
+    bullet.close()
+
+
+@pytest.mark.parametrize("damping", [False, True])
+def test_free_fall(damping):
+    """0.5 s of free fall, no ground: semi-implicit Euler in MuJoCo and in Bullet undamped;
+    Bullet's default damping holds the body back by 2.7 cm."""
+    falls = -G * DT * DT * STEPS * (STEPS + 1) / 2  # z after n semi-implicit Euler steps from rest
+    model = build_model(floor=False)
+    data = mujoco.MjData(model)
+    start = whole_body_com(model, data)
+    for _ in range(STEPS):
+        mujoco.mj_step(model, data)
+    assert whole_body_com(model, data)[2] - start[2] == pytest.approx(falls, abs=1e-5)
+    bullet = Bullet(damping=damping)
+    start = bullet.com()
+    bullet.step([0.0] * bullet.n, STEPS)
+    fell = bullet.com()[2] - start[2]
+    if damping:
+        assert 0.02 < fell - falls < 0.035  # measured 0.0274
+    else:
+        assert fell == pytest.approx(falls, abs=1e-9)
+    bullet.close()
+
+
+@pytest.mark.parametrize("damping", [False, True])
+def test_one_joint_under_constant_torque_moves_the_whole_chain_alike(damping):
+    """Base welded, no gravity, no contacts: 0.1 N·m on the left elbow for 0.5 s. The elbow
+    turns about 1 rad and, by reaction, the shoulder and wrist too; every one of the 20 angles
+    agrees between the engines (no limit is reached)."""
+    torques = [0.0] * len(MOTOR_NAMES)
+    torques[MOTOR_NAMES.index("left_elbow_flexion")] = 0.1
+    model = build_model(fixed_base=True, gravity=False, floor=False, contacts=False)
+    data = mujoco.MjData(model)
+    data.ctrl[:] = torques
+    for _ in range(STEPS):
+        mujoco.mj_step(model, data)
+    bullet = Bullet(fixed_base=True, gravity=False, damping=damping)
+    bullet.step(torques, STEPS)
+    ours, theirs = bullet.angles(), data.qpos.copy()
+    elbow = MOTOR_NAMES.index("left_elbow_flexion")
+    assert 0.9 < theirs[elbow] < 1.1
+    moved = np.abs(theirs) > 1e-3
+    lower, upper = model.jnt_range[moved, 0], model.jnt_range[moved, 1]
+    assert moved.sum() >= 3 and np.all((theirs[moved] > lower + 1e-3) & (theirs[moved] < upper - 1e-3))
+    if damping:
+        np.testing.assert_allclose(ours, theirs, rtol=0.02, atol=2e-3)  # measured: 0.75 % at the elbow
+        assert ours[elbow] < theirs[elbow]  # Bullet's damping holds it back
+    else:
+        np.testing.assert_allclose(ours, theirs, atol=1e-5)
+    bullet.close()
