@@ -30,6 +30,9 @@ def _import_pybullet_quietly() -> None:
 
 _import_pybullet_quietly()
 
+if not _os.environ.get("DISPLAY"):  # headless: MuJoCo (engine="mujoco") renders through EGL unless told otherwise
+    _os.environ.setdefault("MUJOCO_GL", "egl")
+
 from gymnasium.envs.registration import register, registry  # noqa: E402
 
 from .body import MIRROR_INDEX, MIRROR_SIGN, MOTOR_NAMES, MOTORS, NUM_MOTORS, Motor, mirror_action  # noqa: E402

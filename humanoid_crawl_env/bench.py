@@ -5,8 +5,10 @@
 Times, per simulated second on one core, (1) raw PyBullet, the same model stepped with
 ``setJointMotorControlArray(TORQUE_CONTROL)`` + ``stepSimulation`` at every physics step
 and nothing else; (2) ``env.unwrapped.step``; (3) ``env.step`` through the wrappers that
-``gymnasium.make`` adds. All replay the same actions from the same start; see :func:`run`
-for how noise is kept out. Prints the ratios to raw.
+``gymnasium.make`` adds; (4) where the mujoco package is installed, ``env.step`` of the
+MuJoCo twin (``engine="mujoco"``). All replay the same actions from the same start (in
+MuJoCo they drive the body through other contacts: the same actions, not the same states);
+see :func:`run` for how noise is kept out. Prints the ratios to raw.
 """
 
 from __future__ import annotations
@@ -81,11 +83,21 @@ def time_wrapped(seconds: float) -> np.ndarray:
     return _time_steps(gym.make(ENV_ID, max_episode_steps=10**9), seconds)
 
 
+def time_mujoco(seconds: float) -> np.ndarray:
+    return _time_steps(gym.make(ENV_ID, engine="mujoco", max_episode_steps=10**9), seconds)
+
+
 CANDIDATES: dict[str, Callable[[float], np.ndarray]] = {
     "raw stepSimulation + torques": time_raw,
     "env.unwrapped.step": time_unwrapped,
     "env.step (gymnasium.make)": time_wrapped,
 }
+try:
+    import mujoco  # noqa: F401
+
+    CANDIDATES["env.step, engine='mujoco'"] = time_mujoco
+except ImportError:  # the twin is optional
+    pass
 
 
 def run(seconds: float = 20.0, repeats: int = 5) -> dict[str, float]:

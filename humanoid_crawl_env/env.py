@@ -27,6 +27,8 @@ DEFAULT_ENERGY_WEIGHT = 1e-4
 """m per N·m·s: the reward's price of energy. A moderate gait spends ~10^4 N·m·s in 20 s,
 so this charges it ~1 m, the same order as the distance it covers: neither term swamps
 the other. The paper has no reward, only the fitness; this weight is ours."""
+ENGINES = ("pybullet", "mujoco")
+"""Physics engines: PyBullet (the default, the paper's problem) or MuJoCo (the twin, :mod:`.mujoco_env`)."""
 DEFAULT_FRICTION = 0.8
 """Coefficient of friction of every body-plane contact (rubber on concrete is ~0.6 to 0.9).
 The paper says only "a flat plane with friction" (§2.1)."""
@@ -212,6 +214,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     | ``reset_noise_scale`` | 0.0 | Gymnasium's name for ``start_noise``'s angles (give one of the two) |
     | ``start_noise``, ``terrain``, ... | off | the varied environments above |
     | ``render_width``, ``render_height`` | 320, 240 | pixels of ``rgb_array`` frames |
+    | ``engine`` | ``"pybullet"`` | ``"mujoco"``: the same body, layout and tally on MuJoCo (:mod:`.mujoco_env`; needs the ``mujoco`` package; flat ground, friction, ``friction_range`` and ``start_noise`` so far) |
 
     ## Rendering
     ``render_mode="rgb_array"``: ``render()`` returns a ``render_height x render_width x 3``
@@ -245,6 +248,16 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 60}
 
+    def __new__(cls, *args: Any, engine: str = "pybullet", **kwargs: Any):
+        """``engine="mujoco"`` makes the MuJoCo twin (:class:`~.mujoco_env.HumanoidCrawlMujocoEnv`)."""
+        if engine not in ENGINES:
+            raise ValueError(f"engine must be one of {ENGINES}; got {engine!r}")
+        if engine == "mujoco" and cls is HumanoidCrawlEnv:
+            from .mujoco_env import HumanoidCrawlMujocoEnv
+
+            return super().__new__(HumanoidCrawlMujocoEnv)
+        return super().__new__(cls)
+
     def __init__(
         self,
         render_mode: str | None = None,
@@ -270,6 +283,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         push_interval: float = DEFAULT_PUSH_INTERVAL,
         injury: bool = False,
         injury_weight: float = 1.0,
+        engine: str = "pybullet",
     ) -> None:
         EzPickle.__init__(
             self, render_mode, physics_hz, control_hz, friction, joint_strength, energy_weight,

@@ -20,7 +20,8 @@ turns about 1 % less; with that damping off the two engines agree to 1e-5
 (``tests/test_mujoco_parity.py``). Joint limits are a hard constraint in Bullet and a soft
 one in MuJoCo.
 
-MuJoCo is optional for users (``pip install 'humanoid-crawl[mujoco]'``); importing this module
+Headless (no ``DISPLAY``), ``import humanoid_crawl_env`` sets ``MUJOCO_GL=egl`` unless it is
+set, so that MuJoCo renders through EGL (Debian's libegl1 and Mesa). MuJoCo is optional for users (``pip install 'humanoid-crawl[mujoco]'``); importing this module
 without it raises an ImportError that says so.
 """
 
@@ -55,9 +56,13 @@ def build_model(physics_hz: int = 240, friction: float = 0.8, *, fixed_base: boo
     flags = "" if contacts else '<flag contact="disable"/>'
     world = (f'  <option timestep="{1.0 / physics_hz!r}" gravity="0 0 {g!r}">{flags}</option>\n'
              '  <default><geom condim="3" friction="1 0 0"/></default>\n  <worldbody>\n')
-    if floor:
-        world += (f'    <geom name="floor" type="plane" size="0 0 1" priority="1" friction="{friction!r} 0 0" '
-                  'rgba="0.8 0.8 0.8 1"/>\n')
+    if floor:  # a checker floor as PyBullet's, and a light above
+        world = ('  <asset><texture name="grid" type="2d" builtin="checker" rgb1="0.95 0.95 0.95" '
+                 'rgb2="0.62 0.7 0.9" width="256" height="256"/><material name="grid" texture="grid" '
+                 'texrepeat="1 1" texuniform="true"/></asset>\n') + world
+        world += (f'    <light directional="true" pos="0 0 5" dir="0 0 -1"/>\n'
+                  f'    <geom name="floor" type="plane" size="0 0 1" priority="1" friction="{friction!r} 0 0" '
+                  'material="grid"/>\n')
     xml = xml.replace("  <worldbody>\n", world, 1)
     if fixed_base:
         xml = xml.replace('      <freejoint name="root"/>\n', "", 1)

@@ -1,0 +1,167 @@
+"""``HumanoidCrawl-v0`` on MuJoCo: ``gym.make("humanoid_crawl_env:HumanoidCrawl-v0", engine="mujoco")``.
+
+The same body (``assets/humanoid.xml``, the URDF's twin: :mod:`.mujoco_twin`), the same
+action and observation layout, tally, reward and ``info`` keys, reset and determinism as the
+PyBullet env; only the physics engine differs. It is :class:`~.env.HumanoidCrawlEnv` with its
+engine-facing methods replaced, so every check of the arguments, the action and the reward
+is the very same code.
+
+The observation, term by term as PyBullet's: the 20 joint angles and velocities (MuJoCo's
+hinge order is the motor table's), the pelvis orientation as a quaternion (x, y, z, w), the
+linear velocity of the pelvis's centre of mass and its angular velocity, both in world axes
+(MuJoCo keeps the free joint's angular velocity in the body's axes and its linear velocity at
+the body's origin: both are converted), the whole-body centre of mass height, and the phase.
+
+What this engine has of the varied worlds so far: ``friction`` and ``friction_range``,
+``start_noise`` (``reset_noise_scale``). Not yet (a clear error names them): ``terrain``
+other than ``flat``, ``pushes``, ``injury``, and ``render_mode="human"``. ``rgb_array``
+frames come from MuJoCo's own renderer, headless through EGL or OSMesa (``MUJOCO_GL``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .body import NUM_MOTORS
+from .env import HumanoidCrawlEnv
+from .mujoco_twin import build_model, mujoco, whole_body_com
+from .tally import step_energy
+
+
+class _Flat:
+    """The ground of a MuJoCo episode, as the tally asks of it (distance in the horizontal plane)."""
+
+    kind = "flat"
+    axes = None
+
+
+class _Body:
+    ground = _Flat()
+
+
+class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
+    """HumanoidCrawl-v0 with MuJoCo as the physics engine (see the module docstring)."""
+
+    def __init__(self, *args: Any, engine: str = "mujoco", **kwargs: Any) -> None:
+        if engine != "mujoco":
+            raise ValueError(f"HumanoidCrawlMujocoEnv runs on engine='mujoco'; got {engine!r}")
+        self._model: Any = None
+        self._renderer: Any = None
+        super().__init__(*args, **kwargs)
+
+    def _check_variations(self, *args: Any) -> None:
+        super()._check_variations(*args)
+        unsupported = [name for name, on in (("terrain", self.terrain != "flat"), ("pushes", self.pushes > 0),
+                                             ("injury", self.injury),
+                                             ("render_mode='human'", self.render_mode == "human")) if on]
+        if unsupported:
+            raise ValueError(f"engine='mujoco' does not have {', '.join(unsupported)} yet; it has friction, "
+                             "friction_range, start_noise and render_mode='rgb_array' (or use engine='pybullet')")
+
+    # -- the engine ------------------------------------------------------------------------------
+
+    def _connect(self) -> None:
+        self._has_window = False
+        self._model = build_model(self.physics_hz, self._friction)
+        self._data = mujoco.MjData(self._model)
+        self._floor = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+        self._pelvis = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_BODY, "pelvis")
+        self._client = 0  # open (the PyBullet env's client id; None when closed)
+
+    def _build_world(self) -> _Body:
+        """The standing body, and this episode's draws from ``self.np_random`` in the PyBullet
+        env's order (friction, start angles, start velocities)."""
+        model, data, rng = self._model, self._data, self.np_random
+        mujoco.mj_resetData(model, data)
+        friction = self._friction if self.friction_range is None else float(rng.uniform(*self.friction_range))
+        model.geom_friction[self._floor, 0] = friction
+        angle_noise, velocity_noise = self.start_noise
+        if angle_noise > 0:
+            data.qpos[7:7 + NUM_MOTORS] = rng.uniform(-angle_noise, angle_noise, NUM_MOTORS)
+        if velocity_noise > 0:
+            data.qvel[6:6 + NUM_MOTORS] = rng.uniform(-velocity_noise, velocity_noise, NUM_MOTORS)
+        mujoco.mj_forward(model, data)
+        self._pushes, self._injury = None, None
+        self.scenario = {"friction": friction, "terrain": "flat"}
+        return _Body()
+
+    def _simulate(self, torques: list[float]) -> None:
+        model, data = self._model, self._data
+        data.ctrl[:] = torques
+        for _ in range(self.frame_skip):
+            mujoco.mj_step(model, data)
+        self._substeps += self.frame_skip
+
+    def _read_state(self) -> tuple[list[float], np.ndarray]:
+        model, data, pelvis = self._model, self._data, self._pelvis
+        com = whole_body_com(model, data)  # runs the kinematics of the current positions
+        w, x, y, z = data.qpos[3:7]
+        rotation = data.xmat[pelvis].reshape(3, 3)
+        angular = rotation @ data.qvel[3:6]
+        linear = data.qvel[0:3] + np.cross(angular, data.xipos[pelvis] - data.xpos[pelvis])
+        kinematics = [*data.qpos[7:7 + NUM_MOTORS], *data.qvel[6:6 + NUM_MOTORS], x, y, z, w, *linear, *angular]
+        return [float(v) for v in kinematics], com
+
+    def _observe(self, forward_kinematics: bool = False) -> np.ndarray:
+        kinematics, com = self._read_state()
+        self._com = com
+        phase = 2.0 * math.pi * self.phase_frequency * self._substeps / self.physics_hz
+        kinematics += [float(com[2]), math.sin(phase), math.cos(phase)]
+        self._state_sum = sum(kinematics) + float(com[0]) + float(com[1])
+        return np.array(kinematics, dtype=np.float32)
+
+    def play(self, actions: np.ndarray) -> tuple[bool, dict[str, Any]]:
+        """As :meth:`HumanoidCrawlEnv.play`: an open-loop sequence, the same measures as the
+        same steps give, without the observations."""
+        self._check_open("play")
+        a = np.asarray(actions)
+        if a.dtype.kind not in "fiu" or a.ndim != 2 or a.shape[1] != NUM_MOTORS or not np.isfinite(a).all():
+            raise ValueError(f"actions must be finite numbers of shape (n, {NUM_MOTORS}); got {a.dtype} {a.shape}")
+        torques = np.minimum(np.maximum(np.asarray(a, dtype=np.float64), -1.0), 1.0) * self.strength
+        tally, terminated = self._tally, False
+        for i, row in enumerate(torques):
+            self._simulate(row.tolist())
+            energy = step_energy(row, self.physics_dt, self.frame_skip)
+            now = self._substeps / self.physics_hz
+            if not np.isfinite(self._data.qpos[:3]).all():
+                tally.energy += energy
+                terminated = True
+                break
+            if i == len(torques) - 1 or (tally.start_point is None and now >= tally.start_time):
+                tally.record(now, whole_body_com(self._model, self._data), energy)
+            else:
+                tally.energy += energy
+        if not terminated:
+            self._observe()
+        return terminated, {"time": self._substeps / self.physics_hz, "distance": tally.distance,
+                            "energy": tally.energy, "efficiency": tally.efficiency, "com": self._com,
+                            "start_point": None if tally.start_point is None else tally.start_point.copy()}
+
+    def rgb_frame(self) -> np.ndarray:
+        """(height, width, 3) uint8 frame from a camera following the centre of mass, by MuJoCo's
+        renderer (headless: EGL or OSMesa, chosen by ``MUJOCO_GL``)."""
+        if self._renderer is None:
+            try:
+                self._renderer = mujoco.Renderer(self._model, self.render_height, self.render_width)
+            except Exception as e:  # no GL context: say what to install
+                raise RuntimeError(f"MuJoCo cannot render here ({type(e).__name__}: {e}); install an OpenGL "
+                                   "for headless use (Debian: libegl1 and set MUJOCO_GL=egl, or libosmesa6 and "
+                                   "MUJOCO_GL=osmesa)") from None
+        camera = mujoco.MjvCamera()
+        camera.lookat[:] = self._com
+        camera.distance, camera.azimuth, camera.elevation = 3.0, 45.0 + 90.0, -20.0
+        self._renderer.update_scene(self._data, camera)
+        return self._renderer.render().copy()
+
+    def render(self):
+        self._check_open("render")
+        return self.rgb_frame() if self.render_mode == "rgb_array" else None
+
+    def close(self) -> None:
+        if getattr(self, "_renderer", None) is not None:
+            self._renderer.close()
+            self._renderer = None
+        self._client = None

@@ -1,0 +1,109 @@
+"""HumanoidCrawl-v0 on MuJoCo (engine="mujoco"): the PyBullet env's layout, reset, tally and
+determinism, through gymnasium.make."""
+
+from __future__ import annotations
+
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco", reason="mujoco is not installed (it is in the test install: pip install '.[test]')")
+
+ENV_ID = "humanoid_crawl_env:HumanoidCrawl-v0"
+
+
+def periodic(t: int) -> np.ndarray:
+    return (0.6 * np.sin(2 * np.pi * t / 60 + np.arange(20))).astype(np.float32)
+
+
+def run(env, steps: int, seed: int = 0):
+    obs, info = env.reset(seed=seed)
+    out = [(obs, 0.0, info)]
+    for t in range(steps):
+        obs, reward, terminated, truncated, info = env.step(periodic(t))
+        out.append((obs, reward, info))
+    return out
+
+
+def test_the_mujoco_env_has_the_pybullet_envs_layout_and_reset():
+    from humanoid_crawl_env.mujoco_env import HumanoidCrawlMujocoEnv
+
+    mj, pb = gym.make(ENV_ID, engine="mujoco"), gym.make(ENV_ID)
+    assert isinstance(mj.unwrapped, HumanoidCrawlMujocoEnv)
+    assert mj.observation_space == pb.observation_space and mj.action_space == pb.action_space
+    assert mj.unwrapped.dt == pb.unwrapped.dt and mj.spec.max_episode_steps == pb.spec.max_episode_steps
+    (o1, i1), (o2, i2) = mj.reset(seed=3), pb.reset(seed=3)
+    np.testing.assert_allclose(o1, o2, atol=1e-6)  # standing still: the same angles, pose and centre of mass
+    assert set(i1) == set(i2)
+    s1, s2 = mj.step(periodic(0)), pb.step(periodic(0))
+    assert set(s1[4]) == set(s2[4]) and s1[0].dtype == s2[0].dtype == np.float32
+    mj.close()
+    pb.close()
+
+
+def test_the_same_torques_cost_the_same_energy_in_both_engines():
+    mj, pb = run(gym.make(ENV_ID, engine="mujoco"), 120), run(gym.make(ENV_ID), 120)
+    assert [i["energy"] for _, _, i in mj] == [i["energy"] for _, _, i in pb]
+    assert [i["time"] for _, _, i in mj] == [i["time"] for _, _, i in pb]
+
+
+def test_one_seed_one_episode_bit_for_bit():
+    a, b = run(gym.make(ENV_ID, engine="mujoco"), 90, seed=5), run(gym.make(ENV_ID, engine="mujoco"), 90, seed=5)
+    for (o1, r1, i1), (o2, r2, i2) in zip(a, b):
+        assert np.array_equal(o1, o2) and r1 == r2 and i1["distance"] == i2["distance"]
+    env = gym.make(ENV_ID, engine="mujoco")
+    again = run(env, 90, seed=5)
+    assert np.array_equal(run(env, 90, seed=5)[-1][0], again[-1][0])  # a reset starts the world afresh
+
+
+def test_start_noise_and_friction_range_draw_what_pybullet_draws():
+    kw = {"start_noise": [0.05, 0.2], "friction_range": [0.5, 1.1]}
+    mj, pb = gym.make(ENV_ID, engine="mujoco", **kw), gym.make(ENV_ID, **kw)
+    (o1, _), (o2, _) = mj.reset(seed=11), pb.reset(seed=11)
+    assert mj.unwrapped.scenario == pb.unwrapped.scenario
+    np.testing.assert_allclose(o1[:40], o2[:40], atol=1e-6)  # the same nudged angles and velocities
+    assert np.abs(o1[:20]).max() > 0.01
+
+
+def test_play_gives_the_measures_of_the_same_steps():
+    env = gym.make(ENV_ID, engine="mujoco").unwrapped
+    stepped = run(env, 150)[-1][2]
+    env.reset(seed=0)
+    terminated, measures = env.play(np.array([periodic(t) for t in range(150)]))
+    assert not terminated
+    for key in ("time", "distance", "energy", "efficiency"):
+        assert measures[key] == stepped[key], key
+
+
+def test_what_the_mujoco_engine_does_not_have_yet_is_refused():
+    with pytest.raises(ValueError, match="engine='mujoco' does not have terrain, pushes"):
+        gym.make(ENV_ID, engine="mujoco", terrain="rough", pushes=10.0)
+    with pytest.raises(ValueError, match=r"engine must be one of \('pybullet', 'mujoco'\)"):
+        gym.make(ENV_ID, engine="ode")
+
+
+def test_pickles_and_passes_gymnasiums_checker():
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make(ENV_ID, engine="mujoco")
+    copy = pickle.loads(pickle.dumps(env.unwrapped))
+    assert type(copy) is type(env.unwrapped)
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+    env.reset(seed=0)  # a closed env reconnects on reset
+
+
+def test_rgb_array_frames():
+    import ctypes.util
+    import os
+
+    if os.environ.get("MUJOCO_GL") == "egl" and ctypes.util.find_library("EGL") is None:
+        pytest.skip("MuJoCo renders headless through EGL, and libEGL is missing: apt-get install libegl1 "
+                    "libegl-mesa0 libgl1-mesa-dri (.ci/run does)")
+    env = gym.make(ENV_ID, engine="mujoco", render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8 and frame.std() > 10
+    env.close()
