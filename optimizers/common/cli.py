@@ -44,6 +44,7 @@ EPILOG = """examples:
   humanoid-crawl summary results/compare      (the table of the runs finished so far)
   humanoid-crawl report results/compare       (report.html: table, intervals, curves, gaits in one file)
   humanoid-crawl evaluate results/compare     (the final evaluation and robustness suite, run again)
+  humanoid-crawl transfer results/compare --engine mujoco   (each best replayed in the other engine)
   humanoid-crawl sweep cma --grid sigma0=[0.3,0.15,0.6] --budget 6000 --seeds 2   (the tuning rule)
 budgets (simulated seconds): """ + ", ".join(f"{k}={v:g}" for k, v in BUDGET_PRESETS.items())
 
@@ -130,6 +131,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, help="output folder (default results/sweep-<optimizer>)")
     p.add_argument("--suite-episodes", type=int, help="episodes per drawing robustness condition (default 1)")
     _add_problem_options(p)
+
+    p = sub.add_parser("transfer", help="replay every finished run's best in another physics engine; "
+                                        "fitness there and the fraction kept")
+    p.add_argument("folder", type=Path, help="a compare --out folder, or one run folder")
+    p.add_argument("--engine", default="mujoco", help="the engine to replay in (default mujoco)")
+    p.add_argument("--evaluator", choices=("serial", "process"), default="serial", help="default serial")
+    p.add_argument("--workers", type=int, help="worker processes (default: one per core)")
+    _add_allow_env_id(p)
 
     p = sub.add_parser("evaluate", help="run the final evaluation and robustness suite again on finished runs")
     p.add_argument("folder", type=Path, help="a compare --out folder, or one run folder")
@@ -434,6 +443,20 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 1 if errors else 0
 
 
+def cmd_transfer(args: argparse.Namespace) -> int:
+    from .transfer import transfer_folder
+
+    done, errors = transfer_folder(args.folder, args.engine, args.evaluator, args.workers, tuple(args.allow_env_id))
+    for name, t in done.items():
+        print(f"{name}: fitness {t['source_fitness']:.4g} in {t['trained_in']}, {t['fitness']:.4g} in {args.engine} "
+              f"(kept {t['kept']:.2f})")
+    if (args.folder / "transfer.md").exists():
+        print(f"table: {args.folder / 'transfer.md'}; the summary and report show it")
+    for name, error in errors.items():
+        print(f"humanoid-crawl: {name}: {error}", file=sys.stderr)
+    return 1 if errors else 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from .benchmark import main as bench_main
 
@@ -442,7 +465,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 COMMANDS = {"list": cmd_list, "describe": cmd_describe, "run": cmd_run, "compare": cmd_compare, "replay": cmd_replay,
-            "plot": cmd_plot, "summary": cmd_summary, "report": cmd_report, "sweep": cmd_sweep, "evaluate": cmd_evaluate, "bench": cmd_bench}
+            "plot": cmd_plot, "summary": cmd_summary, "report": cmd_report, "sweep": cmd_sweep, "transfer": cmd_transfer, "evaluate": cmd_evaluate, "bench": cmd_bench}
 
 
 class _Stopped(KeyboardInterrupt):

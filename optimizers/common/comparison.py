@@ -188,6 +188,16 @@ def summarize(out_dir: str | Path, allow_env_ids: tuple[str, ...] = (),
     return comparison, unfinished
 
 
+def run_folders(folder: Path) -> tuple[bool, list[Path]]:
+    """Whether ``folder`` is one run folder, and the run folders it is or holds (those with a run.json)."""
+    single = (folder / "run.json").exists()
+    run_dirs = [folder] if single else sorted(p for p in folder.iterdir() if (p / "run.json").exists()) \
+        if folder.is_dir() else []
+    if not run_dirs:
+        raise ValueError(f"{folder} is neither a run folder nor holds any (folders with a run.json)")
+    return single, run_dirs
+
+
 def _final_seed_base(run_dir: Path) -> int:
     """The final evaluation's first seed for a run: what its comparison recorded (a sweep's
     setting records its own), else the held-out default."""
@@ -223,11 +233,7 @@ def evaluate_runs(folder: str | Path, *, evaluator: str = "process", workers: in
     ``final.json`` is replaced; a run whose evaluation fails is reported and the others go on.
     Returns the run folders evaluated and the error of each that failed."""
     folder = Path(folder)
-    single = (folder / "run.json").exists()
-    run_dirs = [folder] if single else sorted(p for p in folder.iterdir() if (p / "run.json").exists()) \
-        if folder.is_dir() else []
-    if not run_dirs:
-        raise ValueError(f"{folder} is neither a run folder nor holds any (folders with a run.json)")
+    single, run_dirs = run_folders(folder)
     suite_trials(Problem(), suite_episodes)
     if final_episodes is not None:
         _check_final_episodes(final_episodes)

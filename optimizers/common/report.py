@@ -43,6 +43,23 @@ def _median_iqr(values: Sequence[float]) -> tuple[float, float, float]:
     return float(med), float(q1), float(q3)
 
 
+def transfers(comparison: Comparison) -> dict[str, dict[str, dict[str, Any]]]:
+    """Each finished run's ``transfer.json`` (:mod:`.transfer`), by run folder name: {engine: measures}."""
+    out = {}
+    for r in comparison.runs:
+        path = r.run_dir / "transfer.json"
+        if r.status == "done" and path.exists():
+            try:
+                out[r.run_dir.name] = json.loads(path.read_text())
+            except json.JSONDecodeError:
+                raise ValueError(f"{path} is corrupt; run humanoid-crawl transfer again") from None
+    return out
+
+
+def transfer_engines(comparison: Comparison) -> list[str]:
+    return sorted({engine for t in transfers(comparison).values() for engine in t})
+
+
 def final_scores(comparison: Comparison) -> dict[str, list[float]]:
     """Per optimiser entry, the final fitness of each of its finished runs (in run order)."""
     scores: dict[str, list[float]] = {}
@@ -78,6 +95,14 @@ def summary_rows(comparison: Comparison) -> list[dict[str, Any]]:
         row |= {"fitness_iqm": iqm.value, "fitness_iqm_low": iqm.low, "fitness_iqm_high": iqm.high}
         row["sim_seconds_median"] = _median_iqr([r.sim_seconds_used for r in done])[0]
         row["wall_seconds_median"] = _median_iqr([r.wall_seconds for r in done])[0]
+        moved = transfers(comparison)
+        for engine in transfer_engines(comparison):
+            for key in ("fitness", "kept"):
+                values = [float(moved[r.run_dir.name][engine][key]) for r in done
+                          if engine in moved.get(r.run_dir.name, {})]
+                med, q1, q3 = _median_iqr([v for v in values if v == v])
+                row |= {f"transfer_{engine}_{key}_median": med, f"transfer_{engine}_{key}_q1": q1,
+                        f"transfer_{engine}_{key}_q3": q3}
         for other in by_label:
             if (label, other) in improvements:
                 p = improvements[label, other]
@@ -152,6 +177,14 @@ def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
         cells += [f"{_fmt(r[f'{k}_median'])} [{_fmt(r[f'{k}_q1'])}, {_fmt(r[f'{k}_q3'])}]"
                   for k in ("robust_fitness", "retention")]
         lines.append(f"| {r['optimizer']} | " + " | ".join(cells) + " |")
+    for engine in transfer_engines(comparison):
+        lines += ["", f"Transfer to {engine} (each best replayed there; kept = fitness there / fitness in the "
+                  "engine it was trained in; median [IQR] over seeds):", "",
+                  f"| optimizer | fitness in {engine} | kept |", "|---|---|---|"]
+        for r in rows:
+            cells = [f"{_fmt(r[f'transfer_{engine}_{k}_median'])} [{_fmt(r[f'transfer_{engine}_{k}_q1'])}, "
+                     f"{_fmt(r[f'transfer_{engine}_{k}_q3'])}]" for k in ("fitness", "kept")]
+            lines.append(f"| {r['optimizer']} | " + " | ".join(cells) + " |")
     write_text(out / "summary.md", "\n".join(lines) + "\n")
     write_text(out / "summary.json", json.dumps(_nulls(rows), indent=2, allow_nan=False) + "\n")
     return rows

@@ -28,7 +28,7 @@ from typing import Any
 
 from .provenance import provenance
 from .records import Comparison
-from .report import COLUMNS, _fmt, _interval, improvement_table
+from .report import COLUMNS, _fmt, _interval, improvement_table, transfer_engines
 from .results import write_text
 from .robustness import CONDITIONS
 
@@ -115,6 +115,11 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
                      "error": r.error or "", "fitness": _fmt(final["fitness"]) if final else "-",
                      "retention": _fmt(final["retention"]) if final and "retention" in final else "-",
                      "spec": json.dumps(specs[r.run_dir.name], indent=2, sort_keys=False)})
+    engines = transfer_engines(comparison)
+    transfer = [{"optimizer": r["optimizer"],
+                 "cells": [f"{_fmt(r[f'transfer_{e}_{k}_median'])} [{_fmt(r[f'transfer_{e}_{k}_q1'])}, "
+                           f"{_fmt(r[f'transfer_{e}_{k}_q3'])}]" for e in engines for k in ("fitness", "kept")]}
+                for r in rows] if engines else []
     budgets = sorted({s.get("budget_sim_seconds") for s in specs.values() if s.get("budget_sim_seconds")})
     made = _read_json(out / "comparison.json")
     return {
@@ -133,6 +138,8 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
         "profile": _data_uri(out / "profile.png", "image/png"),
         "conditions": conditions,
         "robustness": robustness,
+        "transfer_engines": engines,
+        "transfer": transfer,
         "gaits": best_gaits,
         "runs": runs,
     }

@@ -1,0 +1,62 @@
+"""humanoid-crawl transfer: every run's best, open loop or closed loop, replayed in MuJoCo."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+pytest.importorskip("mujoco", reason="mujoco is not installed (it is in the test install: pip install '.[test]')")
+
+from optimizers import Budget, Problem, compare  # noqa: E402
+from optimizers.common.controller_files import load_controller  # noqa: E402
+from optimizers.common.controllers import rollout  # noqa: E402
+from optimizers.common.transfer import transfer_folder, transfer_problem  # noqa: E402
+
+TINY = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory):
+    out = tmp_path_factory.mktemp("transfer")
+    compare(["random_search", "ppo"], TINY, Budget.parse("smoke"), seeds=[0], out_dir=out,
+            options={"random_search": {"batch_size": 4}}, evaluator="serial", suite_episodes=1)
+    return out
+
+
+def test_every_best_is_replayed_in_mujoco_and_the_fraction_kept_recorded(folder):
+    done, errors = transfer_folder(folder, "mujoco")
+    assert errors == {} and set(done) == {"random_search-seed0", "ppo-seed0"}
+    for name, t in done.items():
+        doc = json.loads((folder / name / "transfer.json").read_text())["mujoco"]
+        final = json.loads((folder / name / "final.json").read_text())
+        assert doc["source_fitness"] == final["fitness"] and doc["trained_in"] == "pybullet"
+        assert doc["kept"] == pytest.approx(doc["fitness"] / final["fitness"])
+        # the recorded fitness is one trial of the same controller on the same problem, on MuJoCo
+        controller, problem = load_controller(folder / name / "best.json")
+        env = transfer_problem(problem, "mujoco").make_env()
+        assert rollout(env, controller, transfer_problem(problem, "mujoco")).fitness == doc["fitness"]
+        env.close()
+    assert "Transfer to mujoco" in (folder / "summary.md").read_text()
+    assert 'id="transfer"' in (folder / "report.html").read_text()
+    assert "| ppo-seed0 | pybullet |" in (folder / "transfer.md").read_text()
+
+
+def test_a_world_mujoco_lacks_is_reported_and_the_others_go_on(tmp_path):
+    rough = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5, "terrain": "rough"})
+    compare(["random_search"], rough, Budget(8.0), seeds=[0], out_dir=tmp_path / "rough",
+            options={"random_search": {"batch_size": 4}}, evaluator="serial", suite_episodes=1)
+    done, errors = transfer_folder(tmp_path / "rough", "mujoco")
+    assert done == {} and "engine='mujoco' does not have terrain" in errors["random_search-seed0"]
+
+
+def test_transfer_command(folder):
+    out = subprocess.run([sys.executable, "-m", "optimizers.common.cli", "transfer", str(folder / "random_search-seed0"),
+                          "--engine", "mujoco"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "random_search-seed0: fitness" in out.stdout and "in mujoco (kept" in out.stdout
+    bad = subprocess.run([sys.executable, "-m", "optimizers.common.cli", "transfer", str(folder), "--engine", "ode"],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode != 0 and "engine must be one of ('pybullet', 'mujoco')" in bad.stderr
