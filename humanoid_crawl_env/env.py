@@ -29,6 +29,9 @@ so this charges it ~1 m, the same order as the distance it covers: neither term 
 the other. The paper has no reward, only the fitness; this weight is ours."""
 ENGINES = ("pybullet", "mujoco")
 """Physics engines: PyBullet (the default, the paper's problem) or MuJoCo (the twin, :mod:`.mujoco_env`)."""
+ENGINE_LACKS: dict[str, tuple[str, ...]] = {"pybullet": (), "mujoco": ("terrain", "pushes", "injury")}
+"""The env keywords of the varied worlds an engine does not have yet (set to anything but off,
+they are refused)."""
 DEFAULT_FRICTION = 0.8
 """Coefficient of friction of every body-plane contact (rubber on concrete is ~0.6 to 0.9).
 The paper says only "a flat plane with friction" (§2.1)."""

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from .body import NUM_MOTORS
-from .env import HumanoidCrawlEnv
+from .env import ENGINE_LACKS, HumanoidCrawlEnv
 from .mujoco_twin import build_model, mujoco, whole_body_com
 from .tally import step_energy
 
@@ -54,9 +54,9 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
 
     def _check_variations(self, *args: Any) -> None:
         super()._check_variations(*args)
-        unsupported = [name for name, on in (("terrain", self.terrain != "flat"), ("pushes", self.pushes > 0),
-                                             ("injury", self.injury),
-                                             ("render_mode='human'", self.render_mode == "human")) if on]
+        on = {"terrain": self.terrain != "flat", "pushes": self.pushes > 0, "injury": self.injury}
+        unsupported = [name for name in ENGINE_LACKS["mujoco"] if on[name]]
+        unsupported += ["render_mode='human'"] if self.render_mode == "human" else []
         if unsupported:
             raise ValueError(f"engine='mujoco' does not have {', '.join(unsupported)} yet; it has friction, "
                              "friction_range, start_noise and render_mode='rgb_array' (or use engine='pybullet')")

@@ -60,3 +60,24 @@ def test_transfer_command(folder):
     bad = subprocess.run([sys.executable, "-m", "optimizers.common.cli", "transfer", str(folder), "--engine", "ode"],
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode != 0 and "engine must be one of ('pybullet', 'mujoco')" in bad.stderr
+
+
+def test_training_in_mujoco_on_the_pool_and_transferring_back_to_pybullet(tmp_path):
+    """--env-kw engine=mujoco: a comparison runs on MuJoCo (process pool, open-loop fast path),
+    its robustness suite leaves out the worlds MuJoCo lacks (and says why), and its bests
+    transfer back to PyBullet."""
+    problem = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5, "engine": "mujoco"})
+    serial = compare(["random_search"], problem, Budget(8.0), seeds=[0], out_dir=tmp_path / "serial",
+                     options={"random_search": {"batch_size": 4}}, evaluator="serial", suite_episodes=2)
+    pool = compare(["random_search"], problem, Budget(8.0), seeds=[0], out_dir=tmp_path / "pool",
+                   options={"random_search": {"batch_size": 4}}, evaluator="process", workers=2, suite_episodes=2)
+    assert not serial.failed and serial.final["random_search-seed0"] == pool.final["random_search-seed0"]
+    final = serial.final["random_search-seed0"]
+    for name in ("rough", "slope_up_5", "slope_down_5", "pushes"):
+        assert final["suite"][name] == {"skipped": "engine='mujoco' does not have " + (
+            "pushes" if name == "pushes" else "terrain") + " yet"}
+    kept = [final["suite"][n]["fitness"] for n in ("nudge_1e-3", "nudge_1e-2", "friction_0.5", "friction_1.1")]
+    assert final["robust_fitness"] == pytest.approx(sorted(kept)[1] / 2 + sorted(kept)[2] / 2)
+    done, errors = transfer_folder(tmp_path / "serial", "pybullet")
+    assert errors == {} and done["random_search-seed0"]["trained_in"] == "mujoco"
+

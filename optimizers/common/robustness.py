@@ -82,13 +82,26 @@ def nominal_problem(problem: Problem) -> Problem:
     return Problem(problem.env_id, kwargs, problem.episode_seconds, problem.fitness)
 
 
+def lacking(problem: Problem, condition: Condition) -> str | None:
+    """Why the problem's physics engine cannot run ``condition`` (a varied world it does not
+    have yet), or None."""
+    from humanoid_crawl_env.env import ENGINE_LACKS
+
+    engine = problem.env_kwargs.get("engine", "pybullet")
+    missing = [k for k in condition.env_kwargs if k in ENGINE_LACKS.get(engine, ())]
+    return f"engine={engine!r} does not have {', '.join(missing)} yet" if missing else None
+
+
 def suite_trials(problem: Problem, episodes: int = DEFAULT_SUITE_EPISODES) -> list[tuple[str, Problem, int]]:
-    """(condition, problem, reset seed) of every trial of the suite, in order."""
+    """(condition, problem, reset seed) of every trial of the suite, in order (none of a
+    condition the problem's engine does not have: :func:`lacking`)."""
     if isinstance(episodes, bool) or not isinstance(episodes, int) or not 1 <= episodes <= 1000:
         raise ValueError(f"suite episodes must be an integer in 1..1000; got {episodes!r}")
     base = nominal_problem(problem)
     out = []
     for i, condition in enumerate(SUITE):
+        if lacking(base, condition):
+            continue
         varied = base.with_env_kwargs(**condition.env_kwargs)
         out += [(condition.name, varied, SUITE_SEED_BASE + 1000 * i + j) for j in range(episodes if condition.draws else 1)]
     return out
@@ -98,15 +111,21 @@ def run_suite(controller: Controller, problem: Problem, evaluator: Evaluator,
               episodes: int = DEFAULT_SUITE_EPISODES) -> dict[str, Any]:
     """The suite's measures for one controller: ``{"conditions": {name: {fitness, distance,
     episodes}}, "robust_fitness", "retention", "suite_episodes"}``. Every trial goes to
-    ``evaluator`` in one batch (in parallel on a pool)."""
+    ``evaluator`` in one batch (in parallel on a pool). A condition the problem's engine does
+    not have is ``{"skipped": why}``, and the robust fitness is the median of the others."""
     trials = suite_trials(problem, episodes)
     results = evaluator.evaluate_trials([(controller, prob, seed) for _, prob, seed in trials])
     conditions: dict[str, Any] = {}
-    for name in CONDITIONS:
+    for condition in SUITE:
+        name = condition.name
         mine = [r for (cond, _, _), r in zip(trials, results) if cond == name]
+        if not mine:
+            conditions[name] = {"skipped": lacking(nominal_problem(problem), condition)}
+            continue
         conditions[name] = {"fitness": statistics.fmean(r.fitness for r in mine),
                             "distance": statistics.fmean(r.distance for r in mine), "episodes": len(mine)}
-    robust = statistics.median(conditions[n]["fitness"] for n in CONDITIONS if n != "nominal")
+    robust = statistics.median(conditions[n]["fitness"] for n in CONDITIONS
+                               if n != "nominal" and "fitness" in conditions[n])
     nominal = conditions["nominal"]["fitness"]
     return {"conditions": conditions, "robust_fitness": robust,
             "retention": robust / nominal if nominal > 0 else float("nan"), "suite_episodes": episodes}
