@@ -121,3 +121,24 @@ def test_one_joint_under_constant_torque_moves_the_whole_chain_alike(damping):
     else:
         np.testing.assert_allclose(ours, theirs, atol=1e-5)
     bullet.close()
+
+
+def test_with_no_torque_both_bodies_fall_back_and_come_to_rest_alike():
+    """5 s of zero torque from standing: both engines' bodies fall backwards and lie still, the
+    centres of mass within 3.5 cm of each other (measured: PyBullet at x -0.588, z 0.157;
+    MuJoCo at x -0.554, z 0.143). The poses differ in detail (the pelvis ends 89 degrees back
+    in PyBullet, 60 in MuJoCo; PyBullet's fall drifts 5 cm sideways, MuJoCo's stays in the
+    mirror plane): contact is where the engines differ most (a soft contact model in MuJoCo)."""
+    import gymnasium as gym
+
+    ends = {}
+    for engine in ("pybullet", "mujoco"):
+        env = gym.make("humanoid_crawl_env:HumanoidCrawl-v0", engine=engine)
+        env.reset(seed=0)
+        coms = np.array([env.step(np.zeros(20, np.float32))[4]["com"] for _ in range(300)])
+        env.close()
+        assert coms[-1][0] < -0.4 and coms[-1][2] < 0.2  # fell backwards onto the ground
+        assert np.abs(coms[-1] - coms[-30]).max() < 1e-3  # and lies still
+        ends[engine] = coms[-1]
+    assert abs(ends["pybullet"][0] - ends["mujoco"][0]) < 0.05
+    assert abs(ends["pybullet"][2] - ends["mujoco"][2]) < 0.03
