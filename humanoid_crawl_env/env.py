@@ -29,9 +29,9 @@ so this charges it ~1 m, the same order as the distance it covers: neither term 
 the other. The paper has no reward, only the fitness; this weight is ours."""
 ENGINES = ("pybullet", "mujoco")
 """Physics engines: PyBullet (the default, the paper's problem) or MuJoCo (the twin, :mod:`.mujoco_env`)."""
-ENGINE_LACKS: dict[str, tuple[str, ...]] = {"pybullet": (), "mujoco": ("terrain", "pushes", "injury")}
-"""The env keywords of the varied worlds an engine does not have yet (set to anything but off,
-they are refused)."""
+ENGINE_LACKS: dict[str, dict[str, tuple[Any, ...]]] = {"pybullet": {},
+                                                      "mujoco": {"terrain": ("rough",), "injury": (True,)}}
+"""Per engine, the values of the varied worlds' env keywords it does not have yet (refused by name)."""
 DEFAULT_FRICTION = 0.8
 """Coefficient of friction of every body-plane contact (rubber on concrete is ~0.6 to 0.9).
 The paper says only "a flat plane with friction" (§2.1)."""
@@ -83,14 +83,19 @@ class _Pushes:
         self._time += self.interval * float(self.rng.uniform(0.5, 1.5))
         return int(math.ceil(self._time * self.hz))
 
-    def apply(self, client: int, body: int) -> None:
+    def force(self) -> list[float]:
+        """The push due now: its horizontal force (N, world axes) for one physics step, recorded;
+        the next one is drawn."""
         angle = float(self.rng.uniform(0.0, 2.0 * math.pi))
         force = self.impulse * self.hz
-        pos = p.getBasePositionAndOrientation(body, physicsClientId=client)[0]
-        p.applyExternalForce(body, -1, [force * math.cos(angle), force * math.sin(angle), 0.0], pos, p.WORLD_FRAME,
-                             physicsClientId=client)
         self.done.append({"time": self.next_substep / self.hz, "direction": angle, "impulse": self.impulse})
         self.next_substep = self._draw()
+        return [force * math.cos(angle), force * math.sin(angle), 0.0]
+
+    def apply(self, client: int, body: int) -> None:
+        """The push due now, on the pelvis's centre of mass in PyBullet ``client``."""
+        pos = p.getBasePositionAndOrientation(body, physicsClientId=client)[0]
+        p.applyExternalForce(body, -1, self.force(), pos, p.WORLD_FRAME, physicsClientId=client)
 
 
 class HumanoidCrawlEnv(gym.Env, EzPickle):
@@ -217,7 +222,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     | ``reset_noise_scale`` | 0.0 | Gymnasium's name for ``start_noise``'s angles (give one of the two) |
     | ``start_noise``, ``terrain``, ... | off | the varied environments above |
     | ``render_width``, ``render_height`` | 320, 240 | pixels of ``rgb_array`` frames |
-    | ``engine`` | ``"pybullet"`` | ``"mujoco"``: the same body, layout and tally on MuJoCo (:mod:`.mujoco_env`; needs the ``mujoco`` package; flat ground, friction, ``friction_range`` and ``start_noise`` so far) |
+    | ``engine`` | ``"pybullet"`` | ``"mujoco"``: the same body, layout and tally on MuJoCo (:mod:`.mujoco_env`; needs the ``mujoco`` package; not yet ``terrain="rough"`` or ``injury``) |
 
     ## Rendering
     ``render_mode="rgb_array"``: ``render()`` returns a ``render_height x render_width x 3``

@@ -13,8 +13,10 @@ linear velocity of the pelvis's centre of mass and its angular velocity, both in
 the body's origin: both are converted), the whole-body centre of mass height, and the phase.
 
 What this engine has of the varied worlds so far: ``friction`` and ``friction_range``,
-``start_noise`` (``reset_noise_scale``). Not yet (a clear error names them): ``terrain``
-other than ``flat``, ``pushes``, ``injury``, and ``render_mode="human"``. ``rgb_array``
+``start_noise`` (``reset_noise_scale``), ``terrain="slope"`` (the plane tilted, the body lifted
+so no capsule starts below it, the distance in the slope's plane) and ``pushes`` (the same
+draws, each a force on the pelvis's centre of mass for one physics step). Not yet (a clear
+error names them): ``terrain="rough"``, ``injury``, and ``render_mode="human"``. ``rgb_array``
 frames come from MuJoCo's own renderer, headless through EGL or OSMesa (``MUJOCO_GL``).
 """
 
@@ -26,20 +28,17 @@ from typing import Any
 import numpy as np
 
 from .body import NUM_MOTORS
-from .env import ENGINE_LACKS, HumanoidCrawlEnv
+from .env import ENGINE_LACKS, HumanoidCrawlEnv, _Pushes
 from .mujoco_twin import build_model, mujoco, whole_body_com
 from .tally import step_energy
-
-
-class _Flat:
-    """The ground of a MuJoCo episode, as the tally asks of it (distance in the horizontal plane)."""
-
-    kind = "flat"
-    axes = None
+from .terrain import Ground
 
 
 class _Body:
-    ground = _Flat()
+    """What the env asks of its humanoid: the ground (its axes measure the distance)."""
+
+    def __init__(self, ground: Ground) -> None:
+        self.ground = ground
 
 
 class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
@@ -54,18 +53,21 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
 
     def _check_variations(self, *args: Any) -> None:
         super()._check_variations(*args)
-        on = {"terrain": self.terrain != "flat", "pushes": self.pushes > 0, "injury": self.injury}
-        unsupported = [name for name in ENGINE_LACKS["mujoco"] if on[name]]
+        values = {"terrain": self.terrain, "injury": self.injury}
+        unsupported = [f"{k}={values[k]!r}" for k, lacking in ENGINE_LACKS["mujoco"].items() if values[k] in lacking]
         unsupported += ["render_mode='human'"] if self.render_mode == "human" else []
         if unsupported:
             raise ValueError(f"engine='mujoco' does not have {', '.join(unsupported)} yet; it has friction, "
-                             "friction_range, start_noise and render_mode='rgb_array' (or use engine='pybullet')")
+                             "friction_range, start_noise, terrain='flat' or 'slope', pushes and "
+                             "render_mode='rgb_array' (or use engine='pybullet')")
 
     # -- the engine ------------------------------------------------------------------------------
 
     def _connect(self) -> None:
         self._has_window = False
-        self._model = build_model(self.physics_hz, self._friction)
+        slope = self.slope_degrees if self.terrain == "slope" else 0.0
+        self._model = build_model(self.physics_hz, self._friction, slope_degrees=slope)
+        self._ground = Ground((), self.terrain, slope)
         self._data = mujoco.MjData(self._model)
         self._floor = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
         self._pelvis = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_BODY, "pelvis")
@@ -78,6 +80,8 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
         mujoco.mj_resetData(model, data)
         friction = self._friction if self.friction_range is None else float(rng.uniform(*self.friction_range))
         model.geom_friction[self._floor, 0] = friction
+        if self.terrain == "slope":
+            self._stand_on_ground()
         angle_noise, velocity_noise = self.start_noise
         if angle_noise > 0:
             data.qpos[7:7 + NUM_MOTORS] = rng.uniform(-angle_noise, angle_noise, NUM_MOTORS)
@@ -85,14 +89,47 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
             data.qvel[6:6 + NUM_MOTORS] = rng.uniform(-velocity_noise, velocity_noise, NUM_MOTORS)
         mujoco.mj_forward(model, data)
         self._pushes, self._injury = None, None
-        self.scenario = {"friction": friction, "terrain": "flat"}
-        return _Body()
+        if self.pushes > 0:
+            self._pushes = _Pushes(np.random.default_rng(int(rng.integers(2**63))), self.pushes, self.push_interval,
+                                   self.start_time, self.physics_hz)
+        self.scenario = {"friction": friction, "terrain": self.terrain}
+        if self.terrain == "slope":
+            self.scenario["slope_degrees"] = self.slope_degrees
+        if self._pushes is not None:
+            self.scenario["pushes"] = self._pushes.done
+        return _Body(self._ground)
+
+    def _stand_on_ground(self) -> None:
+        """Lift the standing body by the most the ground rises under any capsule above the flat
+        plane (as the PyBullet body: no capsule starts inside the slope)."""
+        model, data, ground = self._model, self._data, self._ground
+        mujoco.mj_kinematics(model, data)
+        rise, flat = -math.inf, -math.inf
+        for g in range(model.ngeom):
+            if g == self._floor:
+                continue
+            r, half = model.geom_size[g][0], model.geom_size[g][1]
+            axis = data.geom_xmat[g].reshape(3, 3)[:, 2]
+            ends = [data.geom_xpos[g] + s * half * axis for s in (-1.0, 1.0)]
+            (x0, y0, z0), (x1, y1, _) = np.min(ends, axis=0) - r, np.max(ends, axis=0) + r
+            rise = max(rise, ground.max_height(x0, y0, x1, y1) - z0)
+            flat = max(flat, -z0)
+        data.qpos[2] += max(rise - flat, 0.0)
 
     def _simulate(self, torques: list[float]) -> None:
-        model, data = self._model, self._data
+        model, data, pushes = self._model, self._data, self._pushes
         data.ctrl[:] = torques
-        for _ in range(self.frame_skip):
-            mujoco.mj_step(model, data)
+        if pushes is None:
+            for _ in range(self.frame_skip):
+                mujoco.mj_step(model, data)
+        else:
+            for k in range(self._substeps, self._substeps + self.frame_skip):
+                pushed = k >= pushes.next_substep
+                if pushed:
+                    data.xfrc_applied[self._pelvis, :3] = pushes.force()
+                mujoco.mj_step(model, data)
+                if pushed:
+                    data.xfrc_applied[self._pelvis, :3] = 0.0
         self._substeps += self.frame_skip
 
     def _read_state(self) -> tuple[list[float], np.ndarray]:

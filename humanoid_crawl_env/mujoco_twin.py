@@ -27,6 +27,8 @@ without it raises an ImportError that says so.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .anthropometry import MJCF_PATH
@@ -41,12 +43,14 @@ GRAVITY = 9.81
 
 
 def build_model(physics_hz: int = 240, friction: float = 0.8, *, fixed_base: bool = False,
-                gravity: bool = True, floor: bool = True, contacts: bool = True) -> mujoco.MjModel:
+                gravity: bool = True, floor: bool = True, contacts: bool = True,
+                slope_degrees: float = 0.0) -> mujoco.MjModel:
     """The body of ``assets/humanoid.xml`` in a world: a plane of ``friction`` (unless not
     ``floor``), gravity (unless not ``gravity``), a physics step of 1 / ``physics_hz`` s, and the
     pelvis free (or welded where it stands, with ``fixed_base``; then MuJoCo counts the pelvis
     as the world and no longer leaves out its children's contacts with it: pass ``contacts=False``
-    for a test of the joints alone)."""
+    for a test of the joints alone). ``slope_degrees`` tilts the plane about y through the origin,
+    rising along +x as the PyBullet env's slope."""
     if not (isinstance(physics_hz, int) and physics_hz > 0):
         raise ValueError(f"physics_hz must be a positive integer; got {physics_hz!r}")
     if not (np.isfinite(friction) and 0 <= friction <= 10):
@@ -62,7 +66,7 @@ def build_model(physics_hz: int = 240, friction: float = 0.8, *, fixed_base: boo
                  'texrepeat="1 1" texuniform="true"/></asset>\n') + world
         world += (f'    <light directional="true" pos="0 0 5" dir="0 0 -1"/>\n'
                   f'    <geom name="floor" type="plane" size="0 0 1" priority="1" friction="{friction!r} 0 0" '
-                  'material="grid"/>\n')
+                  f'euler="0 {-math.radians(slope_degrees)!r} 0" material="grid"/>\n')
     xml = xml.replace("  <worldbody>\n", world, 1)
     if fixed_base:
         xml = xml.replace('      <freejoint name="root"/>\n', "", 1)

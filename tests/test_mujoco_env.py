@@ -78,8 +78,8 @@ def test_play_gives_the_measures_of_the_same_steps():
 
 
 def test_what_the_mujoco_engine_does_not_have_yet_is_refused():
-    with pytest.raises(ValueError, match="engine='mujoco' does not have terrain, pushes"):
-        gym.make(ENV_ID, engine="mujoco", terrain="rough", pushes=10.0)
+    with pytest.raises(ValueError, match="engine='mujoco' does not have terrain='rough', injury=True yet"):
+        gym.make(ENV_ID, engine="mujoco", terrain="rough", injury=True)
     with pytest.raises(ValueError, match=r"engine must be one of \('pybullet', 'mujoco'\)"):
         gym.make(ENV_ID, engine="ode")
 
@@ -107,3 +107,19 @@ def test_rgb_array_frames():
     frame = env.render()
     assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8 and frame.std() > 10
     env.close()
+
+
+def test_slope_and_pushes_draw_and_measure_as_in_pybullet():
+    """A slope: the same axes for the distance, the body lifted clear of it; pushes: the very
+    same draws (times, directions) as PyBullet's for a seed, and they move the body."""
+    kw = {"terrain": "slope", "slope_degrees": 5.0, "pushes": 60.0, "push_interval": 0.5, "start_time": 0.2}
+    mj, pb = gym.make(ENV_ID, engine="mujoco", **kw), gym.make(ENV_ID, **kw)
+    run(mj, 90, seed=2), run(pb, 90, seed=2)
+    assert mj.unwrapped.scenario["pushes"] == pb.unwrapped.scenario["pushes"] != []
+    np.testing.assert_allclose(mj.unwrapped._tally.axes, pb.unwrapped._tally.axes)
+    unpushed = gym.make(ENV_ID, engine="mujoco", terrain="slope", slope_degrees=5.0, start_time=0.2)
+    assert not np.allclose(run(unpushed, 90, seed=2)[-1][2]["com"], run(mj, 90, seed=2)[-1][2]["com"])
+    # standing on the slope: the lowest capsule clears the ground, as on the flat plane
+    mj.reset(seed=2)
+    data, model = mj.unwrapped._data, mj.unwrapped._model
+    assert data.ncon == 0 or all(data.contact[i].dist > -0.01 for i in range(data.ncon))

@@ -49,7 +49,7 @@ def test_a_world_mujoco_lacks_is_reported_and_the_others_go_on(tmp_path):
     compare(["random_search"], rough, Budget(8.0), seeds=[0], out_dir=tmp_path / "rough",
             options={"random_search": {"batch_size": 4}}, evaluator="serial", suite_episodes=1)
     done, errors = transfer_folder(tmp_path / "rough", "mujoco")
-    assert done == {} and "engine='mujoco' does not have terrain" in errors["random_search-seed0"]
+    assert done == {} and "engine='mujoco' does not have terrain='rough'" in errors["random_search-seed0"]
 
 
 def test_transfer_command(folder):
@@ -73,11 +73,10 @@ def test_training_in_mujoco_on_the_pool_and_transferring_back_to_pybullet(tmp_pa
                    options={"random_search": {"batch_size": 4}}, evaluator="process", workers=2, suite_episodes=2)
     assert not serial.failed and serial.final["random_search-seed0"] == pool.final["random_search-seed0"]
     final = serial.final["random_search-seed0"]
-    for name in ("rough", "slope_up_5", "slope_down_5", "pushes"):
-        assert final["suite"][name] == {"skipped": "engine='mujoco' does not have " + (
-            "pushes" if name == "pushes" else "terrain") + " yet"}
-    kept = [final["suite"][n]["fitness"] for n in ("nudge_1e-3", "nudge_1e-2", "friction_0.5", "friction_1.1")]
-    assert final["robust_fitness"] == pytest.approx(sorted(kept)[1] / 2 + sorted(kept)[2] / 2)
+    assert final["suite"]["rough"] == {"skipped": "engine='mujoco' does not have terrain='rough' yet"}
+    kept = [final["suite"][n]["fitness"] for n in ("nudge_1e-3", "nudge_1e-2", "slope_up_5", "slope_down_5",
+                                                   "friction_0.5", "friction_1.1", "pushes")]
+    assert final["robust_fitness"] == pytest.approx(sorted(kept)[3])  # the median of the seven it has
     done, errors = transfer_folder(tmp_path / "serial", "pybullet")
     assert errors == {} and done["random_search-seed0"]["trained_in"] == "mujoco"
 

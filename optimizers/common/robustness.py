@@ -88,7 +88,8 @@ def lacking(problem: Problem, condition: Condition) -> str | None:
     from humanoid_crawl_env.env import ENGINE_LACKS
 
     engine = problem.env_kwargs.get("engine", "pybullet")
-    missing = [k for k in condition.env_kwargs if k in ENGINE_LACKS.get(engine, ())]
+    lacks = ENGINE_LACKS.get(engine, {})
+    missing = [f"{k}={v!r}" for k, v in condition.env_kwargs.items() if v in lacks.get(k, ())]
     return f"engine={engine!r} does not have {', '.join(missing)} yet" if missing else None
 
 
