@@ -14,9 +14,10 @@ the body's origin: both are converted), the whole-body centre of mass height, an
 
 What this engine has of the varied worlds so far: ``friction`` and ``friction_range``,
 ``start_noise`` (``reset_noise_scale``), ``terrain="slope"`` (the plane tilted, the body lifted
-so no capsule starts below it, the distance in the slope's plane) and ``pushes`` (the same
-draws, each a force on the pelvis's centre of mass for one physics step). Not yet (a clear
-error names them): ``terrain="rough"``, ``injury``, and ``render_mode="human"``. ``rgb_array``
+so no capsule starts below it, the distance in the slope's plane), ``terrain="rough"`` (the
+very heights PyBullet's draws for a seed, as a MuJoCo heightfield on the plane) and
+``pushes`` (the same draws, each a force on the pelvis's centre of mass for one physics
+step). Not yet (a clear error names them): ``injury``, and ``render_mode="human"``. ``rgb_array``
 frames come from MuJoCo's own renderer, headless through EGL or OSMesa (``MUJOCO_GL``).
 """
 
@@ -29,9 +30,9 @@ import numpy as np
 
 from .body import NUM_MOTORS
 from .env import ENGINE_LACKS, HumanoidCrawlEnv, _Pushes
-from .mujoco_twin import build_model, mujoco, whole_body_com
+from .mujoco_twin import build_model, mujoco, set_heights, whole_body_com
 from .tally import step_energy
-from .terrain import Ground
+from .terrain import ROUGH_HALF_SIZE, ROUGH_SAMPLES_PER_WAVELENGTH, Ground, rough_heights
 
 
 class _Body:
@@ -58,7 +59,7 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
         unsupported += ["render_mode='human'"] if self.render_mode == "human" else []
         if unsupported:
             raise ValueError(f"engine='mujoco' does not have {', '.join(unsupported)} yet; it has friction, "
-                             "friction_range, start_noise, terrain='flat' or 'slope', pushes and "
+                             "friction_range, start_noise, every terrain, pushes and "
                              "render_mode='rgb_array' (or use engine='pybullet')")
 
     # -- the engine ------------------------------------------------------------------------------
@@ -66,10 +67,16 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
     def _connect(self) -> None:
         self._has_window = False
         slope = self.slope_degrees if self.terrain == "slope" else 0.0
-        self._model = build_model(self.physics_hz, self._friction, slope_degrees=slope)
+        rough = None
+        if self.terrain == "rough":  # the patch's grid is rough_heights' (the heights are drawn at reset)
+            step = self.rough_wavelength / ROUGH_SAMPLES_PER_WAVELENGTH
+            n = 2 * int(math.ceil(ROUGH_HALF_SIZE / step)) + 1
+            rough = (n, (n - 1) / 2 * step, 2.0 * self.rough_amplitude)
+        self._model = build_model(self.physics_hz, self._friction, slope_degrees=slope, rough=rough)
         self._ground = Ground((), self.terrain, slope)
+        self._grounds = [g for g in (mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_GEOM, name)
+                                     for name in ("floor", "rough")) if g >= 0]
         self._data = mujoco.MjData(self._model)
-        self._floor = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
         self._pelvis = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_BODY, "pelvis")
         self._client = 0  # open (the PyBullet env's client id; None when closed)
 
@@ -79,8 +86,13 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
         model, data, rng = self._model, self._data, self.np_random
         mujoco.mj_resetData(model, data)
         friction = self._friction if self.friction_range is None else float(rng.uniform(*self.friction_range))
-        model.geom_friction[self._floor, 0] = friction
-        if self.terrain == "slope":
+        model.geom_friction[self._grounds, 0] = friction
+        if self.terrain == "rough":
+            heights, xs = rough_heights(rng, self.rough_amplitude, self.rough_wavelength)
+            set_heights(model, heights)
+            self._ground = Ground((), "rough", heights=heights, xs=xs)
+            self._heights_changed = True
+        if self.terrain != "flat":
             self._stand_on_ground()
         angle_noise, velocity_noise = self.start_noise
         if angle_noise > 0:
@@ -106,7 +118,7 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
         mujoco.mj_kinematics(model, data)
         rise, flat = -math.inf, -math.inf
         for g in range(model.ngeom):
-            if g == self._floor:
+            if g in self._grounds:
                 continue
             r, half = model.geom_size[g][0], model.geom_size[g][1]
             axis = data.geom_xmat[g].reshape(3, 3)[:, 2]
@@ -187,6 +199,10 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
                 raise RuntimeError(f"MuJoCo cannot render here ({type(e).__name__}: {e}); install an OpenGL "
                                    "for headless use (Debian: libegl1 and set MUJOCO_GL=egl, or libosmesa6 and "
                                    "MUJOCO_GL=osmesa)") from None
+        if getattr(self, "_heights_changed", False):  # this episode's rough patch, to the GPU
+            field = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_HFIELD, "rough")
+            mujoco.mjr_uploadHField(self._model, self._renderer._mjr_context, field)
+            self._heights_changed = False
         camera = mujoco.MjvCamera()
         camera.lookat[:] = self._com
         camera.distance, camera.azimuth, camera.elevation = 3.0, 45.0 + 90.0, -20.0

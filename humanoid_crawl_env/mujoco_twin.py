@@ -44,13 +44,15 @@ GRAVITY = 9.81
 
 def build_model(physics_hz: int = 240, friction: float = 0.8, *, fixed_base: bool = False,
                 gravity: bool = True, floor: bool = True, contacts: bool = True,
-                slope_degrees: float = 0.0) -> mujoco.MjModel:
+                slope_degrees: float = 0.0, rough: tuple[int, float, float] | None = None) -> mujoco.MjModel:
     """The body of ``assets/humanoid.xml`` in a world: a plane of ``friction`` (unless not
     ``floor``), gravity (unless not ``gravity``), a physics step of 1 / ``physics_hz`` s, and the
     pelvis free (or welded where it stands, with ``fixed_base``; then MuJoCo counts the pelvis
     as the world and no longer leaves out its children's contacts with it: pass ``contacts=False``
     for a test of the joints alone). ``slope_degrees`` tilts the plane about y through the origin,
-    rising along +x as the PyBullet env's slope."""
+    rising along +x as the PyBullet env's slope. ``rough`` = (points a side, half side in m, top
+    height in m) adds a heightfield patch ``rough`` on the plane, centred at the origin, flat
+    until its heights are written (:func:`set_heights`)."""
     if not (isinstance(physics_hz, int) and physics_hz > 0):
         raise ValueError(f"physics_hz must be a positive integer; got {physics_hz!r}")
     if not (np.isfinite(friction) and 0 <= friction <= 10):
@@ -61,16 +63,32 @@ def build_model(physics_hz: int = 240, friction: float = 0.8, *, fixed_base: boo
     world = (f'  <option timestep="{1.0 / physics_hz!r}" gravity="0 0 {g!r}">{flags}</option>\n'
              '  <default><geom condim="3" friction="1 0 0"/></default>\n  <worldbody>\n')
     if floor:  # a checker floor as PyBullet's, and a light above
+        patch = "" if rough is None else \
+            f'<hfield name="rough" nrow="{rough[0]}" ncol="{rough[0]}" size="{rough[1]!r} {rough[1]!r} {rough[2]!r} 0.1"/>'
         world = ('  <asset><texture name="grid" type="2d" builtin="checker" rgb1="0.95 0.95 0.95" '
                  'rgb2="0.62 0.7 0.9" width="256" height="256"/><material name="grid" texture="grid" '
-                 'texrepeat="1 1" texuniform="true"/></asset>\n') + world
+                 f'texrepeat="1 1" texuniform="true"/>{patch}</asset>\n') + world
         world += (f'    <light directional="true" pos="0 0 5" dir="0 0 -1"/>\n'
                   f'    <geom name="floor" type="plane" size="0 0 1" priority="1" friction="{friction!r} 0 0" '
                   f'euler="0 {-math.radians(slope_degrees)!r} 0" material="grid"/>\n')
+        if rough is not None:
+            world += (f'    <geom name="rough" type="hfield" hfield="rough" priority="1" friction="{friction!r} 0 0" '
+                      'material="grid"/>\n')
     xml = xml.replace("  <worldbody>\n", world, 1)
     if fixed_base:
         xml = xml.replace('      <freejoint name="root"/>\n', "", 1)
     return mujoco.MjModel.from_xml_string(xml)
+
+
+def set_heights(model: mujoco.MjModel, heights: np.ndarray) -> None:
+    """Write a rough patch's heights (m, rows along y from -y, as :func:`~.terrain.rough_heights`
+    draws them) into the model's heightfield."""
+    field = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_HFIELD, "rough")
+    n, top = model.hfield_nrow[field], model.hfield_size[field][2]
+    if heights.shape != (n, n):
+        raise ValueError(f"heights of shape {heights.shape} for a heightfield of {n} x {n} points")
+    start = model.hfield_adr[field]
+    model.hfield_data[start:start + n * n] = (heights / top).ravel()
 
 
 def whole_body_com(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:

@@ -78,7 +78,7 @@ def test_play_gives_the_measures_of_the_same_steps():
 
 
 def test_what_the_mujoco_engine_does_not_have_yet_is_refused():
-    with pytest.raises(ValueError, match="engine='mujoco' does not have terrain='rough', injury=True yet"):
+    with pytest.raises(ValueError, match="engine='mujoco' does not have injury=True yet"):
         gym.make(ENV_ID, engine="mujoco", terrain="rough", injury=True)
     with pytest.raises(ValueError, match=r"engine must be one of \('pybullet', 'mujoco'\)"):
         gym.make(ENV_ID, engine="ode")
@@ -123,3 +123,23 @@ def test_slope_and_pushes_draw_and_measure_as_in_pybullet():
     mj.reset(seed=2)
     data, model = mj.unwrapped._data, mj.unwrapped._model
     assert data.ncon == 0 or all(data.contact[i].dist > -0.01 for i in range(data.ncon))
+
+
+def test_rough_ground_is_pybullets_heights_as_a_heightfield():
+    mj, pb = gym.make(ENV_ID, engine="mujoco", terrain="rough"), gym.make(ENV_ID, terrain="rough")
+    mj.reset(seed=4), pb.reset(seed=4)
+    ours, theirs = mj.unwrapped._ground, pb.unwrapped.humanoid.ground
+    np.testing.assert_array_equal(ours.heights, theirs.heights)  # the same draws, in the same order
+    model = mj.unwrapped._model
+    field = 0
+    n = model.hfield_nrow[field]
+    stored = model.hfield_data[:n * n].reshape(n, n) * model.hfield_size[field][2]
+    np.testing.assert_allclose(stored, theirs.heights, atol=1e-6)  # float32 in MuJoCo
+    assert model.hfield_size[field][0] == pytest.approx(-theirs.xs[0])
+    data = mj.unwrapped._data
+    assert all(data.contact[i].dist > -0.01 for i in range(data.ncon))  # lifted clear of the bumps
+    other = gym.make(ENV_ID, engine="mujoco", terrain="rough")
+    other.reset(seed=5)
+    assert not np.array_equal(other.unwrapped._ground.heights, ours.heights)  # new ground per seed
+    assert run(mj, 60, seed=4)[-1][2]["distance"] == run(gym.make(ENV_ID, engine="mujoco", terrain="rough"), 60,
+                                                          seed=4)[-1][2]["distance"]

@@ -45,11 +45,11 @@ def test_every_best_is_replayed_in_mujoco_and_the_fraction_kept_recorded(folder)
 
 
 def test_a_world_mujoco_lacks_is_reported_and_the_others_go_on(tmp_path):
-    rough = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5, "terrain": "rough"})
-    compare(["random_search"], rough, Budget(8.0), seeds=[0], out_dir=tmp_path / "rough",
+    hurt = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5}, fitness="safe_efficiency")
+    compare(["random_search"], hurt, Budget(8.0), seeds=[0], out_dir=tmp_path / "hurt",
             options={"random_search": {"batch_size": 4}}, evaluator="serial", suite_episodes=1)
-    done, errors = transfer_folder(tmp_path / "rough", "mujoco")
-    assert done == {} and "engine='mujoco' does not have terrain='rough'" in errors["random_search-seed0"]
+    done, errors = transfer_folder(tmp_path / "hurt", "mujoco")
+    assert done == {} and "engine='mujoco' does not have injury=True" in errors["random_search-seed0"]
 
 
 def test_transfer_command(folder):
@@ -73,10 +73,8 @@ def test_training_in_mujoco_on_the_pool_and_transferring_back_to_pybullet(tmp_pa
                    options={"random_search": {"batch_size": 4}}, evaluator="process", workers=2, suite_episodes=2)
     assert not serial.failed and serial.final["random_search-seed0"] == pool.final["random_search-seed0"]
     final = serial.final["random_search-seed0"]
-    assert final["suite"]["rough"] == {"skipped": "engine='mujoco' does not have terrain='rough' yet"}
-    kept = [final["suite"][n]["fitness"] for n in ("nudge_1e-3", "nudge_1e-2", "slope_up_5", "slope_down_5",
-                                                   "friction_0.5", "friction_1.1", "pushes")]
-    assert final["robust_fitness"] == pytest.approx(sorted(kept)[3])  # the median of the seven it has
+    assert all("fitness" in final["suite"][name] for name in final["suite"])  # MuJoCo has every world of the suite
+    assert final["suite"]["rough"]["distance"] != final["suite"]["nominal"]["distance"]
     done, errors = transfer_folder(tmp_path / "serial", "pybullet")
     assert errors == {} and done["random_search-seed0"]["trained_in"] == "mujoco"
 
