@@ -30,7 +30,7 @@ the other. The paper has no reward, only the fitness; this weight is ours."""
 ENGINES = ("pybullet", "mujoco")
 """Physics engines: PyBullet (the default, the paper's problem) or MuJoCo (the twin, :mod:`.mujoco_env`)."""
 ENGINE_LACKS: dict[str, dict[str, tuple[Any, ...]]] = {"pybullet": {},
-                                                      "mujoco": {"injury": (True,)}}
+                                                      "mujoco": {}}
 """Per engine, the values of the varied worlds' env keywords it does not have yet (refused by name)."""
 DEFAULT_FRICTION = 0.8
 """Coefficient of friction of every body-plane contact (rubber on concrete is ~0.6 to 0.9).
@@ -222,7 +222,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     | ``reset_noise_scale`` | 0.0 | Gymnasium's name for ``start_noise``'s angles (give one of the two) |
     | ``start_noise``, ``terrain``, ... | off | the varied environments above |
     | ``render_width``, ``render_height`` | 320, 240 | pixels of ``rgb_array`` frames |
-    | ``engine`` | ``"pybullet"`` | ``"mujoco"``: the same body, layout and tally on MuJoCo (:mod:`.mujoco_env`; needs the ``mujoco`` package; not yet ``injury``) |
+    | ``engine`` | ``"pybullet"`` | ``"mujoco"``: the same body, layout and tally on MuJoCo (:mod:`.mujoco_env`; needs the ``mujoco`` package; every keyword but ``render_mode="human"``) |
 
     ## Rendering
     ``render_mode="rgb_array"``: ``render()`` returns a ``render_height x render_width x 3``

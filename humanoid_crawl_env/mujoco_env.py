@@ -17,7 +17,8 @@ What this engine has of the varied worlds so far: ``friction`` and ``friction_ra
 so no capsule starts below it, the distance in the slope's plane), ``terrain="rough"`` (the
 very heights PyBullet's draws for a seed, as a MuJoCo heightfield on the plane) and
 ``pushes`` (the same draws, each a force on the pelvis's centre of mass for one physics
-step). Not yet (a clear error names them): ``injury``, and ``render_mode="human"``. ``rgb_array``
+step), and ``injury`` (the same two terms and prices from MuJoCo's contact forces). Not yet:
+``render_mode="human"`` (refused by name). ``rgb_array``
 frames come from MuJoCo's own renderer, headless through EGL or OSMesa (``MUJOCO_GL``).
 """
 
@@ -31,6 +32,7 @@ import numpy as np
 from .body import NUM_MOTORS
 from .env import ENGINE_LACKS, HumanoidCrawlEnv, _Pushes
 from .mujoco_twin import build_model, mujoco, set_heights, whole_body_com
+from .injury import BACK_PRICE, HEAD_FORCE_THRESHOLD, HEAD_PRICE
 from .tally import step_energy
 from .terrain import ROUGH_HALF_SIZE, ROUGH_SAMPLES_PER_WAVELENGTH, Ground, rough_heights
 
@@ -40,6 +42,51 @@ class _Body:
 
     def __init__(self, ground: Ground) -> None:
         self.ground = ground
+
+
+class _Injury:
+    """:class:`~.injury.InjuryTally`'s two terms from MuJoCo's contacts, after every physics step:
+    the head's normal contact force above the threshold, and the friction work of the trunk's
+    (pelvis, chest) contacts, |friction force . slip velocity| x dt, both against the ground."""
+
+    def __init__(self, model: Any, data: Any, grounds: list[int], dt: float) -> None:
+        self.model, self.data, self.grounds, self.dt = model, data, set(grounds), dt
+        body = {name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) for name in ("head", "pelvis", "chest")}
+        self.head_body, self.trunk = body["head"], {body["pelvis"], body["chest"]}
+        self.head = 0.0
+        self.back = 0.0
+        self._force = np.zeros(6)
+        self._velocity = np.zeros(6)
+
+    @property
+    def total(self) -> float:
+        return HEAD_PRICE * self.head + BACK_PRICE * self.back
+
+    def after_step(self) -> None:
+        model, data, force = self.model, self.data, self._force
+        head_force = 0.0
+        for i in range(data.ncon):
+            contact = data.contact[i]
+            if contact.geom1 in self.grounds:
+                other = contact.geom2
+            elif contact.geom2 in self.grounds:
+                other = contact.geom1
+            else:
+                continue
+            body = model.geom_bodyid[other]
+            if body != self.head_body and body not in self.trunk:
+                continue
+            mujoco.mj_contactForce(model, data, i, force)  # normal, then two friction forces, in the contact frame
+            if body == self.head_body:
+                head_force += float(force[0])
+                continue
+            mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, body, self._velocity, 0)
+            w, v = self._velocity[:3], self._velocity[3:]  # world axes, at the body's centre of mass
+            slip = v + np.cross(w, contact.pos - data.xipos[body])
+            frame = contact.frame.reshape(3, 3)
+            self.back += abs(float(force[1] * (frame[1] @ slip) + force[2] * (frame[2] @ slip))) * self.dt
+        if head_force > HEAD_FORCE_THRESHOLD:
+            self.head += (head_force - HEAD_FORCE_THRESHOLD) * self.dt
 
 
 class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
@@ -58,9 +105,8 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
         unsupported = [f"{k}={values[k]!r}" for k, lacking in ENGINE_LACKS["mujoco"].items() if values[k] in lacking]
         unsupported += ["render_mode='human'"] if self.render_mode == "human" else []
         if unsupported:
-            raise ValueError(f"engine='mujoco' does not have {', '.join(unsupported)} yet; it has friction, "
-                             "friction_range, start_noise, every terrain, pushes and "
-                             "render_mode='rgb_array' (or use engine='pybullet')")
+            raise ValueError(f"engine='mujoco' does not have {', '.join(unsupported)} yet; it has every varied "
+                             "world and render_mode='rgb_array' (or use engine='pybullet')")
 
     # -- the engine ------------------------------------------------------------------------------
 
@@ -101,6 +147,8 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
             data.qvel[6:6 + NUM_MOTORS] = rng.uniform(-velocity_noise, velocity_noise, NUM_MOTORS)
         mujoco.mj_forward(model, data)
         self._pushes, self._injury = None, None
+        if self.injury:
+            self._injury = _Injury(model, data, self._grounds, self.physics_dt)
         if self.pushes > 0:
             self._pushes = _Pushes(np.random.default_rng(int(rng.integers(2**63))), self.pushes, self.push_interval,
                                    self.start_time, self.physics_hz)
@@ -129,19 +177,21 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
         data.qpos[2] += max(rise - flat, 0.0)
 
     def _simulate(self, torques: list[float]) -> None:
-        model, data, pushes = self._model, self._data, self._pushes
+        model, data, pushes, injury = self._model, self._data, self._pushes, self._injury
         data.ctrl[:] = torques
-        if pushes is None:
+        if pushes is None and injury is None:
             for _ in range(self.frame_skip):
                 mujoco.mj_step(model, data)
         else:
             for k in range(self._substeps, self._substeps + self.frame_skip):
-                pushed = k >= pushes.next_substep
+                pushed = pushes is not None and k >= pushes.next_substep
                 if pushed:
                     data.xfrc_applied[self._pelvis, :3] = pushes.force()
                 mujoco.mj_step(model, data)
                 if pushed:
                     data.xfrc_applied[self._pelvis, :3] = 0.0
+                if injury is not None:
+                    injury.after_step()
         self._substeps += self.frame_skip
 
     def _read_state(self) -> tuple[list[float], np.ndarray]:
@@ -187,7 +237,8 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
             self._observe()
         return terminated, {"time": self._substeps / self.physics_hz, "distance": tally.distance,
                             "energy": tally.energy, "efficiency": tally.efficiency, "com": self._com,
-                            "start_point": None if tally.start_point is None else tally.start_point.copy()}
+                            "start_point": None if tally.start_point is None else tally.start_point.copy(),
+                            **self._injury_info()}
 
     def rgb_frame(self) -> np.ndarray:
         """(height, width, 3) uint8 frame from a camera following the centre of mass, by MuJoCo's

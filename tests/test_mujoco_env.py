@@ -78,8 +78,8 @@ def test_play_gives_the_measures_of_the_same_steps():
 
 
 def test_what_the_mujoco_engine_does_not_have_yet_is_refused():
-    with pytest.raises(ValueError, match="engine='mujoco' does not have injury=True yet"):
-        gym.make(ENV_ID, engine="mujoco", terrain="rough", injury=True)
+    with pytest.raises(ValueError, match="engine='mujoco' does not have render_mode='human' yet"):
+        gym.make(ENV_ID, engine="mujoco", render_mode="human")
     with pytest.raises(ValueError, match=r"engine must be one of \('pybullet', 'mujoco'\)"):
         gym.make(ENV_ID, engine="ode")
 
@@ -143,3 +143,36 @@ def test_rough_ground_is_pybullets_heights_as_a_heightfield():
     assert not np.array_equal(other.unwrapped._ground.heights, ours.heights)  # new ground per seed
     assert run(mj, 60, seed=4)[-1][2]["distance"] == run(gym.make(ENV_ID, engine="mujoco", terrain="rough"), 60,
                                                           seed=4)[-1][2]["distance"]
+
+
+def _limp(seconds: float, **kw) -> dict:
+    env = gym.make(ENV_ID, engine="mujoco", injury=True, max_episode_steps=10**6, **kw)
+    env.reset(seed=0)
+    for _ in range(int(seconds * 60)):
+        *_, info = env.step(np.zeros(20, np.float32))
+    env.close()
+    return info
+
+
+def test_the_injury_tally_in_mujoco():
+    """The same two terms from MuJoCo's contacts: a limp fall strikes the head (15 N·s above
+    1000 N here, 34 in PyBullet: MuJoCo's soft contact spreads the blow over more steps),
+    lying still does no friction work, being shoved along the ground on the trunk does. (The
+    PyBullet tests' scripted dive and sit-down are other motions in MuJoCo: its sit-down rolls
+    over backwards and strikes the head, 70 N·s. A script tuned in one engine, like a gait, is
+    not the same motion in the other.)"""
+    from humanoid_crawl_env.injury import BACK_PRICE, HEAD_PRICE
+
+    limp, still, longer = _limp(8.0), _limp(4.0), _limp(10.0)
+    shoved = _limp(10.0, pushes=100.0, push_interval=1.0)
+    assert limp["injury_head"] > 10.0
+    assert longer["injury_back"] - still["injury_back"] < 1.0
+    assert shoved["injury_back"] - still["injury_back"] > 50.0
+    assert limp["injury"] == pytest.approx(HEAD_PRICE * limp["injury_head"] + BACK_PRICE * limp["injury_back"])
+    assert isinstance(limp["injury_head"], float) and limp["safe_efficiency"] < limp["efficiency"]
+    env = gym.make(ENV_ID, engine="mujoco", injury=True).unwrapped
+    stepped = run(env, 240)[-1][2]
+    env.reset(seed=0)
+    _, played = env.play(np.array([periodic(t) for t in range(240)]))
+    for key in ("injury", "injury_head", "injury_back", "safe_efficiency"):
+        assert played[key] == stepped[key]

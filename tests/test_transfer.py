@@ -44,12 +44,14 @@ def test_every_best_is_replayed_in_mujoco_and_the_fraction_kept_recorded(folder)
     assert "| ppo-seed0 | pybullet |" in (folder / "transfer.md").read_text()
 
 
-def test_a_world_mujoco_lacks_is_reported_and_the_others_go_on(tmp_path):
-    hurt = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5}, fitness="safe_efficiency")
-    compare(["random_search"], hurt, Budget(8.0), seeds=[0], out_dir=tmp_path / "hurt",
-            options={"random_search": {"batch_size": 4}}, evaluator="serial", suite_episodes=1)
-    done, errors = transfer_folder(tmp_path / "hurt", "mujoco")
-    assert done == {} and "engine='mujoco' does not have injury=True" in errors["random_search-seed0"]
+def test_a_run_that_cannot_be_replayed_is_reported_and_the_others_go_on(tmp_path, folder):
+    import shutil
+
+    shutil.copytree(folder / "random_search-seed0", tmp_path / "random_search-seed0")
+    shutil.copytree(folder / "random_search-seed0", tmp_path / "broken-seed0")
+    (tmp_path / "broken-seed0" / "best.json").write_text("{not json")
+    done, errors = transfer_folder(tmp_path, "mujoco")
+    assert set(done) == {"random_search-seed0"} and "broken-seed0" in errors
 
 
 def test_transfer_command(folder):
