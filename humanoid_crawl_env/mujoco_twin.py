@@ -28,6 +28,7 @@ without it raises an ImportError that says so.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -98,3 +99,46 @@ def whole_body_com(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     mujoco.mj_comPos(model, data)
     pelvis = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "pelvis")
     return data.subtree_com[pelvis].copy()
+
+
+def rollout_measures(env: Any, actions: np.ndarray, threads: int = 1) -> list[dict[str, float]]:
+    """Open-loop trials batched through ``mujoco.rollout`` (on ``threads`` threads): for each
+    (steps, 20) action sequence in ``actions`` (shape (trials, steps, 20)), the ``time``,
+    ``distance``, ``energy`` and ``efficiency`` that ``env.play`` gives from ``env``'s current
+    reset state, bit for bit (the same model, the same initial state, ``mj_step`` all through).
+    ``env`` is a MuJoCo env (``engine="mujoco"``) just reset, on a world without pushes or
+    injury (they act between steps, which a rollout does not)."""
+    from mujoco import rollout as mj_rollout
+
+    base = env.unwrapped
+    if base._pushes is not None or base._injury is not None:
+        raise ValueError("a batched rollout runs the physics alone: no pushes or injury tally")
+    model, data = base._model, base._data
+    actions = np.asarray(actions, dtype=np.float64)
+    trials, steps, _ = actions.shape
+    torques = np.minimum(np.maximum(actions, -1.0), 1.0) * base.strength  # as env.play
+    control = np.repeat(torques, base.frame_skip, axis=1)  # held for every substep
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.empty(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, state0, spec)
+    datas = [mujoco.MjData(model) for _ in range(max(1, threads))]
+    for d in datas:
+        d.qacc_warmstart[:] = data.qacc_warmstart
+    state, _ = mj_rollout.rollout(model, datas, np.tile(state0, (trials, 1)), control,
+                                  initial_warmstart=np.tile(data.qacc_warmstart, (trials, 1)))
+    scratch = mujoco.MjData(model)
+    qpos = slice(1, 1 + model.nq)  # FULLPHYSICS: time, then qpos
+    out = []
+    for k in range(trials):
+        tally = type(base._tally)(base.start_time, base.efficiency_k, axes=base._tally.axes)
+        for i in range(steps):
+            energy = float(np.abs(torques[k, i]).sum()) * base.physics_dt * base.frame_skip
+            now = (i + 1) * base.frame_skip / base.physics_hz
+            if i == steps - 1 or (tally.start_point is None and now >= tally.start_time):
+                scratch.qpos[:] = state[k, (i + 1) * base.frame_skip - 1, qpos]
+                tally.record(now, whole_body_com(model, scratch), energy)
+            else:
+                tally.energy += energy
+        out.append({"time": steps * base.frame_skip / base.physics_hz, "distance": tally.distance,
+                    "energy": tally.energy, "efficiency": tally.efficiency})
+    return out

@@ -176,3 +176,24 @@ def test_the_injury_tally_in_mujoco():
     _, played = env.play(np.array([periodic(t) for t in range(240)]))
     for key in ("injury", "injury_head", "injury_back", "safe_efficiency"):
         assert played[key] == stepped[key]
+
+
+def test_open_loop_trials_batched_through_mujoco_rollout_measure_what_play_does():
+    from humanoid_crawl_env.mujoco_twin import rollout_measures
+
+    env = gym.make(ENV_ID, engine="mujoco", start_time=0.5).unwrapped
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1.2, 1.2, (3, 90, 20))  # some beyond [-1, 1]: clipped alike
+    played = []
+    for a in actions:
+        env.reset(seed=0)
+        played.append(env.play(a)[1])
+    env.reset(seed=0)
+    for threads in (1, 2):
+        batched = rollout_measures(env, actions, threads=threads)
+        for p_, b in zip(played, batched):
+            assert all(p_[k] == b[k] for k in ("time", "distance", "energy", "efficiency"))
+    pushed = gym.make(ENV_ID, engine="mujoco", pushes=10.0).unwrapped
+    pushed.reset(seed=0)
+    with pytest.raises(ValueError, match="no pushes or injury"):
+        rollout_measures(pushed, actions)

@@ -146,6 +146,43 @@ def varied_world_rates(trials: int = 12, workers: int = 2, repeats: int = 2) -> 
     return out | {f"{name} s": seconds for name, seconds in wall.items()} | {"scenario controllers": len(few)}
 
 
+def engine_rates(trials: int = 24, workers: int = 2, repeats: int = 2) -> dict[str, float] | None:
+    """Simulated seconds per wall second of the same GA trials on PyBullet's process pool, on
+    MuJoCo's process pool, and batched through ``mujoco.rollout`` on ``workers`` threads (None
+    without the mujoco package)."""
+    try:
+        from humanoid_crawl_env.mujoco_twin import rollout_measures
+    except ImportError:
+        return None
+    import gymnasium as gym
+
+    problem, twin = Problem(), Problem(env_kwargs={"engine": "mujoco"})
+    ga = registry.get("ga")
+    controllers = ga(ga.Config(), problem, seed=0).ask()[:trials]
+    times = np.arange(problem.episode_steps) / problem.control_hz
+    actions = np.stack([c.actions(times) for c in controllers])
+    env = gym.make(twin.env_id, **twin.env_kwargs).unwrapped
+    pools = {"PyBullet, process pool": make_evaluator("process", problem, workers=workers),
+             "MuJoCo, process pool": make_evaluator("process", twin, workers=workers)}
+    for ev in pools.values():
+        ev.evaluate(controllers[:workers])  # every worker up and warm
+
+    def batched() -> None:
+        env.reset(seed=0)
+        rollout_measures(env, actions, threads=workers)
+
+    timings = {**{name: functools.partial(_timed, ev.evaluate, controllers) for name, ev in pools.items()},
+               f"MuJoCo, mujoco.rollout, {workers} threads": functools.partial(_timed, batched)}
+    best = {name: float("inf") for name in timings}
+    for _ in range(repeats):
+        for name, fn in timings.items():
+            best[name] = min(best[name], fn())
+    for ev in pools.values():
+        ev.close()
+    env.close()
+    return {name: trials * problem.episode_seconds / seconds for name, seconds in best.items()}
+
+
 def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int = 2) -> None:
     from humanoid_crawl_env import bench as env_bench
 
@@ -179,3 +216,15 @@ def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int
           f"   (goal 1.0: K scenarios cost K trials; {v['scenario controllers']} controllers, robust problem, pool)")
     print(f"  suite: serial / process pool    {v['suite, serial s'] / v['suite, process pool s']:6.3f}"
           f"   (goal >= 1.8 on 2 cores; {v['suite, process pool s']:.1f} s for one best, 2 episodes a condition)")
+    e = engine_rates(trials, workers)
+    if e is None:
+        print("\nMuJoCo twin: not measured (the mujoco package is not installed)")
+        return
+    pb, mj = e["PyBullet, process pool"], e["MuJoCo, process pool"]
+    batched = e[f"MuJoCo, mujoco.rollout, {workers} threads"]
+    print(f"\nthe MuJoCo twin: the same GA trials ({trials} x 20 s), simulated s per wall s")
+    for name, rate in e.items():
+        print(f"{name:34s} {rate:10.1f}")
+    print("ratios")
+    print(f"  MuJoCo pool / PyBullet pool          {mj / pb:6.3f}")
+    print(f"  mujoco.rollout threads / MuJoCo pool {batched / mj:6.3f}")
