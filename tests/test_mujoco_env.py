@@ -197,3 +197,11 @@ def test_open_loop_trials_batched_through_mujoco_rollout_measure_what_play_does(
     pushed.reset(seed=0)
     with pytest.raises(ValueError, match="no pushes or injury"):
         rollout_measures(pushed, actions)
+
+
+def test_the_bench_times_both_engines_and_the_batched_rollout():
+    from optimizers.common.benchmark import engine_rates
+
+    rates = engine_rates(trials=2, workers=2, repeats=1)
+    assert set(rates) == {"PyBullet, process pool", "MuJoCo, process pool", "MuJoCo, mujoco.rollout, 2 threads"}
+    assert all(rate > 0 for rate in rates.values())
