@@ -56,7 +56,7 @@ class _Injury:
         self.head = 0.0
         self.back = 0.0
         self._force = np.zeros(6)
-        self._velocity = np.zeros(6)
+        self._jacp = np.zeros((3, model.nv))
 
     @property
     def total(self) -> float:
@@ -80,9 +80,9 @@ class _Injury:
             if body == self.head_body:
                 head_force += float(force[0])
                 continue
-            mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, body, self._velocity, 0)
-            w, v = self._velocity[:3], self._velocity[3:]  # world axes, at the body's centre of mass
-            slip = v + np.cross(w, contact.pos - data.xipos[body])
+            # the velocity after the step (as PyBullet's) of the body's material point at the contact
+            mujoco.mj_jac(model, data, self._jacp, None, contact.pos, body)
+            slip = self._jacp @ data.qvel
             frame = contact.frame.reshape(3, 3)
             self.back += abs(float(force[1] * (frame[1] @ slip) + force[2] * (frame[2] @ slip))) * self.dt
         if head_force > HEAD_FORCE_THRESHOLD:
@@ -101,8 +101,9 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
 
     def _check_variations(self, *args: Any) -> None:
         super()._check_variations(*args)
-        values = {"terrain": self.terrain, "injury": self.injury}
-        unsupported = [f"{k}={values[k]!r}" for k, lacking in ENGINE_LACKS["mujoco"].items() if values[k] in lacking]
+        values = {"terrain": self.terrain, "injury": self.injury, "pushes": self.pushes}
+        unsupported = [f"{k}={values.get(k)!r}" for k, lacking in ENGINE_LACKS["mujoco"].items()
+                       if values.get(k) in lacking]
         unsupported += ["render_mode='human'"] if self.render_mode == "human" else []
         if unsupported:
             raise ValueError(f"engine='mujoco' does not have {', '.join(unsupported)} yet; it has every varied "
@@ -122,6 +123,11 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
         self._ground = Ground((), self.terrain, slope)
         self._grounds = [g for g in (mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_GEOM, name)
                                      for name in ("floor", "rough")) if g >= 0]
+        if not self._self_collision:  # body-ground contacts only: (2 & 1) or (2 & 1) is 0 between body geoms
+            body = [g for g in range(self._model.ngeom) if g not in self._grounds]
+            self._model.geom_contype[body] = 2
+        self._model.vis.global_.offwidth = max(self._model.vis.global_.offwidth, self.render_width)
+        self._model.vis.global_.offheight = max(self._model.vis.global_.offheight, self.render_height)
         self._data = mujoco.MjData(self._model)
         self._pelvis = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_BODY, "pelvis")
         self._client = 0  # open (the PyBullet env's client id; None when closed)
@@ -250,8 +256,9 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
                 raise RuntimeError(f"MuJoCo cannot render here ({type(e).__name__}: {e}); install an OpenGL "
                                    "for headless use (Debian: libegl1 and set MUJOCO_GL=egl, or libosmesa6 and "
                                    "MUJOCO_GL=osmesa)") from None
-        if getattr(self, "_heights_changed", False):  # this episode's rough patch, to the GPU
+        if getattr(self, "_heights_changed", False):  # this episode's rough patch, to this renderer's GPU context
             field = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_HFIELD, "rough")
+            self._renderer._gl_context.make_current()
             mujoco.mjr_uploadHField(self._model, self._renderer._mjr_context, field)
             self._heights_changed = False
         camera = mujoco.MjvCamera()

@@ -60,7 +60,8 @@ def build_model(physics_hz: int = 240, friction: float = 0.8, *, fixed_base: boo
         raise ValueError(f"friction must be in [0, 10]; got {friction!r}")
     xml = MJCF_PATH.read_text()
     g = -GRAVITY if gravity else 0.0
-    flags = "" if contacts else '<flag contact="disable"/>'
+    # autoreset off: a blow-up stays a blow-up (the env ends the episode), as in PyBullet
+    flags = '<flag autoreset="disable"/>' if contacts else '<flag autoreset="disable" contact="disable"/>'
     world = (f'  <option timestep="{1.0 / physics_hz!r}" gravity="0 0 {g!r}">{flags}</option>\n'
              '  <default><geom condim="3" friction="1 0 0"/></default>\n  <worldbody>\n')
     if floor:  # a checker floor as PyBullet's, and a light above
@@ -72,9 +73,9 @@ def build_model(physics_hz: int = 240, friction: float = 0.8, *, fixed_base: boo
         world += (f'    <light directional="true" pos="0 0 5" dir="0 0 -1"/>\n'
                   f'    <geom name="floor" type="plane" size="0 0 1" priority="1" friction="{friction!r} 0 0" '
                   f'euler="0 {-math.radians(slope_degrees)!r} 0" material="grid"/>\n')
-        if rough is not None:
+        if rough is not None:  # turned a quarter about z: MuJoCo then cuts each cell along Bullet's diagonal
             world += (f'    <geom name="rough" type="hfield" hfield="rough" priority="1" friction="{friction!r} 0 0" '
-                      'material="grid"/>\n')
+                      f'euler="0 0 {math.pi / 2!r}" material="grid"/>\n')
     xml = xml.replace("  <worldbody>\n", world, 1)
     if fixed_base:
         xml = xml.replace('      <freejoint name="root"/>\n', "", 1)
@@ -83,13 +84,16 @@ def build_model(physics_hz: int = 240, friction: float = 0.8, *, fixed_base: boo
 
 def set_heights(model: mujoco.MjModel, heights: np.ndarray) -> None:
     """Write a rough patch's heights (m, rows along y from -y, as :func:`~.terrain.rough_heights`
-    draws them) into the model's heightfield."""
+    draws them) into the model's heightfield. The heightfield geom is turned a quarter turn
+    about z, so the grid is written transposed and reversed: MuJoCo splits each grid cell into
+    two triangles along the other diagonal than Bullet, and turned, the two surfaces are the
+    same triangles (a ray cast agrees to 1e-8 m)."""
     field = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_HFIELD, "rough")
     n, top = model.hfield_nrow[field], model.hfield_size[field][2]
     if heights.shape != (n, n):
         raise ValueError(f"heights of shape {heights.shape} for a heightfield of {n} x {n} points")
     start = model.hfield_adr[field]
-    model.hfield_data[start:start + n * n] = (heights / top).ravel()
+    model.hfield_data[start:start + n * n] = (heights.T[::-1] / top).ravel()
 
 
 def whole_body_com(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:

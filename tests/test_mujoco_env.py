@@ -130,12 +130,20 @@ def test_rough_ground_is_pybullets_heights_as_a_heightfield():
     mj.reset(seed=4), pb.reset(seed=4)
     ours, theirs = mj.unwrapped._ground, pb.unwrapped.humanoid.ground
     np.testing.assert_array_equal(ours.heights, theirs.heights)  # the same draws, in the same order
-    model = mj.unwrapped._model
-    field = 0
-    n = model.hfield_nrow[field]
-    stored = model.hfield_data[:n * n].reshape(n, n) * model.hfield_size[field][2]
-    np.testing.assert_allclose(stored, theirs.heights, atol=1e-6)  # float32 in MuJoCo
-    assert model.hfield_size[field][0] == pytest.approx(-theirs.xs[0])
+    # the very same surface: rays down at 200 points of the patch meet it at one height in both engines
+    import mujoco
+    import pybullet as p
+
+    model, data = mj.unwrapped._model, mj.unwrapped._data
+    rough_geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "rough")
+    points = np.random.default_rng(0).uniform(-7.5, 7.5, (200, 2))
+    points = points[np.abs(points).max(axis=1) > 0.8]  # away from the body standing at the origin
+    geom = np.zeros(1, np.int32)
+    for x, y in points:
+        hit = p.rayTest([x, y, 1.0], [x, y, -1.0], physicsClientId=pb.unwrapped._client)[0]
+        distance = mujoco.mj_ray(model, data, np.array([x, y, 1.0]), np.array([0.0, 0.0, -1.0]), None, 1, -1, geom)
+        assert geom[0] == rough_geom and hit[0] == theirs.bodies[0]
+        assert 1.0 - distance == pytest.approx(hit[3][2], abs=1e-5)  # float32 heights in MuJoCo
     data = mj.unwrapped._data
     assert all(data.contact[i].dist > -0.01 for i in range(data.ncon))  # lifted clear of the bumps
     other = gym.make(ENV_ID, engine="mujoco", terrain="rough")
@@ -205,3 +213,31 @@ def test_the_bench_times_both_engines_and_the_batched_rollout():
     rates = engine_rates(trials=2, workers=2, repeats=1)
     assert set(rates) == {"PyBullet, process pool", "MuJoCo, process pool", "MuJoCo, mujoco.rollout, 2 threads"}
     assert all(rate > 0 for rate in rates.values())
+
+
+def test_a_blow_up_ends_the_episode_with_a_reason_as_in_pybullet():
+    env = gym.make(ENV_ID, engine="mujoco").unwrapped
+    env.reset(seed=0)
+    env._data.qvel[0] = np.nan
+    _, reward, terminated, truncated, info = env.step(np.zeros(20))
+    assert terminated and not truncated and "non-finite" in info["termination_reason"] and np.isfinite(reward)
+
+
+def test_self_collision_off_and_large_frames():
+    touching = {}
+    for self_collision in (True, False):
+        env = gym.make(ENV_ID, engine="mujoco", self_collision=self_collision).unwrapped
+        env.reset(seed=0)
+        data, model = env._data, env._model
+        touching[self_collision] = sum(1 for i in range(data.ncon)
+                                       if model.geom_bodyid[data.contact[i].geom1] and model.geom_bodyid[data.contact[i].geom2])
+    assert touching[True] > 0 and touching[False] == 0  # the forearms rest against the pelvis, unless off
+    import ctypes.util
+    import os
+
+    if os.environ.get("MUJOCO_GL") == "egl" and ctypes.util.find_library("EGL") is None:
+        pytest.skip("libEGL is missing: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri (.ci/run does)")
+    big = gym.make(ENV_ID, engine="mujoco", render_mode="rgb_array", render_width=800, render_height=600)
+    big.reset(seed=0)
+    assert big.render().shape == (600, 800, 3)
+    big.close()

@@ -80,3 +80,12 @@ def test_training_in_mujoco_on_the_pool_and_transferring_back_to_pybullet(tmp_pa
     done, errors = transfer_folder(tmp_path / "serial", "pybullet")
     assert errors == {} and done["random_search-seed0"]["trained_in"] == "mujoco"
 
+
+
+def test_transfer_replays_the_final_evaluations_very_trials(tmp_path):
+    """On a varied problem: the final evaluation's episode count and seeds, so 'kept' compares like with like."""
+    noisy = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5, "start_noise": 0.01})
+    compare(["random_search"], noisy, Budget(8.0), seeds=[0], out_dir=tmp_path, final_episodes=3,
+            options={"random_search": {"batch_size": 4}}, evaluator="serial", suite_episodes=1)
+    done, errors = transfer_folder(tmp_path, "mujoco")
+    assert errors == {} and done["random_search-seed0"]["episodes"] == 3

@@ -20,12 +20,11 @@ import statistics
 from pathlib import Path
 from typing import Any
 
-from .comparison import FINAL_EPISODES_STOCHASTIC, run_folders, summarize
+from .comparison import FINAL_EPISODES_STOCHASTIC, _final_seed_base, run_folders, summarize
 from .controller_files import load_controller
 from .evaluation import make_evaluator
 from .problem import Problem
 from .results import write_json, write_text
-from .robustness import FINAL_SEED_BASE
 
 TRANSFER_FILE = "transfer.json"
 ENGINES = ("pybullet", "mujoco")
@@ -40,16 +39,19 @@ def transfer_run(run_dir: Path, engine: str, evaluator: str = "serial", workers:
         raise ValueError(f"{run_dir.name} was made in {engine!r} already; transfer it to another engine")
     twin = transfer_problem(made_for, engine)
     twin.make_env().close()  # a world the other engine does not have is refused here, by name
-    episodes = FINAL_EPISODES_STOCHASTIC if made_for.stochastic else 1
+    final_path = run_dir / "final.json"
+    final = json.loads(final_path.read_text()) if final_path.exists() else {}
+    # the final evaluation's very trials: its episodes, from its comparison's first seed
+    episodes = int(final.get("episodes", FINAL_EPISODES_STOCHASTIC if made_for.stochastic else 1))
+    seed_base = _final_seed_base(run_dir)
     ev = make_evaluator(evaluator, twin, workers)
     try:
-        results = ev.evaluate([controller] * episodes, seeds=[FINAL_SEED_BASE + j for j in range(episodes)])
+        results = ev.evaluate([controller] * episodes, seeds=[seed_base + j for j in range(episodes)])
     finally:
         ev.close()
     out: dict[str, Any] = {key: statistics.fmean(getattr(r, key) for r in results)
                            for key in ("fitness", "distance", "energy")}
-    final_path = run_dir / "final.json"
-    source = json.loads(final_path.read_text())["fitness"] if final_path.exists() else math.nan
+    source = final.get("fitness", math.nan)
     out |= {"episodes": episodes, "trained_in": trained_in, "source_fitness": source,
             "kept": out["fitness"] / source if source and math.isfinite(source) else math.nan}
     path = run_dir / TRANSFER_FILE
