@@ -46,7 +46,7 @@ EPISODE_SECONDS = 20.0
 if ENV_ID not in registry:
     register(
         id=ENV_ID,
-        entry_point="humanoid_crawl_env.env:HumanoidCrawlEnv",
+        entry_point="humanoid_crawl_env.engines:make_env",  # engine="pybullet" (default) or "mujoco"
         max_episode_steps=int(EPISODE_SECONDS * 60),  # 20 s at the default 60 Hz control
     )
 

@@ -222,7 +222,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     | ``reset_noise_scale`` | 0.0 | Gymnasium's name for ``start_noise``'s angles (give one of the two) |
     | ``start_noise``, ``terrain``, ... | off | the varied environments above |
     | ``render_width``, ``render_height`` | 320, 240 | pixels of ``rgb_array`` frames |
-    | ``engine`` | ``"pybullet"`` | ``"mujoco"``: the same body, layout and tally on MuJoCo (:mod:`.mujoco_env`; needs the ``mujoco`` package; every keyword but ``render_mode="human"``) |
+    | ``engine`` | ``"pybullet"`` | ``gym.make`` only (:mod:`.engines`): ``"mujoco"`` gives the same body, layout and tally on MuJoCo (:class:`~.mujoco_env.HumanoidCrawlMujocoEnv`; needs the ``mujoco`` package; every keyword but ``render_mode="human"``) |
 
     ## Rendering
     ``render_mode="rgb_array"``: ``render()`` returns a ``render_height x render_width x 3``
@@ -256,16 +256,6 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 60}
 
-    def __new__(cls, *args: Any, engine: str = "pybullet", **kwargs: Any):
-        """``engine="mujoco"`` makes the MuJoCo twin (:class:`~.mujoco_env.HumanoidCrawlMujocoEnv`)."""
-        if engine not in ENGINES:
-            raise ValueError(f"engine must be one of {ENGINES}; got {engine!r}")
-        if engine == "mujoco" and cls is HumanoidCrawlEnv:
-            from .mujoco_env import HumanoidCrawlMujocoEnv
-
-            return super().__new__(HumanoidCrawlMujocoEnv)
-        return super().__new__(cls)
-
     def __init__(
         self,
         render_mode: str | None = None,
@@ -291,7 +281,6 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         push_interval: float = DEFAULT_PUSH_INTERVAL,
         injury: bool = False,
         injury_weight: float = 1.0,
-        engine: str = "pybullet",
     ) -> None:
         EzPickle.__init__(
             self, render_mode, physics_hz, control_hz, friction, joint_strength, energy_weight,

@@ -92,9 +92,7 @@ class _Injury:
 class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
     """HumanoidCrawl-v0 with MuJoCo as the physics engine (see the module docstring)."""
 
-    def __init__(self, *args: Any, engine: str = "mujoco", **kwargs: Any) -> None:
-        if engine != "mujoco":
-            raise ValueError(f"HumanoidCrawlMujocoEnv runs on engine='mujoco'; got {engine!r}")
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
         self._model: Any = None
         self._renderer: Any = None
         super().__init__(*args, **kwargs)

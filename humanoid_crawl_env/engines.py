@@ -1,0 +1,24 @@
+"""``HumanoidCrawl-v0``'s entry point: the env on the physics engine asked for.
+
+``gym.make("humanoid_crawl_env:HumanoidCrawl-v0", engine="mujoco")`` comes here: ``engine``
+picks the class (:class:`~.env.HumanoidCrawlEnv` on PyBullet, the default, or
+:class:`~.mujoco_env.HumanoidCrawlMujocoEnv`), and every other keyword goes to it. MuJoCo is
+imported only when it is asked for.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .env import ENGINES, HumanoidCrawlEnv
+
+
+def make_env(engine: str = "pybullet", **kwargs: Any) -> HumanoidCrawlEnv:
+    """The env on ``engine`` (``"pybullet"`` or ``"mujoco"``) with ``kwargs``."""
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}; got {engine!r}")
+    if engine == "mujoco":
+        from .mujoco_env import HumanoidCrawlMujocoEnv
+
+        return HumanoidCrawlMujocoEnv(**kwargs)
+    return HumanoidCrawlEnv(**kwargs)
