@@ -36,16 +36,23 @@ def test_shipped_mjcf_is_the_generated_one():
     assert MJCF_PATH.read_text() == build_mjcf(), "run: python -m humanoid_crawl_env.anthropometry"
 
 
+HINGE2_CHILDREN = {j.child for j in JOINTS if j.kind == "hinge-2"}
+
+
+def _segments(model, links):
+    """(name, URDF link, MuJoCo body id) of every segment (the URDF's cross links have no body)."""
+    for name, link in links.items():
+        if not name.endswith("_cross"):
+            body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+            assert body >= 0, name
+            yield name, link, body
+
+
 def test_every_mass_agrees_and_the_cross_links_go_to_their_child(model, urdf):
     links, _ = urdf
-    hinge2_children = {j.child for j in JOINTS if j.kind == "hinge-2"}
-    for name, link in links.items():
-        if name.endswith("_cross"):
-            continue
-        body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
-        assert body >= 0, name
+    for name, link, body in _segments(model, links):
         urdf_mass = float(link.find("inertial/mass").get("value"))
-        expected = urdf_mass + (CROSS_LINK_MASS if name in hinge2_children else 0.0)
+        expected = urdf_mass + (CROSS_LINK_MASS if name in HINGE2_CHILDREN else 0.0)
         assert model.body_mass[body] == pytest.approx(expected, abs=1e-6), name
     total_urdf = sum(float(link.find("inertial/mass").get("value")) for link in links.values())
     assert total_urdf == pytest.approx(MASS_KG) and model.body_mass.sum() == pytest.approx(MASS_KG)
@@ -54,15 +61,11 @@ def test_every_mass_agrees_and_the_cross_links_go_to_their_child(model, urdf):
 
 def test_inertia_agrees_where_no_cross_link_was_lumped(model, urdf):
     links, _ = urdf
-    hinge2_children = {j.child for j in JOINTS if j.kind == "hinge-2"}
-    for name, link in links.items():
-        if name.endswith("_cross"):
-            continue
-        body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+    for name, link, body in _segments(model, links):
         inertia = link.find("inertial/inertia")
         moments = np.array([float(inertia.get(k)) for k in ("ixx", "iyy", "izz")])
         com = _floats(link.find("inertial/origin").get("xyz"))
-        if name in hinge2_children:
+        if name in HINGE2_CHILDREN:
             # the cross link's point mass at the joint centre, by the parallel-axis theorem, and its own moments
             m = float(link.find("inertial/mass").get("value"))
             new_com = m * com / (m + CROSS_LINK_MASS)

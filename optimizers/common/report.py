@@ -127,6 +127,11 @@ def _nulls(x: Any) -> Any:
     return x
 
 
+def median_cell(row: dict[str, Any], key: str) -> str:
+    """``median [q1, q3]`` of a summary row's ``key``."""
+    return f"{_fmt(row[f'{key}_median'])} [{_fmt(row[f'{key}_q1'])}, {_fmt(row[f'{key}_q3'])}]"
+
+
 def _interval(value: float, low: float, high: float) -> str:
     return _fmt(value) if low != low else f"{_fmt(value)} [{_fmt(low)}, {_fmt(high)}]"
 
@@ -158,7 +163,7 @@ def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
     lines = [f"| optimizer | runs (failed) | final fitness, median [IQR] | final fitness, IQM [{ci}] | distance m "
              "| energy N·m·s | budget used, sim s | wall s |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        cells = [f"{_fmt(r[f'{k}_median'])} [{_fmt(r[f'{k}_q1'])}, {_fmt(r[f'{k}_q3'])}]" for k in COLUMNS]
+        cells = [median_cell(r, k) for k in COLUMNS]
         cells.insert(1, _interval(r["fitness_iqm"], r["fitness_iqm_low"], r["fitness_iqm_high"]))
         lines.append(f"| {r['optimizer']} | {r['runs']} ({r['failed']}) | " + " | ".join(cells)
                      + f" | {_fmt(r['sim_seconds_median'])} | {_fmt(r['wall_seconds_median'])} |")
@@ -174,16 +179,14 @@ def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
               "|---|" + "---|" * (len(names) + 2)]
     for r in rows:
         cells = [_fmt(r[f"suite_{n}_median"]) for n in names]
-        cells += [f"{_fmt(r[f'{k}_median'])} [{_fmt(r[f'{k}_q1'])}, {_fmt(r[f'{k}_q3'])}]"
-                  for k in ("robust_fitness", "retention")]
+        cells += [median_cell(r, k) for k in ("robust_fitness", "retention")]
         lines.append(f"| {r['optimizer']} | " + " | ".join(cells) + " |")
     for engine in transfer_engines(comparison):
         lines += ["", f"Transfer to {engine} (each best replayed there; kept = fitness there / fitness in the "
                   "engine it was trained in; median [IQR] over seeds):", "",
                   f"| optimizer | fitness in {engine} | kept |", "|---|---|---|"]
         for r in rows:
-            cells = [f"{_fmt(r[f'transfer_{engine}_{k}_median'])} [{_fmt(r[f'transfer_{engine}_{k}_q1'])}, "
-                     f"{_fmt(r[f'transfer_{engine}_{k}_q3'])}]" for k in ("fitness", "kept")]
+            cells = [median_cell(r, f"transfer_{engine}_{k}") for k in ("fitness", "kept")]
             lines.append(f"| {r['optimizer']} | " + " | ".join(cells) + " |")
     write_text(out / "summary.md", "\n".join(lines) + "\n")
     write_text(out / "summary.json", json.dumps(_nulls(rows), indent=2, allow_nan=False) + "\n")

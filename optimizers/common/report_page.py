@@ -28,7 +28,7 @@ from typing import Any
 
 from .provenance import provenance
 from .records import Comparison
-from .report import COLUMNS, _fmt, _interval, improvement_table, transfer_engines
+from .report import COLUMNS, _fmt, _interval, improvement_table, median_cell, transfer_engines
 from .results import write_text
 from .robustness import CONDITIONS
 
@@ -98,14 +98,13 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
                                        else {"error": "not rendered"})})
     summary = [{"optimizer": r["optimizer"], "runs": r["runs"], "failed": r["failed"],
                 "iqm": _interval(r["fitness_iqm"], r["fitness_iqm_low"], r["fitness_iqm_high"]),
-                **{k: f"{_fmt(r[f'{k}_median'])} [{_fmt(r[f'{k}_q1'])}, {_fmt(r[f'{k}_q3'])}]" for k in COLUMNS},
+                **{k: median_cell(r, k) for k in COLUMNS},
                 "sim_seconds": _fmt(r["sim_seconds_median"]), "wall_seconds": _fmt(r["wall_seconds_median"])}
                for r in rows]
     has_suite = any("suite" in f for f in comparison.final.values())
     conditions = [c for c in CONDITIONS if c != "nominal"]
     robustness = [{"optimizer": r["optimizer"], "cells": [_fmt(r[f"suite_{c}_median"]) for c in conditions],
-                   **{k: f"{_fmt(r[f'{k}_median'])} [{_fmt(r[f'{k}_q1'])}, {_fmt(r[f'{k}_q3'])}]"
-                      for k in ("robust_fitness", "retention")}} for r in rows] if has_suite else []
+                   **{k: median_cell(r, k) for k in ("robust_fitness", "retention")}} for r in rows] if has_suite else []
     runs = []
     for r in comparison.runs:
         final = comparison.final.get(r.run_dir.name)
@@ -117,8 +116,7 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
                      "spec": json.dumps(specs[r.run_dir.name], indent=2, sort_keys=False)})
     engines = transfer_engines(comparison)
     transfer = [{"optimizer": r["optimizer"],
-                 "cells": [f"{_fmt(r[f'transfer_{e}_{k}_median'])} [{_fmt(r[f'transfer_{e}_{k}_q1'])}, "
-                           f"{_fmt(r[f'transfer_{e}_{k}_q3'])}]" for e in engines for k in ("fitness", "kept")]}
+                 "cells": [median_cell(r, f"transfer_{e}_{k}") for e in engines for k in ("fitness", "kept")]}
                 for r in rows] if engines else []
     budgets = sorted({s.get("budget_sim_seconds") for s in specs.values() if s.get("budget_sim_seconds")})
     made = _read_json(out / "comparison.json")
