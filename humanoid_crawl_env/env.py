@@ -7,7 +7,7 @@ import os
 import sys
 import time as _time
 import weakref
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -23,6 +23,15 @@ from .terrain import (DEFAULT_ROUGH_AMPLITUDE, DEFAULT_ROUGH_WAVELENGTH, DEFAULT
                       build_ground)
 
 OBS_SIZE = 2 * NUM_MOTORS + 4 + 3 + 3 + 1 + 2
+"""Entries of the observation (without ``contact_sensors``)."""
+CONTACT_GROUPS: dict[str, tuple[str, ...]] = {
+    "head": ("head",), "left_hand": ("left_hand",), "right_hand": ("right_hand",),
+    "left_foot": ("left_foot",), "right_foot": ("right_foot",), "back": ("pelvis", "chest"),
+}
+"""With ``contact_sensors``, the observation's last entries, in this order: 1.0 where one of
+the group's segments touches the ground after the step (a contact point at zero or negative
+separation: PyBullet also reports points a few millimetres apart, MuJoCo does not), else 0.0 (the back is the trunk,
+pelvis or chest, as in the injury tally)."""
 DEFAULT_ENERGY_WEIGHT = 1e-4
 """m per N·m·s: the reward's price of energy. A moderate gait spends ~10^4 N·m·s in 20 s,
 so this charges it ~1 m, the same order as the distance it covers: neither term swamps
@@ -134,7 +143,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     ``humanoid_crawl_env.MOTORS`` holds the full table (axes, limits in rad, mirror partner).
 
     ## Observation Space
-    ``Box(-inf, inf, (53,), float32)``:
+    ``Box(-inf, inf, (53,), float32)`` (``(59,)`` with ``contact_sensors=True``):
 
     | index | observation | unit |
     |---|---|---|
@@ -145,6 +154,9 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     | 47 .. 49 | pelvis angular velocity (world x, y, z) | rad/s |
     | 50 | centre-of-mass height | m |
     | 51, 52 | phase clock sin(2 pi f t), cos(2 pi f t), f = ``phase_frequency`` | - |
+    | 53 .. 58 | only with ``contact_sensors=True``: ground contact of head, left hand, right hand, left foot, right foot, back (pelvis or chest), 1 or 0 | - |
+
+    Without ``contact_sensors`` the shape is (53,), as in every release before it; with it, (59,).
 
     ## Rewards
     ``reward = reward_progress + reward_energy`` where ``reward_progress`` is the step's
@@ -219,6 +231,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     | ``start_time`` | 2.0 | s; when the start point is taken (§2.4) |
     | ``phase_frequency`` | 1.0 | Hz of the observation's phase clock |
     | ``self_collision`` | True | whether body parts collide with each other (not with neighbours) |
+    | ``contact_sensors`` | False | append the ground contact of head, hands, feet and back to the observation (6 entries of 1 or 0; for closed-loop controllers, §4's "sensor input nodes"); one contact query per control step |
     | ``reset_noise_scale`` | 0.0 | Gymnasium's name for ``start_noise``'s angles (give one of the two) |
     | ``start_noise``, ``terrain``, ... | off | the varied environments above |
     | ``render_width``, ``render_height`` | 320, 240 | pixels of ``rgb_array`` frames |
@@ -281,12 +294,13 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         push_interval: float = DEFAULT_PUSH_INTERVAL,
         injury: bool = False,
         injury_weight: float = 1.0,
+        contact_sensors: bool = False,
     ) -> None:
         EzPickle.__init__(
             self, render_mode, physics_hz, control_hz, friction, joint_strength, energy_weight,
             efficiency_k, start_time, phase_frequency, self_collision, reset_noise_scale,
             render_width, render_height, start_noise, terrain, rough_amplitude, rough_wavelength,
-            slope_degrees, friction_range, pushes, push_interval, injury, injury_weight,
+            slope_degrees, friction_range, pushes, push_interval, injury, injury_weight, contact_sensors,
         )
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None, 'human' or 'rgb_array'; got {render_mode!r}")
@@ -304,6 +318,10 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
             raise ValueError("efficiency_k must be > 0: it keeps distance / (energy + k) finite (§3)")
         if not isinstance(self_collision, (bool, np.bool_)):
             raise ValueError(f"self_collision must be True or False; got {self_collision!r}")
+        if not isinstance(contact_sensors, (bool, np.bool_)):
+            raise ValueError(f"contact_sensors must be True or False; got {contact_sensors!r}")
+        self.contact_sensors = bool(contact_sensors)
+        """Whether the observation ends with the :data:`CONTACT_GROUPS` ground contacts."""
         for name, value in (("friction", friction), ("energy_weight", energy_weight), ("efficiency_k", efficiency_k),
                             ("start_time", start_time), ("reset_noise_scale", reset_noise_scale),
                             ("phase_frequency", phase_frequency)):
@@ -327,7 +345,8 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         self.render_width, self.render_height = int(render_width), int(render_height)
 
         self.action_space = spaces.Box(-1.0, 1.0, (NUM_MOTORS,), np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float32)
+        obs_size = OBS_SIZE + (len(CONTACT_GROUPS) if self.contact_sensors else 0)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (obs_size,), np.float32)
 
         self._friction, self._self_collision = float(friction), bool(self_collision)
         self._check_variations(start_noise, reset_noise_scale, terrain, rough_amplitude, rough_wavelength,
@@ -495,6 +514,42 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                             "start_point": None if tally.start_point is None else tally.start_point.copy(),
                             **self._injury_info()}
 
+    def play_policy(self, act: Callable[[np.ndarray, float], np.ndarray], steps: int,
+                    observation: np.ndarray) -> tuple[bool, dict[str, Any]]:
+        """Step a closed-loop controller ``act(observation, time)`` for ``steps`` control steps,
+        from the current state and its ``observation`` (the one :meth:`reset` returned).
+
+        Action ``i`` is ``act`` of the observation after step ``i - 1`` at ``time = i /
+        control_hz``. Returns ``(terminated, measures)`` as :meth:`play`: what ``info`` holds
+        after the same :meth:`step` calls, bit for bit (each action is checked, clipped and
+        tallied as there, and the tally records every step as there), without the infos and
+        rewards a controller never reads. A blow-up ends it early with ``terminated``.
+        """
+        self._check_open("play_policy")
+        tally, obs, terminated = self._tally, observation, False
+        for i in range(steps):
+            a = np.asarray(act(obs, i / self.control_hz))
+            if a.dtype.kind not in "fiu":
+                raise ValueError(f"a controller's action must be numbers in [-1, 1]; got {a.dtype} at step {i}")
+            a = np.asarray(a, dtype=np.float64)
+            if a.shape != (NUM_MOTORS,) or not np.isfinite(a).all():
+                raise ValueError(f"a controller's action must be {NUM_MOTORS} finite numbers; got shape {a.shape}"
+                                 f"{'' if a.shape != (NUM_MOTORS,) else ' with NaN or infinity'} at step {i}")
+            torques = np.minimum(np.maximum(a, -1.0), 1.0)
+            torques *= self.strength
+            self._simulate(torques.tolist())
+            energy = step_energy(torques, self.physics_dt, self.frame_skip)
+            obs = self._observe()
+            if not math.isfinite(self._state_sum):
+                tally.energy += energy
+                terminated = True
+                break
+            tally.record(self._substeps / self.physics_hz, self._com, energy)
+        return terminated, {"time": self._substeps / self.physics_hz, "distance": tally.distance,
+                            "energy": tally.energy, "efficiency": tally.efficiency, "com": self._com,
+                            "start_point": None if tally.start_point is None else tally.start_point.copy(),
+                            **self._injury_info()}
+
     def render(self):
         self._check_open("render")
         if self.render_mode == "rgb_array":
@@ -550,12 +605,26 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
             head = humanoid.link_index("head")
             self._injury = InjuryTally(self._client, humanoid.body, ground.bodies, head,
                                        (humanoid.link_index("pelvis"), humanoid.link_index("chest")), self.physics_dt)
+        self._contact_groups = {humanoid.link_index(segment): g for g, segments in enumerate(CONTACT_GROUPS.values())
+                                for segment in segments}
+        """PyBullet link index -> its group's entry among the contact sensors."""
         self.scenario = {"friction": friction, "terrain": self.terrain}
         if self.terrain == "slope":
             self.scenario["slope_degrees"] = self.slope_degrees
         if self._pushes is not None:
             self.scenario["pushes"] = self._pushes.done
         return humanoid
+
+    def _contacts(self) -> list[float]:
+        """1.0 for each of :data:`CONTACT_GROUPS` touching the ground after the last physics step, else 0.0."""
+        touching = [0.0] * len(CONTACT_GROUPS)
+        groups, body, client = self._contact_groups, self.humanoid.body, self._client
+        for ground in self.humanoid.ground.bodies:
+            for point in p.getContactPoints(bodyA=body, bodyB=ground, physicsClientId=client):
+                group = groups.get(point[3])
+                if group is not None and point[8] <= 0.0:  # touching: Bullet also lists points a few mm apart
+                    touching[group] = 1.0
+        return touching
 
     def _simulate(self, torques: list[float]) -> None:
         """Hold the torques for one control step: TORQUE_CONTROL lasts one physics step, so set it
@@ -582,6 +651,8 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         self._com = np.array(com)
         phase = 2.0 * math.pi * self.phase_frequency * self._substeps / self.physics_hz
         kinematics += (com[2], math.sin(phase), math.cos(phase))
+        if self.contact_sensors:
+            kinematics += self._contacts()
         self._state_sum = sum(kinematics) + com[0] + com[1]  # NaN or inf if any entry is
         return np.array(kinematics, dtype=np.float32)
 

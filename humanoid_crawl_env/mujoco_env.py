@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from .body import NUM_MOTORS
-from .env import ENGINE_LACKS, HumanoidCrawlEnv, _Pushes
+from .env import CONTACT_GROUPS, ENGINE_LACKS, HumanoidCrawlEnv, _Pushes
 from .mujoco_twin import build_model, mujoco, set_heights, whole_body_com
 from .injury import BACK_PRICE, HEAD_FORCE_THRESHOLD, HEAD_PRICE
 from .tally import step_energy
@@ -128,6 +128,9 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
         self._model.vis.global_.offheight = max(self._model.vis.global_.offheight, self.render_height)
         self._data = mujoco.MjData(self._model)
         self._pelvis = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_BODY, "pelvis")
+        self._contact_bodies = {mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_BODY, segment): g
+                                for g, segments in enumerate(CONTACT_GROUPS.values()) for segment in segments}
+        """MuJoCo body id -> its group's entry among the contact sensors."""
         self._client = 0  # open (the PyBullet env's client id; None when closed)
 
     def _build_world(self) -> _Body:
@@ -213,8 +216,27 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
         self._com = com
         phase = 2.0 * math.pi * self.phase_frequency * self._substeps / self.physics_hz
         kinematics += [float(com[2]), math.sin(phase), math.cos(phase)]
+        if self.contact_sensors:
+            kinematics += self._contacts()
         self._state_sum = sum(kinematics) + float(com[0]) + float(com[1])
         return np.array(kinematics, dtype=np.float32)
+
+    def _contacts(self) -> list[float]:
+        """As the PyBullet env's: 1.0 for each contact group touching the ground, from MuJoCo's contacts."""
+        touching = [0.0] * len(CONTACT_GROUPS)
+        model, data, grounds, groups = self._model, self._data, self._grounds, self._contact_bodies
+        for i in range(data.ncon):
+            contact = data.contact[i]
+            if contact.geom1 in grounds:
+                other = contact.geom2
+            elif contact.geom2 in grounds:
+                other = contact.geom1
+            else:
+                continue
+            group = groups.get(int(model.geom_bodyid[other]))
+            if group is not None and contact.dist <= 0.0:
+                touching[group] = 1.0
+        return touching
 
     def play(self, actions: np.ndarray) -> tuple[bool, dict[str, Any]]:
         """As :meth:`HumanoidCrawlEnv.play`: an open-loop sequence, the same measures as the

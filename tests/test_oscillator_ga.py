@@ -79,13 +79,14 @@ def test_bad_config_is_a_clear_error(values, message):
 
 def test_presets_add_one_variant_each_in_the_papers_order():
     P = OscillatorGA.PRESETS
-    assert list(P) == ["distance", "efficiency", "annealed", "integral", "symmetric", "antisymmetric"]
+    assert list(P) == ["distance", "efficiency", "annealed", "integral", "symmetric", "antisymmetric", "sensory"]
     configs = {name: OscillatorGA.preset(name) for name in P}
     assert configs["distance"] == configs["efficiency"] == GAConfig()
     assert configs["annealed"] == GAConfig(annealing=True)
     assert configs["integral"] == GAConfig(annealing=True, integral_frequencies=True)
     assert configs["symmetric"] == GAConfig(annealing=True, integral_frequencies=True, symmetry="symmetric")
     assert configs["antisymmetric"] == GAConfig(annealing=True, integral_frequencies=True, symmetry="antisymmetric")
+    assert configs["sensory"] == GAConfig(annealing=True, integral_frequencies=True, sensors=True)  # §4, not a paper run
     assert OscillatorGA.PRESET_FITNESS["distance"] == "distance"
     assert {OscillatorGA.PRESET_FITNESS[n] for n in P if n != "distance"} == {"efficiency"}
     assert OscillatorGA.preset("integral", survivors=5, population_size=25).survivors == 5

@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 RECORD = Path(__file__).resolve().parent / "recorded_results.json"
-ENTRIES = ("ga", "ga:integral", "cma", "ppo")
+ENTRIES = ("ga", "ga:integral", "ga:sensory", "cma", "ppo")
 SEED = 5
 BUDGET_SIM_SECONDS = 60.0
 

@@ -146,7 +146,7 @@ def test_a_best_json_claiming_another_kind_or_path_or_env_id_is_refused(tmp_path
     marker = tmp_path / "PAYLOAD_RAN"
     ga_claims_ppo = _ppo_folder(tmp_path / "a", marker, optimizer={"name": "ga",
                                                                   "entry_point": "optimizers.oscillator_ga:OscillatorGA"})
-    assert "makes controllers of kind oscillator_graph, not 'sb3_ppo'" in one_line_error(
+    assert "makes controllers of kind oscillator_graph, sensory_oscillator_graph, not 'sb3_ppo'" in one_line_error(
         cli("replay", str(ga_claims_ppo), "--strip", str(tmp_path / "s.png")))
     outside = _ppo_folder(tmp_path / "b", marker, policy="../a/best_policy.pt")
     assert "must be a plain file name" in one_line_error(cli("replay", str(outside), "--strip", str(tmp_path / "s.png")))

@@ -4,7 +4,8 @@
 * the problem: :mod:`.problem` (Problem, Budget, EpisodeResult)
 * controllers and their kinds: :mod:`.controllers`; families to reuse:
   :mod:`.oscillator_graph` (the paper's oscillator graphs, §2.2, with the §2.4 constraints of
-  :mod:`.oscillator_constraints`) and :mod:`.oscillator_bank` (a dense bank of harmonics as
+  :mod:`.oscillator_constraints`; closed loop with the sensor nodes of §4:
+  :mod:`.sensory_graph`, reading the channels of :mod:`.sensors`) and :mod:`.oscillator_bank` (a dense bank of harmonics as
   such a graph); ``best.json`` files: :mod:`.controller_files`
 * the plugin contract: :mod:`.plugin` (AskTellOptimizer, Trainer, TrainingContext, configs,
   PluginError); optimisers by name: :mod:`.registry`
@@ -28,12 +29,15 @@ from .problem import BUDGET_PRESETS, FITNESSES, Budget, EpisodeResult, Problem
 from .records import Comparison, RunResult
 from .registry import available, get, register
 from .runner import RunFailed, load_curve, run
+from .sensors import CHANNELS as SENSOR_CHANNELS
+from .sensors import sensor_channels
+from .sensory_graph import SensorLayer, SensoryGraphController
 
 __all__ = [
     "AskTellOptimizer", "BUDGET_PRESETS", "Budget", "BudgetSpent", "Comparison", "Constraints", "Controller",
     "EpisodeResult", "FITNESSES", "JsonController", "OpenLoopController", "OptimizerConfig", "OscillatorBank",
     "OscillatorGraph", "OscillatorGraphController", "PluginError", "Problem", "RESERVED_STATISTICS", "RunFailed",
-    "RunResult", "SYMMETRIES", "Trainer", "TrainingContext", "available", "compare", "config_from_dict",
-    "controller_kinds", "final_evaluation", "get", "load_controller", "load_curve", "register",
-    "register_controller_kind", "rollout", "run", "save_controller", "summarize",
+    "RunResult", "SENSOR_CHANNELS", "SYMMETRIES", "SensorLayer", "SensoryGraphController", "Trainer", "TrainingContext", "available",
+    "compare", "config_from_dict", "controller_kinds", "final_evaluation", "get", "load_controller", "load_curve", "register",
+    "register_controller_kind", "rollout", "run", "save_controller", "sensor_channels", "summarize",
 ]

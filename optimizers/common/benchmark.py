@@ -11,6 +11,8 @@
 4. Varied worlds (§4): the same GA trials on rough ground and with the injury tally against
    the flat plane without it, in one process; an evaluation of K = 3 scenarios against the
    same 3 trials run one by one; the robustness suite on the process pool against serial.
+5. Closed-loop trials (§4's sensor nodes, ``ga:sensory``) against raw physics stepping the
+   very torques they applied, in one process; open-loop trials beside them the same way.
 """
 
 from __future__ import annotations
@@ -183,6 +185,72 @@ def engine_rates(trials: int = 24, workers: int = 2, repeats: int = 2) -> dict[s
     return {name: trials * problem.episode_seconds / seconds for name, seconds in best.items()}
 
 
+def loop_rates(trials: int = 12, repeats: int = 2) -> dict[str, float]:
+    """Wall seconds per simulated second, in one process, of closed-loop trials (``ga:sensory``'s
+    generation 0, six sensors a graph, on the flat world with ``contact_sensors``) and of
+    open-loop ones (``ga:integral``'s), each against raw physics stepping the very torques
+    those trials applied (the closed-loop ones recorded from a first run). Worlds are built
+    outside the timing; only the trials are timed."""
+    from humanoid_crawl_env.bench import step_raw
+
+    problem = Problem(env_kwargs={"contact_sensors": True})
+    ga = registry.get("ga")
+    loops = {"closed loop (ga:sensory)": ga(ga.preset("sensory", initial_sensors=6), problem, seed=0).ask()[:trials],
+             "open loop (ga:integral)": ga(ga.preset("integral"), problem, seed=0).ask()[:trials]}
+    env = problem.make_env().unwrapped
+    steps = problem.episode_steps
+    times = np.arange(steps) / problem.control_hz
+
+    def trial(controller: Any, record: list | None = None) -> float:
+        obs, _ = env.reset(seed=0)
+        if isinstance(controller, OpenLoopController):
+            actions = controller.actions(times)
+            start = time.perf_counter()
+            env.play(actions)
+            elapsed = time.perf_counter() - start
+            if record is not None:
+                record.extend(actions)
+            return elapsed
+
+        def act(o: np.ndarray, t: float) -> np.ndarray:
+            a = controller.act(o, t)
+            if record is not None:
+                record.append(a)
+            return a
+        start = time.perf_counter()
+        env.play_policy(act, steps, obs)
+        return time.perf_counter() - start
+
+    torques = {}
+    for name, controllers in loops.items():
+        torques[name] = []
+        for c in controllers:
+            applied: list[np.ndarray] = []
+            trial(c, applied)
+            torques[name].append([(np.clip(a, -1, 1) * env.strength).tolist() for a in applied])
+
+    def raw(name: str) -> float:
+        elapsed = 0.0
+        for sequence in torques[name]:
+            env.reset(seed=0)
+            start = time.perf_counter()
+            for tau in sequence:
+                step_raw(env, tau)
+            elapsed += time.perf_counter() - start
+        return elapsed
+
+    timings: dict[str, Callable[[], float]] = {}
+    for name, controllers in loops.items():
+        timings[name] = functools.partial(lambda cs: sum(trial(c) for c in cs), controllers)
+        timings[f"raw physics of {name.split(' (')[0]}"] = functools.partial(raw, name)
+    best = {name: float("inf") for name in timings}
+    for _ in range(repeats):  # interleaved; the fastest of each is the least disturbed
+        for name, fn in timings.items():
+            best[name] = min(best[name], fn())
+    env.close()
+    return {name: seconds / (trials * problem.episode_seconds) for name, seconds in best.items()}
+
+
 def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int = 2) -> None:
     from humanoid_crawl_env import bench as env_bench
 
@@ -216,6 +284,18 @@ def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int
           f"   (goal 1.0: K scenarios cost K trials; {v['scenario controllers']} controllers, robust problem, pool)")
     print(f"  suite: serial / process pool    {v['suite, serial s'] / v['suite, process pool s']:6.3f}"
           f"   (goal >= 1.8 on 2 cores; {v['suite, process pool s']:.1f} s for one best, 2 episodes a condition)")
+    c = loop_rates(max(3, trials // 2))
+    print(f"\nclosed-loop trials (§4 sensor nodes): {max(3, trials // 2)} x 20 s, one process, flat world "
+          "with contact sensors")
+    print(f"{'trials':34s} {'ms per sim s':>12s} {'ratio to raw':>12s}")
+    for loop in ("closed loop", "open loop"):
+        name = next(n for n in c if n.startswith(loop))
+        raw_cost = c[f"raw physics of {loop}"]
+        print(f"{name:34s} {c[name] * 1e3:12.1f} {c[name] / raw_cost:12.3f}")
+        print(f"{'  raw physics, the same torques':34s} {raw_cost * 1e3:12.1f} {1.0:12.3f}")
+    closed = next(n for n in c if n.startswith("closed loop"))
+    print("ratios")
+    print(f"  closed-loop trial / raw physics {c[closed] / c['raw physics of closed loop']:6.3f}   (goal <= 1.15)")
     e = engine_rates(trials, workers)
     if e is None:
         print("\nMuJoCo twin: not measured (the mujoco package is not installed)")

@@ -63,7 +63,8 @@ def _add_problem_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("problem and budget (the same for every optimiser)")
     g.add_argument("--problem", choices=tuple(PROBLEM_PRESETS),
                    help="paper (default: flat, deterministic, §2.3) or robust (start noise, rough ground, a "
-                        "friction range, pushes; 3 scenarios per evaluation, §4)")
+                        "friction range, pushes, ground contacts in the observation; 3 scenarios per "
+                        "evaluation, §4)")
     g.add_argument("--scenarios", type=int, help="K: trials per evaluation, fitness their mean (default: the "
                                                  "problem's, 1 for paper)")
     g.add_argument("--budget", help=f"simulated seconds per run, or a preset: {', '.join(BUDGET_PRESETS)} "

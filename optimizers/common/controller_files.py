@@ -1,9 +1,9 @@
 """``best.json``: a controller saved as JSON, with the problem it was made for and the
 optimiser that made it, so that any controller that was run can be replayed.
 
-Layout (schema version 2)::
+Layout (schema version 3)::
 
-    {"schema_version": 2, "kind": "oscillator_graph",
+    {"schema_version": 3, "kind": "oscillator_graph",
      "optimizer": {"name": "ga", "entry_point": "optimizers.oscillator_ga:OscillatorGA"},
      "controller": {...},            # the kind's to_dict(); or a trainer's manifest keys
      "problem": {...}, "result": {...}}
@@ -11,7 +11,8 @@ Layout (schema version 2)::
 Loading resolves ``kind`` among the registered controller kinds; a kind not yet registered
 (a plugin's own) is found by importing the optimiser recorded in the file, by its *name*,
 through this machine's registry (built-ins and installed entry points), never by importing
-whatever module path the file names. Version-1 files (no ``optimizer``) still load.
+whatever module path the file names. Version-1 files (no ``optimizer``) and version-2 files
+(whose graphs are all open loop) still load.
 """
 
 from __future__ import annotations
@@ -21,16 +22,18 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from . import oscillator_graph  # noqa: F401  (registers the built-in controller family)
+from . import oscillator_graph, sensory_graph  # noqa: F401  (register the built-in controller families)
 from . import registry
 from .controllers import Controller, JsonController, controller_kind, controller_kinds
 from .plugin import PluginError
 from .problem import Problem, check_env_id
 from .results import write_json
 
-SCHEMA_VERSION = 2
-"""Version of the controller JSON files (2: the optimiser that made it is recorded)."""
-READABLE_VERSIONS = (1, 2)
+SCHEMA_VERSION = 3
+"""Version of the controller JSON files (2: the optimiser that made it is recorded; 3: a graph
+may have sensor nodes, the kind ``sensory_oscillator_graph``, so that a release that cannot run
+one refuses the file by its version)."""
+READABLE_VERSIONS = (1, 2, 3)
 
 _BUILTIN_KINDS = {"sb3_ppo": "ppo"}
 """Kinds of version-1 files, which record no optimiser: the built-in optimiser that defines each."""

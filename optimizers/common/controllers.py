@@ -118,7 +118,9 @@ def rollout(env: gym.Env, controller: Controller, problem: Problem, seed: int = 
     Steps the unwrapped env: the trial length is counted here, and the wrappers' checks
     would only cost time. An open-loop controller's whole action sequence is computed at once
     and, where the env offers it (``HumanoidCrawl-v0``'s ``play``), played without the
-    observations it would not read; on any other env it is stepped like any controller.
+    observations it would not read; a closed-loop controller is stepped through the env's
+    ``play_policy`` (the same steps without the per-step infos). On any other env both are
+    stepped through ``step``.
     """
     base = env.unwrapped
     obs, info = base.reset(seed=seed)
@@ -134,6 +136,8 @@ def rollout(env: gym.Env, controller: Controller, problem: Problem, seed: int = 
                 obs, _, terminated, _, info = base.step(action)
                 if terminated:
                     break
+    elif hasattr(base, "play_policy"):
+        terminated, info = base.play_policy(controller.act, steps, obs)
     else:
         for t in times:
             obs, _, terminated, _, info = base.step(controller.act(obs, float(t)))

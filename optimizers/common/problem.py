@@ -160,12 +160,16 @@ ROBUST_ENV_KWARGS: dict[str, Any] = {
     "terrain": "rough",
     "friction_range": [0.5, 1.1],
     "pushes": 20.0,
+    "contact_sensors": True,
 }
 """The ``robust`` problem's world: every start nudged (up to 0.01 rad on each joint angle,
 0.1 rad/s on each velocity: ten times the nudge that cost CMA-ES's best 70 % of its
 efficiency), rough ground (heights spanning 6 cm, bumps about a metre apart, a new patch per seed), friction drawn
 from 0.5 (wet tiles) to 1.1 (rubber on dry concrete) around the paper's 0.8, and a 20 N·s
-push (0.3 m/s to the whole body) every 4 s or so."""
+push (0.3 m/s to the whole body) every 4 s or so. The observation also carries the ground
+contacts of head, hands, feet and back (``contact_sensors``), so that closed-loop controllers
+(PPO, the GA's sensory graphs) can feel the ground they cannot predict; open-loop ones never
+read it, and it changes no physics."""
 
 ROBUST_SCENARIOS = 3
 """K of the ``robust`` problem. Each evaluation costs K trials, so K trades generations for

@@ -95,6 +95,30 @@ class GAConfig(OptimizerConfig):
     symmetry: str = "none"
     """``none``, ``symmetric`` (right torque = left) or ``antisymmetric`` (right = minus left) (§2.4)."""
 
+    # -- sensor nodes (§4; :mod:`optimizers.common.sensory_graph`) --
+    sensors: bool = False
+    """Closed-loop graphs: sensor nodes reading the observation (joint angles and velocities,
+    pelvis tilt and spin, centre-of-mass height, and ground contacts where the env has
+    ``contact_sensors=True``), with edges that modulate oscillators or drive motors (reflexes),
+    mutated at the paper's rates (:mod:`.mutation`). False: the paper's open-loop graphs, bit
+    for bit."""
+    initial_sensors: int = 2
+    """Sensor nodes in a generation-0 graph, each with one edge. A few, so that selection acts
+    on sensing from the first generation: grown only by mutation (one sensor node per ten
+    mutations), a short run (5 generations on the ``robust`` problem at ``quick``) would
+    barely try any."""
+    initial_sensor_weight: float = 0.5
+    """Initial sensor-edge weights are uniform in [-this, this]: at most half a motor's strength
+    as a reflex, and a gain between 0.5 and 1.5 as a modulation, so a generation-0 graph's
+    rhythm is bent by what it senses, not replaced."""
+    reflex_probability: float = 0.5
+    """The chance that a new sensor edge is a reflex (to a motor) rather than a modulation (to
+    an oscillator). Even: the paper names modulation (§4), reflexes are the other half of what
+    a sensor can do in this graph, and neither is known to matter more."""
+    max_modulation_gain: float = 2.0
+    """The largest gain modulation may give an oscillator (0 is the smallest): 2, twice the
+    evolved amplitude; the motor saturates at full strength anyway."""
+
     def __post_init__(self) -> None:
         ints = ("population_size", "generations", "survivors", "offspring_per_survivor",
                 "initial_nodes", "initial_edges_per_node")
@@ -116,6 +140,18 @@ class GAConfig(OptimizerConfig):
         if not (self.initial_frequency_min_hz <= self.initial_frequency_max_hz <= self.max_frequency_hz):
             raise ValueError("need initial_frequency_min_hz <= initial_frequency_max_hz <= max_frequency_hz; got "
                              f"{self.initial_frequency_min_hz}, {self.initial_frequency_max_hz}, {self.max_frequency_hz}")
+        if isinstance(self.initial_sensors, bool) or not isinstance(self.initial_sensors, (int, np.integer)) \
+                or self.initial_sensors < 0:
+            raise ValueError(f"initial_sensors must be an integer >= 0; got {self.initial_sensors!r}")
+        if not isinstance(self.sensors, (bool, np.bool_)):
+            raise ValueError(f"sensors must be true or false; got {self.sensors!r}")
+        if not 0.0 <= self.reflex_probability <= 1.0:
+            raise ValueError(f"reflex_probability must be in [0, 1]; got {self.reflex_probability!r}")
+        for name in ("initial_sensor_weight", "max_modulation_gain"):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0; got {getattr(self, name)!r}")
+        if not 0 < self.max_modulation_gain <= 1000:  # what a saved graph may hold (SENSOR_LIMITS)
+            raise ValueError(f"max_modulation_gain must be in (0, 1000]; got {self.max_modulation_gain!r}")
         if self.symmetry not in SYMMETRIES:
             raise ValueError(f"symmetry must be one of {SYMMETRIES}; got {self.symmetry!r}")
         Constraints(self.integral_frequencies, self.frequency_base_hz, self.symmetry)  # checks the base

@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from optimizers.common import OscillatorGraph
+from optimizers.common import OscillatorGraph, SensorLayer
 
 from .config import GAConfig
 
@@ -106,3 +106,80 @@ def mutate(graph: OscillatorGraph, rng: np.random.Generator, config: GAConfig, t
                            np.concatenate([sources, np.array(new_sources, dtype=np.int64)]),
                            np.concatenate([targets, np.array(new_targets, dtype=np.int64)]),
                            np.concatenate([weights, np.array(new_weights, dtype=np.float64)]))
+
+
+# -- sensor nodes (§4), with ``GAConfig.sensors`` --------------------------------------------------
+#
+# A closed-loop graph (:mod:`optimizers.common.sensory_graph`) mutates its oscillator graph as
+# above and then, with further draws from the same generator, its sensor layer at the same rates
+# and temperature:
+#
+# 1. each sensor-edge weight changes with probability ``0.2 T`` by a normal step of ``weight_sigma x T``
+#    (the §2.2 per-parameter draw);
+# 2. with probability ``0.1 T``: one random sensor edge moves one of its ends, chosen at random: its
+#    source to another sensor node (it then reads another sensor), or its target, drawn anew as a
+#    new edge's is;
+# 3. with probability ``0.1 T``: a new sensor node, reading a channel drawn uniformly among the
+#    ones the problem's observation has, with one edge;
+# 4. with probability ``0.1 T``: a new edge from a random sensor node.
+#
+# A new sensor edge is a reflex (to a random free motor) with probability ``reflex_probability``,
+# else a modulation (of a random oscillator); its weight is normal with standard deviation
+# ``weight_sigma x T``, as a new oscillator edge's. Under (anti)symmetry reflexes end only on free
+# motors; the sensors themselves are mirrored when the graph runs, not here.
+
+
+def _sensor_target(rng: np.random.Generator, config: GAConfig, num_nodes: int, free: list[int]) -> tuple[int, bool]:
+    """(target, to_motor) of a new sensor edge."""
+    if rng.random() < config.reflex_probability:
+        return free[int(rng.integers(len(free)))], True
+    return int(rng.integers(num_nodes)), False
+
+
+def random_sensors(rng: np.random.Generator, config: GAConfig, graph: OscillatorGraph, free_motors: np.ndarray,
+                   channels: np.ndarray) -> SensorLayer:
+    """An initial sensor layer: ``initial_sensors`` nodes on different channels drawn uniformly
+    from ``channels`` (indices into :data:`~optimizers.common.sensors.CHANNELS`), each with one
+    edge of weight uniform in [-``initial_sensor_weight``, ``initial_sensor_weight``]."""
+    n = min(config.initial_sensors, len(channels))
+    chosen = rng.choice(channels, n, replace=False) if n else np.zeros(0, dtype=np.int64)
+    free = [int(m) for m in free_motors]
+    ends = [_sensor_target(rng, config, graph.num_nodes, free) for _ in range(n)]
+    weights = rng.uniform(-config.initial_sensor_weight, config.initial_sensor_weight, n)
+    return SensorLayer(chosen, np.arange(n), [t for t, _ in ends], [m for _, m in ends], weights,
+                       config.max_modulation_gain)
+
+
+def mutate_sensors(layer: SensorLayer, graph: OscillatorGraph, rng: np.random.Generator, config: GAConfig,
+                   temperature: float, free_motors: np.ndarray, channels: np.ndarray) -> SensorLayer:
+    """A mutated copy of ``layer`` for the (already mutated) ``graph``; ``layer`` is unchanged."""
+    T = temperature
+    weights, _ = _perturb(layer.weights, rng, min(1.0, config.parameter_change_probability * T),
+                          config.weight_sigma * T)
+    sensor_channels = layer.channels.tolist()
+    sources, targets, to_motor = layer.sources.tolist(), layer.targets.tolist(), layer.to_motor.tolist()
+    weights = weights.tolist()
+    free = [int(m) for m in free_motors]
+
+    def add_edge(source: int) -> None:
+        target, reflex = _sensor_target(rng, config, graph.num_nodes, free)
+        sources.append(source)
+        targets.append(target)
+        to_motor.append(reflex)
+        weights.append(float(rng.normal(0.0, config.weight_sigma * T)))
+
+    if rng.random() < min(1.0, config.edge_move_probability * T) and weights:
+        edge = int(rng.integers(len(weights)))
+        ends = (["source"] if len(sensor_channels) > 1 else []) + ["target"]
+        if ends[int(rng.integers(len(ends)))] == "source":  # to any other sensor node, uniformly
+            sources[edge] = (sources[edge] + 1 + int(rng.integers(len(sensor_channels) - 1))) % len(sensor_channels)
+        else:
+            targets[edge], to_motor[edge] = _sensor_target(rng, config, graph.num_nodes, free)
+    if rng.random() < min(1.0, config.new_node_probability * T):
+        sensor_channels.append(int(channels[int(rng.integers(len(channels)))]))
+        add_edge(len(sensor_channels) - 1)
+    if rng.random() < min(1.0, config.new_edge_probability * T) and sensor_channels:
+        add_edge(int(rng.integers(len(sensor_channels))))
+    return SensorLayer(np.array(sensor_channels, dtype=np.int64), np.array(sources, dtype=np.int64),
+                       np.array(targets, dtype=np.int64), np.array(to_motor, dtype=bool),
+                       np.array(weights, dtype=np.float64), layer.max_gain)

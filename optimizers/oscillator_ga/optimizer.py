@@ -31,15 +31,15 @@ from __future__ import annotations
 
 import math
 import statistics
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Union
 
 import numpy as np
 
-from optimizers.common import (AskTellOptimizer, Budget, OptimizerConfig, OscillatorGraph, OscillatorGraphController,
-                               Problem, config_from_dict)
+from optimizers.common import (AskTellOptimizer, Budget, OptimizerConfig, OscillatorGraphController,
+                               Problem, SensoryGraphController, config_from_dict, sensor_channels)
 
 from .config import GAConfig
-from .mutation import mutate, random_graph
+from .mutation import mutate, mutate_sensors, random_graph, random_sensors
 from .presets import PRESET_FITNESS, PRESETS
 
 
@@ -72,6 +72,10 @@ def temperature_decay(config: GAConfig, fitting: int) -> float:
     return config.temperature_decay ** ((config.generations - 2) / (fitting - 2))
 
 
+Genome = Union[OscillatorGraphController, SensoryGraphController]
+"""An open-loop graph, or with ``sensors`` a closed-loop one."""
+
+
 class OscillatorGA(AskTellOptimizer):
     """The oscillator-graph genetic algorithm of Rosen (2008), §2.2-2.4.
 
@@ -88,7 +92,7 @@ class OscillatorGA(AskTellOptimizer):
     Config: ClassVar[type[OptimizerConfig]] = GAConfig
     PRESETS: ClassVar[dict[str, dict[str, Any]]] = PRESETS
     PRESET_FITNESS: ClassVar[dict[str, str]] = PRESET_FITNESS
-    CONTROLLER_KINDS: ClassVar[tuple[str, ...]] = ("oscillator_graph",)
+    CONTROLLER_KINDS: ClassVar[tuple[str, ...]] = ("oscillator_graph", "sensory_oscillator_graph")
     SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {"population_size": 4, "survivors": 2, "offspring_per_survivor": 1}
     """A population of 4 (2 survivors x (1 + 1)): generation 0 is 4 trials, each later one 2, so
     the ``smoke`` budget (120 sim s) holds two generations of 20 s trials."""
@@ -99,10 +103,11 @@ class OscillatorGA(AskTellOptimizer):
         self.config: GAConfig = config
         self.constraints = config.constraints
         self.rng = np.random.default_rng(seed)
-        self._survivors: list[tuple[OscillatorGraphController, float]] = []
-        free = self.constraints.free_motors
-        self._pending: list[OscillatorGraphController] = [
-            self._controller(random_graph(self.rng, config, free)) for _ in range(config.population_size)]
+        self.channels = sensor_channels(problem.env_kwargs)
+        """The sensor channels new sensor nodes may read (indices into ``SENSOR_CHANNELS``): the
+        proprioceptive ones, and the contacts where the env has ``contact_sensors=True``."""
+        self._survivors: list[tuple[Genome, float]] = []
+        self._pending: list[Genome] = [self._random_genome() for _ in range(config.population_size)]
         self.decay = temperature_decay(config, generations_that_fit(config, problem, budget))
         """The annealing factor per generation: ``temperature_decay``, or fitted to the budget."""
         self.reevaluate_survivors = problem.stochastic
@@ -118,8 +123,21 @@ class OscillatorGA(AskTellOptimizer):
             raise ValueError(f"unknown preset {name!r}; available: {sorted(cls.PRESETS)}")
         return config_from_dict(GAConfig, {**cls.PRESETS[name], **overrides})  # type: ignore[return-value]
 
-    def _controller(self, graph: OscillatorGraph) -> OscillatorGraphController:
-        return OscillatorGraphController(graph, self.constraints)
+    def _random_genome(self) -> Genome:
+        free = self.constraints.free_motors
+        graph = random_graph(self.rng, self.config, free)
+        if not self.config.sensors:
+            return OscillatorGraphController(graph, self.constraints)
+        layer = random_sensors(self.rng, self.config, graph, free, self.channels)
+        return SensoryGraphController(graph, layer, self.constraints)
+
+    def _mutant(self, parent: Genome, temperature: float) -> Genome:
+        free = self.constraints.free_motors
+        graph = mutate(parent.graph, self.rng, self.config, temperature, free)
+        if not isinstance(parent, SensoryGraphController):
+            return OscillatorGraphController(graph, self.constraints)
+        layer = mutate_sensors(parent.sensors, graph, self.rng, self.config, temperature, free, self.channels)
+        return SensoryGraphController(graph, layer, self.constraints)
 
     @classmethod
     def run_info(cls, config: GAConfig, problem: Problem, budget: Budget) -> dict[str, Any] | None:  # type: ignore[override]
@@ -150,26 +168,26 @@ class OscillatorGA(AskTellOptimizer):
         return self.generation >= self.config.generations
 
     @property
-    def survivors(self) -> list[tuple[OscillatorGraphController, float]]:
+    def survivors(self) -> list[tuple[Genome, float]]:
         """The current survivors and their remembered fitness, best first."""
         return list(self._survivors)
 
     @property
-    def best_controller(self) -> OscillatorGraphController | None:
+    def best_controller(self) -> Genome | None:
         return self._survivors[0][0] if self._survivors else None
 
     @property
     def best_fitness(self) -> float:
         return self._survivors[0][1] if self._survivors else -math.inf
 
-    def _ask(self) -> list[OscillatorGraphController]:
+    def _ask(self) -> list[Genome]:
         """The controllers to simulate next: every one in generation 0, then the new offspring
         (after the survivors, on a stochastic problem: see ``reevaluate_survivors``)."""
         if getattr(self, "reevaluate_survivors", False):
             return [c for c, _ in self._survivors] + list(self._pending)
         return list(self._pending)
 
-    def _tell(self, controllers: list[OscillatorGraphController], fitness: list[float]) -> dict[str, float]:
+    def _tell(self, controllers: list[Genome], fitness: list[float]) -> dict[str, float]:
         """Rank the asked controllers with the survivors, keep the best, breed the next offspring.
 
         Returns statistics of the whole population (survivors included) for the curve line:
@@ -194,18 +212,21 @@ class OscillatorGA(AskTellOptimizer):
         self._pending = [] if last else self._breed(temperature)
 
         population = [f for _, f in pool if math.isfinite(f)]
-        best = self._survivors[0][0].graph
-        return {
+        best = self._survivors[0][0]
+        statistics_ = {
             "population_mean": statistics.fmean(population) if population else math.nan,
             "population_median": statistics.median(population) if population else math.nan,
             "population_best": self._survivors[0][1],
             "temperature": temperature,
-            "best_nodes": float(best.num_nodes),
-            "best_edges": float(best.num_edges),
+            "best_nodes": float(best.graph.num_nodes),
+            "best_edges": float(best.graph.num_edges),
         }
+        if isinstance(best, SensoryGraphController):
+            statistics_ |= {"best_sensors": float(best.sensors.num_sensors),
+                            "best_sensor_edges": float(best.sensors.num_edges)}
+        return statistics_
 
-    def _breed(self, temperature: float) -> list[OscillatorGraphController]:
+    def _breed(self, temperature: float) -> list[Genome]:
         """``offspring_per_survivor`` mutated offspring of each survivor, best survivor first (§2.3)."""
-        free = self.constraints.free_motors
-        return [self._controller(mutate(parent.graph, self.rng, self.config, temperature, free))
+        return [self._mutant(parent, temperature)
                 for parent, _ in self._survivors for _ in range(self.config.offspring_per_survivor)]

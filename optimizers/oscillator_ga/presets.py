@@ -11,9 +11,11 @@ preset                    adds                                                 f
 ``integral``              integral frequencies (whole multiples of 1 Hz)       efficiency
 ``symmetric``             right torque = left torque                           efficiency
 ``antisymmetric``         right torque = minus left torque                     efficiency
+``sensory``               sensor nodes: closed-loop graphs (§4)                efficiency
 ========================  ===================================================  ===========
 
-``symmetric`` and ``antisymmetric`` each add to ``integral`` (they exclude each other).
+``symmetric``, ``antisymmetric`` and ``sensory`` each add to ``integral`` (the first two
+exclude each other). ``sensory`` is not a paper run: §4 proposes it as future work.
 The fitness is the :class:`~optimizers.common.problem.Problem`'s, not the optimiser's: ``distance``
 is meant for ``Problem(fitness="distance")`` (Fig. 4), every other preset for
 ``Problem(fitness="efficiency")`` (Fig. 7); :data:`PRESET_FITNESS` says which.
@@ -34,6 +36,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "integral": dict(_INTEGRAL),
     "symmetric": {**_INTEGRAL, "symmetry": "symmetric"},
     "antisymmetric": {**_INTEGRAL, "symmetry": "antisymmetric"},
+    "sensory": {**_INTEGRAL, "sensors": True},
 }
 """Preset name -> :class:`~.config.GAConfig` overrides."""
 
