@@ -493,18 +493,18 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                              f"{sorted(set(np.nonzero(~np.isfinite(a))[0].tolist()))[:10]}")
         torques = np.minimum(np.maximum(a, -1.0), 1.0)  # the very operations of step(), row by row
         torques *= self.strength
-        tally, body, client = self._tally, self.humanoid.body, self._client
+        tally, pelvis_finite, whole_body_com = self._tally, self._pelvis_finite, self._whole_body_com
         terminated = False
         for i, row in enumerate(torques):
             self._simulate(row.tolist())
             energy = step_energy(row, self.physics_dt, self.frame_skip)
             now = self._substeps / self.physics_hz
-            if not math.isfinite(sum(p.getBasePositionAndOrientation(body, physicsClientId=client)[0])):
+            if not pelvis_finite():
                 tally.energy += energy
                 terminated = True
                 break
             if i == len(torques) - 1 or (tally.start_point is None and now >= tally.start_time):
-                tally.record(now, self.humanoid.read_state()[1], energy)  # the start point, and the end
+                tally.record(now, whole_body_com(), energy)  # the start point, and the end
             else:
                 tally.energy += energy  # what record() adds; distance only needs the start and the end
         if not terminated:
@@ -513,6 +513,15 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                             "energy": tally.energy, "efficiency": tally.efficiency, "com": self._com,
                             "start_point": None if tally.start_point is None else tally.start_point.copy(),
                             **self._injury_info()}
+
+    def _pelvis_finite(self) -> bool:
+        """Whether the pelvis's position is finite (a blow-up makes it NaN or infinite first)."""
+        pos = p.getBasePositionAndOrientation(self.humanoid.body, physicsClientId=self._client)[0]
+        return math.isfinite(sum(pos))
+
+    def _whole_body_com(self) -> tuple[float, float, float]:
+        """The whole-body centre of mass (m) of the current state."""
+        return self.humanoid.read_state()[1]
 
     def play_policy(self, act: Callable[[np.ndarray, float], np.ndarray], steps: int,
                     observation: np.ndarray) -> tuple[bool, dict[str, Any]]:

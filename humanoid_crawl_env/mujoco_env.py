@@ -10,7 +10,10 @@ The observation, term by term as PyBullet's: the 20 joint angles and velocities 
 hinge order is the motor table's), the pelvis orientation as a quaternion (x, y, z, w), the
 linear velocity of the pelvis's centre of mass and its angular velocity, both in world axes
 (MuJoCo keeps the free joint's angular velocity in the body's axes and its linear velocity at
-the body's origin: both are converted), the whole-body centre of mass height, and the phase.
+the body's origin: both are converted), the whole-body centre of mass height, the phase, and
+with ``contact_sensors`` the ground contacts of the same six groups (from MuJoCo's contacts).
+``play`` and ``play_policy`` are the PyBullet env's own, through two engine hooks (is the pelvis
+finite, the whole-body centre of mass).
 
 What this engine has of the varied worlds so far: ``friction`` and ``friction_range``,
 ``start_noise`` (``reset_noise_scale``), ``terrain="slope"`` (the plane tilted, the body lifted
@@ -33,7 +36,6 @@ from .body import NUM_MOTORS
 from .env import CONTACT_GROUPS, ENGINE_LACKS, HumanoidCrawlEnv, _Pushes
 from .mujoco_twin import build_model, mujoco, set_heights, whole_body_com
 from .injury import BACK_PRICE, HEAD_FORCE_THRESHOLD, HEAD_PRICE
-from .tally import step_energy
 from .terrain import ROUGH_HALF_SIZE, ROUGH_SAMPLES_PER_WAVELENGTH, Ground, rough_heights
 
 
@@ -238,33 +240,11 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
                 touching[group] = 1.0
         return touching
 
-    def play(self, actions: np.ndarray) -> tuple[bool, dict[str, Any]]:
-        """As :meth:`HumanoidCrawlEnv.play`: an open-loop sequence, the same measures as the
-        same steps give, without the observations."""
-        self._check_open("play")
-        a = np.asarray(actions)
-        if a.dtype.kind not in "fiu" or a.ndim != 2 or a.shape[1] != NUM_MOTORS or not np.isfinite(a).all():
-            raise ValueError(f"actions must be finite numbers of shape (n, {NUM_MOTORS}); got {a.dtype} {a.shape}")
-        torques = np.minimum(np.maximum(np.asarray(a, dtype=np.float64), -1.0), 1.0) * self.strength
-        tally, terminated = self._tally, False
-        for i, row in enumerate(torques):
-            self._simulate(row.tolist())
-            energy = step_energy(row, self.physics_dt, self.frame_skip)
-            now = self._substeps / self.physics_hz
-            if not np.isfinite(self._data.qpos[:3]).all():
-                tally.energy += energy
-                terminated = True
-                break
-            if i == len(torques) - 1 or (tally.start_point is None and now >= tally.start_time):
-                tally.record(now, whole_body_com(self._model, self._data), energy)
-            else:
-                tally.energy += energy
-        if not terminated:
-            self._observe()
-        return terminated, {"time": self._substeps / self.physics_hz, "distance": tally.distance,
-                            "energy": tally.energy, "efficiency": tally.efficiency, "com": self._com,
-                            "start_point": None if tally.start_point is None else tally.start_point.copy(),
-                            **self._injury_info()}
+    def _pelvis_finite(self) -> bool:
+        return bool(np.isfinite(self._data.qpos[:3]).all())
+
+    def _whole_body_com(self) -> np.ndarray:
+        return whole_body_com(self._model, self._data)
 
     def rgb_frame(self) -> np.ndarray:
         """(height, width, 3) uint8 frame from a camera following the centre of mass, by MuJoCo's

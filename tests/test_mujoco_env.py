@@ -221,6 +221,15 @@ def test_a_blow_up_ends_the_episode_with_a_reason_as_in_pybullet():
     env._data.qvel[0] = np.nan
     _, reward, terminated, truncated, info = env.step(np.zeros(20))
     assert terminated and not truncated and "non-finite" in info["termination_reason"] and np.isfinite(reward)
+    # the open-loop and closed-loop fast paths end on it as step does, with the energy spent
+    env.reset(seed=0)
+    env._data.qvel[0] = np.nan
+    terminated, measures = env.play(np.zeros((5, 20)))
+    assert terminated and measures["time"] == pytest.approx(env.dt)
+    obs, _ = env.reset(seed=0)
+    env._data.qvel[0] = np.nan
+    terminated, measures = env.play_policy(lambda o, t: np.full(20, 0.5), 5, obs)
+    assert terminated and measures["time"] == pytest.approx(env.dt) and measures["energy"] > 0
 
 
 def test_self_collision_off_and_large_frames():
