@@ -28,7 +28,7 @@ Scales (§2.3 gives the paper's; trials are always 20 s):
   25%" (2.0 x 0.98^99 = 0.27), so ``temperature_decay = (0.27 / 2.0) ** (1 / (generations - 1))``
   = 0.867 for 15 generations, taking the temperature from 2.0 to 0.27 over the run.
 * ``tiny`` (for the test only): population 5 (1 x 4), 2 generations, 2 s trials (start point
-  at 0.5 s), 1 seed, serial evaluator.
+  at 0.5 s), 1 seed, serial evaluator, one episode per robustness condition.
 """
 
 from __future__ import annotations
@@ -69,6 +69,9 @@ class Scale:
     evaluator: str = "process"
     paper_annealing: bool = False
     """True: §2.4's 0.98 per generation; False: a decay that takes 2.0 to 0.27 over ``generations``."""
+    suite_episodes: int | None = None
+    """Episodes per drawing condition of the robustness suite in the final evaluation; None:
+    the harness's default (10)."""
 
     @property
     def population(self) -> int:
@@ -100,7 +103,7 @@ SCALES = {
                    paper_annealing=True),
     "small": Scale(survivors=4, offspring_per_survivor=4, generations=15, seeds=3),
     "tiny": Scale(survivors=1, offspring_per_survivor=4, generations=2, seeds=1, episode_seconds=2.0,
-                  env_kwargs={"start_time": 0.5}, evaluator="serial"),
+                  env_kwargs={"start_time": 0.5}, evaluator="serial", suite_episodes=1),
 }
 
 
@@ -111,7 +114,8 @@ def run_figure(presets: Sequence[str], scale: Scale, seeds: int, out_dir: Path, 
         raise ValueError(f"presets {presets} are meant for different fitnesses {fitness}")
     entries = [f"ga:{p}" for p in presets]
     comparison = compare(entries, scale.problem(fitness.pop()), scale.budget_(), list(range(seeds)), out_dir,
-                         options={e: scale.options() for e in entries}, **where)
+                         options={e: scale.options() for e in entries}, suite_episodes=scale.suite_episodes,
+                         **where)
     for r in comparison.failed:
         print(f"warning: {r.run_dir} failed: {r.error}", file=sys.stderr)
     return comparison

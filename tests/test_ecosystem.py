@@ -60,10 +60,14 @@ def test_the_zoo_hyperparameters_are_rl_zoo3s_humanoid_entry():
 
 @pytest.mark.slow
 def test_rl_zoo3_trains_with_the_shipped_hyperparameters_and_records_a_video(tmp_path):
+    """rl-zoo3 reads the shipped file (8 envs, normalisation: asserted below; every value: the
+    test above) and trains; the rollout and epochs are cut down (``-params``) so that one update
+    costs seconds, not the 16,384 steps x 10 epochs of the real one."""
     pytest.importorskip("rl_zoo3", reason="the zoo extra (rl-zoo3) is not installed")
     train = subprocess.run([sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", ENV_ID,
                             "--gym-packages", "humanoid_crawl_env", "--conf-file", "humanoid_crawl_env.zoo",
-                            "-f", "logs", "-n", "2000", "--seed", "0", "--eval-freq", "-1"],
+                            "-f", "logs", "-n", "1024", "--seed", "0", "--eval-freq", "-1",
+                            "-params", "n_steps:64", "n_epochs:1"],
                            capture_output=True, text=True, cwd=tmp_path, timeout=600)
     assert train.returncode == 0, train.stdout[-2000:] + train.stderr[-2000:]
     assert "Loading hyperparameters from: humanoid_crawl_env.zoo" in train.stdout

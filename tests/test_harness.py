@@ -145,7 +145,7 @@ def test_compare_marks_a_failing_plugin_and_goes_on(tmp_path, tiny_problem, caps
 
 def test_compare_rerun_reuses_finished_runs(tmp_path, tiny_problem):
     kw = dict(problem=tiny_problem, budget=Budget(8.0), seeds=[0], out_dir=tmp_path,
-              options={"random_search": {"batch_size": 4}}, evaluator="serial")
+              options={"random_search": {"batch_size": 4}}, evaluator="serial", suite_episodes=1)
     compare(["random_search"], **kw)
     stamp = (tmp_path / "random_search-seed0" / "result.json").stat().st_mtime_ns
     compare(["random_search"], **kw)
@@ -216,10 +216,10 @@ def test_summary_of_a_compare_folder_runs_nothing_and_leaves_out_unfinished_runs
     from optimizers.common.cli import main
 
     compare(["random_search"], tiny_problem, Budget(8.0), [0, 1], tmp_path,
-            options={"random_search": {"batch_size": 4}}, evaluator="serial")
+            options={"random_search": {"batch_size": 4}}, evaluator="serial", suite_episodes=1)
     table = (tmp_path / "summary.md").read_text()
     (tmp_path / "summary.md").unlink()
-    (tmp_path / "random_search-seed1" / "final.json").unlink()  # computed again, by the same protocol
+    (tmp_path / "random_search-seed1" / "final.json").unlink()  # computed again, by the protocol compare recorded
     run("random_search", tiny_problem, Budget(16.0), seed=2, run_dir=tmp_path / "random_search-seed2",
         options={"batch_size": 4}, evaluator="serial")
     (tmp_path / "random_search-seed2" / "result.json").unlink()  # as if still under way

@@ -172,9 +172,9 @@ def summarize(out_dir: str | Path, allow_env_ids: tuple[str, ...] = (),
             if result.status == "done" and (run_dir / "best.json").exists():
                 if (run_dir / "final.json").exists():
                     final[run_dir.name] = json.loads((run_dir / "final.json").read_text())
-                elif evaluate_missing:
+                elif evaluate_missing:  # by the protocol its comparison recorded
                     final[run_dir.name] = final_evaluation(run_dir, problem, allow_env_ids=allow_env_ids,
-                                                           seed_base=_final_seed_base(run_dir))
+                                                           **_recorded_protocol(run_dir))
                     write_json(run_dir / "final.json", final[run_dir.name])
         except (json.JSONDecodeError, KeyError, TypeError, AttributeError) as e:
             raise ValueError(f"{run_dir} holds a corrupt file ({type(e).__name__}: {e})") from None
@@ -206,6 +206,22 @@ def _final_seed_base(run_dir: Path) -> int:
     except (OSError, json.JSONDecodeError, AttributeError):
         return FINAL_SEED_BASE
     return value if isinstance(value, int) and not isinstance(value, bool) else FINAL_SEED_BASE
+
+
+def _recorded_protocol(run_dir: Path) -> dict[str, Any]:
+    """The final evaluation's ``episodes``, ``suite_episodes`` and ``seed_base`` its comparison
+    recorded (``comparison.json``), each where recorded, else the defaults."""
+    try:
+        made = json.loads((run_dir.parent / "comparison.json").read_text())
+    except (OSError, json.JSONDecodeError):
+        made = {}
+    made = made if isinstance(made, dict) else {}
+    protocol: dict[str, Any] = {"seed_base": _final_seed_base(run_dir)}
+    for key, name in (("final_episodes", "episodes"), ("suite_episodes", "suite_episodes")):
+        value = made.get(key)
+        if isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= 100:
+            protocol[name] = value
+    return protocol
 
 
 def _in_compare_order(runs: list[RunResult], out_dir: Path) -> list[RunResult]:
