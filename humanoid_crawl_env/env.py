@@ -440,8 +440,9 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
             self.render()
         return obs, info
 
-    def step(self, action):
-        self._check_open("step")
+    def _torques(self, action: Any) -> np.ndarray:
+        """The torques (N·m) of one action: checked (numbers, one per motor, finite), clipped to
+        [-1, 1] and scaled by the motors' strength."""
         a = np.asarray(action)
         if a.dtype.kind not in "fiu":
             raise ValueError(f"action must be numbers in [-1, 1] (a fraction of each motor's strength); got {a.dtype}")
@@ -454,6 +455,11 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                              f"{[MOTOR_NAMES[i] for i in np.flatnonzero(~np.isfinite(a))]}")
         torques = np.minimum(np.maximum(a, -1.0), 1.0)  # clip, without np.clip's overhead
         torques *= self.strength
+        return torques
+
+    def step(self, action):
+        self._check_open("step")
+        torques = self._torques(action)
         self._simulate(torques.tolist())
         energy = step_energy(torques, self.physics_dt, self.frame_skip)
         obs = self._observe()
@@ -509,10 +515,14 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                 tally.energy += energy  # what record() adds; distance only needs the start and the end
         if not terminated:
             self._observe()
-        return terminated, {"time": self._substeps / self.physics_hz, "distance": tally.distance,
-                            "energy": tally.energy, "efficiency": tally.efficiency, "com": self._com,
-                            "start_point": None if tally.start_point is None else tally.start_point.copy(),
-                            **self._injury_info()}
+        return terminated, self._measures()
+
+    def _measures(self) -> dict[str, Any]:
+        """What :meth:`play` and :meth:`play_policy` return: the tally's keys of ``info``."""
+        t = self._tally
+        return {"time": self._substeps / self.physics_hz, "distance": t.distance, "energy": t.energy,
+                "efficiency": t.efficiency, "com": self._com,
+                "start_point": None if t.start_point is None else t.start_point.copy(), **self._injury_info()}
 
     def _pelvis_finite(self) -> bool:
         """Whether the pelvis's position is finite (a blow-up makes it NaN or infinite first)."""
@@ -537,15 +547,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         self._check_open("play_policy")
         tally, obs, terminated = self._tally, observation, False
         for i in range(steps):
-            a = np.asarray(act(obs, i / self.control_hz))
-            if a.dtype.kind not in "fiu":
-                raise ValueError(f"a controller's action must be numbers in [-1, 1]; got {a.dtype} at step {i}")
-            a = np.asarray(a, dtype=np.float64)
-            if a.shape != (NUM_MOTORS,) or not np.isfinite(a).all():
-                raise ValueError(f"a controller's action must be {NUM_MOTORS} finite numbers; got shape {a.shape}"
-                                 f"{'' if a.shape != (NUM_MOTORS,) else ' with NaN or infinity'} at step {i}")
-            torques = np.minimum(np.maximum(a, -1.0), 1.0)
-            torques *= self.strength
+            torques = self._torques(act(obs, i / self.control_hz))
             self._simulate(torques.tolist())
             energy = step_energy(torques, self.physics_dt, self.frame_skip)
             obs = self._observe()
@@ -554,10 +556,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                 terminated = True
                 break
             tally.record(self._substeps / self.physics_hz, self._com, energy)
-        return terminated, {"time": self._substeps / self.physics_hz, "distance": tally.distance,
-                            "energy": tally.energy, "efficiency": tally.efficiency, "com": self._com,
-                            "start_point": None if tally.start_point is None else tally.start_point.copy(),
-                            **self._injury_info()}
+        return terminated, self._measures()
 
     def render(self):
         self._check_open("render")

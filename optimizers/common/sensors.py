@@ -83,17 +83,6 @@ def sensor_channels(env_kwargs: Mapping[str, Any]) -> np.ndarray:
     return np.array([CHANNELS.index(name) for name in names], dtype=np.int64)
 
 
-def available_channels(observation_size: int) -> tuple[str, ...]:
-    """The channels an observation of this size holds: the proprioceptive ones, and the contacts
-    if the env has ``contact_sensors=True``."""
-    if observation_size == OBS_SIZE:
-        return PROPRIOCEPTIVE
-    if observation_size == OBS_SIZE + len(CONTACTS):
-        return CHANNELS
-    raise ValueError(f"a HumanoidCrawl-v0 observation has {OBS_SIZE} entries ({OBS_SIZE + len(CONTACTS)} with "
-                     f"contact_sensors=True); got {observation_size}")
-
-
 def _body_channels(o: list[float]) -> tuple[float, float, float, float, float, float]:
     """pelvis_roll, pelvis_pitch, spin_roll, spin_pitch, spin_yaw, com_height (unclipped) from
     the observation as a list of floats."""

@@ -143,8 +143,9 @@ class SensoryGraphController(JsonController):
         self._modulations, self._reflexes = [], []
         for source, target, weight, to_motor in ends:
             (self._reflexes if to_motor else self._modulations).append((source, target, weight))
-        self._mirror_sign = ((1.0 if constraints.symmetry == "symmetric" else -1.0) * MIRROR_SIGN[RIGHT_MOTORS]).tolist()
-        self._right = list(zip(RIGHT_MOTORS.tolist(), RIGHT_PARTNERS.tolist(), self._mirror_sign))
+        sign = (1.0 if constraints.symmetry == "symmetric" else -1.0) * MIRROR_SIGN[RIGHT_MOTORS]
+        self._right = list(zip(RIGHT_MOTORS.tolist(), RIGHT_PARTNERS.tolist(), sign.tolist()))
+        """(right motor, its left partner, the sign it follows it with) under (anti)symmetry."""
 
     @property
     def frequencies_hz(self) -> np.ndarray:
