@@ -98,6 +98,14 @@ def test_run_from_toml_then_replay_to_gif_and_mp4_then_plot(tmp_path):
     strip = imageio.imread(tmp_path / "strip.png")
     assert strip.shape[1] == 4 * 320 and strip.shape[0] == 240  # four 320 x 240 frames side by side
     assert cli("replay", str(tmp_path / "r" / "best.json"), "--strip", str(tmp_path / "s.gif")).returncode == 2
+    out = cli("replay", str(tmp_path / "r" / "best.json"), "--gif", str(tmp_path / "both.gif"), "--strip",
+              str(tmp_path / "both.png"), "--strip-frames", "4")  # one trial, both files: the same as one each
+    assert out.returncode == 0 and f"wrote {tmp_path / 'both.gif'} and {tmp_path / 'both.png'}" in out.stdout
+    assert (tmp_path / "both.gif").read_bytes() == (tmp_path / "gait.gif").read_bytes()
+    assert (tmp_path / "both.png").read_bytes() == (tmp_path / "strip.png").read_bytes()
+    out = cli("replay", str(tmp_path / "r" / "best.json"), "--gif", str(tmp_path / "a.gif"), "--mp4",
+              str(tmp_path / "a.mp4"))
+    assert out.returncode == 2 and "choose one of --gif and --mp4" in out.stderr
     out = cli("plot", str(tmp_path / "r"), "--out", str(tmp_path / "c.png"))
     assert out.returncode == 0 and (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
 

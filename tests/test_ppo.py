@@ -78,6 +78,21 @@ def test_best_json_replays_to_the_logged_fitness(runs):
     assert replayed.to_dict() == doc["result"]
 
 
+def test_the_final_evaluation_of_a_policy_runs_on_the_pool_to_the_serial_numbers(runs):
+    """A PPO best's final evaluation (the robustness suite's trials) goes to the process pool,
+    in parallel, and gives what one process gives, bit for bit."""
+    from optimizers.common.comparison import _travels, final_evaluation
+    from optimizers.common.evaluation import ProcessEvaluator
+
+    run_dir = runs[0].run_dir
+    assert _travels(load_controller(run_dir / "best.json")[0])
+    serial = final_evaluation(run_dir, PROBLEM, suite_episodes=2)
+    with ProcessEvaluator(PROBLEM, 2) as pool:
+        parallel = final_evaluation(run_dir, PROBLEM, suite_episodes=2, evaluator=pool)
+    assert parallel == serial
+    assert serial["fitness"] == runs[0].best_fitness
+
+
 def test_same_seed_gives_an_identical_result(runs):
     a, b = runs
     assert [p["batch_best"] for p in curve(a)] == [p["batch_best"] for p in curve(b)]

@@ -157,7 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gif", type=Path, help="write an animated GIF instead of opening the GUI")
     p.add_argument("--mp4", type=Path, help="write an MP4 instead of opening the GUI")
     p.add_argument("--fps", type=int, default=15, help="frames per second of the GIF/MP4 (default 15)")
-    p.add_argument("--strip", type=Path, help="write a PNG of frames side by side instead (a gait at a glance)")
+    p.add_argument("--strip", type=Path, help="write a PNG of frames side by side (a gait at a glance), alone or with --gif/--mp4")
     p.add_argument("--strip-frames", type=int, default=6, help="frames in the strip, start to end (default 6)")
     _add_allow_env_id(p)
 
@@ -382,13 +382,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def cmd_replay(args: argparse.Namespace) -> int:
     from .replay import replay
 
-    outputs = [x for x in (args.gif, args.mp4, args.strip) if x is not None]
-    if len(outputs) > 1:
-        raise ValueError("choose one of --gif, --mp4 and --strip")
+    if args.gif is not None and args.mp4 is not None:
+        raise ValueError("choose one of --gif and --mp4 (--strip may go with either)")
+    outputs = [str(x) for x in (args.gif, args.mp4, args.strip) if x is not None]
     measures = replay(args.controller, gif=args.gif, mp4=args.mp4, fps=args.fps, strip=args.strip,
                       strip_frames=args.strip_frames, allow_env_ids=tuple(args.allow_env_id))
     print(f"distance {measures['distance']:.3f} m, energy {measures['energy']:.0f} N·m·s, "
-          f"efficiency {measures['efficiency']:.4g} m/(N·m·s)" + (f"; wrote {outputs[0]}" if outputs else ""))
+          f"efficiency {measures['efficiency']:.4g} m/(N·m·s)" + (f"; wrote {' and '.join(outputs)}" if outputs else ""))
     return 0
 
 

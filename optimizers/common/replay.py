@@ -19,43 +19,47 @@ def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, f
 
     With ``gif`` or ``mp4``, frames from the following camera are written there; with
     ``strip``, a PNG of ``strip_frames`` frames side by side, from the start to the end of
-    the trial at equal steps (a gait at a glance, small enough for a README); otherwise the
-    PyBullet GUI shows the trial in real time (needs a display)."""
+    the trial at equal steps (a gait at a glance, small enough for a README); a strip may go
+    with a GIF or an MP4, both from the one trial. Without any, the PyBullet GUI shows the
+    trial in real time (needs a display)."""
     controller, problem = load_controller(path, allow_env_ids)
-    if sum(x is not None for x in (gif, mp4, strip)) > 1:
-        raise ValueError("choose one of gif, mp4 and strip")
+    if gif is not None and mp4 is not None:
+        raise ValueError("choose one of gif and mp4 (a strip may go with either)")
     if strip is not None:
         if not 2 <= strip_frames <= problem.episode_steps + 1:
             raise ValueError(f"strip_frames must be in 2..{problem.episode_steps + 1}; got {strip_frames}")
         if Path(strip).suffix.lower() != ".png":
             raise ValueError(f"a strip is a PNG: its file must end in .png; got {strip}")
-    video = gif or mp4 or strip
-    if video is not None and not 0 < fps <= problem.control_hz:
+    video = gif or mp4
+    rendering = video is not None or strip is not None
+    if rendering and not 0 < fps <= problem.control_hz:
         raise ValueError(f"fps must be in 1..{problem.control_hz}; got {fps}")
     steps = problem.episode_steps
     every = max(1, problem.control_hz // fps)
-    if strip is not None:  # render only the frames the strip shows: rendering costs more than the physics
-        shots = set(np.linspace(0, steps, strip_frames).round().astype(int).tolist())
-    else:
-        shots = set(range(0, steps + 1, every)) if video else set()
-    env = problem.make_env(render_mode="rgb_array" if video else "human")
+    # render only the frames shown (rendering costs more than the physics), each once
+    video_shots = set(range(0, steps + 1, every)) if video is not None else set()
+    strip_shots = set(np.linspace(0, steps, strip_frames).round().astype(int).tolist()) if strip is not None else set()
+    env = problem.make_env(render_mode="rgb_array" if rendering else "human")
     base = env.unwrapped
     obs, info = base.reset(seed=0)
-    frames = [base.render()] if video else []
+    frames = {0: base.render()} if rendering else {}
     times = np.arange(steps) / problem.control_hz
     planned = controller.actions(times) if isinstance(controller, OpenLoopController) else None
+    last = 0
     for i, t in enumerate(times):
         action = planned[i] if planned is not None else controller.act(obs, float(t))
         obs, _, terminated, _, info = base.step(action)
-        if i + 1 in shots or (terminated and strip is not None):  # a strip that blows up ends on it
-            frames.append(base.render())
+        last = i + 1
+        if last in video_shots or last in strip_shots or (terminated and strip is not None):  # a strip that blows up ends on it
+            frames[last] = base.render()
         if terminated:
             break
     env.close()
     if strip is not None:
-        write_png(Path(strip), np.concatenate(frames, axis=1))
-    elif video is not None:
-        write_video(Path(video), frames, problem.control_hz / every)
+        shown = sorted(k for k in strip_shots if k <= last) + ([last] if last not in strip_shots else [])
+        write_png(Path(strip), np.concatenate([frames[k] for k in shown], axis=1))
+    if video is not None:
+        write_video(Path(video), [frames[k] for k in sorted(video_shots) if k in frames], problem.control_hz / every)
     return {k: float(info[k]) for k in ("time", "distance", "energy", "efficiency")}
 
 

@@ -55,10 +55,9 @@ def _gait_media(run_dir: Path, media: Path, allow_env_ids: tuple[str, ...] = ())
     key = hashlib.sha256(best.read_bytes() + f"{GAIT_FPS}/{STRIP_FRAMES}".encode()).hexdigest()[:16]
     gif, strip = media / f"{run_dir.name}-{key}.gif", media / f"{run_dir.name}-{key}.png"
     try:
-        if not gif.exists():
-            replay(best, gif=gif, fps=GAIT_FPS, allow_env_ids=allow_env_ids)
-        if not strip.exists():
-            replay(best, strip=strip, strip_frames=STRIP_FRAMES, allow_env_ids=allow_env_ids)
+        if not (gif.exists() and strip.exists()):  # the missing ones, from one trial
+            replay(best, gif=None if gif.exists() else gif, fps=GAIT_FPS, allow_env_ids=allow_env_ids,
+                   strip=None if strip.exists() else strip, strip_frames=STRIP_FRAMES)
     except Exception as e:  # a best that cannot be replayed is said so in the page; the rest is shown
         return {"error": " ".join(f"{type(e).__name__}: {e}".split())}
     return {"gif": _data_uri(gif, "image/gif"), "strip": _data_uri(strip, "image/png"), "error": None}
