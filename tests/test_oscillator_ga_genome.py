@@ -82,7 +82,10 @@ def test_json_names_the_motors_and_the_constraints():
 
 @pytest.mark.parametrize("change, message", [
     (lambda d: d["edges"][0].update(target="left_tail"), "unknown motors"),
-    (lambda d: d["edges"][0].update(source=9), "hidden nodes"),
+    (lambda d: d["edges"][0].update(source=9), "node index, an integer in 0..1"),
+    (lambda d: d["edges"][0].update(source=1.7), "node index"),  # refused, not truncated to 1
+    (lambda d: d["edges"][0].pop("source"), "node index"),
+    (lambda d: d["edges"].append(3), "every edge"),
     (lambda d: d["nodes"][0].update(frequency_hz=-1.0), ">= 0 Hz"),
     (lambda d: d["constraints"].update(symmetry="radial"), "symmetry"),
     (lambda d: d.update(waveform="square"), "waveform"),

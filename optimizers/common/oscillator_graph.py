@@ -170,14 +170,20 @@ class OscillatorGraphController(OpenLoopController):
                 raise ValueError(f"every {what} must be a number of magnitude <= {FILE_LIMITS[what]:g}; got {bad[:3]}")
         if d.get("waveform", WAVEFORM) != WAVEFORM:
             raise ValueError(f"unknown waveform {d['waveform']!r}; only {WAVEFORM!r} is known")
-        unknown = [e["target"] for e in d["edges"] if e["target"] not in MOTOR_NAMES]
+        nodes, edges = d["nodes"], d["edges"]
+        if not all(isinstance(x, Mapping) for x in nodes + edges):
+            raise ValueError("every node is {'frequency_hz', 'offset_rad'} and every edge {'source', 'target', 'weight'}")
+        unknown = [e.get("target") for e in edges if e.get("target") not in MOTOR_NAMES]
         if unknown:
             raise ValueError(f"edges end on unknown motors {unknown}; motors: {list(MOTOR_NAMES)}")
-        nodes, edges = d["nodes"], d["edges"]
+        sources = [e.get("source") for e in edges]
+        bad = [s for s in sources if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s < len(nodes)]
+        if bad:  # an index, never truncated from a float
+            raise ValueError(f"every edge's source is a node index, an integer in 0..{len(nodes) - 1}; got {bad[:3]}")
         graph = OscillatorGraph(
             frequencies_hz=[float(n["frequency_hz"]) for n in nodes],
             offsets_rad=[float(n["offset_rad"]) for n in nodes],
-            sources=[int(e["source"]) for e in edges],
+            sources=sources,
             targets=[MOTOR_NAMES.index(e["target"]) for e in edges],
             weights=[float(e["weight"]) for e in edges],
         )
