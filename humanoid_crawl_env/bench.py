@@ -113,17 +113,32 @@ def run(seconds: float = 20.0, repeats: int = 5) -> dict[str, float]:
     return {name: float(chunks.sum()) / seconds for name, chunks in best.items()}
 
 
+def check_settings(seconds: float, repeats: int) -> None:
+    """Whole chunks of one simulated second are timed: at least one, and one repeat."""
+    if not seconds >= 1.0:
+        raise ValueError(f"--seconds must be at least 1 (simulated seconds per timing); got {seconds:g}")
+    if repeats < 1:
+        raise ValueError(f"--repeats must be at least 1; got {repeats}")
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per timing")
     parser.add_argument("--repeats", type=int, default=5, help="interleaved repeats; the fastest is kept")
     args = parser.parse_args(argv)
+    try:
+        check_settings(args.seconds, args.repeats)
+    except ValueError as e:
+        parser.error(str(e))
     best = run(args.seconds, args.repeats)
     raw = best["raw stepSimulation + torques"]
     print(f"HumanoidCrawl-v0 step cost, {args.seconds:g} simulated s x {args.repeats} repeats, one core")
     print(f"{'candidate':32s} {'ms per sim s':>12s} {'x real time':>11s} {'ratio to raw':>12s}")
     for name, cost in best.items():
         print(f"{name:32s} {cost * 1e3:12.1f} {1 / cost:11.1f} {cost / raw:12.3f}")
+    twin, env_step = best.get("env.step, engine='mujoco'"), best["env.step (gymnasium.make)"]
+    if twin is not None:
+        print(f"  MuJoCo env.step / PyBullet env.step {twin / env_step:6.3f}   (per simulated s; below 1: MuJoCo is faster)")
 
 
 if __name__ == "__main__":

@@ -1,5 +1,5 @@
-"""The humanoid in MuJoCo: ``assets/humanoid.xml`` in a world like the PyBullet env's (issue 14,
-the start of a second engine; the env does not use it yet).
+"""The humanoid in MuJoCo: ``assets/humanoid.xml`` in a world like the PyBullet env's (issue 14:
+the world of ``engine="mujoco"``, :mod:`humanoid_crawl_env.mujoco_env`).
 
 :func:`build_model` puts the body on a friction plane under gravity with the env's physics
 step, or hangs it by the pelvis (``fixed_base``), and :func:`whole_body_com` is the centre of
@@ -18,7 +18,10 @@ problem and every recorded number run with it); MuJoCo has no such term. Over 0.
 fall the PyBullet body falls 2.7 cm less (1.209 m against 1.236 m), and a joint driven alone
 turns about 1 % less; with that damping off the two engines agree to 1e-5
 (``tests/test_mujoco_parity.py``). Joint limits are a hard constraint in Bullet and a soft
-one in MuJoCo.
+one in MuJoCo. Bullet caps every joint's speed at 100 rad/s (its default ``maxJointVelocity``);
+MuJoCo has no cap. Ordinary gaits stay far below it (90 % of joint speeds under 15 rad/s), but
+the integrator-exploiting gaits found at 100 N·m run their joints at that cap
+(``experiments/flail-100nm*``).
 
 Headless (no ``DISPLAY``), ``import humanoid_crawl_env`` sets ``MUJOCO_GL=egl`` unless it is
 set, so that MuJoCo renders through EGL (Debian's libegl1 and Mesa). MuJoCo is optional for users (``pip install 'humanoid-crawl[mujoco]'``); importing this module

@@ -46,6 +46,8 @@ def test_list_shows_optimizers_with_descriptions():
     (["run", "ga", "--budget", "600"], "too small for one generation of 100 trials of 20 s (2000 sim s); the "
                                         "smallest budget that fits is 2000 sim s"),
     (["describe", "nope"], "unknown optimizer 'nope'"),
+    (["bench", "--seconds", "0.5"], "--seconds must be at least 1"),
+    (["bench", "--repeats", "0"], "--repeats must be at least 1"),
     (["run", "cma", "--option", "bounds=5"], "CMAConfig(bounds=5) failed: TypeError"),
     (["run", "ga:distance", "--fitness", "efficiency"], "ga:distance is meant for fitness 'distance'"),
     (["run", "random_search", "--episode-seconds", "0.01"], "whole number of control steps"),

@@ -91,6 +91,21 @@ def test_every_capsule_agrees(model, urdf):
             assert model.geom_size[g][0] == pytest.approx(float(capsule.get("radius")), abs=1e-9)
             assert 2 * model.geom_size[g][1] == pytest.approx(float(capsule.get("length")), abs=1e-6)
             np.testing.assert_allclose(model.geom_pos[g], _floats(shape.find("origin").get("xyz")), atol=1e-6)
+            # the capsule's long axis (its z), from the URDF's rpy and from MuJoCo's quaternion, up to sign
+            urdf_axis = _rpy_matrix(_floats(shape.find("origin").get("rpy", "0 0 0"))) @ [0.0, 0.0, 1.0]
+            mat = np.zeros(9)
+            mujoco.mju_quat2Mat(mat, model.geom_quat[g])
+            mujoco_axis = mat.reshape(3, 3) @ [0.0, 0.0, 1.0]
+            assert abs(urdf_axis @ mujoco_axis) == pytest.approx(1.0, abs=1e-9), name
+
+
+def _rpy_matrix(rpy: np.ndarray) -> np.ndarray:
+    """URDF's fixed-axis roll, pitch, yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    (cr, cp, cy), (sr, sp, sy) = np.cos(rpy), np.sin(rpy)
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return rz @ ry @ rx
 
 
 def test_every_joint_axis_origin_limit_and_motor_agrees(model, urdf):

@@ -459,8 +459,11 @@ def cmd_transfer(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    from humanoid_crawl_env.bench import check_settings
+
     from .benchmark import main as bench_main
 
+    check_settings(args.seconds, args.repeats)  # before any timing starts
     bench_main(seconds=args.seconds, repeats=args.repeats, trials=args.trials)
     return 0
 
