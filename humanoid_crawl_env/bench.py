@@ -14,6 +14,7 @@ see :func:`run` for how noise is kept out. Prints the ratios to raw.
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from collections.abc import Callable
 
@@ -115,8 +116,8 @@ def run(seconds: float = 20.0, repeats: int = 5) -> dict[str, float]:
 
 def check_settings(seconds: float, repeats: int) -> None:
     """Whole chunks of one simulated second are timed: at least one, and one repeat."""
-    if not seconds >= 1.0:
-        raise ValueError(f"--seconds must be at least 1 (simulated seconds per timing); got {seconds:g}")
+    if not (math.isfinite(seconds) and seconds >= 1.0 and float(seconds).is_integer()):
+        raise ValueError(f"--seconds must be a whole number of simulated seconds, at least 1; got {seconds:g}")
     if repeats < 1:
         raise ValueError(f"--repeats must be at least 1; got {repeats}")
 

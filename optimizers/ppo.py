@@ -168,6 +168,13 @@ class SB3PolicyController(Controller):
         self.policy = policy
         self.normalization = normalization
 
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Arriving in a pool worker (sent in memory by the evaluator, never read from a file):
+        run on one torch thread there, as training does, so that two workers on two cores do
+        not each start a thread per core beside their physics."""
+        self.__dict__.update(state)
+        torch.set_num_threads(1)
+
     def act(self, observation: np.ndarray, time: float) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float32)
         if self.normalization is not None:

@@ -46,7 +46,8 @@ def test_list_shows_optimizers_with_descriptions():
     (["run", "ga", "--budget", "600"], "too small for one generation of 100 trials of 20 s (2000 sim s); the "
                                         "smallest budget that fits is 2000 sim s"),
     (["describe", "nope"], "unknown optimizer 'nope'"),
-    (["bench", "--seconds", "0.5"], "--seconds must be at least 1"),
+    (["bench", "--seconds", "0.5"], "--seconds must be a whole number of simulated seconds, at least 1"),
+    (["bench", "--seconds", "1.5"], "--seconds must be a whole number"),
     (["bench", "--repeats", "0"], "--repeats must be at least 1"),
     (["run", "cma", "--option", "bounds=5"], "CMAConfig(bounds=5) failed: TypeError"),
     (["run", "ga:distance", "--fitness", "efficiency"], "ga:distance is meant for fitness 'distance'"),

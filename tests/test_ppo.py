@@ -88,7 +88,10 @@ def test_the_final_evaluation_of_a_policy_runs_on_the_pool_to_the_serial_numbers
     assert _travels(load_controller(run_dir / "best.json")[0])
     serial = final_evaluation(run_dir, PROBLEM, suite_episodes=2)
     with ProcessEvaluator(PROBLEM, 2) as pool:
+        sent, run = [], pool._run
+        pool._run = lambda trials: sent.append(len(trials)) or run(trials)  # noqa: E731 (what the pool was given)
         parallel = final_evaluation(run_dir, PROBLEM, suite_episodes=2, evaluator=pool)
+    assert sum(sent) == parallel["episodes"] + sum(c["episodes"] for c in parallel["suite"].values())
     assert parallel == serial
     assert serial["fitness"] == runs[0].best_fitness
 

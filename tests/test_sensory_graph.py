@@ -205,6 +205,7 @@ def _doc(**change):
     ({"sensor_edges": [{"source": 0.9, "node": 0, "weight": 0.1}]}, "source must be a whole number"),
     ({"sensor_edges": [{"source": True, "node": 0, "weight": 0.1}]}, "source must be a whole number"),
     ({"sensor_edges": [{"source": 0, "node": 0, "motor": "neck_flexion", "weight": 0.1}]}, "not both"),
+    ({"sensor_edges": [{"node": 0, "weight": 0.1}]}, "each sensor edge has a 'source'"),
     ({"sensor_edges": [{"source": 0, "motor": "tail", "weight": 0.1}]}, "unknown motors"),
     ({"sensor_edges": [{"source": 0, "node": 0, "weight": 1e9}]}, "magnitude <= 1000"),
     ({"sensors": [{"channel": "com_height"}] * 1001}, "at most 1000 sensors"),

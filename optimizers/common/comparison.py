@@ -15,7 +15,6 @@ from typing import Any
 from .controller_files import load_controller
 from .controllers import JsonController
 from .evaluation import Evaluator, SerialEvaluator, make_evaluator
-from .plugin import AskTellOptimizer
 from .problem import Budget, Problem, check_env_id
 from .provenance import provenance
 from .records import Comparison, RunResult
@@ -41,7 +40,7 @@ def final_evaluation(run_dir: Path, problem: Problem, episodes: int | None = Non
     (each condition's mean fitness and distance), ``robust_fitness`` and ``retention``.
 
     The trials run on ``evaluator`` when it is given (the comparison's open pool, in
-    parallel), a trainer's policy too (PPO's: the same numbers bit for bit, about 1.7x sooner
+    parallel), a trainer's policy too (PPO's: the same numbers bit for bit, about 1.6x sooner
     on 2 workers); a controller that cannot be sent to another process (:func:`_travels`)
     runs in this process.
     """
@@ -121,19 +120,18 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
         needed = smallest_budget(p)
         if needed is not None and needed > budget.sim_seconds + 1e-9:
             raise ValueError(f"run {run_folder_name(p.spec)}: {_too_small(p.spec, needed, 'its first generation')}")
-    needs_evaluator = any(issubclass(p.cls, AskTellOptimizer) for p in plans)
-    shared: Evaluator | None = None  # opened for the first ask/tell run or final evaluation, kept for the rest
+    # one evaluator for the ask/tell runs and every final evaluation (a trainer's too), opened
+    # before the first run: an evaluator that cannot start stops the comparison before any run
+    shared: Evaluator | None = None
     runs, final = [], {}
     try:
         for p in tqdm(plans, desc="runs", disable=not progress, dynamic_ncols=True):
             run_dir = out_dir / run_folder_name(p.spec)
-            if needs_evaluator and shared is None:
+            if shared is None:
                 shared = make_evaluator(evaluator, problem, workers, ray_address)
             try:
-                result = _run_planned(p, run_dir, shared or "serial", workers, ray_address, progress, trust_checkpoint)
+                result = _run_planned(p, run_dir, shared, workers, ray_address, progress, trust_checkpoint)
                 if (run_dir / "best.json").exists():
-                    if shared is None:
-                        shared = make_evaluator(evaluator, problem, workers, ray_address)
                     final[run_dir.name] = final_evaluation(run_dir, problem, final_episodes, evaluator=shared,
                                                            suite_episodes=suite_episodes, seed_base=final_seed_base)
                     write_json(run_dir / "final.json", final[run_dir.name])

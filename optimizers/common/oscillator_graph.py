@@ -179,7 +179,8 @@ class OscillatorGraphController(OpenLoopController):
         sources = [e.get("source") for e in edges]
         bad = [s for s in sources if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s < len(nodes)]
         if bad:  # an index, never truncated from a float
-            raise ValueError(f"every edge's source is a node index, an integer in 0..{len(nodes) - 1}; got {bad[:3]}")
+            allowed = f"an integer in 0..{len(nodes) - 1}" if nodes else "but the graph has no nodes"
+            raise ValueError(f"every edge's source is a node index, {allowed}; got {bad[:3]}")
         graph = OscillatorGraph(
             frequencies_hz=[float(n["frequency_hz"]) for n in nodes],
             offsets_rad=[float(n["offset_rad"]) for n in nodes],

@@ -211,6 +211,8 @@ class SensoryGraphController(JsonController):
         if bad:
             raise ValueError(f"every sensor edge weight must be a number of magnitude <= {FILE_LIMITS['weight']:g}; "
                              f"got {bad[:3]}")
+        if any("source" not in e for e in edges):
+            raise ValueError("each sensor edge has a 'source': the index of its sensor in 'sensors'")
         if any(("motor" in e) == ("node" in e) for e in edges):
             raise ValueError("each sensor edge ends on a 'node' (modulation) or a 'motor' (reflex), not both")
         motors = [e["motor"] for e in edges if "motor" in e and e["motor"] not in MOTOR_NAMES]
