@@ -589,6 +589,15 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         reset: PyBullet's restoreState keeps contact caches from before, so a restored episode is
         not bit-identical to a fresh one; a rebuild (about 10 ms, ~1% of a 20 s trial) is."""
         c = {"physicsClientId": self._client}
+        if self._has_window:  # the GUI redraws after every body loaded unless told not to: 2.4 s a reset, not 0.1
+            p.configureDebugVisualizer(p.COV_ENABLE_RENDERING, 0, **c)
+        try:
+            return self._build_bodies(c)
+        finally:
+            if self._has_window:
+                p.configureDebugVisualizer(p.COV_ENABLE_RENDERING, 1, **c)
+
+    def _build_bodies(self, c: dict[str, int]) -> Humanoid:
         p.resetSimulation(**c)
         p.setPhysicsEngineParameter(fixedTimeStep=self.physics_dt, deterministicOverlappingPairs=1, **c)
         p.setGravity(0, 0, -9.81, **c)

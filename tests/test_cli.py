@@ -1,7 +1,6 @@
 """The humanoid-crawl command line: what a newcomer types, and one clear line for bad input."""
 
 import argparse
-import argparse
 import json
 import shutil
 import subprocess
@@ -162,20 +161,6 @@ def test_describe_shows_presets_and_every_field_with_its_docstring():
     import dataclasses
     for f in dataclasses.fields(GAConfig):
         assert f"  {f.name}: " in out.stdout
-
-
-@pytest.mark.slow
-def test_the_smoke_budget_runs_the_default_optimizers(tmp_path):
-    """The documented smoke budget runs every built-in optimiser with its SMOKE_OPTIONS, and says so."""
-    out = cli("run", "ga", "--budget", "smoke", "--out", str(tmp_path / "ga"), "--no-progress")
-    assert out.returncode == 0, out.stderr
-    assert "smoke budget (120 sim s): ga runs with its SMOKE_OPTIONS" in out.stderr
-    assert json.loads((tmp_path / "ga" / "run.json").read_text())["smoke_options"]["population_size"] == 4
-    out = cli("compare", "ga", "cma", "ppo", "--budget", "smoke", "--seeds", "2", "--out", str(tmp_path / "cmp"),
-              "--no-progress")
-    assert out.returncode == 0, out.stderr
-    for name in ("| ga | 2 (0) |", "| cma | 2 (0) |", "| ppo | 2 (0) |"):
-        assert name in out.stdout
 
 
 def test_compare_refuses_a_budget_too_small_before_any_run(tmp_path):

@@ -33,6 +33,7 @@ def _shaped(name, shape):
     return cls
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_optimizer_conforms(name, tmp_path, tiny_problem):
     cls = registry.get(name)
@@ -84,6 +85,7 @@ class _Interrupted(BaseException):
     """Stands for a kill: raised right after a checkpoint is written."""
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_trainer_resumes_identically_from_a_checkpoint(name, tmp_path, tiny_problem, monkeypatch):
     """Stopped right after its third checkpoint and run again, a trainer ends with the curve

@@ -131,6 +131,7 @@ GUI_SCRIPT = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(XVFB is None, reason="xvfb-run is missing (apt-get install xvfb): the PyBullet GUI needs a display")
 def test_the_gui_opens_and_check_env_passes_for_every_render_mode_under_xvfb(tmp_path):
     out = subprocess.run([XVFB, "-a", sys.executable, "-c", GUI_SCRIPT], capture_output=True, text=True,

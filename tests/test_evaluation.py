@@ -12,6 +12,7 @@ def _gaits(n=6, seed=1):
     return [SineGait(rng.uniform(0, 1, 20), rng.uniform(0, 6.3, 20)) for _ in range(n)]
 
 
+@pytest.mark.slow
 def test_serial_process_and_ray_agree_bit_for_bit(tiny_problem):
     gaits = _gaits()
     results = {}
@@ -80,6 +81,7 @@ class DiesOnce(SineGait):
         return cls(d["amplitude"], d["phase"], d["marker"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["process", "ray"])
 def test_a_dead_worker_gets_the_generation_run_again_on_fresh_workers(kind, tiny_problem, tmp_path, capsys):
     from optimizers import Budget

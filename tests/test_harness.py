@@ -120,6 +120,7 @@ def failing_search():
         yield cls
 
 
+@pytest.mark.slow
 def test_compare_marks_a_failing_plugin_and_goes_on(tmp_path, tiny_problem, capsys, failing_search):
     result = compare(["random_search", "failing_search"], tiny_problem, Budget(16.0), seeds=[0, 1],
                      out_dir=tmp_path, options={"random_search": {"batch_size": 4},

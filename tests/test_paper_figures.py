@@ -18,6 +18,7 @@ def _stamp(path):
     return st.st_ino, st.st_mtime_ns, st.st_size
 
 
+@pytest.mark.slow
 def test_tiny_scale_draws_both_figures_and_the_table(tmp_path):
     out = tmp_path / "figures"
     assert paper_figures.main(["--scale", "tiny", "--out", str(out), "--no-progress"]) == 0

@@ -41,6 +41,7 @@ def curve(run) -> list[dict]:
     return harness.load_curve(run.run_dir)
 
 
+@pytest.mark.slow
 def test_stops_within_its_budget(runs):
     used = runs[0].sim_seconds_used
     assert used <= BUDGET.sim_seconds
@@ -167,6 +168,7 @@ run("ppo", Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5}), Budget(
 """
 
 
+@pytest.mark.slow
 def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
     """Killed mid-run (process group, env workers too), a PPO run resumes from its last
     checkpoint, environments mid-episode, and ends with the uninterrupted run's curve and policy."""

@@ -168,6 +168,7 @@ def _cli(*args, check=True):
     return out
 
 
+@pytest.mark.slow
 def test_evaluate_runs_the_suite_again_on_finished_runs(tmp_path, tiny_problem):
     out = tmp_path / "cmp"
     compare(["random_search"], tiny_problem, Budget(8.0), [0, 1], out, options={"random_search": {"batch_size": 4}},

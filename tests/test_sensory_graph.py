@@ -328,6 +328,7 @@ def test_a_closed_loop_trial_is_what_stepping_the_env_gives_bit_for_bit(engine):
     assert result.distance > 0
 
 
+@pytest.mark.slow
 def test_closed_loop_trials_agree_bit_for_bit_on_every_evaluator():
     controllers = _sensory_controllers()
     results = {}

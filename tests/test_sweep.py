@@ -16,6 +16,7 @@ from optimizers.common.sweep import SWEEP_SEED_BASE, grid_settings, sweep
 TINY = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})
 
 
+@pytest.mark.slow
 def test_a_sweep_runs_every_setting_charges_it_and_chooses_by_the_median(tmp_path):
     result = sweep("random_search", {"max_amplitude": [1.0, 0.2, 0.5]}, TINY, Budget(8.0), 2, tmp_path,
                    base_options={"batch_size": 4}, evaluator="serial")
@@ -46,6 +47,7 @@ def test_a_sweep_runs_every_setting_charges_it_and_chooses_by_the_median(tmp_pat
             / "result.json").stat().st_mtime_ns == stamp
 
 
+@pytest.mark.slow
 def test_a_tie_keeps_the_setting_listed_first(tmp_path):
     """Without annealing the GA never reads anneal_to_budget: both settings run the very same
     search, and the one listed first is kept, whichever it is."""

@@ -26,6 +26,7 @@ def folder(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_every_best_is_replayed_in_mujoco_and_the_fraction_kept_recorded(folder):
     done, errors = transfer_folder(folder, "mujoco")
     assert errors == {} and set(done) == {"random_search-seed0", "ppo-seed0"}
