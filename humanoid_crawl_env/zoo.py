@@ -27,8 +27,7 @@ from . import ENV_ID
 hyperparams: dict[str, dict[str, Any]] = {
     # rl-zoo3's hyperparams/ppo.yml entry for HumanoidBulletEnv-v0 (PyBullet's humanoid: the
     # nearest body in the zoo, a 17-joint torque-driven humanoid on a plane), unchanged; the
-    # project's PPO plugin uses the same values with n_envs = 2 for a 2-core machine
-    # (optimizers.ppo.PPOConfig).
+    # project's PPO plugin uses the same values (optimizers.ppo.PPOConfig).
     ENV_ID: {
         "normalize": True,
         "n_envs": 8,

@@ -74,17 +74,20 @@ class PPOConfig(OptimizerConfig):
         batch_size: 64, gae_lambda: 0.95, gamma: 0.99, n_epochs: 10, ent_coef: 0.0,
         learning_rate: 2.5e-4, clip_range: 0.2
 
-    with these changes: ``n_envs`` 2 instead of 8 (one environment process per core of a
-    2-core machine; ``n_steps`` stays 2048 per environment, so an update sees 4,096 steps,
-    68 simulated s at 60 Hz), and ``n_timesteps`` replaced by the run's budget. ``normalize:
+    with one change: ``n_timesteps`` is replaced by the run's budget. The 8 environments run in
+    one worker process per core (4 a process on 2 cores; each environment's steps bit-identical
+    to SB3's ``SubprocVecEnv`` of a process each: :mod:`optimizers.common.vec_env`), so an
+    update sees 16,384 steps, 273 simulated s at 60 Hz. (Until 2026-12-15 the default was 2
+    environments, one a core; the quick comparison's PPO runs in ``experiments/quick-paper`` and
+    ``experiments/quick-robust`` used that, as their ``run.json`` says.) ``normalize:
     true`` is rl-zoo3's ``VecNormalize`` with its defaults, observations *and* rewards, with
     the agent's gamma. Fields the entry leaves out are SB3's defaults (vf_coef, max_grad_norm,
     the MLP's 64 x 64 tanh layers).
     """
 
-    n_envs: int = 2
-    """Environments stepped in parallel (SubprocVecEnv processes; DummyVecEnv, in this
-    process, when 1). rl-zoo3: 8; 2 fit a 2-core machine."""
+    n_envs: int = 8
+    """Environments stepped in parallel (rl-zoo3: 8), in at most one worker process per core
+    (in this process, SB3's DummyVecEnv, when 1)."""
     n_steps: int = 2048
     """Steps per environment per rollout (rl-zoo3)."""
     batch_size: int = 64
@@ -347,7 +350,7 @@ class PPOTrainer(Trainer):
             except ImportError:
                 raise ImportError("tensorboard_log needs the tensorboard package (pip install tensorboard)") from None
         saved = ctx.load_checkpoint()
-        vec = ctx.make_vec_env(cfg.n_envs)  # charged by the harness; SubprocVecEnv unless n_envs is 1
+        vec = ctx.make_vec_env(cfg.n_envs)  # charged by the harness; worker processes unless n_envs is 1
         try:
             if saved is None:
                 vec_normalize = VecNormalize(vec, norm_obs=cfg.normalize_observations,

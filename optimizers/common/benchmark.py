@@ -13,6 +13,9 @@
    same 3 trials run one by one; the robustness suite on the process pool against serial.
 5. Closed-loop trials (§4's sensor nodes, ``ga:sensory``) against raw physics stepping the
    very torques they applied, in one process; open-loop trials beside them the same way.
+6. PPO training (rl-zoo3's hyperparameters) through the harness, in simulated seconds per wall
+   second, with our 2 environments and with rl-zoo3's 8 (4 a process on 2 cores), against the
+   raw physics of two processes from (2).
 """
 
 from __future__ import annotations
@@ -251,6 +254,31 @@ def loop_rates(trials: int = 12, repeats: int = 2) -> dict[str, float]:
     return {name: seconds / (trials * problem.episode_seconds) for name, seconds in best.items()}
 
 
+PPO_BUDGET = 600.0
+"""Simulated s of each timed PPO run, start-up included: 8 rollouts and updates with 2
+environments, 2 with 8 (2,048 steps an environment each), and one charged evaluation (20 s)
+at the end (``n_evaluations=1``, so that the rate is training's, not evaluation's)."""
+
+
+def ppo_rates(budget_seconds: float = PPO_BUDGET) -> dict[str, float]:
+    """Simulated s per wall s of a PPO run of ``budget_seconds`` on the paper's problem, with
+    2 environments (our default) and with rl-zoo3's 8."""
+    import tempfile
+    from pathlib import Path
+
+    from . import runner
+    from .problem import Budget
+
+    rates = {}
+    with tempfile.TemporaryDirectory(prefix="humanoid-crawl-bench-ppo-") as tmp:
+        for n_envs in (2, 8):
+            start = time.perf_counter()
+            result = runner.run("ppo", Problem(), Budget(budget_seconds), seed=0, run_dir=Path(tmp) / f"n{n_envs}",
+                                options={"n_envs": n_envs, "n_evaluations": 1}, progress=False)
+            rates[f"PPO, n_envs={n_envs}"] = result.sim_seconds_used / (time.perf_counter() - start)
+    return rates
+
+
 def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int = 2) -> None:
     from humanoid_crawl_env import bench as env_bench
 
@@ -296,6 +324,16 @@ def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int
     closed = next(n for n in c if n.startswith("closed loop"))
     print("ratios")
     print(f"  closed-loop trial / raw physics {c[closed] / c['raw physics of closed loop']:6.3f}   (goal <= 1.15)")
+    ppo = ppo_rates()
+    print(f"\nPPO training (rl-zoo3's hyperparameters; {PPO_BUDGET:g} sim s a run, start-up and one "
+          "evaluation included), simulated s per wall s")
+    for name, rate in ppo.items():
+        print(f"{name:34s} {rate:10.1f}")
+    print(f"{f'raw, {workers} processes (GA trials)':34s} {raw2:10.1f}")
+    print("ratios")
+    print(f"  PPO n_envs=8 / n_envs=2         {ppo['PPO, n_envs=8'] / ppo['PPO, n_envs=2']:6.3f}   (goal >= 2)")
+    print(f"  PPO n_envs=2 / raw {workers} processes  {ppo['PPO, n_envs=2'] / raw2:6.3f}")
+    print(f"  PPO n_envs=8 / raw {workers} processes  {ppo['PPO, n_envs=8'] / raw2:6.3f}")
     e = engine_rates(trials, workers)
     if e is None:
         print("\nMuJoCo twin: not measured (the mujoco package is not installed)")

@@ -45,7 +45,7 @@ import hashlib
 from . import registry
 from .controller_files import SCHEMA_VERSION, controller_document, optimizer_record
 from .controllers import Controller, controller_kind
-from .evaluation import Evaluator, SerialEvaluator, _start_method, make_evaluator
+from .evaluation import Evaluator, SerialEvaluator, _start_method, default_workers, make_evaluator
 from .plugin import (AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError, Trainer, TrainingContext,
                      check_statistics, config_from_dict)
 from .problem import Budget, EpisodeResult, Problem
@@ -586,14 +586,18 @@ class HarnessTrainingContext(TrainingContext):
         return self.meter.used
 
     def make_vec_env(self, n_envs: int) -> Any:
-        from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+        from stable_baselines3.common.vec_env import DummyVecEnv
 
         from .charging import ChargedVecEnv
+        from .vec_env import GroupedSubprocVecEnv
 
         if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
             raise PluginError(f"{self.label}: ctx.make_vec_env(n_envs) needs an integer >= 1; got {n_envs!r}")
         fns = [functools.partial(_make_env, self.problem.to_dict()) for _ in range(n_envs)]
-        vec = DummyVecEnv(fns) if n_envs == 1 else SubprocVecEnv(fns, start_method=_start_method())
+        # One process per core at most (rl-zoo3's 8 environments on 2 cores: 4 a process), each
+        # environment's steps bit-identical to SubprocVecEnv's process of its own.
+        vec = DummyVecEnv(fns) if n_envs == 1 else GroupedSubprocVecEnv(
+            fns, processes=min(n_envs, default_workers()), start_method=_start_method())
         return ChargedVecEnv(vec, self.meter, 1.0 / self.problem.control_hz)
 
     def evaluate(self, controller: Controller) -> EpisodeResult:

@@ -1,0 +1,90 @@
+"""Several environments per worker process (rl-zoo3's 8 PPO environments on 2 cores): every
+observation, reward, done and info bit-identical to SB3's SubprocVecEnv of one process each,
+episode ends and resets included, and PPO's whole result with it."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+from stable_baselines3.common.vec_env import SubprocVecEnv
+
+from optimizers.common import Budget, Problem
+from optimizers.common import runner as harness
+from optimizers.common.evaluation import _start_method
+from optimizers.common.vec_env import GroupedSubprocVecEnv, split
+from optimizers.ppo import PPOTrainer
+
+# Episodes of 0.75 s (45 steps at 60 Hz): the 100 steps below end two in every env.
+PROBLEM = Problem(episode_seconds=0.75, env_kwargs={"start_time": 0.5})
+
+
+def _fns(n: int) -> list:
+    return [functools.partial(harness._make_env, PROBLEM.to_dict()) for _ in range(n)]
+
+
+def _play(vec, steps: int = 100) -> list:
+    vec.seed(7)
+    out = [vec.reset()]
+    rng = np.random.default_rng(0)
+    for _ in range(steps):
+        out.append(vec.step(rng.uniform(-1, 1, (vec.num_envs, 20)).astype(np.float32)))
+    out.append(vec.env_method("journal", indices=[4, 0]))
+    out.append(vec.get_attr("start_time"))
+    vec.close()
+    return out
+
+
+def _same(a, b) -> None:
+    """Equal and of one type and dtype, all the way down (arrays compared bit for bit)."""
+    assert type(a) is type(b)
+    if isinstance(a, np.ndarray):
+        assert a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b)
+    elif isinstance(a, dict):
+        assert a.keys() == b.keys()
+        for k in a:
+            _same(a[k], b[k])
+    elif isinstance(a, (list, tuple)):
+        assert len(a) == len(b)
+        for x, y in zip(a, b):
+            _same(x, y)
+    elif hasattr(a, "__dataclass_fields__"):
+        _same(vars(a), vars(b))
+    else:
+        assert a == b
+
+
+def test_five_envs_in_two_processes_step_as_five_processes():
+    grouped = _play(GroupedSubprocVecEnv(_fns(5), processes=2, start_method=_start_method()))
+    own = _play(SubprocVecEnv(_fns(5), start_method=_start_method()))
+    _same(grouped, own)
+    dones = np.array([step[2] for step in grouped[1:101]])
+    assert dones.sum(axis=0).tolist() == [2] * 5  # every env ended two episodes and reset
+    assert grouped[1][1].dtype == np.float64  # SubprocVecEnv's rewards (DummyVecEnv's are float32)
+
+
+def test_split_is_consecutive_and_refuses_bad_counts():
+    assert split(8, 2) == [[0, 1, 2, 3], [4, 5, 6, 7]]
+    assert split(5, 2) == [[0, 1, 2], [3, 4]]
+    assert split(3, 3) == [[0], [1], [2]]
+    for bad in (0, 4, 1.5, True):
+        with pytest.raises(ValueError, match=r"processes must be an integer in 1..n_envs \(3\)"):
+            split(3, bad)
+
+
+@pytest.mark.slow
+def test_ppo_with_more_envs_than_cores_gives_the_result_of_one_process_each(tmp_path, monkeypatch):
+    """rl-zoo3's shape on this machine: more environments than cores, several a process."""
+    options = {**PPOTrainer.SMOKE_OPTIONS, "n_envs": 4, "n_steps": 16}
+    budget = Budget(40.0)
+    grouped = harness.run("ppo", PROBLEM, budget, seed=3, run_dir=tmp_path / "grouped", options=options)
+    made = []
+    monkeypatch.setattr("optimizers.common.vec_env.GroupedSubprocVecEnv",
+                        lambda fns, processes, start_method: made.append(processes) or SubprocVecEnv(fns, start_method))
+    own = harness.run("ppo", PROBLEM, budget, seed=3, run_dir=tmp_path / "own", options=options)
+    assert made == [2]  # the second run stepped its 4 envs in SubprocVecEnv's 4 processes
+    points = [[{k: v for k, v in p.items() if k != "wall_seconds"} for p in harness.load_curve(r.run_dir)]
+              for r in (grouped, own)]
+    assert points[0] == points[1] and len(points[0]) >= 2
+    assert grouped.best == own.best and grouped.sim_seconds_used == own.sim_seconds_used
