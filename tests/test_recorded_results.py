@@ -17,7 +17,9 @@ from pathlib import Path
 import pytest
 
 RECORD = Path(__file__).resolve().parent / "recorded_results.json"
-ENTRIES = ("ga", "ga:integral", "ga:sensory", "cma", "ppo")
+ENTRIES = ("ga", "ga:integral", "ga:sensory", "cma", "ppo", "ppo fused_adam=false")
+"""Registry entries, and one with an option on top (``ENTRY KEY=VALUE``): PPO with SB3's own
+Adam loop, whose numbers are PPO's from before ``fused_adam``."""
 SEED = 5
 BUDGET_SIM_SECONDS = 60.0
 
@@ -26,10 +28,14 @@ def _result(entry: str, run_dir: Path) -> dict[str, float]:
     from optimizers import Budget, Problem, registry, run
     from optimizers.common.runner import parse_entry
 
+    entry, *extra = entry.split(" ")
     name, _ = parse_entry(entry)
+    options = dict(registry.get(name).SMOKE_OPTIONS)
+    for key, value in (option.split("=") for option in extra):
+        options[key] = json.loads(value)
     problem = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})
     result = run(entry, problem, Budget(BUDGET_SIM_SECONDS), seed=SEED, run_dir=run_dir,
-                 options=registry.get(name).SMOKE_OPTIONS, evaluator="serial")
+                 options=options, evaluator="serial")
     return {k: result.best[k] for k in ("fitness", "distance", "energy")} | {"sim_seconds_used": result.sim_seconds_used}
 
 

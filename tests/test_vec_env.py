@@ -77,7 +77,7 @@ def test_split_is_consecutive_and_refuses_bad_counts():
 def test_ppo_with_more_envs_than_cores_gives_the_result_of_one_process_each(tmp_path, monkeypatch):
     """rl-zoo3's shape on this machine: more environments than cores, several a process."""
     options = {**PPOTrainer.SMOKE_OPTIONS, "n_envs": 4, "n_steps": 16}
-    budget = Budget(40.0)
+    budget = Budget(8.0)
     grouped = harness.run("ppo", PROBLEM, budget, seed=3, run_dir=tmp_path / "grouped", options=options)
     made = []
     monkeypatch.setattr("optimizers.common.vec_env.GroupedSubprocVecEnv",

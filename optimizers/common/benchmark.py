@@ -14,8 +14,9 @@
 5. Closed-loop trials (§4's sensor nodes, ``ga:sensory``) against raw physics stepping the
    very torques they applied, in one process; open-loop trials beside them the same way.
 6. PPO training (rl-zoo3's hyperparameters) through the harness, in simulated seconds per wall
-   second, with our 2 environments and with rl-zoo3's 8 (4 a process on 2 cores), against the
-   raw physics of two processes from (2).
+   second: as it ran until 2026-12-15 (2 environments, SB3's Adam loop), with rl-zoo3's 8
+   environments (4 a process on 2 cores), and with fused Adam on top (today's defaults),
+   against the raw physics of two processes from (2).
 """
 
 from __future__ import annotations
@@ -260,9 +261,16 @@ environments, 2 with 8 (2,048 steps an environment each), and one charged evalua
 at the end (``n_evaluations=1``, so that the rate is training's, not evaluation's)."""
 
 
+PPO_SETTINGS = {"PPO before: 2 envs, Adam loop": {"n_envs": 2, "fused_adam": False},
+                "PPO: 8 envs, Adam loop": {"n_envs": 8, "fused_adam": False},
+                "PPO now: 8 envs, fused Adam": {"n_envs": 8, "fused_adam": True}}
+"""The PPO runs timed: the defaults until 2026-12-15, rl-zoo3's 8 environments alone, and
+today's defaults (8 environments and fused Adam)."""
+
+
 def ppo_rates(budget_seconds: float = PPO_BUDGET) -> dict[str, float]:
-    """Simulated s per wall s of a PPO run of ``budget_seconds`` on the paper's problem, with
-    2 environments (our default) and with rl-zoo3's 8."""
+    """Simulated s per wall s of a PPO run of ``budget_seconds`` on the paper's problem, in
+    each setting of :data:`PPO_SETTINGS`."""
     import tempfile
     from pathlib import Path
 
@@ -271,11 +279,11 @@ def ppo_rates(budget_seconds: float = PPO_BUDGET) -> dict[str, float]:
 
     rates = {}
     with tempfile.TemporaryDirectory(prefix="humanoid-crawl-bench-ppo-") as tmp:
-        for n_envs in (2, 8):
+        for k, (name, options) in enumerate(PPO_SETTINGS.items()):
             start = time.perf_counter()
-            result = runner.run("ppo", Problem(), Budget(budget_seconds), seed=0, run_dir=Path(tmp) / f"n{n_envs}",
-                                options={"n_envs": n_envs, "n_evaluations": 1}, progress=False)
-            rates[f"PPO, n_envs={n_envs}"] = result.sim_seconds_used / (time.perf_counter() - start)
+            result = runner.run("ppo", Problem(), Budget(budget_seconds), seed=0, run_dir=Path(tmp) / str(k),
+                                options={**options, "n_evaluations": 1}, progress=False)
+            rates[name] = result.sim_seconds_used / (time.perf_counter() - start)
     return rates
 
 
@@ -330,10 +338,12 @@ def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int
     for name, rate in ppo.items():
         print(f"{name:34s} {rate:10.1f}")
     print(f"{f'raw, {workers} processes (GA trials)':34s} {raw2:10.1f}")
+    before, eight, now = ppo.values()
     print("ratios")
-    print(f"  PPO n_envs=8 / n_envs=2         {ppo['PPO, n_envs=8'] / ppo['PPO, n_envs=2']:6.3f}   (goal >= 2)")
-    print(f"  PPO n_envs=2 / raw {workers} processes  {ppo['PPO, n_envs=2'] / raw2:6.3f}")
-    print(f"  PPO n_envs=8 / raw {workers} processes  {ppo['PPO, n_envs=8'] / raw2:6.3f}")
+    print(f"  PPO now / before                {now / before:6.3f}   (goal >= 2)")
+    print(f"  8 envs / 2 envs, Adam loop      {eight / before:6.3f}")
+    print(f"  fused Adam / loop, 8 envs       {now / eight:6.3f}")
+    print(f"  PPO now / raw {workers} processes       {now / raw2:6.3f}")
     e = engine_rates(trials, workers)
     if e is None:
         print("\nMuJoCo twin: not measured (the mujoco package is not installed)")
