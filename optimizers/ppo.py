@@ -78,8 +78,9 @@ class PPOConfig(OptimizerConfig):
     one worker process per core (4 a process on 2 cores; each environment's steps bit-identical
     to SB3's ``SubprocVecEnv`` of a process each: :mod:`optimizers.common.vec_env`), so an
     update sees 16,384 steps, 273 simulated s at 60 Hz. (Until 2026-12-15 the default was 2
-    environments, one a core; the quick comparison's PPO runs in ``experiments/quick-paper`` and
-    ``experiments/quick-robust`` used that, as their ``run.json`` says.) ``normalize:
+    environments, one a core, and SB3's Adam loop (``fused_adam``); the PPO runs of
+    ``experiments/quick-paper`` and ``experiments/quick-robust`` use those, as their
+    ``run.json`` says.) ``normalize:
     true`` is rl-zoo3's ``VecNormalize`` with its defaults, observations *and* rewards, with
     the agent's gamma. Fields the entry leaves out are SB3's defaults (vf_coef, max_grad_norm,
     the MLP's 64 x 64 tanh layers).

@@ -26,12 +26,13 @@ def _fns(n: int) -> list:
 
 def _play(vec, steps: int = 100) -> list:
     vec.seed(7)
-    out = [vec.reset()]
+    out = [vec.reset(), vec.reset_infos]
     rng = np.random.default_rng(0)
     for _ in range(steps):
         out.append(vec.step(rng.uniform(-1, 1, (vec.num_envs, 20)).astype(np.float32)))
+        out.append(vec.reset_infos)
     out.append(vec.env_method("journal", indices=[4, 0]))
-    out.append(vec.get_attr("start_time"))
+    out.append(vec.get_attr("start_time", indices=(i for i in (3, 1))))
     vec.close()
     return out
 
@@ -59,9 +60,11 @@ def test_five_envs_in_two_processes_step_as_five_processes():
     grouped = _play(GroupedSubprocVecEnv(_fns(5), processes=2, start_method=_start_method()))
     own = _play(SubprocVecEnv(_fns(5), start_method=_start_method()))
     _same(grouped, own)
-    dones = np.array([step[2] for step in grouped[1:101]])
+    steps = grouped[2:202:2]
+    dones = np.array([step[2] for step in steps])
     assert dones.sum(axis=0).tolist() == [2] * 5  # every env ended two episodes and reset
-    assert grouped[1][1].dtype == np.float64  # SubprocVecEnv's rewards (DummyVecEnv's are float32)
+    assert steps[0][1].dtype == np.float64  # SubprocVecEnv's rewards (DummyVecEnv's are float32)
+    assert all(grouped[3])  # after a step, each env's last reset info (not empty: the env's info at reset)
 
 
 def test_split_is_consecutive_and_refuses_bad_counts():
@@ -78,6 +81,7 @@ def test_ppo_with_more_envs_than_cores_gives_the_result_of_one_process_each(tmp_
     """rl-zoo3's shape on this machine: more environments than cores, several a process."""
     options = {**PPOTrainer.SMOKE_OPTIONS, "n_envs": 4, "n_steps": 16}
     budget = Budget(8.0)
+    monkeypatch.setattr("optimizers.common.runner.default_workers", lambda: 2)  # 2 processes on any machine
     grouped = harness.run("ppo", PROBLEM, budget, seed=3, run_dir=tmp_path / "grouped", options=options)
     made = []
     monkeypatch.setattr("optimizers.common.vec_env.GroupedSubprocVecEnv",

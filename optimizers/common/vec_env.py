@@ -13,6 +13,7 @@ order either way, so the observations, rewards (float64, as ``SubprocVecEnv`` gi
 from __future__ import annotations
 
 import multiprocessing as mp
+import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -23,14 +24,14 @@ from stable_baselines3.common.vec_env.patch_gym import _patch_env
 from stable_baselines3.common.vec_env.subproc_vec_env import _stack_obs
 
 
-def _step(env: gym.Env, action: Any) -> tuple:
+def _step(env: gym.Env, action: Any, reset_info: dict[str, Any]) -> tuple:
     """One environment's step as SB3's ``SubprocVecEnv`` worker takes it (stable-baselines3
     2.x, ``subproc_vec_env._worker``): a finished episode resets at once, and its last
-    observation goes into the info."""
+    observation goes into the info. ``reset_info`` is the environment's last reset's, which
+    SB3's worker sends with every step."""
     observation, reward, terminated, truncated, info = env.step(action)
     done = terminated or truncated
     info["TimeLimit.truncated"] = truncated and not terminated
-    reset_info: dict[str, Any] = {}
     if done:
         info["terminal_observation"] = observation
         observation, reset_info = env.reset()
@@ -42,50 +43,54 @@ def _worker(remote: Any, parent_remote: Any, env_fns: CloudpickleWrapper) -> Non
 
     parent_remote.close()
     envs = [_patch_env(fn()) for fn in env_fns.var]
+    reset_infos: list[dict[str, Any]] = [{} for _ in envs]
     while True:
         try:
             cmd, data = remote.recv()
+            if cmd == "step":
+                out = [_step(env, action, info) for env, action, info in zip(envs, data, reset_infos, strict=True)]
+                reset_infos = [step[4] for step in out]
+                remote.send(out)
+            elif cmd == "reset":
+                out = []
+                for env, (seed, options) in zip(envs, data, strict=True):
+                    out.append(env.reset(seed=seed, **({"options": options} if options else {})))
+                reset_infos = [info for _, info in out]
+                remote.send(out)
+            elif cmd == "env_method":
+                indices, name, args, kwargs = data
+                remote.send([envs[i].get_wrapper_attr(name)(*args, **kwargs) for i in indices])
+            elif cmd == "get_attr":
+                indices, name = data
+                remote.send([envs[i].get_wrapper_attr(name) for i in indices])
+            elif cmd == "set_attr":
+                indices, name, value = data
+                for i in indices:
+                    setattr(envs[i], name, value)
+                remote.send(None)
+            elif cmd == "has_attr":
+                try:
+                    for env in envs:
+                        env.get_wrapper_attr(data)
+                    remote.send(True)
+                except AttributeError:
+                    remote.send(False)
+            elif cmd == "is_wrapped":
+                indices, wrapper = data
+                remote.send([is_wrapped(envs[i], wrapper) for i in indices])
+            elif cmd == "render":
+                remote.send([envs[i].render() for i in data])
+            elif cmd == "get_spaces":
+                remote.send((envs[0].observation_space, envs[0].action_space))
+            elif cmd == "close":
+                for env in envs:
+                    env.close()
+                remote.close()
+                break
+            else:
+                raise NotImplementedError(f"`{cmd}` is not implemented in the worker")
         except (EOFError, KeyboardInterrupt):
             break
-        if cmd == "step":
-            remote.send([_step(env, action) for env, action in zip(envs, data, strict=True)])
-        elif cmd == "reset":
-            out = []
-            for env, (seed, options) in zip(envs, data, strict=True):
-                out.append(env.reset(seed=seed, **({"options": options} if options else {})))
-            remote.send(out)
-        elif cmd == "env_method":
-            indices, name, args, kwargs = data
-            remote.send([envs[i].get_wrapper_attr(name)(*args, **kwargs) for i in indices])
-        elif cmd == "get_attr":
-            indices, name = data
-            remote.send([envs[i].get_wrapper_attr(name) for i in indices])
-        elif cmd == "set_attr":
-            indices, name, value = data
-            for i in indices:
-                setattr(envs[i], name, value)
-            remote.send(None)
-        elif cmd == "has_attr":
-            try:
-                for env in envs:
-                    env.get_wrapper_attr(data)
-                remote.send(True)
-            except AttributeError:
-                remote.send(False)
-        elif cmd == "is_wrapped":
-            indices, wrapper = data
-            remote.send([is_wrapped(envs[i], wrapper) for i in indices])
-        elif cmd == "render":
-            remote.send([envs[i].render() for i in data])
-        elif cmd == "get_spaces":
-            remote.send((envs[0].observation_space, envs[0].action_space))
-        elif cmd == "close":
-            for env in envs:
-                env.close()
-            remote.close()
-            break
-        else:
-            raise NotImplementedError(f"`{cmd}` is not implemented in the worker")
 
 
 def split(n_envs: int, processes: int) -> list[list[int]]:
@@ -158,7 +163,7 @@ class GroupedSubprocVecEnv(VecEnv):
 
     def _ask(self, cmd: str, indices: VecEnvIndices, *data: Any) -> list[Any]:
         """Send ``cmd`` to the processes holding ``indices``; their answers in the order of ``indices``."""
-        wanted = self._get_indices(indices)
+        wanted = list(self._get_indices(indices))
         per_process: dict[int, list[int]] = {}
         for i in wanted:
             g, local = self.where[i]
@@ -175,7 +180,7 @@ class GroupedSubprocVecEnv(VecEnv):
         return self._ask("get_attr", indices, attr_name)
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        wanted = self._get_indices(indices)
+        wanted = list(self._get_indices(indices))
         groups = sorted({self.where[i][0] for i in wanted})
         for g in groups:
             self.remotes[g].send(("set_attr", ([self.where[i][1] for i in wanted if self.where[i][0] == g],
@@ -192,6 +197,10 @@ class GroupedSubprocVecEnv(VecEnv):
         return self._ask("is_wrapped", indices, wrapper_class)
 
     def get_images(self) -> Sequence[np.ndarray | None]:
+        if self.render_mode != "rgb_array":
+            warnings.warn(f"The render mode is {self.render_mode}, but this method assumes it is `rgb_array` "
+                          "to obtain images.")
+            return [None] * self.num_envs
         for remote, group in zip(self.remotes, self.groups, strict=True):
             remote.send(("render", list(range(len(group)))))
         return [image for remote in self.remotes for image in remote.recv()]
