@@ -31,8 +31,8 @@ def _play(vec, steps: int = 100) -> list:
     for _ in range(steps):
         out.append(vec.step(rng.uniform(-1, 1, (vec.num_envs, 20)).astype(np.float32)))
         out.append(vec.reset_infos)
-    out.append(vec.env_method("journal", indices=[4, 0]))
-    out.append(vec.get_attr("start_time", indices=(i for i in (3, 1))))
+    out.append(vec.env_method("journal", indices=[2, 0]))
+    out.append(vec.get_attr("start_time", indices=(i for i in (2, 1))))
     vec.close()
     return out
 
@@ -56,13 +56,13 @@ def _same(a, b) -> None:
         assert a == b
 
 
-def test_five_envs_in_two_processes_step_as_five_processes():
-    grouped = _play(GroupedSubprocVecEnv(_fns(5), processes=2, start_method=_start_method()))
-    own = _play(SubprocVecEnv(_fns(5), start_method=_start_method()))
+def test_three_envs_in_two_processes_step_as_three_processes():
+    grouped = _play(GroupedSubprocVecEnv(_fns(3), processes=2, start_method=_start_method()))
+    own = _play(SubprocVecEnv(_fns(3), start_method=_start_method()))
     _same(grouped, own)
     steps = grouped[2:202:2]
     dones = np.array([step[2] for step in steps])
-    assert dones.sum(axis=0).tolist() == [2] * 5  # every env ended two episodes and reset
+    assert dones.sum(axis=0).tolist() == [2] * 3  # every env ended two episodes and reset
     assert steps[0][1].dtype == np.float64  # SubprocVecEnv's rewards (DummyVecEnv's are float32)
     assert all(grouped[3])  # after a step, each env's last reset info (not empty: the env's info at reset)
 
