@@ -137,3 +137,27 @@ def test_the_gui_opens_and_check_env_passes_for_every_render_mode_under_xvfb(tmp
     out = subprocess.run([XVFB, "-a", sys.executable, "-c", GUI_SCRIPT], capture_output=True, text=True,
                          cwd=tmp_path, timeout=300)
     assert out.returncode == 0 and "GUI OK" in out.stdout, out.stdout[-3000:] + out.stderr[-3000:]
+
+
+def test_a_reset_with_the_window_draws_again_after_building_the_world(monkeypatch):
+    """The GUI's drawing is off while a reset builds the world (fast) and on again after it,
+    also when building fails. (Run on a DIRECT client posing as the window holder: the calls
+    are recorded, not drawn.)"""
+    import pybullet as p
+
+    import humanoid_crawl_env.env as env_module
+
+    env = env_module.HumanoidCrawlEnv()
+    calls = []
+    monkeypatch.setattr(env_module.p, "configureDebugVisualizer",
+                        lambda flag, value, **kw: calls.append((flag, value)))
+    env._has_window = True
+    env.reset(seed=0)
+    assert calls == [(p.COV_ENABLE_RENDERING, 0), (p.COV_ENABLE_RENDERING, 1)]
+    calls.clear()
+    monkeypatch.setattr(env_module, "build_ground", lambda *a, **k: (_ for _ in ()).throw(RuntimeError("boom")))
+    with pytest.raises(RuntimeError, match="boom"):
+        env.reset(seed=0)
+    assert calls == [(p.COV_ENABLE_RENDERING, 0), (p.COV_ENABLE_RENDERING, 1)]
+    env._has_window = False
+    env.close()
