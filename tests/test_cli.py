@@ -76,6 +76,53 @@ def test_corrupt_controller_file_is_one_clear_line(tmp_path):
     assert out.returncode == 2 and "is not valid JSON" in out.stderr and "Traceback" not in out.stderr
 
 
+def test_replay_shows_a_gait_on_another_world_and_seed_as_the_evaluator_scores_it(tmp_path):
+    from optimizers import Problem, rollout
+    from optimizers.common import OscillatorGraph, OscillatorGraphController, save_controller
+    from optimizers.common.replay import replay
+
+    problem = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})  # flat, as the paper's
+    controller = OscillatorGraphController(OscillatorGraph([1.0, 2.0], [0.0, 0.5], [0, 1, 1], [3, 0, 5],
+                                                           [0.5, -0.3, 0.8]))
+    save_controller(tmp_path / "best.json", controller, problem)
+    flat = replay(tmp_path / "best.json", strip=tmp_path / "flat.png", strip_frames=2)
+    rough = [replay(tmp_path / "best.json", strip=tmp_path / f"rough{s}.png", strip_frames=2, seed=s,
+                    env_kwargs={"terrain": "rough"}) for s in (0, 3)]
+    for seed, measures in zip((0, 3), rough):
+        env = problem.with_env_kwargs(terrain="rough").make_env()
+        expected = rollout(env, controller, problem.with_env_kwargs(terrain="rough"), seed=seed)
+        env.close()
+        assert measures["distance"] == expected.distance  # the trial the evaluator would score
+    assert len({flat["distance"], rough[0]["distance"], rough[1]["distance"]}) == 3  # another ground each
+    assert (tmp_path / "rough0.png").read_bytes() != (tmp_path / "flat.png").read_bytes()
+    out = cli("replay", str(tmp_path / "best.json"), "--env-kw", "terrain=rough", "--seed", "3", "--strip",
+              str(tmp_path / "cli.png"), "--strip-frames", "2")
+    assert out.returncode == 0 and f"distance {rough[1]['distance']:.3f} m" in out.stdout, out.stderr
+    for args, message in ((["--env-kw", "terrain=bumpy"], "terrain must be one of 'flat', 'rough', 'slope'"),
+                          (["--env-kw", "colour=3"], "unexpected keyword argument 'colour'"),
+                          (["--seed", "-1"], "seed must be an integer >= 0")):
+        out = cli("replay", str(tmp_path / "best.json"), "--strip", str(tmp_path / "x.png"), *args)
+        assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr, out.stderr
+
+
+def test_replay_refuses_a_world_that_changes_a_closed_loop_controllers_observation(tmp_path):
+    from optimizers import Problem
+    from optimizers.common import OscillatorGraph, save_controller
+    from optimizers.common.replay import replay
+    from optimizers.common.sensors import CHANNELS
+    from optimizers.common.sensory_graph import SensorLayer, SensoryGraphController
+
+    graph = OscillatorGraph([1.0], [0.0], [0], [3], [0.5])
+    layer = SensorLayer([CHANNELS.index("pelvis_pitch")], [0], [0], [False], [0.3])
+    save_controller(tmp_path / "best.json", SensoryGraphController(graph, layer), Problem(episode_seconds=2.0,
+                    env_kwargs={"start_time": 0.5}))
+    with pytest.raises(ValueError, match=r"change the observation from \(53,\) to \(59,\)"):
+        replay(tmp_path / "best.json", strip=tmp_path / "s.png", env_kwargs={"contact_sensors": True})
+    assert not (tmp_path / "s.png").exists()
+    replay(tmp_path / "best.json", strip=tmp_path / "s.png", strip_frames=2, env_kwargs={"terrain": "rough"})
+    assert (tmp_path / "s.png").exists()  # another ground, the same observation: it plays
+
+
 def test_run_from_toml_then_replay_to_gif_and_mp4_then_plot(tmp_path):
     (tmp_path / "run.toml").write_text(
         'budget = 8\nepisode_seconds = 2.0\nevaluator = "serial"\nseed = 4\n'

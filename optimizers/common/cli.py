@@ -39,6 +39,7 @@ EPILOG = """examples:
   humanoid-crawl run ga:annealed --budget quick --seed 0 --out results/ga
   humanoid-crawl compare ga cma ppo --budget quick --seeds 3 --out results/compare
   humanoid-crawl replay results/compare/ga-seed0/best.json --gif gait.gif
+  humanoid-crawl replay results/compare/ga-seed0/best.json --env-kw terrain=rough --strip rough.png
   humanoid-crawl plot results/compare/*-seed* --out curves.png
   humanoid-crawl compare ga:integral cma ppo --problem robust --budget quick --seeds 3
   humanoid-crawl summary results/compare      (the table of the runs finished so far)
@@ -159,6 +160,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=int, default=15, help="frames per second of the GIF/MP4 (default 15)")
     p.add_argument("--strip", type=Path, help="write a PNG of frames side by side (a gait at a glance), alone or with --gif/--mp4")
     p.add_argument("--strip-frames", type=int, default=6, help="frames in the strip, start to end (default 6)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="the trial's reset seed: on a varied world it draws the start and the ground (default 0)")
+    p.add_argument("--env-kw", action="append", type=_key_value, default=[], metavar="KEY=VALUE",
+                   help="environment keyword over the file's own, e.g. terrain=rough: the gait on another world "
+                        "(repeatable)")
     _add_allow_env_id(p)
 
     p = sub.add_parser("plot", help="fitness curves of run folders")
@@ -386,7 +392,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
         raise ValueError("choose one of --gif and --mp4 (--strip may go with either)")
     outputs = [str(x) for x in (args.gif, args.mp4, args.strip) if x is not None]
     measures = replay(args.controller, gif=args.gif, mp4=args.mp4, fps=args.fps, strip=args.strip,
-                      strip_frames=args.strip_frames, allow_env_ids=tuple(args.allow_env_id))
+                      strip_frames=args.strip_frames, allow_env_ids=tuple(args.allow_env_id), seed=args.seed,
+                      env_kwargs=dict(args.env_kw))
     print(f"distance {measures['distance']:.3f} m, energy {measures['energy']:.0f} N·m·s, "
           f"efficiency {measures['efficiency']:.4g} m/(N·m·s)" + (f"; wrote {' and '.join(outputs)}" if outputs else ""))
     return 0

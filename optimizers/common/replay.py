@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -14,8 +15,14 @@ from .controllers import OpenLoopController
 
 
 def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, fps: int = 15,
-           strip: Path | None = None, strip_frames: int = 6, allow_env_ids: tuple[str, ...] = ()) -> dict[str, Any]:
+           strip: Path | None = None, strip_frames: int = 6, allow_env_ids: tuple[str, ...] = (),
+           seed: int = 0, env_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Run one trial of the controller in ``path`` on the problem it was made for; return its measures.
+
+    ``seed`` is the trial's reset seed: on a varied world (``--problem robust``) it draws the
+    start, the ground, the friction and the pushes. ``env_kwargs`` are laid over the file's
+    own, to watch a gait on another world, e.g. ``{"terrain": "rough"}`` for one evolved on
+    the flat (a closed-loop controller only on a world with the same observation).
 
     With ``gif`` or ``mp4``, frames from the following camera are written there; with
     ``strip``, a PNG of ``strip_frames`` frames side by side, from the start to the end of
@@ -23,6 +30,10 @@ def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, f
     with a GIF or an MP4, both from the one trial. Without any, the PyBullet GUI shows the
     trial in real time (needs a display)."""
     controller, problem = load_controller(path, allow_env_ids)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0; got {seed!r}")
+    if env_kwargs:
+        problem = _on_another_world(controller, problem, env_kwargs)
     if gif is not None and mp4 is not None:
         raise ValueError("choose one of gif and mp4 (a strip may go with either)")
     if strip is not None:
@@ -41,7 +52,7 @@ def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, f
     strip_shots = set(np.linspace(0, steps, strip_frames).round().astype(int).tolist()) if strip is not None else set()
     env = problem.make_env(render_mode="rgb_array" if rendering else "human")
     base = env.unwrapped
-    obs, info = base.reset(seed=0)
+    obs, info = base.reset(seed=seed)
     frames = {0: base.render()} if rendering else {}
     times = np.arange(steps) / problem.control_hz
     planned = controller.actions(times) if isinstance(controller, OpenLoopController) else None
@@ -61,6 +72,23 @@ def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, f
     if video is not None:
         write_video(Path(video), [frames[k] for k in sorted(video_shots) if k in frames], problem.control_hz / every)
     return {k: float(info[k]) for k in ("time", "distance", "energy", "efficiency")}
+
+
+def _on_another_world(controller: Any, problem: Any, env_kwargs: Mapping[str, Any]) -> Any:
+    """``problem`` with ``env_kwargs`` laid over its own, checked: the keywords build an env, and
+    a closed-loop controller gets the observation it was made for."""
+    other = problem.with_env_kwargs(**env_kwargs)
+    other.check()
+    if not isinstance(controller, OpenLoopController):
+        shapes = []
+        for p in (problem, other):
+            env = p.make_env()
+            shapes.append(env.observation_space.shape)
+            env.close()
+        if shapes[0] != shapes[1]:
+            raise ValueError(f"env keywords {dict(env_kwargs)} change the observation from {shapes[0]} to "
+                             f"{shapes[1]}: this closed-loop controller reads {shapes[0]}")
+    return other
 
 
 def write_video(path: Path, frames: list[np.ndarray], fps: float) -> None:
