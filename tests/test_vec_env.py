@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import functools
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from stable_baselines3.common.vec_env import SubprocVecEnv
@@ -33,6 +34,10 @@ def _play(vec, steps: int = 100) -> list:
         out.append(vec.reset_infos)
     out.append(vec.env_method("journal", indices=[2, 0]))
     out.append(vec.get_attr("start_time", indices=(i for i in (2, 1))))
+    vec.set_attr("marker", "set", indices=[2, 0])
+    out.append(vec.get_attr("marker", indices=[0, 2]))
+    out.append([vec.has_attr("marker"), vec.has_attr("start_time"), vec.has_attr("no_such_attribute")])
+    out.append(vec.env_is_wrapped(gym.wrappers.TimeLimit, indices=[1, 2]))
     vec.close()
     return out
 
@@ -65,6 +70,22 @@ def test_three_envs_in_two_processes_step_as_three_processes():
     assert dones.sum(axis=0).tolist() == [2] * 3  # every env ended two episodes and reset
     assert steps[0][1].dtype == np.float64  # SubprocVecEnv's rewards (DummyVecEnv's are float32)
     assert all(grouped[3])  # after a step, each env's last reset info (not empty: the env's info at reset)
+
+
+def test_images_come_back_in_env_order_as_from_one_process_each():
+    noisy = PROBLEM.with_env_kwargs(start_noise=0.3)  # each env's seed its own start, so each its own picture
+    fns = [functools.partial(noisy.make_env, render_mode="rgb_array") for _ in range(3)]
+    images = []
+    for vec in (GroupedSubprocVecEnv(fns, processes=2, start_method=_start_method()),
+                SubprocVecEnv(fns, start_method=_start_method())):
+        vec.seed(7)
+        vec.reset()
+        vec.step(np.full((3, 20), 0.5, dtype=np.float32))
+        images.append(vec.get_images())
+        vec.close()
+    _same(images[0], images[1])
+    assert [image.shape for image in images[0]] == [(240, 320, 3)] * 3
+    assert not np.array_equal(images[0][0], images[0][1]) and not np.array_equal(images[0][1], images[0][2])
 
 
 def test_split_is_consecutive_and_refuses_bad_counts():

@@ -65,9 +65,7 @@ def _worker(remote: Any, parent_remote: Any, env_fns: CloudpickleWrapper) -> Non
                 remote.send([envs[i].get_wrapper_attr(name) for i in indices])
             elif cmd == "set_attr":
                 indices, name, value = data
-                for i in indices:
-                    setattr(envs[i], name, value)
-                remote.send(None)
+                remote.send([setattr(envs[i], name, value) for i in indices])
             elif cmd == "has_attr":
                 try:
                     for env in envs:
@@ -79,7 +77,8 @@ def _worker(remote: Any, parent_remote: Any, env_fns: CloudpickleWrapper) -> Non
                 indices, wrapper = data
                 remote.send([is_wrapped(envs[i], wrapper) for i in indices])
             elif cmd == "render":
-                remote.send([envs[i].render() for i in data])
+                (indices,) = data
+                remote.send([envs[i].render() for i in indices])
             elif cmd == "get_spaces":
                 remote.send((envs[0].observation_space, envs[0].action_space))
             elif cmd == "close":
@@ -180,13 +179,7 @@ class GroupedSubprocVecEnv(VecEnv):
         return self._ask("get_attr", indices, attr_name)
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        wanted = list(self._get_indices(indices))
-        groups = sorted({self.where[i][0] for i in wanted})
-        for g in groups:
-            self.remotes[g].send(("set_attr", ([self.where[i][1] for i in wanted if self.where[i][0] == g],
-                                               attr_name, value)))
-        for g in groups:
-            self.remotes[g].recv()
+        self._ask("set_attr", indices, attr_name, value)
 
     def has_attr(self, attr_name: str) -> bool:
         for remote in self.remotes:
@@ -201,6 +194,4 @@ class GroupedSubprocVecEnv(VecEnv):
             warnings.warn(f"The render mode is {self.render_mode}, but this method assumes it is `rgb_array` "
                           "to obtain images.")
             return [None] * self.num_envs
-        for remote, group in zip(self.remotes, self.groups, strict=True):
-            remote.send(("render", list(range(len(group)))))
-        return [image for remote in self.remotes for image in remote.recv()]
+        return self._ask("render", None)
