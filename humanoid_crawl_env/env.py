@@ -309,6 +309,11 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                 raise ValueError(f"{name} must be a positive integer (Hz); got {value!r}")
         if physics_hz % control_hz:
             raise ValueError(f"control_hz ({control_hz}) must divide physics_hz ({physics_hz})")
+        for name, value in (("friction", friction), ("energy_weight", energy_weight), ("efficiency_k", efficiency_k),
+                            ("start_time", start_time), ("reset_noise_scale", reset_noise_scale),
+                            ("phase_frequency", phase_frequency)):
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+                raise ValueError(f"{name} must be a number; got {value!r}")
         for name, value in (("friction", friction), ("energy_weight", energy_weight),
                             ("efficiency_k", efficiency_k), ("start_time", start_time),
                             ("reset_noise_scale", reset_noise_scale)):
@@ -322,11 +327,6 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
             raise ValueError(f"contact_sensors must be True or False; got {contact_sensors!r}")
         self.contact_sensors = bool(contact_sensors)
         """Whether the observation ends with the :data:`CONTACT_GROUPS` ground contacts."""
-        for name, value in (("friction", friction), ("energy_weight", energy_weight), ("efficiency_k", efficiency_k),
-                            ("start_time", start_time), ("reset_noise_scale", reset_noise_scale),
-                            ("phase_frequency", phase_frequency)):
-            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-                raise ValueError(f"{name} must be a number; got {value!r}")
 
         self.render_mode = render_mode
         self.physics_hz, self.control_hz = int(physics_hz), int(control_hz)

@@ -8,7 +8,8 @@ Two terms, each in its own unit, and their priced sum:
   it there, gives: the sum over physics steps of max(0, normal force - ``HEAD_FORCE_THRESHOLD``) x dt.
 * ``injury_back`` (J): friction work on the back and trunk (chest and pelvis): the sum over
   their contacts of |friction force . slip velocity| x dt. Lying or sitting still does no
-  work (static friction, no slip); sliding on the back or the seat does.
+  work (static friction, no slip); sliding on the back or the seat does, and so does a pose
+  held by motors that chatter, which grinds the trunk on the ground where it lies.
 * ``injury`` (N·m·s-equivalents): ``HEAD_PRICE x injury_head + BACK_PRICE x injury_back``,
   on the scale of the energy (N·m·s) so that ``safe_efficiency = distance / (energy + k +
   injury_weight x injury)`` weighs the two alike.

@@ -33,6 +33,24 @@ def _play(env: HumanoidCrawlEnv, seed: int, steps: int = 300) -> dict:
     return measures
 
 
+@pytest.mark.parametrize("kwargs", [{"terrain": "slope", "slope_degrees": -5.0},
+                                    {"injury": True, "terrain": "rough", "pushes": 20.0}])
+def test_a_slope_and_the_injury_tally_are_bit_identical_for_a_seed(kwargs):
+    env = HumanoidCrawlEnv(**kwargs)
+    try:
+        a, b = _play(env, 7), _play(env, 7)
+        fresh = HumanoidCrawlEnv(**kwargs)
+        c = _play(fresh, 7)
+        fresh.close()
+    finally:
+        env.close()
+    keys = ("distance", "energy", "com") + (("injury", "injury_head", "injury_back", "safe_efficiency")
+                                            if kwargs.get("injury") else ())
+    for key in keys:
+        assert key in a and np.array_equal(a[key], b[key]) and np.array_equal(a[key], c[key]), key
+    assert a["distance"] != 0.0
+
+
 @pytest.mark.parametrize("name", sorted(VARIED))
 def test_each_variation_is_bit_identical_for_a_seed_and_differs_between_seeds(name):
     env = HumanoidCrawlEnv(**VARIED[name])
@@ -87,6 +105,8 @@ def test_start_noise_with_velocities():
     ({"start_noise": [0.1, 0.2, 0.3]}, "start_noise must be"),
     ({"start_noise": "big"}, "start_noise must be"),
     ({"start_noise": 0.1, "reset_noise_scale": 0.1}, "not both"),
+    ({"reset_noise_scale": "x"}, "reset_noise_scale must be a number; got 'x'"),
+    ({"friction": "x"}, "friction must be a number; got 'x'"),
     ({"terrain": "hilly"}, "terrain must be one of 'flat', 'rough', 'slope'"),
     ({"terrain": "rough", "rough_amplitude": 0.0}, "rough_amplitude must be a number in (0, 0.3]"),
     ({"rough_amplitude": 2.0}, "rough_amplitude must be"),
@@ -271,6 +291,25 @@ def test_back_injury_counts_sliding_on_the_trunk_and_not_lying_still():
     shoved = _script(lambda obs, t: np.zeros(20), seconds=10.0, pushes=100.0, push_interval=1.0)
     assert still_longer["injury_back"] - still["injury_back"] < 1.0  # J: lying still does no friction work
     assert shoved["injury_back"] - still["injury_back"] > 50.0  # shoved along the ground on its trunk
+
+
+def _then_limp(act, seconds: float):
+    """``act`` until ``seconds``, then every motor off: the fall itself, without the held pose after it."""
+    return lambda obs, t: act(obs, t) if t < seconds else np.zeros(20)
+
+
+def test_back_injury_on_the_scripted_falls_is_the_slide_of_the_landing_and_stops_at_rest():
+    sit, dive = _then_limp(SIT_DOWN, 1.8), _then_limp(HEAD_FIRST, 1.5)
+    sat, sat_later, dived, dived_later = _script(sit, 4.0), _script(sit, 8.0), _script(dive, 4.0), _script(dive, 8.0)
+    assert 5.0 < sat["injury_back"] < 100.0  # J: the seat slides a few cm as it lands
+    assert dived["injury_back"] < 5.0  # the dive lands on the chest and head, which do not slide
+    assert dived["injury_head"] > 50.0 and sat["injury_head"] == 0.0  # the head term tells them apart
+    assert sat_later["injury_back"] - sat["injury_back"] < 0.5  # at rest, no more work
+    assert dived_later["injury_back"] - dived["injury_back"] < 0.5
+    # Friction work is friction work: the pose held by the script's PD torques at 60 Hz
+    # chatters (the pelvis spins at up to 15 rad/s in place) and grinds the seat on the ground.
+    held = _script(SIT_DOWN, 8.0)
+    assert held["injury_back"] > sat_later["injury_back"] + 50.0
 
 
 def test_resting_on_the_head_is_below_the_threshold():

@@ -14,7 +14,9 @@ from optimizers.common import load_controller, load_curve
 from optimizers.common.evaluation import ProcessEvaluator, SerialEvaluator
 from optimizers.common.problem import PROBLEM_PRESETS, ROBUST_ENV_KWARGS
 from optimizers.common.robustness import CONDITIONS, SUITE_SEED_BASE, run_suite, suite_trials
-from optimizers.common.scenarios import TRAINING_SEED_LIMIT, mean_result, scenario_seeds
+from optimizers.common.comparison import _final_seed_base
+from optimizers.common.runner import RunSpec, plan
+from optimizers.common.scenarios import MAX_RUN_SEED, TRAINING_SEED_LIMIT, mean_result, scenario_seeds
 
 
 @pytest.fixture
@@ -59,6 +61,24 @@ def test_scenario_seeds_are_common_per_generation_new_each_generation_and_held_o
     assert max(everything) < TRAINING_SEED_LIMIT
     held_out = {seed for _, _, seed in suite_trials(Problem(), 10)}
     assert min(held_out) >= SUITE_SEED_BASE > TRAINING_SEED_LIMIT
+
+
+def test_no_run_and_no_comparison_file_can_reach_the_held_out_seeds(tmp_path):
+    # a run's environments are reset with its seed + i (SB3's rule): a seed near 10^9 would train
+    # on the final evaluation's first worlds
+    assert plan(RunSpec("ppo", Problem(), Budget(600.0), MAX_RUN_SEED)).spec.seed == MAX_RUN_SEED
+    for seed in (MAX_RUN_SEED + 1, TRAINING_SEED_LIMIT, -1, True, 1.5):
+        with pytest.raises(ValueError, match="seed must be an integer in 0..998,999,999"):
+            run("random_search", Problem(), Budget(8.0), seed=seed, run_dir=tmp_path / "r")
+    assert not (tmp_path / "r").exists()
+    with pytest.raises(ValueError, match="final_seed_base must be an integer in 1,000,000,000.."):
+        compare(["random_search"], Problem(), Budget(8.0), [0], tmp_path / "c", final_seed_base=0)
+    (tmp_path / "c").mkdir()
+    (tmp_path / "c" / "comparison.json").write_text(json.dumps({"final_seed_base": 7}))  # a file someone sent
+    with pytest.raises(ValueError, match=r"comparison.json: final_seed_base must be .* got 7"):
+        _final_seed_base(tmp_path / "c" / "random_search-seed0")
+    (tmp_path / "c" / "comparison.json").write_text(json.dumps({}))  # made before the key existed
+    assert _final_seed_base(tmp_path / "c" / "random_search-seed0") == TRAINING_SEED_LIMIT
 
 
 def test_k_scenarios_charge_k_trials_and_the_fitness_is_their_mean(tmp_path, varied_problem):

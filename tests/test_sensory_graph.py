@@ -193,6 +193,21 @@ def test_json_round_trip_acts_bit_for_bit_and_loads_from_a_file(tmp_path):
     assert np.array_equal(loaded.act(obs, 0.7), controller.act(obs, 0.7))
 
 
+def test_open_loop_files_of_schema_versions_1_and_2_still_load_and_act_alike(tmp_path):
+    controller = OscillatorGraphController(_graph(), Constraints(integral_frequencies=True))
+    save_controller(tmp_path / "best.json", controller, Problem(), optimizer={"name": "ga", "entry_point":
+                                                                              "optimizers.oscillator_ga:OscillatorGA"})
+    now = json.loads((tmp_path / "best.json").read_text())
+    v2 = {**now, "schema_version": 2}  # version 2: the same layout, before graphs had sensors
+    v1 = {k: v for k, v in v2.items() if k != "optimizer"} | {"schema_version": 1}  # no optimiser recorded
+    times = np.arange(120) / 60
+    for version, doc in ((2, v2), (1, v1)):
+        (tmp_path / f"v{version}.json").write_text(json.dumps(doc))
+        loaded, problem = load_controller(tmp_path / f"v{version}.json")
+        assert isinstance(loaded, OscillatorGraphController) and problem == Problem()
+        assert np.array_equal(loaded.actions(times), controller.actions(times))
+
+
 def _doc(**change):
     layer = SensorLayer([_channel("pelvis_pitch")], [0], [1], [False], [0.3])
     return {**SensoryGraphController(_graph(), layer).to_dict(), **change}

@@ -19,9 +19,10 @@ from .problem import Budget, Problem, check_env_id
 from .provenance import provenance
 from .records import Comparison, RunResult
 from .results import write_json
-from .robustness import DEFAULT_SUITE_EPISODES, FINAL_SEED_BASE, run_suite, suite_trials
+from .robustness import DEFAULT_SUITE_EPISODES, FINAL_SEED_BASE, SUITE_SEED_BASE, run_suite, suite_trials
 from .runner import (Plan, RunFailed, RunRefused, RunSpec, _check_run_dir, _jsonable, _run_planned, _too_small, mark_failed,
                      parse_entry, plan, smallest_budget)
+from .scenarios import TRAINING_SEED_LIMIT
 
 FINAL_EPISODES_STOCHASTIC = 10
 """Trials of the problem itself in a final evaluation when its trials differ by seed (on the
@@ -79,9 +80,12 @@ def _travels(controller: Any) -> bool:
     return True
 
 
+MAX_FINAL_EPISODES = 100
+
+
 def _check_final_episodes(episodes: Any) -> None:
-    if isinstance(episodes, bool) or not isinstance(episodes, int) or not 1 <= episodes <= 100:
-        raise ValueError(f"final_episodes must be an integer in 1..100; got {episodes!r}")
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or not 1 <= episodes <= MAX_FINAL_EPISODES:
+        raise ValueError(f"final_episodes must be an integer in 1..{MAX_FINAL_EPISODES}; got {episodes!r}")
 
 
 def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Sequence[int],
@@ -104,6 +108,7 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
 
     if final_episodes is not None:
         _check_final_episodes(final_episodes)
+    _check_final_seed_base(final_seed_base, "final_seed_base")
     if suite_episodes is None:  # the smoke budget checks that everything runs: one episode a condition
         suite_episodes = 1 if budget.smoke else DEFAULT_SUITE_EPISODES
     suite_trials(problem, suite_episodes)  # a bad suite size is refused before any run
@@ -221,7 +226,18 @@ def _final_seed_base(run_dir: Path) -> int:
         value = json.loads((run_dir.parent / "comparison.json").read_text()).get("final_seed_base")
     except (OSError, json.JSONDecodeError, AttributeError):
         return FINAL_SEED_BASE
-    return value if isinstance(value, int) and not isinstance(value, bool) else FINAL_SEED_BASE
+    if value is None:
+        return FINAL_SEED_BASE
+    _check_final_seed_base(value, f"{run_dir.parent / 'comparison.json'}: final_seed_base")
+    return value
+
+
+def _check_final_seed_base(value: Any, what: str) -> None:
+    """The final evaluation's seeds are held out: at or above every training seed, below the suite's."""
+    if isinstance(value, bool) or not isinstance(value, int) \
+            or not TRAINING_SEED_LIMIT <= value <= SUITE_SEED_BASE - MAX_FINAL_EPISODES:
+        raise ValueError(f"{what} must be an integer in {TRAINING_SEED_LIMIT:,}..{SUITE_SEED_BASE - MAX_FINAL_EPISODES:,} "
+                         f"(held out from every training seed, apart from the suite's); got {value!r}")
 
 
 def _recorded_protocol(run_dir: Path) -> dict[str, Any]:

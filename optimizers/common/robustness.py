@@ -45,11 +45,12 @@ from .problem import VARIATION_KEYS, Problem
 from .scenarios import TRAINING_SEED_LIMIT
 
 SUITE_SEED_BASE = TRAINING_SEED_LIMIT + 1_000_000
+"""Seeds of the robustness suite's episodes: condition i's j-th episode is this + 1000 i + j."""
 FINAL_SEED_BASE = TRAINING_SEED_LIMIT
+"""Seeds of the final evaluation's trials of the problem itself (held out, like the suite's)."""
 VALIDATION_SEED_BASE = TRAINING_SEED_LIMIT + 500_000
 """Seeds of a tuning sweep's final evaluations (:mod:`.sweep`): held out from training like the
 final evaluation's, and apart from them, so that tuning never chooses on the verdict's worlds."""
-"""Seeds of the final evaluation's trials of the problem itself (held out, like the suite's)."""
 
 
 @dataclass(frozen=True)

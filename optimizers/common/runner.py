@@ -51,7 +51,7 @@ from .plugin import (AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError
 from .problem import Budget, EpisodeResult, Problem
 from .records import RunResult
 from .results import read_jsonl, write_bytes, write_json, write_jsonl
-from .scenarios import evaluate_on_scenarios, scenario_seeds
+from .scenarios import MAX_RUN_SEED, TRAINING_SEED_LIMIT, evaluate_on_scenarios, scenario_seeds
 from .signing import UntrustedFile, check_key, sign, verify
 
 CHECKPOINT_VERSION = 4
@@ -106,6 +106,9 @@ class Plan:
 def plan(spec: RunSpec) -> Plan:
     """Check a run before anything is written: the optimiser exists and is valid, the preset
     and options parse, and the preset's fitness is the problem's (one clear line each)."""
+    if isinstance(spec.seed, bool) or not isinstance(spec.seed, int) or not 0 <= spec.seed <= MAX_RUN_SEED:
+        raise ValueError(f"seed must be an integer in 0..{MAX_RUN_SEED:,} (the seeds from {TRAINING_SEED_LIMIT:,} "
+                         f"up are the final evaluation's and the robustness suite's, held out); got {spec.seed!r}")
     cls = spec.optimizer_class()
     presets: Mapping[str, Mapping[str, Any]] = cls.PRESETS
     if spec.preset is not None and spec.preset not in presets:

@@ -11,9 +11,9 @@ seed changes nothing, and the results are those of seed 0.
 
 Held out: training seeds are below :data:`TRAINING_SEED_LIMIT`; the final evaluation and the
 robustness suite (:mod:`optimizers.common.robustness`) use seeds at and above it, so no
-optimiser is ever judged on a world it trained on. (A trainer's own environments draw from
-their generators, seeded with the run's seed: their worlds may coincide with no held-out one
-either, since a generator draws its worlds, not seeds.)
+optimiser is ever judged on a world it trained on. (A trainer's own environments reset first
+with the run's seed + i, below the held-out seeds since a run's seed is at most
+:data:`MAX_RUN_SEED`, and then draw each world from their generators, not from a seed.)
 """
 
 from __future__ import annotations
@@ -28,6 +28,9 @@ from .problem import EpisodeResult, Problem
 
 TRAINING_SEED_LIMIT = 10**9
 """Training seeds are in [0, 10^9); held-out seeds (final evaluation, robustness suite) are above."""
+MAX_RUN_SEED = TRAINING_SEED_LIMIT - 1_000_001
+"""The largest seed of a run. A trainer resets its i-th environment with the run's seed + i
+(SB3's rule), so the first episodes of up to a million environments stay below the held-out seeds."""
 
 
 def scenario_seeds(run_seed: int, generation: int, k: int) -> list[int]:
