@@ -175,6 +175,28 @@ def test_rough_ground_is_new_per_seed_and_of_the_stated_amplitude():
     assert h0.max() == pytest.approx(2 * DEFAULT_ROUGH_AMPLITUDE, rel=1e-6)
 
 
+def _bumps_per_metre(wavelength: float) -> float:
+    """Local maxima of the ground's height along seven lines parallel to x, 8 m each, per metre."""
+    env = HumanoidCrawlEnv(terrain="rough", rough_wavelength=wavelength)
+    try:
+        env.reset(seed=0)
+        ground = env.humanoid.ground
+        xs = np.arange(-4.0, 4.0, 0.01)
+        count = 0
+        for y in np.linspace(-3.0, 3.0, 7):
+            h = np.array([ground.height(x, y) for x in xs])
+            count += int(((h[1:-1] > h[:-2]) & (h[1:-1] >= h[2:])).sum())
+    finally:
+        env.close()
+    return count / (7 * 8.0)
+
+
+def test_rough_wavelength_is_the_distance_between_bumps():
+    short, default, long = _bumps_per_metre(0.5), _bumps_per_metre(1.0), _bumps_per_metre(2.0)
+    assert 0.6 < default < 1.2  # about one bump a wavelength along a line
+    assert 3.0 < short / long < 5.5  # four times the wavelength, about a quarter of the bumps
+
+
 def test_slope_distance_is_measured_in_the_slopes_plane():
     a = math.radians(5.0)
     tally = EpisodeTally(start_time=0.0, axes=np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0]]))

@@ -101,13 +101,18 @@ def test_k_scenarios_charge_k_trials_and_the_fitness_is_their_mean(tmp_path, var
     assert mean_result(other).fitness != best["result"]["fitness"]
 
 
-def test_a_k_scenario_run_is_bit_identical_serial_and_on_the_pool(tmp_path, varied_problem):
-    kw = dict(problem=varied_problem, budget=Budget(64.0), seed=1, options={"population_size": 4, "survivors": 2,
-                                                                            "offspring_per_survivor": 1})
-    run("ga", run_dir=tmp_path / "s", evaluator="serial", **kw)
-    run("ga", run_dir=tmp_path / "p", evaluator="process", workers=2, **kw)
+@pytest.mark.parametrize("entry", ["ga", "ga:sensory"])
+def test_a_k_scenario_run_is_bit_identical_serial_and_on_the_pool(tmp_path, varied_problem, entry):
+    problem = varied_problem.with_env_kwargs(contact_sensors=True) if entry == "ga:sensory" else varied_problem
+    kw = dict(problem=problem, budget=Budget(64.0), seed=1, options={"population_size": 4, "survivors": 2,
+                                                                     "offspring_per_survivor": 1})
+    run(entry, run_dir=tmp_path / "s", evaluator="serial", **kw)
+    run(entry, run_dir=tmp_path / "p", evaluator="process", workers=2, **kw)
     assert _without_wall(load_curve(tmp_path / "s")) == _without_wall(load_curve(tmp_path / "p"))
     assert (tmp_path / "s" / "best.json").read_text() == (tmp_path / "p" / "best.json").read_text()
+    if entry == "ga:sensory":  # closed loop: its trials read the varied worlds through its sensors
+        best = json.loads((tmp_path / "s" / "best.json").read_text())
+        assert best["kind"] == "sensory_oscillator_graph" and best["controller"]["sensor_edges"]
 
 
 def test_the_ga_re_evaluates_survivors_only_on_a_stochastic_problem(varied_problem):
