@@ -206,6 +206,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, help="worker processes / Ray actors (default: one per core)")
     parser.add_argument("--ray-address", help="join this Ray cluster (implies --evaluator ray)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+    parser.add_argument("--trust-checkpoint", action="store_true",
+                        help="resume from checkpoints this user's key did not sign (made on another machine): they "
+                             "are pickles, and unpickling runs code")
     args = parser.parse_args(argv)
 
     scale = SCALES[args.scale]
@@ -213,7 +216,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if seeds < 1:
         parser.error(f"--seeds must be >= 1; got {seeds}")
     where = {"evaluator": args.evaluator or ("ray" if args.ray_address else scale.evaluator),
-             "workers": args.workers, "ray_address": args.ray_address, "progress": not args.no_progress}
+             "workers": args.workers, "ray_address": args.ray_address, "progress": not args.no_progress,
+             "trust_checkpoint": args.trust_checkpoint}
     runs = args.out / f"runs-{args.scale}"
     print(f"{args.scale} scale: population {scale.population}, {scale.generations} generations, "
           f"{scale.episode_seconds:g} s trials, {seeds} seed(s), budget {scale.budget_().sim_seconds:g} sim s "

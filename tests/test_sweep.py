@@ -86,3 +86,38 @@ def test_sweep_command(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "Sweep of random_search: 2 setting(s) x 1 seed(s) (100)" in done.stdout
     assert (out / "00-max_amplitude=1.0" / "report.html").exists() and (out / "01-max_amplitude=0.3").is_dir()
+
+
+def _sweep_json(path, entry, chosen, base=None):
+    path.mkdir(parents=True)
+    doc = {"entry": entry, "base_options": base or {}, "chosen": None if chosen is None else 1,
+           "chosen_options": chosen}
+    (path / "sweep.json").write_text(json.dumps(doc))
+    return path / "sweep.json"
+
+
+def test_the_chosen_settings_become_compares_toml(tmp_path):
+    import tomllib
+
+    files = [_sweep_json(tmp_path / "ga", "ga:integral", {"weight_sigma": 0.1}),
+             _sweep_json(tmp_path / "cma", "cma", {"sigma0": 0.6}, base={"population_size": 18}),
+             _sweep_json(tmp_path / "ppo", "ppo", {"learning_rate": 0.0005})]
+    out = subprocess.run([sys.executable, "-m", "optimizers.common.sweep", *map(str, files)], capture_output=True,
+                         text=True)
+    assert out.returncode == 0, out.stderr
+    assert tomllib.loads(out.stdout) == {"options": {"ga:integral": {"weight_sigma": 0.1},
+                                                     "cma": {"population_size": 18, "sigma0": 0.6},
+                                                     "ppo": {"learning_rate": 0.0005}}}
+    # compare --config reads the tables entry by entry: a bad value there is refused by its name
+    (tmp_path / "tuned.toml").write_text(out.stdout.replace("sigma0 = 0.6", "sigma0 = -1"))
+    cli = subprocess.run([sys.executable, "-m", "optimizers.common.cli", "compare", "ga:integral", "cma", "ppo",
+                          "--config", str(tmp_path / "tuned.toml"), "--budget", "smoke", "--out", str(tmp_path / "c")],
+                         capture_output=True, text=True)
+    assert cli.returncode == 2 and "sigma0" in cli.stderr and "-1" in cli.stderr, cli.stderr
+    assert not (tmp_path / "c").exists()
+    nothing = _sweep_json(tmp_path / "none", "cma", None)
+    for args, message in (([files[1], nothing], "chose nothing"), ([files[1], files[1]], "a second sweep of cma"),
+                          ([tmp_path / "missing.json"], "not a sweep.json")):
+        out = subprocess.run([sys.executable, "-m", "optimizers.common.sweep", *map(str, args)], capture_output=True,
+                             text=True)
+        assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr, out.stderr

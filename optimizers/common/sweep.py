@@ -166,7 +166,50 @@ def _write(result: SweepResult, problem: Problem, budget: Budget, seeds: list[in
     else:
         lines.append("Rule: the highest median final fitness over the seeds, among settings whose runs all "
                      "finished; a tie goes to the earlier setting. Chosen, for compare's TOML:")
-        lines += ["", "```toml", f'[options."{result.entry}"]']
-        lines += [f"{k} = {json.dumps(v)}" for k, v in {**base, **chosen}.items()]
-        lines.append("```")
+        lines += ["", "```toml", *_toml_table(result.entry, {**base, **chosen}), "```"]
     write_text(result.out_dir / "sweep.md", "\n".join(lines) + "\n")
+
+
+def _toml_table(entry: str, options: Mapping[str, Any]) -> list[str]:
+    """``[options."entry"]`` and one ``key = value`` line per option (JSON scalars are TOML's)."""
+    return [f'[options."{entry}"]', *(f"{k} = {json.dumps(v)}" for k, v in options.items())]
+
+
+def tuned_toml(sweep_files: Sequence[str | Path]) -> str:
+    """compare's TOML of the settings that sweeps chose (each ``sweep.json``'s entry and its
+    chosen options over its base ones): the tuned settings of the fairness rule, for
+    ``compare --config``. A sweep that chose nothing, or two sweeps of one entry, is an error."""
+    tables, entries = [], set()
+    for file in sweep_files:
+        try:
+            doc = json.loads(Path(file).read_text())
+            entry, chosen, base = doc["entry"], doc["chosen_options"], doc.get("base_options") or {}
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            raise ValueError(f"{file}: not a sweep.json ({type(e).__name__}: {e})") from None
+        if chosen is None:
+            raise ValueError(f"{file}: the sweep of {entry} chose nothing (no setting finished all its runs)")
+        if entry in entries:
+            raise ValueError(f"{file}: a second sweep of {entry}; give one per entry")
+        entries.add(entry)
+        tables.append("\n".join([f"# {file}: chosen by the rule in its sweep.md", *_toml_table(entry, {**base, **chosen})]))
+    return "\n\n".join(tables) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m optimizers.common.sweep SWEEP.json ...``: print :func:`tuned_toml` of them."""
+    import argparse
+    import sys
+
+    parser = argparse.ArgumentParser(prog="python -m optimizers.common.sweep",
+                                     description="compare's TOML of the settings that finished sweeps chose")
+    parser.add_argument("sweeps", nargs="+", type=Path, help="sweep.json files, one per optimiser entry")
+    args = parser.parse_args(argv)
+    try:
+        sys.stdout.write(tuned_toml(args.sweeps))
+    except ValueError as e:
+        parser.error(str(e))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
