@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from optimizers import Budget, Comparison, Problem, compare, load_curve
+from optimizers.common.cli import interrupted_exit_code, restore_signals, stop_signals_as_interrupts
 from optimizers.common.report import summary_rows
 from optimizers.common.results import write_bytes, write_text
 from optimizers.oscillator_ga import PRESET_FITNESS
@@ -223,8 +224,15 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"{scale.episode_seconds:g} s trials, {seeds} seed(s), budget {scale.budget_().sim_seconds:g} sim s "
           f"per run ({scale.sim_seconds_per_run():g} needed); runs in {runs}")
 
-    fig4 = run_figure(FIG4_PRESETS, scale, seeds, runs / "fig4", **where)
-    fig7 = run_figure(FIG7_PRESETS, scale, seeds, runs / "fig7", **where)
+    previous = stop_signals_as_interrupts()  # SIGTERM stops a run as Ctrl-C does; the same command resumes it
+    try:
+        fig4 = run_figure(FIG4_PRESETS, scale, seeds, runs / "fig4", **where)
+        fig7 = run_figure(FIG7_PRESETS, scale, seeds, runs / "fig7", **where)
+    except KeyboardInterrupt as e:
+        print("paper_figures: interrupted; rerun the same command to resume", file=sys.stderr)
+        return interrupted_exit_code(e)
+    finally:
+        restore_signals(previous)
     import matplotlib
 
     matplotlib.use("Agg")

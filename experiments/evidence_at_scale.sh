@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Issue 16's campaigns in their order, each step resumable: run it again and it goes on where it
-# stopped (a step that finished with no failed run is skipped, a finished run reused, an unfinished one resumed from its
-# checkpoint). From the repository's root, on an otherwise idle machine (never beside a benchmark):
+# stopped (a step that exited cleanly is skipped, a finished run reused, an unfinished one resumed
+# from its checkpoint, a failed or refused one tried again). From the repository's root, on an
+# otherwise idle machine (never beside a benchmark):
 #
 #     bash experiments/evidence_at_scale.sh                     # on this machine
 #     bash experiments/evidence_at_scale.sh --trust-checkpoint  # on another (see experiments/README.md)
@@ -11,37 +12,57 @@
 #      CMA-ES, about 4 h for PPO;
 #   2. experiments/tuned.toml: the settings they chose (python -m optimizers.common.sweep);
 #   3. GA vs CMA-ES vs PPO at the paper budget with them: about 20 h;
-#   4. the paper's Fig. 4 and Fig. 7 at the paper's scale (100 x 100, 3 runs a variant).
-set -euo pipefail
+#   4. the paper's Fig. 4 and Fig. 7 at the paper's scale (100 x 100, 3 runs a variant): 15-20 h.
+#
+# A step that exits cleanly leaves DIR/.step-done. A sweep with a failed or refused run stops the
+# campaign: its choice decides every later step, so fix the cause and rerun (the sweep tries that
+# run again), or accept the choice as it stands (its sweep.md lists the failed runs) with
+# `touch DIR/.step-done`. A comparison with a failed run says so and the campaign goes on;
+# rerunning the script tries that comparison's failed runs again.
+set -uo pipefail
 cd "$(dirname "$0")/.."
 HC=(.venv/bin/python -m optimizers.common.cli)
 PY=.venv/bin/python
 EXTRA=("$@")
 
-done_in() {  # DIR FILE: the step wrote FILE (its last output) and none of its runs failed
-    [ -f "$1/$2" ] && [ -z "$(find "$1" -name failed.txt -print -quit)" ]
-}
-
-sweep() {  # OUT ENTRY GRID
-    if ! done_in "$1" sweep.json; then
-        "${HC[@]}" sweep "$2" --grid "$3" --budget quick --seeds 2 --out "$1" --no-progress "${EXTRA[@]}"
+step() {  # stop|go DIR COMMAND...: run COMMAND unless DIR/.step-done; mark DIR done if it exits 0
+    local on_failure=$1 dir=$2
+    shift 2
+    if [ -f "$dir/.step-done" ]; then
+        echo "evidence_at_scale: $dir is done (delete $dir/.step-done to run it again)"
+        return 0
+    fi
+    "$@"
+    local rc=$?
+    if [ "$rc" -eq 130 ] || [ "$rc" -eq 143 ]; then  # interrupted: stop here, resume on the next call
+        exit "$rc"
+    elif [ "$rc" -eq 0 ]; then
+        touch "$dir/.step-done"
+    elif [ "$on_failure" = stop ]; then
+        echo "evidence_at_scale: $dir exited $rc (a failed or refused run, see above); stopping: fix it and" \
+             "rerun, or accept its choice as it stands with: touch $dir/.step-done" >&2
+        exit "$rc"
+    else
+        echo "evidence_at_scale: $dir exited $rc (a failed or refused run, see above); going on" >&2
     fi
 }
-sweep experiments/sweep-ga ga:integral 'weight_sigma=[0.2,0.1,0.4]'
-sweep experiments/sweep-cma cma 'sigma0=[0.3,0.15,0.6]'
-sweep experiments/sweep-ppo ppo 'learning_rate=[2.5e-4,1.25e-4,5e-4]'
 
-if [ ! -f experiments/tuned.toml ]; then
-    "$PY" -m optimizers.common.sweep experiments/sweep-ga/sweep.json experiments/sweep-cma/sweep.json \
-        experiments/sweep-ppo/sweep.json > experiments/tuned.toml.tmp
-    mv experiments/tuned.toml.tmp experiments/tuned.toml
-fi
+step stop experiments/sweep-ga "${HC[@]}" sweep ga:integral --grid 'weight_sigma=[0.2,0.1,0.4]' --budget quick \
+    --seeds 2 --out experiments/sweep-ga --no-progress ${EXTRA[@]+"${EXTRA[@]}"}
+step stop experiments/sweep-cma "${HC[@]}" sweep cma --grid 'sigma0=[0.3,0.15,0.6]' --budget quick \
+    --seeds 2 --out experiments/sweep-cma --no-progress ${EXTRA[@]+"${EXTRA[@]}"}
+step stop experiments/sweep-ppo "${HC[@]}" sweep ppo --grid 'learning_rate=[2.5e-4,1.25e-4,5e-4]' --budget quick \
+    --seeds 2 --out experiments/sweep-ppo --no-progress ${EXTRA[@]+"${EXTRA[@]}"}
 
-if ! done_in experiments/paper-budget summary.md; then
-    "${HC[@]}" compare ga:integral cma ppo --budget paper --seeds 3 --config experiments/tuned.toml \
-        --out experiments/paper-budget --no-progress "${EXTRA[@]}"
-fi
+# The sweeps' choices, written anew each time (it is instant) and only whole: a sweep that chose
+# nothing stops the campaign here, with its reason.
+"$PY" -m optimizers.common.sweep experiments/sweep-ga/sweep.json experiments/sweep-cma/sweep.json \
+    experiments/sweep-ppo/sweep.json > experiments/tuned.toml.tmp || exit 1
+mv experiments/tuned.toml.tmp experiments/tuned.toml
 
-if ! done_in experiments/paper-figures paper_table.md; then
-    "$PY" examples/paper_figures.py --scale paper --out experiments/paper-figures --no-progress "${EXTRA[@]}"
-fi
+step go experiments/paper-budget "${HC[@]}" compare ga:integral cma ppo --budget paper --seeds 3 \
+    --config experiments/tuned.toml --out experiments/paper-budget --no-progress ${EXTRA[@]+"${EXTRA[@]}"}
+
+mkdir -p experiments/paper-figures
+step go experiments/paper-figures "$PY" examples/paper_figures.py --scale paper --out experiments/paper-figures \
+    --no-progress ${EXTRA[@]+"${EXTRA[@]}"}

@@ -79,3 +79,28 @@ def test_annealing_spans_the_run_down_to_about_a_quarter(name):
     ga = OscillatorGA(plan(spec).config, spec.problem, 0)
     assert ga.temperature(0) == 2.0
     assert ga.temperature(scale.generations - 1) == pytest.approx(0.27, abs=0.005)
+
+
+def test_sigterm_stops_the_figures_as_ctrl_c_does(tmp_path):
+    """A campaign script stops paper_figures with SIGTERM: the run being made stops as on Ctrl-C
+    (its evaluators closed, no traceback), the exit code is the shell's 128 + 15, and the same
+    command resumes."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from conftest import EXAMPLES
+
+    out = tmp_path / "figures"
+    proc = subprocess.Popen([sys.executable, str(EXAMPLES / "paper_figures.py"), "--scale", "tiny", "--out", str(out),
+                             "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    curve = out / "runs-tiny" / "fig4" / "ga-distance-seed0" / "curve.jsonl"
+    deadline = time.time() + 120
+    while time.time() < deadline and not (curve.exists() and curve.read_text().strip()):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert "paper_figures: interrupted; rerun the same command to resume" in err and "Traceback" not in err
+    assert not (out / "paper_table.md").exists()

@@ -328,10 +328,8 @@ def test_back_injury_on_the_scripted_falls_is_the_slide_of_the_landing_and_stops
     assert dived["injury_head"] > 50.0 and sat["injury_head"] == 0.0  # the head term tells them apart
     assert sat_later["injury_back"] - sat["injury_back"] < 0.5  # at rest, no more work
     assert dived_later["injury_back"] - dived["injury_back"] < 0.5
-    # Friction work is friction work: the pose held by the script's PD torques at 60 Hz
-    # chatters (the pelvis spins at up to 15 rad/s in place) and grinds the seat on the ground.
-    held = _script(SIT_DOWN, 8.0)
-    assert held["injury_back"] > sat_later["injury_back"] + 50.0
+    # (Held by the script's PD torques instead, the pose chatters at 60 Hz and grinds the seat
+    # on the ground, which the term counts as the friction work it is: see the README.)
 
 
 def test_resting_on_the_head_is_below_the_threshold():

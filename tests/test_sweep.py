@@ -116,8 +116,11 @@ def test_the_chosen_settings_become_compares_toml(tmp_path):
     assert cli.returncode == 2 and "sigma0" in cli.stderr and "-1" in cli.stderr, cli.stderr
     assert not (tmp_path / "c").exists()
     nothing = _sweep_json(tmp_path / "none", "cma", None)
+    untyped = _sweep_json(tmp_path / "null", "cma", {"sigma0": 0.6}, base={"population_size": None})
     for args, message in (([files[1], nothing], "chose nothing"), ([files[1], files[1]], "a second sweep of cma"),
-                          ([tmp_path / "missing.json"], "not a sweep.json")):
+                          ([tmp_path / "missing.json"], "not a sweep.json"),
+                          ([untyped], "population_size=None of cma has no TOML form; give it on the command line "
+                                      "(--option cma.population_size=null)")):
         out = subprocess.run([sys.executable, "-m", "optimizers.common.sweep", *map(str, args)], capture_output=True,
                              text=True)
         assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr, out.stderr

@@ -491,20 +491,37 @@ def _stop(signum: int, frame: Any) -> None:
     raise _Stopped(signum)
 
 
+def stop_signals_as_interrupts() -> dict[int, Any]:
+    """Handle SIGTERM and SIGHUP as SIGINT (a :class:`KeyboardInterrupt`, whose ``signum`` says
+    which), so that a stopped run closes its evaluators as on Ctrl-C; returns the handlers
+    replaced, for :func:`restore_signals`. nohup's ignored SIGHUP stays ignored."""
+    previous = {}
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        if signal.getsignal(sig) is not signal.SIG_IGN:
+            previous[sig] = signal.signal(sig, _stop)
+    return previous
+
+
+def restore_signals(previous: dict[int, Any]) -> None:
+    for sig, handler in previous.items():
+        signal.signal(sig, handler)
+
+
+def interrupted_exit_code(e: KeyboardInterrupt) -> int:
+    """128 + the signal that stopped the command, as a shell reports it."""
+    return 128 + (e.signum if isinstance(e, _Stopped) else signal.SIGINT)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error (default: one line)")
     args = parser.parse_args(argv)
-    previous = {}
-    for sig in (signal.SIGTERM, signal.SIGHUP):
-        if signal.getsignal(sig) is not signal.SIG_IGN:  # nohup's ignored SIGHUP stays ignored
-            previous[sig] = signal.signal(sig, _stop)
+    previous = stop_signals_as_interrupts()
     try:
         return COMMANDS[args.command](args)
     except KeyboardInterrupt as e:
-        code = 128 + (e.signum if isinstance(e, _Stopped) else signal.SIGINT)
         print("humanoid-crawl: interrupted; rerun the same command to resume", file=sys.stderr)
-        return code
+        return interrupted_exit_code(e)
     except BaseException as e:  # every error is one line; --debug shows where it came from
         if getattr(args, "debug", False):
             traceback.print_exc()
@@ -520,8 +537,7 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return 2
     finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+        restore_signals(previous)
 
 
 if __name__ == "__main__":

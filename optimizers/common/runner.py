@@ -107,7 +107,8 @@ def plan(spec: RunSpec) -> Plan:
     """Check a run before anything is written: the optimiser exists and is valid, the preset
     and options parse, and the preset's fitness is the problem's (one clear line each)."""
     if isinstance(spec.seed, bool) or not isinstance(spec.seed, int) or not 0 <= spec.seed <= MAX_RUN_SEED:
-        raise ValueError(f"seed must be an integer in 0..{MAX_RUN_SEED:,} (the seeds from {TRAINING_SEED_LIMIT:,} "
+        raise ValueError(f"seed must be an integer in 0..{MAX_RUN_SEED:,} (a trainer resets its environments with "
+                         f"the seed + their index, which must stay below {TRAINING_SEED_LIMIT:,}: the seeds from there "
                          f"up are the final evaluation's and the robustness suite's, held out); got {spec.seed!r}")
     cls = spec.optimizer_class()
     presets: Mapping[str, Mapping[str, Any]] = cls.PRESETS

@@ -170,9 +170,35 @@ def _write(result: SweepResult, problem: Problem, budget: Budget, seeds: list[in
     write_text(result.out_dir / "sweep.md", "\n".join(lines) + "\n")
 
 
-def _toml_table(entry: str, options: Mapping[str, Any]) -> list[str]:
-    """``[options."entry"]`` and one ``key = value`` line per option (JSON scalars are TOML's)."""
-    return [f'[options."{entry}"]', *(f"{k} = {json.dumps(v)}" for k, v in options.items())]
+def _toml_value(value: Any) -> str | None:
+    """``value`` in TOML, or None if TOML has no form for it (None, NaN, infinities, tables)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int) or (isinstance(value, float) and math.isfinite(value)):
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)  # a JSON string is a TOML basic string
+    if isinstance(value, (list, tuple)):
+        items = [_toml_value(v) for v in value]
+        return None if None in items else "[" + ", ".join(items) + "]"  # type: ignore[arg-type]
+    return None
+
+
+def _toml_table(entry: str, options: Mapping[str, Any], strict: bool = False) -> list[str]:
+    """``[options."entry"]`` and one ``key = value`` line per option. An option TOML cannot
+    hold (``None``, say) is a comment naming the flag that gives it, or with ``strict`` an error."""
+    lines = [f'[options."{entry}"]']
+    for key, value in options.items():
+        text = _toml_value(value)
+        if text is None:
+            flag = f"--option {entry}.{key}={json.dumps(value)}"
+            if strict:
+                raise ValueError(f"option {key}={value!r} of {entry} has no TOML form; give it on the command line "
+                                 f"({flag})")
+            lines.append(f"# {key}: no TOML form; give {flag}")
+        else:
+            lines.append(f"{key} = {text}")
+    return lines
 
 
 def tuned_toml(sweep_files: Sequence[str | Path]) -> str:
@@ -191,7 +217,11 @@ def tuned_toml(sweep_files: Sequence[str | Path]) -> str:
         if entry in entries:
             raise ValueError(f"{file}: a second sweep of {entry}; give one per entry")
         entries.add(entry)
-        tables.append("\n".join([f"# {file}: chosen by the rule in its sweep.md", *_toml_table(entry, {**base, **chosen})]))
+        try:
+            table = _toml_table(entry, {**base, **chosen}, strict=True)
+        except ValueError as e:
+            raise ValueError(f"{file}: {e}") from None
+        tables.append("\n".join([f"# {file}: chosen by the rule in its sweep.md", *table]))
     return "\n\n".join(tables) + "\n"
 
 
