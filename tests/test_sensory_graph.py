@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -206,6 +207,21 @@ def test_open_loop_files_of_schema_versions_1_and_2_still_load_and_act_alike(tmp
         loaded, problem = load_controller(tmp_path / f"v{version}.json")
         assert isinstance(loaded, OscillatorGraphController) and problem == Problem()
         assert np.array_equal(loaded.actions(times), controller.actions(times))
+
+
+@pytest.mark.parametrize("run", ["ga-seed2", "cma-seed1", "ppo-seed2"])
+def test_the_committed_version_2_files_still_replay_to_their_fitness(run):
+    """Real files of schema version 2, written before sensors existed (experiments/quick-paper):
+    an open-loop graph of each optimiser and a PPO policy load and replay to what they scored."""
+    path = Path(__file__).resolve().parent.parent / "experiments" / "quick-paper" / run / "best.json"
+    doc = json.loads(path.read_text())
+    assert doc["schema_version"] == 2
+    controller, problem = load_controller(path)
+    env = problem.make_env()
+    try:
+        assert rollout(env, controller, problem).fitness == doc["result"]["fitness"]
+    finally:
+        env.close()
 
 
 def _doc(**change):
