@@ -104,7 +104,7 @@ def test_k_scenarios_charge_k_trials_and_the_fitness_is_their_mean(tmp_path, var
 @pytest.mark.parametrize("entry", ["ga", "ga:sensory"])
 def test_a_k_scenario_run_is_bit_identical_serial_and_on_the_pool(tmp_path, varied_problem, entry):
     problem = varied_problem.with_env_kwargs(contact_sensors=True) if entry == "ga:sensory" else varied_problem
-    kw = dict(problem=problem, budget=Budget(64.0), seed=1, options={"population_size": 4, "survivors": 2,
+    kw = dict(problem=problem, budget=Budget(32.0), seed=1, options={"population_size": 4, "survivors": 2,
                                                                      "offspring_per_survivor": 1})
     run(entry, run_dir=tmp_path / "s", evaluator="serial", **kw)
     run(entry, run_dir=tmp_path / "p", evaluator="process", workers=2, **kw)

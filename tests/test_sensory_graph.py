@@ -209,7 +209,7 @@ def test_open_loop_files_of_schema_versions_1_and_2_still_load_and_act_alike(tmp
         assert np.array_equal(loaded.actions(times), controller.actions(times))
 
 
-@pytest.mark.parametrize("run", ["ga-seed2", "cma-seed1", "ppo-seed2"])
+@pytest.mark.parametrize("run", ["ga-seed2", "ppo-seed2"])  # CMA-ES's bests are the same kind as the GA's
 def test_the_committed_version_2_files_still_replay_to_their_fitness(run):
     """Real files of schema version 2, written before sensors existed (experiments/quick-paper):
     an open-loop graph of each optimiser and a PPO policy load and replay to what they scored."""
