@@ -71,6 +71,12 @@ def _window_holder_env() -> HumanoidCrawlEnv | None:
     return env if env is not None and env._client is not None else None
 
 
+MAX_START_NOISE_RAD = math.pi
+"""Largest start noise on a joint angle: half a turn either way already reaches every angle."""
+MAX_START_NOISE_RAD_S = 100.0
+"""Largest start noise on a joint velocity, rad/s: far beyond what the motors reach (a few tens)."""
+
+
 def _is_number(x: Any) -> bool:
     return not isinstance(x, (bool, np.bool_)) and isinstance(x, (int, float, np.integer, np.floating))
 
@@ -200,7 +206,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
 
     | keyword | default | accepted | meaning |
     |---|---|---|---|
-    | ``start_noise`` | 0.0 | number >= 0, or [rad, rad/s] | uniform noise of up to this many rad on each starting joint angle (and rad/s on each velocity) |
+    | ``start_noise`` | 0.0 | number in [0, pi], or [rad, rad/s] with rad/s in [0, 100] | uniform noise of up to this many rad on each starting joint angle (and rad/s on each velocity) |
     | ``terrain`` | ``"flat"`` | ``"flat"``, ``"rough"``, ``"slope"`` | the ground (:mod:`humanoid_crawl_env.terrain`) |
     | ``rough_amplitude`` | 0.03 | 0 < m <= 0.3 | rough ground: heights span 0 to 2x this (a foot is 7 cm high) |
     | ``rough_wavelength`` | 1.0 | 0.2 <= m <= 10 | rough ground: typical distance between bumps (about a stride); a new patch per seed |
@@ -372,9 +378,15 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                           push_interval: Any, injury: Any, injury_weight: Any) -> None:
         """Check the varied-environment keywords, one clear error each; keep them on ``self``."""
         noise = start_noise if isinstance(start_noise, (list, tuple, np.ndarray)) else [start_noise]
-        if not 1 <= len(noise) <= 2 or not all(_is_number(x) and math.isfinite(x) and x >= 0 for x in noise):
-            raise ValueError(f"start_noise must be a number >= 0 (rad on the starting joint angles) or "
-                             f"[rad, rad/s] (angles and velocities); got {start_noise!r}")
+        limits = (MAX_START_NOISE_RAD, MAX_START_NOISE_RAD_S)
+        if not 1 <= len(noise) <= 2 or not all(_is_number(x) and math.isfinite(x) and 0 <= x <= limit
+                                               for x, limit in zip(noise, limits)):
+            raise ValueError(f"start_noise must be a number in [0, pi] (rad on the starting joint angles) or "
+                             f"[rad, rad/s] with rad in [0, pi] and rad/s in [0, {MAX_START_NOISE_RAD_S:g}] "
+                             f"(angles and velocities); got {start_noise!r}")
+        if reset_noise_scale > MAX_START_NOISE_RAD:
+            raise ValueError(f"reset_noise_scale must be in [0, pi] (rad on the starting joint angles); "
+                             f"got {reset_noise_scale!r}")
         if reset_noise_scale > 0 and noise[0] > 0:
             raise ValueError("give start_noise or reset_noise_scale (its Gymnasium name), not both")
         self.start_noise = (float(noise[0]) or float(reset_noise_scale), float(noise[1]) if len(noise) == 2 else 0.0)
