@@ -315,15 +315,13 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                 raise ValueError(f"{name} must be a positive integer (Hz); got {value!r}")
         if physics_hz % control_hz:
             raise ValueError(f"control_hz ({control_hz}) must divide physics_hz ({physics_hz})")
-        for name, value in (("friction", friction), ("energy_weight", energy_weight), ("efficiency_k", efficiency_k),
-                            ("start_time", start_time), ("reset_noise_scale", reset_noise_scale),
-                            ("phase_frequency", phase_frequency)):
-            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        for name, value, non_negative in (("friction", friction, True), ("energy_weight", energy_weight, True),
+                                          ("efficiency_k", efficiency_k, True), ("start_time", start_time, True),
+                                          ("reset_noise_scale", reset_noise_scale, True),
+                                          ("phase_frequency", phase_frequency, False)):
+            if not _is_number(value):
                 raise ValueError(f"{name} must be a number; got {value!r}")
-        for name, value in (("friction", friction), ("energy_weight", energy_weight),
-                            ("efficiency_k", efficiency_k), ("start_time", start_time),
-                            ("reset_noise_scale", reset_noise_scale)):
-            if not (math.isfinite(value) and value >= 0):
+            if non_negative and not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0; got {value!r}")
         if efficiency_k == 0:
             raise ValueError("efficiency_k must be > 0: it keeps distance / (energy + k) finite (§3)")

@@ -81,6 +81,7 @@ def _travels(controller: Any) -> bool:
 
 
 MAX_FINAL_EPISODES = 100
+"""The most trials of the problem a final evaluation may take (its seeds then stay below the suite's)."""
 
 
 def _check_final_episodes(episodes: Any) -> None:
