@@ -180,9 +180,11 @@ def test_compare_puts_the_suite_in_every_final_evaluation_and_the_table(tmp_path
         assert final["suite"]["nominal"]["fitness"] == final["fitness"]  # the paper's world is the nominal one
     table = (out / "summary.md").read_text()
     assert "Robustness suite" in table and "| random_search |" in table and "| cma |" in table
-    assert all(c in table for c in CONDITIONS if c != "nominal")
+    suite_header = next(line for line in table.splitlines() if "retention [IQR]" in line)
+    assert suite_header.split(" | ")[1:len(CONDITIONS) + 1] == list(CONDITIONS)  # nominal first: retention's base
     rows = json.loads((out / "summary.json").read_text())
     assert {"robust_fitness_median", "retention_median", "suite_rough_median"} <= set(rows[0])
+    assert all(r["suite_nominal_median"] == r["fitness_median"] for r in rows)
 
 
 def _cli(*args, check=True):

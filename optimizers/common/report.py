@@ -23,9 +23,10 @@ from .results import read_jsonl, write_bytes, write_text
 
 COLUMNS = ("fitness", "distance", "energy")
 """The final evaluation's measures of the problem itself."""
-ROBUSTNESS_COLUMNS = (*(f"suite_{c}" for c in CONDITIONS if c != "nominal"), "robust_fitness", "retention")
-"""The robustness suite's (:mod:`.robustness`): each condition's fitness, the robust fitness
-(their median) and the retention (robust / nominal)."""
+ROBUSTNESS_COLUMNS = (*(f"suite_{c}" for c in CONDITIONS), "robust_fitness", "retention")
+"""The robustness suite's (:mod:`.robustness`): each condition's fitness (``nominal`` included:
+on a varied problem it differs from the final fitness), the robust fitness (the median of the
+others) and the retention (robust / nominal)."""
 
 
 def _final_value(final: dict[str, Any], key: str) -> float | None:
@@ -172,13 +173,12 @@ def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
                   "(ties count half):", "",
                   "| optimizer | " + " | ".join(r["optimizer"] for r in rows) + " |", "|---|" + "---|" * len(rows)]
         lines += ["| " + " | ".join(cells) + " |" for cells in improvement_table(rows)]
-    names = [c for c in CONDITIONS if c != "nominal"]
-    lines += ["", "Robustness suite (held-out worlds, one change each; fitness, median over seeds; "
-              "robust = median over the conditions; retention = robust / nominal):", "",
-              "| optimizer | " + " | ".join(names) + " | robust fitness [IQR] | retention [IQR] |",
-              "|---|" + "---|" * (len(names) + 2)]
+    lines += ["", "Robustness suite (held-out worlds, one change each from the nominal one; fitness, median "
+              "over seeds; robust = median over the conditions but nominal; retention = robust / nominal):", "",
+              "| optimizer | " + " | ".join(CONDITIONS) + " | robust fitness [IQR] | retention [IQR] |",
+              "|---|" + "---|" * (len(CONDITIONS) + 2)]
     for r in rows:
-        cells = [_fmt(r[f"suite_{n}_median"]) for n in names]
+        cells = [_fmt(r[f"suite_{n}_median"]) for n in CONDITIONS]
         cells += [median_cell(r, k) for k in ("robust_fitness", "retention")]
         lines.append(f"| {r['optimizer']} | " + " | ".join(cells) + " |")
     for engine in transfer_engines(comparison):

@@ -101,7 +101,7 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
                 "sim_seconds": _fmt(r["sim_seconds_median"]), "wall_seconds": _fmt(r["wall_seconds_median"])}
                for r in rows]
     has_suite = any("suite" in f for f in comparison.final.values())
-    conditions = [c for c in CONDITIONS if c != "nominal"]
+    conditions = list(CONDITIONS)
     robustness = [{"optimizer": r["optimizer"], "cells": [_fmt(r[f"suite_{c}_median"]) for c in conditions],
                    **{k: median_cell(r, k) for k in ("robust_fitness", "retention")}} for r in rows] if has_suite else []
     runs = []
