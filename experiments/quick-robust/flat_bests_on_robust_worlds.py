@@ -1,0 +1,47 @@
+"""The flat-trained open-loop bests on the robust problem's own held-out worlds.
+
+The robust runs' final fitness is the mean over ten held-out worlds of the ``robust`` problem
+(rough ground, a nudged start, a drawn friction, pushes; reset seeds 10^9 to 10^9 + 9). This
+plays the bests trained on the paper's flat, exact-start problem (``quick-paper``'s GA and
+CMA-ES, ``quick-sensory``'s ``ga:integral``) on those same ten worlds, so that the two kinds
+of training meet on one ground. Open-loop controllers only: they never read the observation,
+which on the robust problem also carries the ground contacts (PPO's policy, trained on 53
+observations, cannot read 59).
+
+    .venv/bin/python experiments/quick-robust/flat_bests_on_robust_worlds.py
+"""
+from __future__ import annotations
+
+import statistics
+from pathlib import Path
+
+from optimizers.common.comparison import FINAL_EPISODES_STOCHASTIC
+from optimizers.common.controller_files import load_controller
+from optimizers.common.evaluation import SerialEvaluator
+from optimizers.common.problem import Problem
+from optimizers.common.robustness import FINAL_SEED_BASE
+
+EXPERIMENTS = Path(__file__).resolve().parent.parent
+FLAT_TRAINED = {"ga (quick-paper)": "quick-paper/ga-seed{}", "cma (quick-paper)": "quick-paper/cma-seed{}",
+                "ga:integral (quick-sensory)": "quick-sensory/ga-integral-seed{}"}
+
+
+def main() -> None:
+    robust = Problem.preset("robust")
+    seeds = [FINAL_SEED_BASE + j for j in range(FINAL_EPISODES_STOCHASTIC)]
+    evaluator = SerialEvaluator(robust)
+    print("| flat-trained best | seed 0 | seed 1 | seed 2 | median |\n|---|---|---|---|---|")
+    try:
+        for label, pattern in FLAT_TRAINED.items():
+            means = []
+            for s in range(3):
+                controller, _ = load_controller(EXPERIMENTS / pattern.format(s) / "best.json")
+                results = evaluator.evaluate([controller] * len(seeds), seeds=seeds)
+                means.append(statistics.fmean(r.fitness for r in results))
+            print(f"| {label} | " + " | ".join(f"{m:.3g}" for m in means) + f" | {statistics.median(means):.3g} |")
+    finally:
+        evaluator.close()
+
+
+if __name__ == "__main__":
+    main()
