@@ -3,7 +3,8 @@
 The robust runs' final fitness is the mean over ten held-out worlds of the ``robust`` problem
 (rough ground, a nudged start, a drawn friction, pushes; reset seeds 10^9 to 10^9 + 9). This
 plays the bests trained on the paper's flat, exact-start problem (``quick-paper``'s GA and
-CMA-ES, ``quick-sensory``'s ``ga:integral``) on those same ten worlds, so that the two kinds
+CMA-ES, ``quick-sensory``'s ``ga:integral``, and ``flat-5-generations``' ``ga:integral``, evolved
+for as many generations as the robust runs) on those same ten worlds, so that the two kinds
 of training meet on one ground. Open-loop controllers only: they never read the observation,
 which on the robust problem also carries the ground contacts (PPO's policy, trained on 53
 observations, cannot read 59).
@@ -23,7 +24,8 @@ from optimizers.common.robustness import FINAL_SEED_BASE
 
 EXPERIMENTS = Path(__file__).resolve().parent.parent
 FLAT_TRAINED = {"ga (quick-paper)": "quick-paper/ga-seed{}", "cma (quick-paper)": "quick-paper/cma-seed{}",
-                "ga:integral (quick-sensory)": "quick-sensory/ga-integral-seed{}"}
+                "ga:integral (quick-sensory)": "quick-sensory/ga-integral-seed{}",
+                "ga:integral, 5 generations (flat-5-generations)": "flat-5-generations/ga-integral-seed{}"}
 
 
 def main() -> None:
