@@ -407,3 +407,13 @@ def test_a_sensory_run_saves_a_best_that_replays_in_a_fresh_process(tmp_path):
     assert out.returncode == 0, out.stderr
     assert f"distance {result.best['distance']:.3f} m" in out.stdout  # replays to what was found
     assert (tmp_path / "strip.png").read_bytes()[:4] == b"\x89PNG"
+    # and shows the graph's sensors: one line a sensor node, its channel and every edge from it
+    graph = json.loads(best.read_text())["controller"]
+    shown = [line for line in out.stdout.splitlines() if line.startswith("sensor ")]
+    assert len(shown) == len(graph["sensors"]) > 0
+    for k, (sensor, line) in enumerate(zip(graph["sensors"], shown)):
+        assert line.startswith(f"sensor {k} reads {sensor['channel']}: ")
+        edges = [e for e in graph["sensor_edges"] if e["source"] == k]
+        assert line.count("reflex to ") == sum("motor" in e for e in edges)
+        assert line.count("modulates oscillator ") == sum("node" in e for e in edges)
+        assert all(f"reflex to {e['motor']} " in line for e in edges if "motor" in e)

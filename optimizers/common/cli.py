@@ -394,6 +394,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
     measures = replay(args.controller, gif=args.gif, mp4=args.mp4, fps=args.fps, strip=args.strip,
                       strip_frames=args.strip_frames, allow_env_ids=tuple(args.allow_env_id), seed=args.seed,
                       env_kwargs=dict(args.env_kw))
+    for line in measures.get("sensors", []):  # a closed-loop graph: what it reads and where it sends it
+        print(line)
     print(f"distance {measures['distance']:.3f} m, energy {measures['energy']:.0f} N·m·s, "
           f"efficiency {measures['efficiency']:.4g} m/(N·m·s)" + (f"; wrote {' and '.join(outputs)}" if outputs else ""))
     return 0

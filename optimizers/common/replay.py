@@ -12,12 +12,15 @@ import numpy as np
 
 from .controller_files import load_controller
 from .controllers import OpenLoopController
+from .sensory_graph import SensoryGraphController
 
 
 def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, fps: int = 15,
            strip: Path | None = None, strip_frames: int = 6, allow_env_ids: tuple[str, ...] = (),
            seed: int = 0, env_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """Run one trial of the controller in ``path`` on the problem it was made for; return its measures.
+    """Run one trial of the controller in ``path`` on the problem it was made for; return its
+    measures (and, for a sensory graph, ``sensors``: a line per sensor node, what it reads and
+    where its edges go, which the command prints).
 
     ``seed`` is the trial's reset seed: on a varied world (``--problem robust``) it draws the
     start, the ground, the friction and the pushes. ``env_kwargs`` are laid over the file's
@@ -71,7 +74,10 @@ def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, f
         write_png(Path(strip), np.concatenate([frames[k] for k in shown], axis=1))
     if video is not None:
         write_video(Path(video), [frames[k] for k in sorted(video_shots) if k in frames], problem.control_hz / every)
-    return {k: float(info[k]) for k in ("time", "distance", "energy", "efficiency")}
+    measures: dict[str, Any] = {k: float(info[k]) for k in ("time", "distance", "energy", "efficiency")}
+    if isinstance(controller, SensoryGraphController):
+        measures["sensors"] = controller.sensors.describe(controller.frequencies_hz)
+    return measures
 
 
 def _on_another_world(controller: Any, problem: Any, env_kwargs: Mapping[str, Any]) -> Any:

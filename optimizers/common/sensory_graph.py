@@ -107,6 +107,19 @@ class SensorLayer:
         """Whether a sensor reads a contact channel (the env needs ``contact_sensors=True``)."""
         return bool(np.any(self.channels >= NUM_PROPRIOCEPTIVE))
 
+    def describe(self, frequencies_hz: np.ndarray) -> list[str]:
+        """One line per sensor node: its channel and the edges leaving it, each a reflex to a
+        motor or a modulation of an oscillator (at ``frequencies_hz``), with its weight."""
+        lines = []
+        for k, channel in enumerate(self.channels.tolist()):
+            ends = []
+            for e in np.flatnonzero(self.sources == k).tolist():
+                target, weight = int(self.targets[e]), float(self.weights[e])
+                ends.append(f"reflex to {MOTOR_NAMES[target]} ({weight:+.3g})" if self.to_motor[e] else
+                            f"modulates oscillator {target} at {frequencies_hz[target]:.3g} Hz ({weight:+.3g})")
+            lines.append(f"sensor {k} reads {CHANNELS[channel]}: " + ("; ".join(ends) or "no edges"))
+        return lines
+
     def check_against(self, graph: OscillatorGraph, free_motors: np.ndarray) -> None:
         """Modulations must end on the graph's oscillators, reflexes on motors an edge may drive."""
         nodes = self.targets[~self.to_motor]
