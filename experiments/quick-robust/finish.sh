@@ -28,8 +28,8 @@ if [ "$(git -C "$CAMPAIGN" rev-parse --short=7 HEAD)" != 69f03c4 ]; then
     exit 1
 fi
 cd "$CAMPAIGN" || exit 1
-trap 'kill -TERM "${pids[@]}" 2>/dev/null; wait; exit 143' TERM INT
 pids=()
+trap 'kill -TERM "${pids[@]}" 2>/dev/null; wait; exit 143' TERM INT
 for s in 0 1 2; do
     "$PY" -m optimizers.common.cli run ppo --problem robust --budget quick --seed "$s" \
         --out "$OUT/ppo-seed$s" --no-progress "${EXTRA[@]}" &

@@ -101,8 +101,7 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
                 "sim_seconds": _fmt(r["sim_seconds_median"]), "wall_seconds": _fmt(r["wall_seconds_median"])}
                for r in rows]
     has_suite = any("suite" in f for f in comparison.final.values())
-    conditions = list(CONDITIONS)
-    robustness = [{"optimizer": r["optimizer"], "cells": [_fmt(r[f"suite_{c}_median"]) for c in conditions],
+    robustness = [{"optimizer": r["optimizer"], "cells": [_fmt(r[f"suite_{c}_median"]) for c in CONDITIONS],
                    **{k: median_cell(r, k) for k in ("robust_fitness", "retention")}} for r in rows] if has_suite else []
     runs = []
     for r in comparison.runs:
@@ -133,7 +132,7 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
         "improvement": improvement_table(rows) if len(rows) > 1 else [],
         "curves": _data_uri(out / "curves.png", "image/png"),
         "profile": _data_uri(out / "profile.png", "image/png"),
-        "conditions": conditions,
+        "conditions": CONDITIONS,
         "robustness": robustness,
         "transfer_engines": engines,
         "transfer": transfer,
