@@ -115,6 +115,45 @@ def test_a_k_scenario_run_is_bit_identical_serial_and_on_the_pool(tmp_path, vari
         assert best["kind"] == "sensory_oscillator_graph" and best["controller"]["sensor_edges"]
 
 
+class _Stopped(BaseException):
+    """Stands for a kill: raised right after a checkpoint is written."""
+
+
+@pytest.mark.parametrize("entry", ["ga:sensory", "cma"])
+def test_a_k_scenario_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupted_result(
+        tmp_path, varied_problem, entry, monkeypatch):
+    """A generation's K worlds come from the run's seed and the generation's number, not from a
+    generator a restart would lose: stopped after its second checkpoint and run again, a run on
+    a varied world (closed loop for ``ga:sensory``) ends with the curve and best of a run that
+    never stopped. The campaigns on the robust problem resume this way."""
+    from optimizers.common import runner
+
+    options = ({"population_size": 4, "survivors": 2, "offspring_per_survivor": 1} if entry == "ga:sensory"
+               else {"population_size": 4, "harmonics": 2})
+    kw = dict(problem=varied_problem.with_env_kwargs(contact_sensors=True), budget=Budget(96.0), seed=2,
+              options=options, evaluator="serial")
+    save, saves, stop_at = runner._save_checkpoint, [], {2}
+
+    def counted_save(path, state):  # counts each folder's checkpoints; stops "cut" once, at its second
+        save(path, state)
+        saves.append(path.parent.name)
+        if path.parent.name == "cut" and saves.count("cut") in stop_at:
+            stop_at.clear()
+            raise _Stopped
+
+    monkeypatch.setattr(runner, "_save_checkpoint", counted_save)
+    run(entry, run_dir=tmp_path / "whole", **kw)
+    with pytest.raises(_Stopped):
+        run(entry, run_dir=tmp_path / "cut", **kw)
+    assert not (tmp_path / "cut" / "result.json").exists()
+    run(entry, run_dir=tmp_path / "cut", **kw)
+    whole = load_curve(tmp_path / "whole")
+    assert saves.count("whole") >= 4, "the run must go on after the stop for the test to mean anything"
+    assert saves.count("cut") == saves.count("whole"), "the second call resumed from the checkpoint"
+    assert _without_wall(load_curve(tmp_path / "cut")) == _without_wall(whole)
+    assert (tmp_path / "cut" / "best.json").read_text() == (tmp_path / "whole" / "best.json").read_text()
+
+
 def test_the_ga_re_evaluates_survivors_only_on_a_stochastic_problem(varied_problem):
     from optimizers.oscillator_ga import GAConfig, OscillatorGA
 
