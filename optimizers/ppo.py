@@ -2,9 +2,10 @@
 
 Unlike the open-loop GA and CMA-ES, PPO learns a closed-loop policy: an MLP from the 53
 observations (joint angles and velocities, pelvis state, centre-of-mass height and the
-env's 1 Hz phase clock) to the 20 motor actions. It is trained on the env's own reward,
-``distance progress - energy_weight x energy`` (the energy-penalised reward, see
-:class:`humanoid_crawl_env.HumanoidCrawlEnv`), and judged like every other optimiser: its
+env's 1 Hz phase clock; 59 with ``contact_sensors``, the ground contacts too) to the 20 motor
+actions. It is trained on the env's own reward, ``distance progress - energy_weight x energy``
+(the energy-penalised reward, see :class:`humanoid_crawl_env.HumanoidCrawlEnv`; it has no
+injury term, also under the fitness ``safe_efficiency``), and judged like every other optimiser: its
 current deterministic policy is evaluated by the harness's protocol (the problem's
 fitness, §2.4) at regular points of the budget, which gives it a curve on the same axes.
 

@@ -71,6 +71,14 @@ def test_defaults_are_the_papers():
     (dict(survivors=0, population_size=0), ">= 1"),
     (dict(parameter_change_probability=1.5), r"\[0, 1\]"),
     (dict(frequency_base_hz=0.0), "frequency_base_hz"),
+    (dict(initial_sensors=-1), "initial_sensors must be an integer >= 0"),
+    (dict(initial_sensors=1.5), "initial_sensors must be an integer >= 0"),
+    (dict(sensors=1), "sensors must be true or false"),
+    (dict(reflex_probability=1.5), r"reflex_probability must be in \[0, 1\]"),
+    (dict(reflex_probability=float("nan")), r"reflex_probability must be in \[0, 1\]"),
+    (dict(initial_sensor_weight=-0.1), "initial_sensor_weight must be a finite number >= 0"),
+    (dict(max_modulation_gain=0.0), r"max_modulation_gain must be in \(0, 1000\]"),
+    (dict(max_modulation_gain=float("inf")), "max_modulation_gain must be a finite number"),
 ])
 def test_bad_config_is_a_clear_error(values, message):
     with pytest.raises(ValueError, match=message):

@@ -53,6 +53,25 @@ def test_safe_efficiency_turns_the_injury_tally_on():
         Problem(fitness="safe_efficiency", env_kwargs={"injury": False})
 
 
+def test_a_run_on_safe_efficiency_is_judged_with_injury_charged(tmp_path):
+    """The GA evolves on distance / (energy + k + injury): its best scores below its plain
+    efficiency by the injury it took, the saved problem keeps the fitness and the tally, and the
+    best replays to the fitness the run reported."""
+    from optimizers import rollout
+
+    problem = Problem(episode_seconds=4.0, env_kwargs={"start_time": 0.5}, fitness="safe_efficiency")
+    result = run("ga", problem, Budget(48.0), seed=0, run_dir=tmp_path / "r", evaluator="serial",
+                 options={"population_size": 4, "survivors": 2, "offspring_per_survivor": 1})
+    assert 0 < result.best["fitness"] < result.best["efficiency"]
+    controller, saved = load_controller(tmp_path / "r" / "best.json")
+    assert saved.fitness == "safe_efficiency" and saved.env_kwargs["injury"] is True
+    env = saved.make_env()
+    try:
+        assert rollout(env, controller, saved, seed=0).to_dict() == result.best
+    finally:
+        env.close()
+
+
 def test_scenario_seeds_are_common_per_generation_new_each_generation_and_held_out():
     a = scenario_seeds(0, 3, 4)
     assert a == scenario_seeds(0, 3, 4) and len(set(a)) == 4
