@@ -10,10 +10,10 @@ graph beyond what its weights say). The channels, in order (:data:`CHANNELS`):
 channel                    value                                           why this scale
 =========================  ==============================================  =====================
 ``angle:<motor>`` (20)     joint angle / pi rad                            the widest range (shoulder, -50..180 deg) stays within [-1, 1]; 0 standing
-``velocity:<motor>`` (20)  joint velocity / 15 rad/s                       15 rad/s is the 90th percentile of abs(velocity) over random and evolved gaits (measured; median 1.8)
+``velocity:<motor>`` (20)  joint velocity / 15 rad/s                       15 rad/s is about the 90th percentile of abs(velocity) over random and evolved gaits (14.0, median 1.4: experiments/sensor-scales)
 ``pelvis_roll``            sin(roll): world-up in the pelvis frame, y      +1 lying on the right side, 0 upright or on the back; no wrap-around, heading-free
 ``pelvis_pitch``           sin(pitch): minus world-up in the pelvis, x     +1 face down, -1 on the back
-``spin_roll/pitch/yaw``    pelvis angular velocity in its own axes / 8     8 rad/s is the 90th percentile of abs(pelvis angular velocity) (measured; median 1.6)
+``spin_roll/pitch/yaw``    pelvis angular velocity in its own axes / 8     8 rad/s is about the 90th percentile of abs(pelvis angular velocity) (7.7, median 1.25: the same)
 ``com_height``             -1 at 0.1 m (lying), +1 at 1.0 m (standing)     linear between the two; the observation's world z (on a slope, not the height above the ground)
 ``contact:<group>`` (6)    1 touching the ground, 0 not                    only where the env has ``contact_sensors=True``
 =========================  ==============================================  =====================
