@@ -21,6 +21,15 @@
 # rerunning the script tries that comparison's failed runs again.
 set -uo pipefail
 cd "$(dirname "$0")/.."
+# CMA-ES's linear algebra goes through OpenBLAS, whose kernels (and roundings) differ between CPUs:
+# an AVX-512 Intel machine and an AVX2 AMD one give CMA-ES runs that part in the last digits. The
+# campaign spans sessions on whatever machine each gets, so it pins OpenBLAS's AVX2 ("Haswell")
+# kernels wherever they run; with them an AVX-512 machine gives the AVX2 machines' CMA-ES results
+# (tests/test_recorded_results.py's, checked 2026-12-15). PPO's PyTorch kernels have no such pin:
+# see experiments/README.md. The GA's results are the same on every CPU seen so far either way.
+if [ "$(uname -m)" = x86_64 ] && grep -qw avx2 /proc/cpuinfo 2>/dev/null; then
+    export OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE:-Haswell}
+fi
 HC=(.venv/bin/python -m optimizers.common.cli)
 PY=.venv/bin/python
 EXTRA=("$@")

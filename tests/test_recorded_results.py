@@ -4,7 +4,16 @@ problem, pinned in ``tests/recorded_results.json``. Any change to an optimiser's
 its defaults or the physics changes these numbers and fails here, on purpose: if the change
 is meant, regenerate the file and say so in the commit::
 
-    .venv/bin/python tests/test_recorded_results.py      # rewrites tests/recorded_results.json
+    .venv/bin/python tests/test_recorded_results.py      # rewrites this CPU class's results
+
+The numbers are kept **per CPU class** (:func:`cpu_class`: the CPU's vendor and the vector
+instructions PyTorch uses). The GA's results are the same on every class seen so far; CMA-ES's
+go through OpenBLAS's linear algebra and PPO's through PyTorch's kernels, whose code paths, and
+so whose roundings, differ between CPUs, and a rollout amplifies the last bit into another
+trajectory. So an entry is checked against its class's record, and, on a class with no record,
+only where every recorded class agrees (the GA); the others are skipped there, with the command
+that records the class. Regenerating writes the current class and keeps the others: after a
+meant change, regenerate on every class (or delete the classes you cannot run).
 """
 
 from __future__ import annotations
@@ -24,6 +33,36 @@ SEED = 5
 BUDGET_SIM_SECONDS = 60.0
 
 
+def cpu_class() -> str:
+    """The CPU's vendor (``vendor_id`` of ``/proc/cpuinfo``) and PyTorch's vector instructions
+    (``torch.backends.cpu.get_cpu_capability()``), e.g. ``"GenuineIntel AVX512"``: what decides
+    which code paths of OpenBLAS and PyTorch (MKL) a result went through."""
+    import platform
+
+    import torch
+
+    vendor = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("vendor_id"):
+                vendor = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{vendor} {torch.backends.cpu.get_cpu_capability()}"
+
+
+def recorded(entry: str, record: dict | None = None) -> dict | None:
+    """The result to expect for ``entry`` here: this CPU class's record, else the one every
+    recorded class agrees on, else None (nothing to compare with on this class)."""
+    by_class = (record or json.loads(RECORD.read_text()))["results"]
+    mine = by_class.get(cpu_class())
+    if mine is not None:
+        return mine[entry]
+    values = [results[entry] for results in by_class.values()]
+    return values[0] if all(v == values[0] for v in values) else None
+
+
 def _result(entry: str, run_dir: Path) -> dict[str, float]:
     from optimizers import Budget, Problem, registry, run
     from optimizers.common.runner import parse_entry
@@ -41,20 +80,34 @@ def _result(entry: str, run_dir: Path) -> dict[str, float]:
 
 @pytest.mark.parametrize("entry", ENTRIES)
 def test_recorded_result(entry, tmp_path):
-    recorded = json.loads(RECORD.read_text())["results"]
-    assert _result(entry, tmp_path / "run") == recorded[entry], (
-        f"{entry}'s result changed; if that is meant, regenerate {RECORD.name} (see this module's docstring)")
+    expected = recorded(entry)
+    if expected is None:
+        pytest.skip(f"{entry}'s result depends on the CPU and none is recorded for this one ({cpu_class()}); "
+                    f"`.venv/bin/python tests/test_recorded_results.py` records it")
+    assert _result(entry, tmp_path / "run") == expected, (
+        f"{entry}'s result changed on {cpu_class()}; if that is meant, regenerate {RECORD.name} "
+        "(see this module's docstring)")
+
+
+def test_the_ga_gives_the_same_results_on_every_recorded_cpu_class():
+    """What the docstring says of the GA, checked on the record (every class holds every entry)."""
+    by_class = json.loads(RECORD.read_text())["results"]
+    assert all(set(results) == set(ENTRIES) for results in by_class.values())
+    for entry in ("ga", "ga:integral", "ga:sensory"):
+        assert len({json.dumps(results[entry]) for results in by_class.values()}) == 1, entry
 
 
 if __name__ == "__main__":
+    doc = json.loads(RECORD.read_text()) if RECORD.exists() else {"results": {}}
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
         for entry in ENTRIES:
             results[entry] = _result(entry, Path(tmp) / entry.replace(":", "-"))
             print(entry, results[entry], file=sys.stderr)
-    doc = {"command": ".venv/bin/python tests/test_recorded_results.py",
-           "problem": "2 s trials, start point at 0.5 s, efficiency fitness", "seed": SEED,
-           "budget_sim_seconds": BUDGET_SIM_SECONDS, "options": "each optimiser's SMOKE_OPTIONS",
-           "results": results}
+    doc.update({"command": ".venv/bin/python tests/test_recorded_results.py",
+                "problem": "2 s trials, start point at 0.5 s, efficiency fitness", "seed": SEED,
+                "budget_sim_seconds": BUDGET_SIM_SECONDS, "options": "each optimiser's SMOKE_OPTIONS",
+                "results_are": "per CPU class (test_recorded_results.cpu_class)"})
+    doc["results"] = {**doc["results"], cpu_class(): results}
     RECORD.write_text(json.dumps(doc, indent=2) + "\n")
-    print(f"wrote {RECORD}", file=sys.stderr)
+    print(f"wrote {cpu_class()}'s results to {RECORD}", file=sys.stderr)

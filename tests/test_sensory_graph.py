@@ -212,14 +212,28 @@ def test_open_loop_files_of_schema_versions_1_and_2_still_load_and_act_alike(tmp
 @pytest.mark.parametrize("run", ["ga-seed2", "ppo-seed2"])  # CMA-ES's bests are the same kind as the GA's
 def test_the_committed_version_2_files_still_replay_to_their_fitness(run):
     """Real files of schema version 2, written before sensors existed (experiments/quick-paper):
-    an open-loop graph of each optimiser and a PPO policy load and replay to what they scored."""
-    path = Path(__file__).resolve().parent.parent / "experiments" / "quick-paper" / run / "best.json"
+    an open-loop graph of each optimiser and a PPO policy load and replay to what they scored.
+    An open-loop graph replays to it on every CPU; a PPO policy's forward pass goes through
+    PyTorch's kernels, whose roundings differ between CPU classes, so its replay is pinned per
+    class (``tests/recorded_results.json``, ``replays``; the file's own score on the class that
+    trained it), and skipped on a class with none."""
+    from test_recorded_results import RECORD, cpu_class
+
+    relative = f"experiments/quick-paper/{run}/best.json"
+    path = Path(__file__).resolve().parent.parent / relative
     doc = json.loads(path.read_text())
     assert doc["schema_version"] == 2
+    expected = doc["result"]["fitness"]
+    if doc["kind"] != "oscillator_graph":
+        replays = json.loads(RECORD.read_text())["replays"][relative]
+        assert replays["AuthenticAMD AVX2"] == expected  # the class it was trained on
+        expected = replays.get(cpu_class())
+        if expected is None:
+            pytest.skip(f"no replay of {relative} is recorded for this CPU class ({cpu_class()})")
     controller, problem = load_controller(path)
     env = problem.make_env()
     try:
-        assert rollout(env, controller, problem).fitness == doc["result"]["fitness"]
+        assert rollout(env, controller, problem).fitness == expected
     finally:
         env.close()
 
