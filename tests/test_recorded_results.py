@@ -6,8 +6,8 @@ is meant, regenerate the file and say so in the commit::
 
     .venv/bin/python tests/test_recorded_results.py      # rewrites this CPU class's results
 
-The numbers are kept **per CPU class** (:func:`cpu_class`: the CPU's vendor and the vector
-instructions PyTorch uses). The GA's results are the same on every class seen so far; CMA-ES's
+The numbers are kept **per CPU class** (``optimizers.common.provenance.cpu_class``: the CPU's
+vendor and the vector instructions PyTorch uses). The GA's results are the same on every class seen so far; CMA-ES's
 go through OpenBLAS's linear algebra and PPO's through PyTorch's kernels, whose code paths, and
 so whose roundings, differ between CPUs, and a rollout amplifies the last bit into another
 trajectory. So an entry is checked against its class's record, and, on a class with no record,
@@ -25,31 +25,14 @@ from pathlib import Path
 
 import pytest
 
+from optimizers.common.provenance import cpu_class
+
 RECORD = Path(__file__).resolve().parent / "recorded_results.json"
 ENTRIES = ("ga", "ga:integral", "ga:sensory", "cma", "ppo", "ppo fused_adam=false")
 """Registry entries, and one with an option on top (``ENTRY KEY=VALUE``): PPO with SB3's own
 Adam loop, whose numbers are PPO's from before ``fused_adam``."""
 SEED = 5
 BUDGET_SIM_SECONDS = 60.0
-
-
-def cpu_class() -> str:
-    """The CPU's vendor (``vendor_id`` of ``/proc/cpuinfo``) and PyTorch's vector instructions
-    (``torch.backends.cpu.get_cpu_capability()``), e.g. ``"GenuineIntel AVX512"``: what decides
-    which code paths of OpenBLAS and PyTorch (MKL) a result went through."""
-    import platform
-
-    import torch
-
-    vendor = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("vendor_id"):
-                vendor = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{vendor} {torch.backends.cpu.get_cpu_capability()}"
 
 
 def recorded(entry: str, record: dict | None = None) -> dict | None:
@@ -89,6 +72,16 @@ def test_recorded_result(entry, tmp_path):
         "(see this module's docstring)")
 
 
+def test_the_cpu_class_names_the_vector_instructions_pytorch_uses():
+    """``cpu_class`` reads /proc/cpuinfo without importing torch; it must name what torch picks."""
+    import platform
+
+    torch = pytest.importorskip("torch")
+    if platform.system() != "Linux" or platform.machine() != "x86_64":
+        pytest.skip("cpu_class reads the ISA from /proc/cpuinfo's flags on x86_64 Linux only")
+    assert cpu_class().split()[-1] == torch.backends.cpu.get_cpu_capability()
+
+
 def test_the_ga_gives_the_same_results_on_every_recorded_cpu_class():
     """What the docstring says of the GA, checked on the record (every class holds every entry)."""
     by_class = json.loads(RECORD.read_text())["results"]
@@ -107,7 +100,7 @@ if __name__ == "__main__":
     doc.update({"command": ".venv/bin/python tests/test_recorded_results.py",
                 "problem": "2 s trials, start point at 0.5 s, efficiency fitness", "seed": SEED,
                 "budget_sim_seconds": BUDGET_SIM_SECONDS, "options": "each optimiser's SMOKE_OPTIONS",
-                "results_are": "per CPU class (test_recorded_results.cpu_class)"})
+                "results_are": "per CPU class (optimizers.common.provenance.cpu_class)"})
     doc["results"] = {**doc["results"], cpu_class(): results}
     RECORD.write_text(json.dumps(doc, indent=2) + "\n")
     print(f"wrote {cpu_class()}'s results to {RECORD}", file=sys.stderr)

@@ -217,7 +217,8 @@ def test_the_committed_version_2_files_still_replay_to_their_fitness(run):
     PyTorch's kernels, whose roundings differ between CPU classes, so its replay is pinned per
     class (``tests/recorded_results.json``, ``replays``; the file's own score on the class that
     trained it), and skipped on a class with none."""
-    from test_recorded_results import RECORD, cpu_class
+    from optimizers.common.provenance import cpu_class
+    from test_recorded_results import RECORD
 
     relative = f"experiments/quick-paper/{run}/best.json"
     path = Path(__file__).resolve().parent.parent / relative

@@ -59,8 +59,36 @@ def _cpu_model() -> str:
     return platform.processor() or platform.machine()
 
 
+def _cpuinfo(key: str) -> str | None:
+    """The first ``key`` line's value in ``/proc/cpuinfo`` (Linux), or None."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.split(":", 1)[0].strip() == key:
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return None
+
+
+def cpu_class() -> str:
+    """The kind of CPU a result belongs to: its vendor and the vector instructions PyTorch's
+    kernels use on it, named as ``torch.backends.cpu.get_cpu_capability()`` names them
+    (``"GenuineIntel AVX512"``, ``"AuthenticAMD AVX2"``), read from ``/proc/cpuinfo`` without
+    importing torch. The GA's results are the same on every kind seen so far; CMA-ES's
+    (OpenBLAS) and PPO's (PyTorch, MKL) differ between kinds (README, *Comparing optimisers*)."""
+    vendor = _cpuinfo("vendor_id") or platform.machine() or "unknown"
+    flags = set((_cpuinfo("flags") or "").split())
+    if {"avx512f", "avx512bw", "avx512vl", "avx512dq"} <= flags:
+        isa = "AVX512"
+    elif {"avx2", "fma"} <= flags:
+        isa = "AVX2"
+    else:
+        isa = "DEFAULT"
+    return f"{vendor} {isa}"
+
+
 def machine() -> dict[str, Any]:
-    return {"platform": platform.platform(), "cpu": _cpu_model(), "cpus": os.cpu_count(),
+    return {"platform": platform.platform(), "cpu": _cpu_model(), "cpu_class": cpu_class(), "cpus": os.cpu_count(),
             "python": sys.version.split()[0]}
 
 
