@@ -35,10 +35,10 @@ SEED = 5
 BUDGET_SIM_SECONDS = 60.0
 
 
-def recorded(entry: str, record: dict | None = None) -> dict | None:
+def recorded(entry: str) -> dict | None:
     """The result to expect for ``entry`` here: this CPU class's record, else the one every
     recorded class agrees on, else None (nothing to compare with on this class)."""
-    by_class = (record or json.loads(RECORD.read_text()))["results"]
+    by_class = json.loads(RECORD.read_text())["results"]
     mine = by_class.get(cpu_class())
     if mine is not None:
         return mine[entry]

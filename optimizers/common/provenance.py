@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import platform
 import subprocess
@@ -49,25 +50,22 @@ def package_versions() -> dict[str, str | None]:
     return versions
 
 
+@functools.lru_cache(maxsize=1)
+def _cpuinfo() -> dict[str, str]:
+    """The first processor's fields in ``/proc/cpuinfo`` (Linux; empty elsewhere)."""
+    fields: dict[str, str] = {}
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            key, sep, value = line.partition(":")
+            if sep:
+                fields.setdefault(key.strip().lower(), value.strip())
+    except OSError:
+        pass
+    return fields
+
+
 def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.lower().startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
-def _cpuinfo(key: str) -> str | None:
-    """The first ``key`` line's value in ``/proc/cpuinfo`` (Linux), or None."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.split(":", 1)[0].strip() == key:
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return None
+    return _cpuinfo().get("model name") or platform.processor() or platform.machine()
 
 
 def cpu_class() -> str:
@@ -76,8 +74,8 @@ def cpu_class() -> str:
     (``"GenuineIntel AVX512"``, ``"AuthenticAMD AVX2"``), read from ``/proc/cpuinfo`` without
     importing torch. The GA's results are the same on every kind seen so far; CMA-ES's
     (OpenBLAS) and PPO's (PyTorch, MKL) differ between kinds (README, *Comparing optimisers*)."""
-    vendor = _cpuinfo("vendor_id") or platform.machine() or "unknown"
-    flags = set((_cpuinfo("flags") or "").split())
+    vendor = _cpuinfo().get("vendor_id") or platform.machine() or "unknown"
+    flags = set(_cpuinfo().get("flags", "").split())
     if {"avx512f", "avx512bw", "avx512vl", "avx512dq"} <= flags:
         isa = "AVX512"
     elif {"avx2", "fma"} <= flags:
