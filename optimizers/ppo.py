@@ -75,9 +75,10 @@ class PPOConfig(OptimizerConfig):
         batch_size: 64, gae_lambda: 0.95, gamma: 0.99, n_epochs: 10, ent_coef: 0.0,
         learning_rate: 2.5e-4, clip_range: 0.2
 
-    with one change: ``n_timesteps`` is replaced by the run's budget. The 8 environments run in
-    one worker process per core (4 a process on 2 cores; each environment's steps bit-identical
-    to SB3's ``SubprocVecEnv`` of a process each: :mod:`optimizers.common.vec_env`), so an
+    with one change: ``n_timesteps`` is replaced by the run's budget. The 8 environments step
+    an equal share a core, the trainer's own process stepping one share (on 2 cores, 4 here and
+    4 in one worker: :func:`optimizers.common.runner.vec_env_layout`; each environment's steps
+    bit-identical to SB3's ``SubprocVecEnv`` of a process each: :mod:`optimizers.common.vec_env`), so an
     update sees 16,384 steps, 273 simulated s at 60 Hz. (Until 2026-12-15 the default was 2
     environments, one a core, and SB3's Adam loop (``fused_adam``); the PPO runs of
     ``experiments/quick-paper`` and ``experiments/quick-robust`` use those, as their
@@ -88,8 +89,9 @@ class PPOConfig(OptimizerConfig):
     """
 
     n_envs: int = 8
-    """Environments stepped in parallel (rl-zoo3: 8), in at most one worker process per core
-    (in this process, SB3's DummyVecEnv, when 1)."""
+    """Environments stepped in parallel (rl-zoo3: 8): with more than cores, an equal share a
+    core, one share in the trainer's process and the rest in worker processes; with at most
+    one a core, one worker each; in this process, SB3's DummyVecEnv, when 1."""
     n_steps: int = 2048
     """Steps per environment per rollout (rl-zoo3)."""
     batch_size: int = 64

@@ -5,6 +5,8 @@ episode ends and resets included, and PPO's whole result with it."""
 from __future__ import annotations
 
 import functools
+import subprocess
+import sys
 
 import gymnasium as gym
 import numpy as np
@@ -72,6 +74,42 @@ def test_three_envs_in_two_processes_step_as_three_processes():
     assert all(grouped[3])  # after a step, each env's last reset info (not empty: the env's info at reset)
 
 
+def test_envs_stepped_in_this_process_step_as_in_processes_of_their_own():
+    """The trainer's process steps some environments itself while a worker steps the rest
+    (the layout PPO trains on with more environments than cores): nothing they return changes."""
+    own = _play(SubprocVecEnv(_fns(3), start_method=_start_method()))
+    for in_process, processes in ((2, 1), (1, 1), (3, 0)):
+        vec = GroupedSubprocVecEnv(_fns(3), processes=processes, start_method=_start_method(), in_process=in_process)
+        assert len(vec.processes) == processes and [g is None for g, _ in vec.where].count(True) == in_process
+        _same(_play(vec), own)
+
+
+def test_bad_layouts_are_refused_with_the_accepted_values():
+    with pytest.raises(ValueError, match=r"in_process must be an integer in 0..n_envs \(3\); got 4"):
+        GroupedSubprocVecEnv(_fns(3), processes=1, in_process=4)
+    with pytest.raises(ValueError, match=r"with all 3 environments in this process, processes must be 0; got 1"):
+        GroupedSubprocVecEnv(_fns(3), processes=1, in_process=3)
+    with pytest.raises(ValueError, match=r"processes must be an integer in 1..n_envs \(1\)"):
+        GroupedSubprocVecEnv(_fns(3), processes=2, in_process=2)
+
+
+def test_layout_gives_each_core_an_equal_share_and_the_trainer_one_of_them():
+    assert harness.vec_env_layout(8, 2) == (4, 1)  # rl-zoo3's 8 on 2 cores: 4 here, 4 in one worker
+    assert harness.vec_env_layout(8, 4) == (2, 3)
+    assert harness.vec_env_layout(9, 2) == (4, 1)
+    assert harness.vec_env_layout(8, 1) == (8, 0)
+    assert harness.vec_env_layout(2, 2) == (0, 2)  # one a core: SubprocVecEnv's process each
+    assert harness.vec_env_layout(3, 8) == (0, 3)
+
+
+def test_a_worker_starts_without_torch_or_stable_baselines3():
+    """A worker imports only what its environments need (a PPO run's start-up waits for it)."""
+    code = ("import sys, optimizers.common.vec_worker, optimizers.common.runner; "
+            "print(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
 def test_images_come_back_in_env_order_as_from_one_process_each():
     noisy = PROBLEM.with_env_kwargs(start_noise=0.3)  # each env's seed its own start, so each its own picture
     fns = [functools.partial(noisy.make_env, render_mode="rgb_array") for _ in range(3)]
@@ -106,9 +144,12 @@ def test_ppo_with_more_envs_than_cores_gives_the_result_of_one_process_each(tmp_
     grouped = harness.run("ppo", PROBLEM, budget, seed=3, run_dir=tmp_path / "grouped", options=options)
     made = []
     monkeypatch.setattr("optimizers.common.vec_env.GroupedSubprocVecEnv",
-                        lambda fns, processes, start_method: made.append(processes) or SubprocVecEnv(fns, start_method))
+                        lambda fns, processes, start_method, in_process: made.append((in_process, processes))
+                        or SubprocVecEnv(fns, start_method))
     own = harness.run("ppo", PROBLEM, budget, seed=3, run_dir=tmp_path / "own", options=options)
-    assert made == [2]  # the second run stepped its 4 envs in SubprocVecEnv's 4 processes
+    # The harness's layout for 4 envs on 2 cores, which the first run stepped in: 2 in the
+    # trainer's process, 2 in one worker. The second stepped them in SubprocVecEnv's 4 processes.
+    assert made == [(2, 1)]
     points = [[{k: v for k, v in p.items() if k != "wall_seconds"} for p in harness.load_curve(r.run_dir)]
               for r in (grouped, own)]
     assert points[0] == points[1] and len(points[0]) >= 2

@@ -14,9 +14,10 @@
 5. Closed-loop trials (§4's sensor nodes, ``ga:sensory``) against raw physics stepping the
    very torques they applied, in one process; open-loop trials beside them the same way.
 6. PPO training (rl-zoo3's hyperparameters) through the harness, in simulated seconds per wall
-   second: as it ran until 2026-12-15 (2 environments, SB3's Adam loop), with rl-zoo3's 8
-   environments (4 a process on 2 cores), and with fused Adam on top (today's defaults),
-   against the raw physics of two processes from (2).
+   second of the whole run and of its training alone: as it ran until 2026-12-15 (2
+   environments, SB3's Adam loop), with rl-zoo3's 8 environments (4 in each of 2 workers), with
+   fused Adam on top, and with 4 of the 8 stepped in the trainer's own process (today's
+   defaults), against the raw physics of two processes from (2).
 """
 
 from __future__ import annotations
@@ -261,34 +262,99 @@ environments, 2 with 8 (2,048 steps an environment each), and one charged evalua
 at the end (``n_evaluations=1``, so that the rate is training's, not evaluation's)."""
 
 
-PPO_SETTINGS = {"PPO before: 2 envs, Adam loop": {"n_envs": 2, "fused_adam": False},
-                "PPO: 8 envs, Adam loop": {"n_envs": 8, "fused_adam": False},
-                "PPO now: 8 envs, fused Adam": {"n_envs": 8, "fused_adam": True}}
-"""The PPO runs timed: the defaults until 2026-12-15, rl-zoo3's 8 environments alone, and
-today's defaults (8 environments and fused Adam)."""
+def _old_layout(n_envs: int, cores: int) -> tuple[int, int]:
+    """The harness's layout until 2026-12-15 (commit bae6a73): every environment in a worker, one worker a core."""
+    return 0, min(n_envs, cores)
 
 
-def ppo_rates(budget_seconds: float = PPO_BUDGET) -> dict[str, float]:
-    """Simulated s per wall s of a PPO run of ``budget_seconds`` on the paper's problem, in
-    each setting of :data:`PPO_SETTINGS`."""
+PPO_SETTINGS = {"PPO before: 2 envs, Adam loop": ({"n_envs": 2, "fused_adam": False}, _old_layout),
+                "PPO: 8 envs in 2 workers, Adam loop": ({"n_envs": 8, "fused_adam": False}, _old_layout),
+                "PPO: 8 envs in 2 workers, fused Adam": ({"n_envs": 8, "fused_adam": True}, _old_layout),
+                "PPO now: 8 envs, 4 in the trainer": ({"n_envs": 8, "fused_adam": True}, None)}
+"""The PPO runs timed, each change on the one before: the defaults until 2026-12-15 (2
+environments, SB3's Adam loop), rl-zoo3's 8 environments (4 in each of 2 workers), fused Adam,
+and today's layout (:func:`~optimizers.common.runner.vec_env_layout`: 4 stepped in the
+trainer's own process, 4 in one worker), which is today's default. ``None``: the harness's
+own layout. No setting changes a result but the first two (tests/test_recorded_results.py)."""
+
+
+def ppo_rates(budget_seconds: float = PPO_BUDGET, repeats: int = 2) -> dict[str, tuple[float, float]]:
+    """For each setting of :data:`PPO_SETTINGS`, PPO runs of ``budget_seconds`` on the paper's
+    problem: ``(simulated s per wall s of the whole run, of its training alone)``, the fastest
+    of ``repeats`` runs each (interleaved: the fastest is the least disturbed; the runs of a
+    setting give the same result). The whole run includes start-up (imports, worker
+    processes, the model) and the final evaluation, about 4 s whatever the setting; training
+    alone is ``model.learn``, its rollouts and updates, which is what a long run's simulated
+    seconds cost."""
     import tempfile
     from pathlib import Path
+
+    from stable_baselines3 import PPO
 
     from . import runner
     from .problem import Budget
 
-    rates = {}
+    rates = {name: (0.0, 0.0) for name in PPO_SETTINGS}
+    learn = PPO.learn
+    learning: list[float] = []
+
+    def timed_learn(self: PPO, *args: Any, **kwargs: Any) -> Any:
+        start = time.perf_counter()
+        try:
+            return learn(self, *args, **kwargs)
+        finally:
+            learning.append(time.perf_counter() - start)
+
+    layout = runner.vec_env_layout
     with tempfile.TemporaryDirectory(prefix="humanoid-crawl-bench-ppo-") as tmp:
-        for k, (name, options) in enumerate(PPO_SETTINGS.items()):
-            start = time.perf_counter()
-            result = runner.run("ppo", Problem(), Budget(budget_seconds), seed=0, run_dir=Path(tmp) / str(k),
-                                options={**options, "n_evaluations": 1}, progress=False)
-            rates[name] = result.sim_seconds_used / (time.perf_counter() - start)
+        for repeat in range(repeats):
+            for k, (name, (options, rule)) in enumerate(PPO_SETTINGS.items()):
+                learning.clear()
+                PPO.learn, runner.vec_env_layout = timed_learn, rule or layout
+                try:
+                    start = time.perf_counter()
+                    result = runner.run("ppo", Problem(), Budget(budget_seconds), seed=0,
+                                        run_dir=Path(tmp) / f"{k}-{repeat}",
+                                        options={**options, "n_evaluations": 1}, progress=False)
+                    whole = time.perf_counter() - start
+                finally:
+                    PPO.learn, runner.vec_env_layout = learn, layout
+                trained = result.sim_seconds_used - Problem().evaluation_seconds  # the steps, not the evaluation
+                rates[name] = (max(rates[name][0], result.sim_seconds_used / whole),
+                               max(rates[name][1], trained / sum(learning)))
     return rates
 
 
-def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int = 2) -> None:
+def print_ppo(raw2: float, workers: int) -> None:
+    """The PPO section of the bench (section 6), beside ``raw2``, the raw physics rate of
+    ``workers`` processes."""
+    ppo = ppo_rates()
+    print(f"\nPPO training (rl-zoo3's hyperparameters; {PPO_BUDGET:g} sim s a run), simulated s per wall s: "
+          "of the whole run (start-up and one evaluation included) and of its training alone (model.learn)")
+    print(f"{'setting':38s} {'whole run':>10s} {'training':>10s}")
+    for name, (whole, training) in ppo.items():
+        print(f"{name:38s} {whole:10.1f} {training:10.1f}")
+    print(f"{f'raw, {workers} processes (GA trials)':38s} {raw2:10.1f}")
+    (before, _), (eight, _), (fused, _), (now, _) = ppo.values()
+    (before_t, eight_t, fused_t, now_t) = (training for _, training in ppo.values())
+    print("ratios                                  whole run   training")
+    print(f"  PPO now / before                      {now / before:6.3f}     {now_t / before_t:6.3f}   (goal >= 2)")
+    print(f"  8 envs / 2 envs, Adam loop            {eight / before:6.3f}     {eight_t / before_t:6.3f}")
+    print(f"  fused Adam / loop, 8 envs             {fused / eight:6.3f}     {fused_t / eight_t:6.3f}")
+    print(f"  4 in the trainer / 2 workers          {now / fused:6.3f}     {now_t / fused_t:6.3f}")
+    print(f"  PPO now / raw {workers} processes             {now / raw2:6.3f}     {now_t / raw2:6.3f}")
+
+
+def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int = 2, only: str | None = None) -> None:
     from humanoid_crawl_env import bench as env_bench
+
+    if only == "ppo":  # section 6 alone, beside the raw physics it is compared with
+        problem = Problem()
+        ga = registry.get("ga")
+        controllers = ga(ga.Config(), problem, seed=0).ask()[:trials]
+        seconds_raw = min(_raw_in_processes(controllers, problem, workers) for _ in range(2))
+        print_ppo(trials * problem.episode_seconds / seconds_raw, workers)
+        return
 
     env_bench.main(["--seconds", str(seconds), "--repeats", str(repeats)])
     r = evaluator_rates(trials, workers)
@@ -332,18 +398,7 @@ def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int
     closed = next(n for n in c if n.startswith("closed loop"))
     print("ratios")
     print(f"  closed-loop trial / raw physics {c[closed] / c['raw physics of closed loop']:6.3f}   (goal <= 1.15)")
-    ppo = ppo_rates()
-    print(f"\nPPO training (rl-zoo3's hyperparameters; {PPO_BUDGET:g} sim s a run, start-up and one "
-          "evaluation included), simulated s per wall s")
-    for name, rate in ppo.items():
-        print(f"{name:34s} {rate:10.1f}")
-    print(f"{f'raw, {workers} processes (GA trials)':34s} {raw2:10.1f}")
-    before, eight, now = ppo.values()
-    print("ratios")
-    print(f"  PPO now / before                {now / before:6.3f}   (goal >= 2)")
-    print(f"  8 envs / 2 envs, Adam loop      {eight / before:6.3f}")
-    print(f"  fused Adam / loop, 8 envs       {now / eight:6.3f}")
-    print(f"  PPO now / raw {workers} processes       {now / raw2:6.3f}")
+    print_ppo(raw2, workers)
     e = engine_rates(trials, workers)
     if e is None:
         print("\nMuJoCo twin: not measured (the mujoco package is not installed)")

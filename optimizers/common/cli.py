@@ -184,6 +184,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per env timing")
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--trials", type=int, default=24, help="trials of 20 s per evaluator timing")
+    p.add_argument("--only", choices=["ppo"], default=None,
+                   help="one section alone: ppo, PPO training beside the raw physics of 2 processes (about 6 min)")
     return parser
 
 
@@ -473,7 +475,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from .benchmark import main as bench_main
 
     check_settings(args.seconds, args.repeats)  # before any timing starts
-    bench_main(seconds=args.seconds, repeats=args.repeats, trials=args.trials)
+    bench_main(seconds=args.seconds, repeats=args.repeats, trials=args.trials, only=args.only)
     return 0
 
 

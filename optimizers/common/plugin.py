@@ -300,10 +300,10 @@ class TrainingContext(ABC):
 
     @abstractmethod
     def make_vec_env(self, n_envs: int) -> Any:
-        """A stable-baselines3 VecEnv of ``n_envs`` environments of the problem (in at most
-        one worker process per core when more than one, several a process when there are more
-        environments than cores, each bit-identical to SB3's ``SubprocVecEnv``: see
-        :mod:`optimizers.common.vec_env`), every step of which is charged to the budget; a step that would
+        """A stable-baselines3 VecEnv of ``n_envs`` environments of the problem (with more than
+        one, an equal share a core, the trainer's own process stepping one share when there are
+        more environments than cores: :func:`optimizers.common.runner.vec_env_layout`; each
+        bit-identical to SB3's ``SubprocVecEnv``: see :mod:`optimizers.common.vec_env`), every step of which is charged to the budget; a step that would
         overspend it raises :class:`BudgetSpent`. Its ``episode_journals()`` and
         ``restore_episodes(journals)`` save and restore the environments mid-episode
         (:class:`optimizers.common.charging.ChargedVecEnv`)."""

@@ -557,6 +557,24 @@ def _make_env(problem: dict[str, Any]) -> gym.Env:
     return JournaledEnv(Problem.from_dict(problem).make_env())
 
 
+def vec_env_layout(n_envs: int, cores: int) -> tuple[int, int]:
+    """Where a trainer's ``n_envs`` environments step: ``(in_process, processes)``, how many in
+    the trainer's own process and in how many worker processes the rest.
+
+    With more environments than cores, every core steps an equal share and the trainer's
+    process is one of them: it would otherwise wait while the workers step (on 2 cores,
+    rl-zoo3's 8 environments step as 4 here and 4 in one worker, not 4 + 4 in two workers
+    beside an idle trainer; ``make bench``, *PPO training*). With at most one environment a
+    core, one worker process each, as SB3's ``SubprocVecEnv``. Only speed depends on the
+    layout, never a result: an environment returns the same wherever it steps
+    (tests/test_vec_env.py)."""
+    cores = max(cores, 1)
+    if n_envs <= cores:
+        return 0, n_envs
+    in_process = n_envs // cores
+    return in_process, min(n_envs - in_process, cores - 1)
+
+
 class HarnessTrainingContext(TrainingContext):
     """The harness's side of a :class:`Trainer` run: charged envs and evaluations, the curve, the best."""
 
@@ -598,10 +616,11 @@ class HarnessTrainingContext(TrainingContext):
         if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
             raise PluginError(f"{self.label}: ctx.make_vec_env(n_envs) needs an integer >= 1; got {n_envs!r}")
         fns = [functools.partial(_make_env, self.problem.to_dict()) for _ in range(n_envs)]
-        # One process per core at most (rl-zoo3's 8 environments on 2 cores: 4 a process), each
-        # environment's steps bit-identical to SubprocVecEnv's process of its own.
-        vec = DummyVecEnv(fns) if n_envs == 1 else GroupedSubprocVecEnv(
-            fns, processes=min(n_envs, default_workers()), start_method=_start_method())
+        if n_envs == 1:
+            vec = DummyVecEnv(fns)
+        else:  # each environment's steps bit-identical to SubprocVecEnv's process of its own
+            in_process, processes = vec_env_layout(n_envs, default_workers())
+            vec = GroupedSubprocVecEnv(fns, processes=processes, start_method=_start_method(), in_process=in_process)
         return ChargedVecEnv(vec, self.meter, 1.0 / self.problem.control_hz)
 
     def evaluate(self, controller: Controller) -> EpisodeResult:

@@ -3,11 +3,13 @@
 SB3's ``SubprocVecEnv`` gives every environment a process of its own. rl-zoo3 trains PPO on the
 humanoid with 8 environments, and on a 2-core machine 8 processes contend for 2 cores while
 the main process waits for the slowest. :class:`GroupedSubprocVecEnv` steps the same
-environments in ``processes`` workers, each stepping its share one after the other with SB3's
-own per-environment rule (auto-reset, ``terminal_observation``, ``TimeLimit.truncated``), and
+environments in ``processes`` workers, and optionally some in the main process itself while
+the workers step theirs, each group stepping its share one after the other with SB3's own
+per-environment rule (auto-reset, ``terminal_observation``, ``TimeLimit.truncated``), and
 stacks the results as ``SubprocVecEnv`` does. Every environment sees the same calls in the same
 order either way, so the observations, rewards (float64, as ``SubprocVecEnv`` gives them; SB3's
-``DummyVecEnv`` gives float32) and infos are bit-identical to ``SubprocVecEnv``'s (tested).
+``DummyVecEnv`` gives float32) and infos are bit-identical to ``SubprocVecEnv``'s (tested). The
+workers run :mod:`optimizers.common.vec_worker`, which imports neither SB3 nor torch.
 """
 
 from __future__ import annotations
@@ -19,77 +21,10 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3.common.vec_env.base_vec_env import CloudpickleWrapper, VecEnv, VecEnvIndices
-from stable_baselines3.common.vec_env.patch_gym import _patch_env
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 from stable_baselines3.common.vec_env.subproc_vec_env import _stack_obs
 
-
-def _step(env: gym.Env, action: Any, reset_info: dict[str, Any]) -> tuple:
-    """One environment's step as SB3's ``SubprocVecEnv`` worker takes it (stable-baselines3
-    2.x, ``subproc_vec_env._worker``): a finished episode resets at once, and its last
-    observation goes into the info. ``reset_info`` is the environment's last reset's, which
-    SB3's worker sends with every step."""
-    observation, reward, terminated, truncated, info = env.step(action)
-    done = terminated or truncated
-    info["TimeLimit.truncated"] = truncated and not terminated
-    if done:
-        info["terminal_observation"] = observation
-        observation, reset_info = env.reset()
-    return observation, reward, done, info, reset_info
-
-
-def _worker(remote: Any, parent_remote: Any, env_fns: CloudpickleWrapper) -> None:
-    from stable_baselines3.common.env_util import is_wrapped
-
-    parent_remote.close()
-    envs = [_patch_env(fn()) for fn in env_fns.var]
-    reset_infos: list[dict[str, Any]] = [{} for _ in envs]
-    while True:
-        try:
-            cmd, data = remote.recv()
-            if cmd == "step":
-                out = [_step(env, action, info) for env, action, info in zip(envs, data, reset_infos, strict=True)]
-                reset_infos = [step[4] for step in out]
-                remote.send(out)
-            elif cmd == "reset":
-                out = []
-                for env, (seed, options) in zip(envs, data, strict=True):
-                    out.append(env.reset(seed=seed, **({"options": options} if options else {})))
-                reset_infos = [info for _, info in out]
-                remote.send(out)
-            elif cmd == "env_method":
-                indices, name, args, kwargs = data
-                remote.send([envs[i].get_wrapper_attr(name)(*args, **kwargs) for i in indices])
-            elif cmd == "get_attr":
-                indices, name = data
-                remote.send([envs[i].get_wrapper_attr(name) for i in indices])
-            elif cmd == "set_attr":
-                indices, name, value = data
-                remote.send([setattr(envs[i], name, value) for i in indices])
-            elif cmd == "has_attr":
-                try:
-                    for env in envs:
-                        env.get_wrapper_attr(data)
-                    remote.send(True)
-                except AttributeError:
-                    remote.send(False)
-            elif cmd == "is_wrapped":
-                indices, wrapper = data
-                remote.send([is_wrapped(envs[i], wrapper) for i in indices])
-            elif cmd == "render":
-                (indices,) = data
-                remote.send([envs[i].render() for i in indices])
-            elif cmd == "get_spaces":
-                remote.send((envs[0].observation_space, envs[0].action_space))
-            elif cmd == "close":
-                for env in envs:
-                    env.close()
-                remote.close()
-                break
-            else:
-                raise NotImplementedError(f"`{cmd}` is not implemented in the worker")
-        except (EOFError, KeyboardInterrupt):
-            break
+from .vec_worker import EnvFns, EnvGroup, worker
 
 
 def split(n_envs: int, processes: int) -> list[list[int]]:
@@ -106,33 +41,62 @@ def split(n_envs: int, processes: int) -> list[list[int]]:
 
 
 class GroupedSubprocVecEnv(VecEnv):
-    """``SubprocVecEnv``'s environments, ``len(env_fns) / processes`` to a worker process."""
+    """``SubprocVecEnv``'s environments, several to a worker process, and optionally the first
+    ``in_process`` of them in this process.
 
-    def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], processes: int, start_method: str | None = None):
-        self.groups = split(len(env_fns), processes)
-        self.where = [(g, i) for g, group in enumerate(self.groups) for i in range(len(group))]
-        """Global env index -> (process, index within it)."""
+    The environments in this process are stepped while the workers step theirs (after their
+    actions are sent, before their results are read), so this process, which would otherwise
+    wait, steps physics too; on 2 cores, 8 environments as 3 here and 5 in one worker leave no
+    core idle while this process also runs the policy between steps (see
+    :func:`optimizers.common.runner.vec_env_layout`). Where an environment runs changes
+    nothing in what it returns (tested)."""
+
+    def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], processes: int, start_method: str | None = None,
+                 in_process: int = 0):
+        n_envs = len(env_fns)
+        if isinstance(in_process, bool) or not isinstance(in_process, int) or not 0 <= in_process <= n_envs:
+            raise ValueError(f"in_process must be an integer in 0..n_envs ({n_envs}); got {in_process!r}")
+        if in_process == n_envs:
+            if processes != 0:
+                raise ValueError(f"with all {n_envs} environments in this process, processes must be 0; got {processes!r}")
+            self.groups: list[list[int]] = []
+        else:
+            self.groups = [[in_process + i for i in group] for group in split(n_envs - in_process, processes)]
+        self.in_process = in_process
+        self.where: list[tuple[int | None, int]] = [(None, i) for i in range(in_process)]
+        self.where += [(g, i) for g, group in enumerate(self.groups) for i in range(len(group))]
+        """Global env index -> (process, or None for this one; index within it)."""
         ctx = mp.get_context(start_method or ("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"))
-        self.remotes, work_remotes = zip(*[ctx.Pipe() for _ in self.groups], strict=True)
+        pipes = [ctx.Pipe() for _ in self.groups]
+        self.remotes = [remote for remote, _ in pipes]
         self.processes = []
-        for work_remote, remote, group in zip(work_remotes, self.remotes, self.groups, strict=True):
-            fns = CloudpickleWrapper([env_fns[i] for i in group])
-            process = ctx.Process(target=_worker, args=(work_remote, remote, fns), daemon=True)
+        for (remote, work_remote), group in zip(pipes, self.groups, strict=True):
+            fns = EnvFns([env_fns[i] for i in group])
+            process = ctx.Process(target=worker, args=(work_remote, remote, fns), daemon=True)
             process.start()
             self.processes.append(process)
             work_remote.close()
+        # Built while the workers build theirs.
+        self.local = EnvGroup(env_fns[:in_process]) if in_process else None
         self.waiting = self.closed = False
-        self.remotes[0].send(("get_spaces", None))
-        observation_space, action_space = self.remotes[0].recv()
-        super().__init__(len(env_fns), observation_space, action_space)
+        self._local_actions: list[Any] = []
+        if self.local is not None:
+            observation_space, action_space = self.local.handle("get_spaces", None)
+        else:
+            self.remotes[0].send(("get_spaces", None))
+            observation_space, action_space = self.remotes[0].recv()
+        super().__init__(n_envs, observation_space, action_space)
 
     def step_async(self, actions: np.ndarray) -> None:
         for remote, group in zip(self.remotes, self.groups, strict=True):
             remote.send(("step", [actions[i] for i in group]))
+        self._local_actions = [actions[i] for i in range(self.in_process)]
         self.waiting = True
 
     def step_wait(self) -> Any:
-        results = [r for remote in self.remotes for r in remote.recv()]
+        # This process's environments step while the workers step theirs.
+        results = self.local.handle("step", self._local_actions) if self.local is not None else []
+        results += [r for remote in self.remotes for r in remote.recv()]
         self.waiting = False
         obs, rews, dones, infos, self.reset_infos = zip(*results, strict=True)
         return _stack_obs(obs, self.observation_space), np.stack(rews), np.stack(dones), infos
@@ -140,7 +104,9 @@ class GroupedSubprocVecEnv(VecEnv):
     def reset(self) -> Any:
         for remote, group in zip(self.remotes, self.groups, strict=True):
             remote.send(("reset", [(self._seeds[i], self._options[i]) for i in group]))
-        results = [r for remote in self.remotes for r in remote.recv()]
+        local = [(self._seeds[i], self._options[i]) for i in range(self.in_process)]
+        results = self.local.handle("reset", local) if self.local is not None else []
+        results += [r for remote in self.remotes for r in remote.recv()]
         obs, self.reset_infos = zip(*results, strict=True)
         self._reset_seeds()
         self._reset_options()
@@ -158,18 +124,22 @@ class GroupedSubprocVecEnv(VecEnv):
             process.join()
         for remote in self.remotes:
             remote.close()
+        if self.local is not None:
+            self.local.close()
         self.closed = True
 
     def _ask(self, cmd: str, indices: VecEnvIndices, *data: Any) -> list[Any]:
         """Send ``cmd`` to the processes holding ``indices``; their answers in the order of ``indices``."""
         wanted = list(self._get_indices(indices))
-        per_process: dict[int, list[int]] = {}
+        per_process: dict[int | None, list[int]] = {}
         for i in wanted:
             g, local = self.where[i]
             per_process.setdefault(g, []).append(local)
         for g, local in per_process.items():
-            self.remotes[g].send((cmd, (local, *data)))
-        answers = {g: iter(self.remotes[g].recv()) for g in per_process}
+            if g is not None:
+                self.remotes[g].send((cmd, (local, *data)))
+        answers = {g: iter(self.local.handle(cmd, (local, *data)) if g is None else self.remotes[g].recv())
+                   for g, local in per_process.items()}
         return [next(answers[self.where[i][0]]) for i in wanted]
 
     def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any) -> list[Any]:
@@ -184,7 +154,8 @@ class GroupedSubprocVecEnv(VecEnv):
     def has_attr(self, attr_name: str) -> bool:
         for remote in self.remotes:
             remote.send(("has_attr", attr_name))
-        return all([remote.recv() for remote in self.remotes])
+        local = [self.local.handle("has_attr", attr_name)] if self.local is not None else []
+        return all(local + [remote.recv() for remote in self.remotes])
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
         return self._ask("is_wrapped", indices, wrapper_class)
