@@ -5,8 +5,7 @@ episode ends and resets included, and PPO's whole result with it."""
 from __future__ import annotations
 
 import functools
-import subprocess
-import sys
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -102,12 +101,44 @@ def test_layout_gives_each_core_an_equal_share_and_the_trainer_one_of_them():
     assert harness.vec_env_layout(3, 8) == (0, 3)
 
 
-def test_a_worker_starts_without_torch_or_stable_baselines3():
-    """A worker imports only what its environments need (a PPO run's start-up waits for it)."""
-    code = ("import sys, optimizers.common.vec_worker, optimizers.common.runner; "
-            "print(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]"
+@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="reads the worker's /proc/PID/maps (Linux)")
+def test_a_worker_runs_without_torch_or_stable_baselines3():
+    """A worker loads only what its environments need (a PPO run's start-up waits for it): its
+    memory maps, after it has built and stepped the harness's environments, hold no libtorch."""
+    vec = GroupedSubprocVecEnv(_fns(2), processes=1, start_method=_start_method(), in_process=1)
+    try:
+        vec.reset()
+        vec.step(np.zeros((2, 20), dtype=np.float32))
+        maps = Path(f"/proc/{vec.processes[0].pid}/maps").read_text()
+        assert "pybullet" in maps  # the worker's own physics, so the maps are the right ones
+        assert "libtorch" not in maps
+    finally:
+        vec.close()
+
+
+class _Fails(gym.Wrapper):
+    fail = False
+
+    def step(self, action):
+        if self.fail:
+            raise RuntimeError("this environment fails")
+        return self.env.step(action)
+
+
+def test_an_env_failing_here_leaves_no_answer_in_the_workers_pipes():
+    """The workers were sent their step before this process's environment raised: their
+    answers are read then, so the next command gets its own answers, and close returns."""
+    fns = [lambda: _Fails(harness._make_env(PROBLEM.to_dict())), *_fns(2)]
+    vec = GroupedSubprocVecEnv(fns, processes=1, start_method=_start_method(), in_process=1)
+    vec.reset()
+    vec.set_attr("fail", True, indices=[0])
+    with pytest.raises(RuntimeError, match="this environment fails"):
+        vec.step(np.zeros((3, 20), dtype=np.float32))
+    journals = vec.env_method("journal", indices=[1, 2])
+    assert [type(j).__name__ for j in journals] == ["EpisodeJournal"] * 2
+    assert [len(j.actions) for j in journals] == [1, 1]  # the workers' envs did take that step
+    vec.close()
+    assert vec.closed
 
 
 def test_images_come_back_in_env_order_as_from_one_process_each():

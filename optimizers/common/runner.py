@@ -552,7 +552,7 @@ RUN_FILES = frozenset({"run.json", "curve.jsonl", "best.json", "checkpoint.pkl",
 
 
 def _make_env(problem: dict[str, Any]) -> gym.Env:
-    from .charging import JournaledEnv
+    from .journal import JournaledEnv  # not .charging, which imports SB3: workers build their envs here
 
     return JournaledEnv(Problem.from_dict(problem).make_env())
 
@@ -561,13 +561,15 @@ def vec_env_layout(n_envs: int, cores: int) -> tuple[int, int]:
     """Where a trainer's ``n_envs`` environments step: ``(in_process, processes)``, how many in
     the trainer's own process and in how many worker processes the rest.
 
-    With more environments than cores, every core steps an equal share and the trainer's
-    process is one of them: it would otherwise wait while the workers step (on 2 cores,
-    rl-zoo3's 8 environments step as 4 here and 4 in one worker, not 4 + 4 in two workers
-    beside an idle trainer; ``make bench``, *PPO training*). With at most one environment a
-    core, one worker process each, as SB3's ``SubprocVecEnv``. Only speed depends on the
-    layout, never a result: an environment returns the same wherever it steps
-    (tests/test_vec_env.py)."""
+    With more environments than cores, each core steps at most an equal share (``n_envs //
+    cores`` here, the rest spread over ``cores - 1`` workers, one more to some when it does not
+    divide), and the trainer's process is one of them: it would otherwise wait while the
+    workers step (on 2 cores, rl-zoo3's 8 environments step as 4 here and 4 in one worker, not
+    4 + 4 in two workers beside a waiting trainer; ``make bench``, *PPO training*). With at
+    most one environment a core, one worker process each, as SB3's ``SubprocVecEnv``, the
+    layout PPO's runs had before (with 2 environments on 2 cores the trainer then waits for one
+    step of physics a step, as it always did). Only speed depends on the layout, never a
+    result: an environment returns the same wherever it steps (tests/test_vec_env.py)."""
     cores = max(cores, 1)
     if n_envs <= cores:
         return 0, n_envs

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import warnings
+from multiprocessing.reduction import ForkingPickler
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -25,6 +26,11 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 from stable_baselines3.common.vec_env.subproc_vec_env import _stack_obs
 
 from .vec_worker import EnvFns, EnvGroup, worker
+
+
+def _through_pipe(obj: Any) -> Any:
+    """``obj`` as a worker's pipe delivers it: pickled and unpickled, a copy of its own."""
+    return ForkingPickler.loads(ForkingPickler.dumps(obj))
 
 
 def split(n_envs: int, processes: int) -> list[list[int]]:
@@ -46,10 +52,14 @@ class GroupedSubprocVecEnv(VecEnv):
 
     The environments in this process are stepped while the workers step theirs (after their
     actions are sent, before their results are read), so this process, which would otherwise
-    wait, steps physics too; on 2 cores, 8 environments as 3 here and 5 in one worker leave no
-    core idle while this process also runs the policy between steps (see
-    :func:`optimizers.common.runner.vec_env_layout`). Where an environment runs changes
-    nothing in what it returns (tested)."""
+    wait, steps physics too: on 2 cores, 8 environments step as 4 here and 4 in one worker
+    (:func:`optimizers.common.runner.vec_env_layout`). Where an environment runs changes
+    nothing in what it returns (tested). What this process's environments are given and
+    answer goes through pickle, as through a worker's pipe, except a step's: its actions are
+    copied, and its observations, rewards and infos are the environment's own objects (as in
+    SB3's ``DummyVecEnv``; ``HumanoidCrawlEnv`` makes new ones at every step). Their
+    commands run after the workers have been sent theirs; if they raise, the workers' answers
+    are still read, so that none is left in a pipe for a later command."""
 
     def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], processes: int, start_method: str | None = None,
                  in_process: int = 0):
@@ -87,26 +97,42 @@ class GroupedSubprocVecEnv(VecEnv):
             observation_space, action_space = self.remotes[0].recv()
         super().__init__(n_envs, observation_space, action_space)
 
+    def _here(self, cmd: str, data: Any, remotes: Sequence[Any], wanted: bool = True) -> tuple[Any, list[Any]]:
+        """This process's answer to ``cmd`` (None if it holds no environment, or ``wanted`` is
+        False), then the answers of ``remotes``, which were sent theirs before: read even if
+        this process's environments raise."""
+        try:
+            if self.local is None or not wanted:
+                mine = None
+            elif cmd == "step":
+                mine = self.local.handle(cmd, data)
+            else:
+                mine = _through_pipe(self.local.handle(cmd, _through_pipe(data)))
+        finally:
+            answers = [remote.recv() for remote in remotes]
+        return mine, answers
+
     def step_async(self, actions: np.ndarray) -> None:
         for remote, group in zip(self.remotes, self.groups, strict=True):
             remote.send(("step", [actions[i] for i in group]))
-        self._local_actions = [actions[i] for i in range(self.in_process)]
+        self._local_actions = [np.array(actions[i]) for i in range(self.in_process)]  # a pipe's copies
         self.waiting = True
 
     def step_wait(self) -> Any:
-        # This process's environments step while the workers step theirs.
-        results = self.local.handle("step", self._local_actions) if self.local is not None else []
-        results += [r for remote in self.remotes for r in remote.recv()]
-        self.waiting = False
+        try:  # this process's environments step while the workers step theirs
+            mine, answers = self._here("step", self._local_actions, self.remotes)
+        finally:
+            self.waiting = False
+        results = (mine or []) + [r for answer in answers for r in answer]
         obs, rews, dones, infos, self.reset_infos = zip(*results, strict=True)
         return _stack_obs(obs, self.observation_space), np.stack(rews), np.stack(dones), infos
 
     def reset(self) -> Any:
         for remote, group in zip(self.remotes, self.groups, strict=True):
             remote.send(("reset", [(self._seeds[i], self._options[i]) for i in group]))
-        local = [(self._seeds[i], self._options[i]) for i in range(self.in_process)]
-        results = self.local.handle("reset", local) if self.local is not None else []
-        results += [r for remote in self.remotes for r in remote.recv()]
+        mine, answers = self._here("reset", [(self._seeds[i], self._options[i]) for i in range(self.in_process)],
+                                   self.remotes)
+        results = (mine or []) + [r for answer in answers for r in answer]
         obs, self.reset_infos = zip(*results, strict=True)
         self._reset_seeds()
         self._reset_options()
@@ -115,18 +141,20 @@ class GroupedSubprocVecEnv(VecEnv):
     def close(self) -> None:
         if self.closed:
             return
-        if self.waiting:
+        try:
+            if self.waiting:
+                for remote in self.remotes:
+                    remote.recv()
             for remote in self.remotes:
-                remote.recv()
-        for remote in self.remotes:
-            remote.send(("close", None))
-        for process in self.processes:
-            process.join()
-        for remote in self.remotes:
-            remote.close()
-        if self.local is not None:
-            self.local.close()
-        self.closed = True
+                remote.send(("close", None))
+            for process in self.processes:
+                process.join()
+            for remote in self.remotes:
+                remote.close()
+        finally:
+            if self.local is not None:
+                self.local.close()
+            self.closed = True
 
     def _ask(self, cmd: str, indices: VecEnvIndices, *data: Any) -> list[Any]:
         """Send ``cmd`` to the processes holding ``indices``; their answers in the order of ``indices``."""
@@ -135,12 +163,15 @@ class GroupedSubprocVecEnv(VecEnv):
         for i in wanted:
             g, local = self.where[i]
             per_process.setdefault(g, []).append(local)
-        for g, local in per_process.items():
-            if g is not None:
-                self.remotes[g].send((cmd, (local, *data)))
-        answers = {g: iter(self.local.handle(cmd, (local, *data)) if g is None else self.remotes[g].recv())
-                   for g, local in per_process.items()}
-        return [next(answers[self.where[i][0]]) for i in wanted]
+        remote_groups = [g for g in per_process if g is not None]
+        for g in remote_groups:
+            self.remotes[g].send((cmd, (per_process[g], *data)))
+        here = per_process.get(None)
+        mine, answers = self._here(cmd, (here, *data), [self.remotes[g] for g in remote_groups], wanted=here is not None)
+        by_group = {g: iter(answer) for g, answer in zip(remote_groups, answers, strict=True)}
+        if here is not None:
+            by_group[None] = iter(mine)
+        return [next(by_group[self.where[i][0]]) for i in wanted]
 
     def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any) -> list[Any]:
         return self._ask("env_method", indices, method_name, method_args, method_kwargs)
@@ -154,8 +185,8 @@ class GroupedSubprocVecEnv(VecEnv):
     def has_attr(self, attr_name: str) -> bool:
         for remote in self.remotes:
             remote.send(("has_attr", attr_name))
-        local = [self.local.handle("has_attr", attr_name)] if self.local is not None else []
-        return all(local + [remote.recv() for remote in self.remotes])
+        mine, answers = self._here("has_attr", attr_name, self.remotes)
+        return all(([mine] if mine is not None else []) + answers)
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
         return self._ask("is_wrapped", indices, wrapper_class)
