@@ -92,7 +92,7 @@ def test_bad_layouts_are_refused_with_the_accepted_values():
         GroupedSubprocVecEnv(_fns(3), processes=2, in_process=2)
 
 
-def test_layout_gives_each_core_an_equal_share_and_the_trainer_one_of_them():
+def test_layout_gives_each_core_at_most_an_equal_share_and_the_trainer_one_of_them():
     assert harness.vec_env_layout(8, 2) == (4, 1)  # rl-zoo3's 8 on 2 cores: 4 here, 4 in one worker
     assert harness.vec_env_layout(8, 4) == (2, 3)
     assert harness.vec_env_layout(9, 2) == (4, 1)

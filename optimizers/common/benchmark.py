@@ -335,8 +335,7 @@ def print_ppo(raw2: float, workers: int) -> None:
     for name, (whole, training) in ppo.items():
         print(f"{name:38s} {whole:10.1f} {training:10.1f}")
     print(f"{f'raw, {workers} processes (GA trials)':38s} {raw2:10.1f}")
-    (before, _), (eight, _), (fused, _), (now, _) = ppo.values()
-    (before_t, eight_t, fused_t, now_t) = (training for _, training in ppo.values())
+    (before, before_t), (eight, eight_t), (fused, fused_t), (now, now_t) = ppo.values()
     print("ratios                                  whole run   training")
     print(f"  PPO now / before                      {now / before:6.3f}     {now_t / before_t:6.3f}   (goal >= 2)")
     print(f"  8 envs / 2 envs, Adam loop            {eight / before:6.3f}     {eight_t / before_t:6.3f}")

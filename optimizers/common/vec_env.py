@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import warnings
-from multiprocessing.reduction import ForkingPickler
 from collections.abc import Callable, Sequence
+from multiprocessing.reduction import ForkingPickler
 from typing import Any
 
 import gymnasium as gym
