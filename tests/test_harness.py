@@ -14,7 +14,8 @@ import pytest
 from conftest import EXAMPLES
 from custom_optimizer import RandomSearch
 from optimizers import Budget, compare, load_controller, registry, run
-from optimizers.common import final_evaluation, load_curve
+from optimizers.common import final_evaluation, load_curve, provenance
+from optimizers.common.results import read_jsonl
 
 
 def _without_wall(curve):
@@ -102,6 +103,17 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path, evaluator):
     assert len(whole) == 12
     assert _without_wall(resumed) == _without_wall(whole)
     assert (tmp_path / "cut" / "best.json").read_text() == (tmp_path / "whole" / "best.json").read_text()
+    # where each stretch of the budget was made: the whole run once from 0; the cut one from 0,
+    # then from its last checkpoint (a generation it had logged), on this machine, by this code
+    sessions = read_jsonl(tmp_path / "cut" / "sessions.jsonl")
+    assert [s["from_sim_seconds"] for s in read_jsonl(tmp_path / "whole" / "sessions.jsonl")] == [0.0]
+    assert [s["session"] for s in sessions] == [1, 2] and sessions[0]["from_sim_seconds"] == 0.0
+    assert sessions[1]["from_sim_seconds"] in {c["sim_seconds"] for c in resumed[1:cut_at]}
+    assert all(s["machine"] == provenance.machine() and s["commit"] == provenance.code_commit()["commit"]
+               for s in sessions)
+    # a finished run is reused, not started again: no new session
+    subprocess.run([sys.executable, "-c", script, str(tmp_path / "cut"), evaluator], check=True)
+    assert read_jsonl(tmp_path / "cut" / "sessions.jsonl") == sessions
 
 
 class FailingSearch(RandomSearch):
@@ -151,6 +163,25 @@ def test_compare_rerun_reuses_finished_runs(tmp_path, tiny_problem):
     stamp = (tmp_path / "random_search-seed0" / "result.json").stat().st_mtime_ns
     compare(["random_search"], **kw)
     assert (tmp_path / "random_search-seed0" / "result.json").stat().st_mtime_ns == stamp
+
+
+def test_summary_says_which_kind_of_cpu_made_each_stretch_of_each_run(tmp_path, tiny_problem):
+    from optimizers.common import summarize
+
+    compare(["random_search"], tiny_problem, Budget(8.0), [0, 1], tmp_path,
+            options={"random_search": {"batch_size": 4}}, evaluator="serial", suite_episodes=1)
+    here = provenance.cpu_class()
+    assert f"Every run was made on one kind of CPU: {here}" in (tmp_path / "summary.md").read_text()
+    # seed 1 as if resumed at 4 sim s on another kind of machine
+    sessions = read_jsonl(tmp_path / "random_search-seed1" / "sessions.jsonl")
+    elsewhere = {**sessions[0], "session": 2, "from_sim_seconds": 4.0,
+                 "machine": {**sessions[0]["machine"], "cpu_class": "OtherVendor AVX2"}}
+    (tmp_path / "random_search-seed1" / "sessions.jsonl").write_text(
+        "\n".join(json.dumps(s) for s in (*sessions, elsewhere)) + "\n")
+    summarize(tmp_path)
+    table = (tmp_path / "summary.md").read_text()
+    assert f"| random_search-seed0 | {here} from 0 s |" in table
+    assert f"| random_search-seed1 | {here} from 0 s; OtherVendor AVX2 from 4 s |" in table
 
 
 def test_unknown_preset_or_option_fails_before_any_run(tmp_path, tiny_problem):

@@ -150,6 +150,34 @@ def improvement_table(rows: Sequence[dict[str, Any]]) -> list[list[str]]:
     return table
 
 
+def machine_lines(comparison: Comparison) -> list[str]:
+    """Where the runs were made, from each run's ``sessions.jsonl``: one line when every
+    stretch of every run was made on one kind of CPU, else a line per run with the kind that
+    went on from each simulated second (PPO's and CMA-ES's numbers depend on the kind)."""
+    made: dict[str, list[tuple[float, str]]] = {}
+    for run in comparison.runs:
+        path = Path(run.run_dir) / "sessions.jsonl"
+        try:
+            sessions = read_jsonl(path) if path.exists() else []
+        except ValueError:  # json's errors are ValueErrors: a hand-edited file is reported, not fatal
+            sessions = []
+        made[Path(run.run_dir).name] = [(s.get("from_sim_seconds", 0.0), s.get("machine", {}).get("cpu_class", "?"))
+                                        for s in sessions]
+    kinds = {kind for stretches in made.values() for _, kind in stretches}
+    unrecorded = sorted(name for name, stretches in made.items() if not stretches)
+    lines = [""]
+    if len(kinds) == 1 and not unrecorded:
+        lines.append(f"Every run was made on one kind of CPU: {kinds.pop()} (each run's sessions.jsonl).")
+    else:
+        lines += ["Where the runs were made (each run's sessions.jsonl: the kind of CPU that went on from each "
+                  "simulated second; PPO's and CMA-ES's numbers depend on it):", "",
+                  "| run | made on |", "|---|---|"]
+        for name, stretches in made.items():
+            cell = "; ".join(f"{kind} from {start:,.0f} s" for start, kind in stretches) or "not recorded"
+            lines.append(f"| {name} | {cell} |")
+    return lines
+
+
 def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
     rows = summary_rows(comparison)
     out = comparison.out_dir
@@ -188,6 +216,7 @@ def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
         for r in rows:
             cells = [median_cell(r, f"transfer_{engine}_{k}") for k in ("fitness", "kept")]
             lines.append(f"| {r['optimizer']} | " + " | ".join(cells) + " |")
+    lines += machine_lines(comparison)
     write_text(out / "summary.md", "\n".join(lines) + "\n")
     write_text(out / "summary.json", json.dumps(_nulls(rows), indent=2, allow_nan=False) + "\n")
     return rows

@@ -6,6 +6,8 @@ A run folder holds::
     curve.jsonl       one line per generation: simulated and wall seconds, best-so-far, batch best and median, plugin stats
     best.json         the best controller (JSON; a trainer's manifest pointing at its policy files)
     checkpoint.pkl    the whole state after the last generation or update (the optimiser's + the harness's counters)
+    sessions.jsonl    one line per start of the run, first or resumed: the simulated seconds it went on
+                      from, the time, the code's commit, the machine (a run resumed elsewhere says so)
     result.json       written last: status, best result, budget used, wall time
     failed.txt        only if the run failed: the traceback (result.json then says why in one line)
 
@@ -36,6 +38,7 @@ import time
 import traceback
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
@@ -49,6 +52,7 @@ from .evaluation import Evaluator, SerialEvaluator, _start_method, default_worke
 from .plugin import (AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError, Trainer, TrainingContext,
                      check_statistics, config_from_dict)
 from .problem import Budget, EpisodeResult, Problem
+from .provenance import code_commit, machine
 from .records import RunResult
 from .results import read_jsonl, write_bytes, write_json, write_jsonl
 from .scenarios import MAX_RUN_SEED, TRAINING_SEED_LIMIT, evaluate_on_scenarios, scenario_seeds
@@ -435,6 +439,7 @@ def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: boo
         best.result = state["best_result"]
         used, wall = state["sim_seconds_used"], state["wall_seconds"]
     assert isinstance(optimizer, AskTellOptimizer)
+    record_session(run_dir, used)
     trial = spec.problem.evaluation_seconds  # K trials per controller
     record = optimizer_record(spec.optimizer)
     meter = BudgetMeter(spec.budget, used)
@@ -478,6 +483,26 @@ def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: boo
         write_json(run_dir / "best.json", best_doc)
     write_jsonl(run_dir / "curve.jsonl", curve)
     return _finish(spec, run_dir, best.result, meter.used, time.perf_counter() - start, optimizer.generation)
+
+
+SESSIONS_FILE = "sessions.jsonl"
+
+
+def record_session(run_dir: Path, from_sim_seconds: float) -> None:
+    """Add this start of the run to its ``sessions.jsonl``: the simulated seconds it goes on
+    from (0 for a fresh run, a checkpoint's for a resumed one), the time, the code's commit and
+    the machine. A run's numbers can depend on the kind of CPU that made them (PPO's, CMA-ES's:
+    README, *Comparing optimisers*), and a long run may be resumed on another machine; the file
+    says which machine made which stretch of the budget."""
+    path = run_dir / SESSIONS_FILE
+    try:
+        sessions = read_jsonl(path) if path.exists() else []
+    except ValueError:  # json's errors are ValueErrors
+        raise ValueError(f"{path} is corrupt; delete it to go on (it only records where the run was made)") from None
+    sessions.append({"session": len(sessions) + 1, "from_sim_seconds": from_sim_seconds,
+                     "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+                     **code_commit(), "machine": machine()})
+    write_jsonl(path, sessions)
 
 
 def _finish(spec: RunSpec, run_dir: Path, best: EpisodeResult | None, used: float, wall: float,
@@ -716,6 +741,7 @@ def _run_trainer(p: Plan, run_dir: Path, *, progress: bool, trust: bool = False)
         if needed > spec.budget.sim_seconds + 1e-9:
             raise _too_small(spec, needed, "its first update")
     used = state["sim_seconds_used"] if state else 0.0
+    record_session(run_dir, used)
     bar = _progress_bar(spec, progress)
     bar.update(used)
     ctx = HarnessTrainingContext(spec, run_dir, BudgetMeter(spec.budget, used, bar.update), state,
