@@ -172,16 +172,32 @@ def test_summary_says_which_kind_of_cpu_made_each_stretch_of_each_run(tmp_path, 
             options={"random_search": {"batch_size": 4}}, evaluator="serial", suite_episodes=1)
     here = provenance.cpu_class()
     assert f"Every run was made on one kind of CPU: {here}" in (tmp_path / "summary.md").read_text()
-    # seed 1 as if resumed at 4 sim s on another kind of machine
+    # seed 1 as if resumed at 4 sim s on one machine, killed before its next checkpoint, and
+    # resumed from 4 s again on another: the first of the two made nothing that was kept
     sessions = read_jsonl(tmp_path / "random_search-seed1" / "sessions.jsonl")
-    elsewhere = {**sessions[0], "session": 2, "from_sim_seconds": 4.0,
-                 "machine": {**sessions[0]["machine"], "cpu_class": "OtherVendor AVX2"}}
-    (tmp_path / "random_search-seed1" / "sessions.jsonl").write_text(
-        "\n".join(json.dumps(s) for s in (*sessions, elsewhere)) + "\n")
+
+    def elsewhere(n: int, kind: str) -> dict:
+        return {**sessions[0], "session": n, "from_sim_seconds": 4.0, "machine": {**sessions[0]["machine"],
+                                                                                   "cpu_class": kind}}
+
+    lines = (*sessions, elsewhere(2, "LostVendor AVX2"), elsewhere(3, "OtherVendor AVX2"))
+    (tmp_path / "random_search-seed1" / "sessions.jsonl").write_text("\n".join(json.dumps(s) for s in lines) + "\n")
     summarize(tmp_path)
     table = (tmp_path / "summary.md").read_text()
     assert f"| random_search-seed0 | {here} from 0 s |" in table
     assert f"| random_search-seed1 | {here} from 0 s; OtherVendor AVX2 from 4 s |" in table
+    # a run made before runs recorded their sessions, and a file that is not a record of them
+    (tmp_path / "random_search-seed0" / "sessions.jsonl").unlink()
+    (tmp_path / "random_search-seed1" / "sessions.jsonl").write_text("null\n")
+    summarize(tmp_path)
+    table = (tmp_path / "summary.md").read_text()
+    assert "| random_search-seed0 | not recorded |" in table
+    assert "| random_search-seed1 | unreadable sessions.jsonl |" in table
+    (tmp_path / "random_search-seed1" / "result.json").unlink()  # so that the run resumes, from its checkpoint
+    with pytest.raises(ValueError, match="sessions.jsonl is corrupt; delete it to go on"):
+        run("random_search", tiny_problem, Budget(8.0), seed=1, run_dir=tmp_path / "random_search-seed1",
+            options={"batch_size": 4}, evaluator="serial")
+    assert not (tmp_path / "random_search-seed1" / "failed.txt").exists()  # refused, not failed
 
 
 def test_unknown_preset_or_option_fails_before_any_run(tmp_path, tiny_problem):

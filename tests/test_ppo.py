@@ -201,10 +201,9 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
     assert (tmp_path / "cut" / "best.json").read_text() == (tmp_path / "whole" / "best.json").read_text()
     params = [PPO.load(tmp_path / d / "best_model.zip", device="cpu").policy.state_dict() for d in ("whole", "cut")]
     assert all(torch.equal(params[0][k], params[1][k]) for k in params[0])
-    # the resumed session went on from the checkpoint it loaded (the one read above, or a later one)
-    sessions = harness.read_jsonl(tmp_path / "cut" / harness.SESSIONS_FILE)
-    assert [s["from_sim_seconds"] for s in sessions][:1] == [0.0] and len(sessions) == 2
-    assert saved["sim_seconds_used"] <= sessions[1]["from_sim_seconds"] < float(budget)
+    # the resumed session went on from the checkpoint it loaded (the one read above, after the kill)
+    sessions = harness.read_sessions(tmp_path / "cut" / harness.SESSIONS_FILE)
+    assert [s["from_sim_seconds"] for s in sessions] == [0.0, saved["sim_seconds_used"]]
 
 
 def test_an_episode_journal_brings_a_fresh_env_to_the_same_state():

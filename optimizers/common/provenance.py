@@ -22,7 +22,9 @@ SOURCE = Path(__file__).resolve().parents[2]
 
 def _git(*args: str) -> str | None:
     try:
-        out = subprocess.run(["git", "-C", str(SOURCE), *args], capture_output=True, text=True, timeout=10)
+        # --no-optional-locks: `git status` takes no index lock that a user's own git command would meet
+        out = subprocess.run(["git", "--no-optional-locks", "-C", str(SOURCE), *args], capture_output=True,
+                             text=True, timeout=10)
     except (OSError, subprocess.SubprocessError):
         return None
     return out.stdout.strip() if out.returncode == 0 else None

@@ -8,6 +8,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .results import read_jsonl
+
+SESSIONS_FILE = "sessions.jsonl"
+"""A run folder's record of where each stretch of the run was made (:func:`~optimizers.common.runner.record_session`)."""
+
 
 @dataclass
 class RunResult:
@@ -46,3 +51,15 @@ class Comparison:
     @property
     def failed(self) -> list[RunResult]:
         return [r for r in self.runs if r.status != "done"]
+
+
+def read_sessions(path: Path) -> list[dict[str, Any]]:
+    """A run's ``sessions.jsonl`` ([] when there is none); ValueError if a line is not a session's."""
+    if not path.exists():
+        return []
+    sessions = read_jsonl(path)  # json's errors are ValueErrors
+    for line in sessions:
+        if not (isinstance(line, dict) and isinstance(line.get("from_sim_seconds"), (int, float))
+                and isinstance(line.get("machine"), dict)):
+            raise ValueError(f"{path}: not a session's line: {line!r}")
+    return sessions

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from .intervals import CONFIDENCE, improvement_intervals, iqm_intervals, performance_profiles, profile_thresholds
-from .records import Comparison
+from .records import SESSIONS_FILE, Comparison, read_sessions
 from .robustness import CONDITIONS
 from .results import read_jsonl, write_bytes, write_text
 
@@ -150,31 +150,42 @@ def improvement_table(rows: Sequence[dict[str, Any]]) -> list[list[str]]:
     return table
 
 
+def stretches(sessions: Sequence[dict[str, Any]]) -> list[tuple[float, str]]:
+    """``(from simulated second, kind of CPU)`` of each session that the run's result still
+    stands on: a session that a later one restarted from at or before its own start (a kill
+    before its first checkpoint, a checkpoint deleted) made nothing that was kept."""
+    kept: list[tuple[float, str]] = []
+    for s in sessions:
+        start = float(s["from_sim_seconds"])
+        while kept and kept[-1][0] >= start:
+            kept.pop()
+        kept.append((start, s["machine"].get("cpu_class", "?")))
+    return kept
+
+
 def machine_lines(comparison: Comparison) -> list[str]:
-    """Where the runs were made, from each run's ``sessions.jsonl``: one line when every
-    stretch of every run was made on one kind of CPU, else a line per run with the kind that
-    went on from each simulated second (PPO's and CMA-ES's numbers depend on the kind)."""
-    made: dict[str, list[tuple[float, str]]] = {}
+    """Where the finished runs were made, from each run's ``sessions.jsonl``: one line when
+    every stretch of every run was made on one kind of CPU, else a line per run with the kind
+    that went on from each simulated second (PPO's and CMA-ES's numbers depend on the kind)."""
+    made: dict[str, list[tuple[float, str]] | str] = {}
     for run in comparison.runs:
-        path = Path(run.run_dir) / "sessions.jsonl"
+        if run.status != "done":
+            continue
+        name = Path(run.run_dir).name
         try:
-            sessions = read_jsonl(path) if path.exists() else []
-        except ValueError:  # json's errors are ValueErrors: a hand-edited file is reported, not fatal
-            sessions = []
-        made[Path(run.run_dir).name] = [(s.get("from_sim_seconds", 0.0), s.get("machine", {}).get("cpu_class", "?"))
-                                        for s in sessions]
-    kinds = {kind for stretches in made.values() for _, kind in stretches}
-    unrecorded = sorted(name for name, stretches in made.items() if not stretches)
-    lines = [""]
-    if len(kinds) == 1 and not unrecorded:
-        lines.append(f"Every run was made on one kind of CPU: {kinds.pop()} (each run's sessions.jsonl).")
-    else:
-        lines += ["Where the runs were made (each run's sessions.jsonl: the kind of CPU that went on from each "
-                  "simulated second; PPO's and CMA-ES's numbers depend on it):", "",
-                  "| run | made on |", "|---|---|"]
-        for name, stretches in made.items():
-            cell = "; ".join(f"{kind} from {start:,.0f} s" for start, kind in stretches) or "not recorded"
-            lines.append(f"| {name} | {cell} |")
+            made[name] = stretches(read_sessions(comparison.out_dir / name / SESSIONS_FILE)) or "not recorded"
+        except ValueError:
+            made[name] = f"unreadable {SESSIONS_FILE}"
+    kinds = {kind for m in made.values() if not isinstance(m, str) for _, kind in m}
+    if not made:
+        return []
+    if len(kinds) == 1 and all(not isinstance(m, str) for m in made.values()):
+        return ["", f"Every run was made on one kind of CPU: {kinds.pop()} (each run's {SESSIONS_FILE})."]
+    lines = ["", f"Where the runs were made (each run's {SESSIONS_FILE}: the kind of CPU that went on from each "
+             "simulated second; PPO's and CMA-ES's numbers depend on it):", "", "| run | made on |", "|---|---|"]
+    for name, m in made.items():
+        cell = m if isinstance(m, str) else "; ".join(f"{kind} from {start:,.0f} s" for start, kind in m)
+        lines.append(f"| {name} | {cell} |")
     return lines
 
 

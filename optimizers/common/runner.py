@@ -53,7 +53,7 @@ from .plugin import (AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError
                      check_statistics, config_from_dict)
 from .problem import Budget, EpisodeResult, Problem
 from .provenance import code_commit, machine
-from .records import RunResult
+from .records import SESSIONS_FILE, RunResult, read_sessions
 from .results import read_jsonl, write_bytes, write_json, write_jsonl
 from .scenarios import MAX_RUN_SEED, TRAINING_SEED_LIMIT, evaluate_on_scenarios, scenario_seeds
 from .signing import UntrustedFile, check_key, sign, verify
@@ -339,6 +339,7 @@ def _run_locked(p: Plan, run_dir: Path, evaluator: str | Evaluator, workers: int
     except (KeyboardInterrupt, RunRefused):
         if created and not any((run_dir / f).exists() for f in ("checkpoint.pkl", "curve.jsonl")):
             (run_dir / "run.json").unlink()  # nothing was done: leave the folder free for another run
+            (run_dir / SESSIONS_FILE).unlink(missing_ok=True)
         raise
     except (Exception, SystemExit) as e:
         raise RunFailed(mark_failed(spec, run_dir, e)) from e
@@ -439,7 +440,6 @@ def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: boo
         best.result = state["best_result"]
         used, wall = state["sim_seconds_used"], state["wall_seconds"]
     assert isinstance(optimizer, AskTellOptimizer)
-    record_session(run_dir, used)
     trial = spec.problem.evaluation_seconds  # K trials per controller
     record = optimizer_record(spec.optimizer)
     meter = BudgetMeter(spec.budget, used)
@@ -449,6 +449,7 @@ def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: boo
             k = spec.problem.scenarios
             what = f"{first} trials of {trial:g} s" if k == 1 else f"{first} evaluations of {k} x {trial / k:g} s"
             raise _too_small(spec, first * trial, f"one generation of {what}")
+    record_session(run_dir, used)
     bar = _progress_bar(spec, progress)
     bar.update(used)
     meter._on_charge = bar.update
@@ -485,9 +486,6 @@ def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: boo
     return _finish(spec, run_dir, best.result, meter.used, time.perf_counter() - start, optimizer.generation)
 
 
-SESSIONS_FILE = "sessions.jsonl"
-
-
 def record_session(run_dir: Path, from_sim_seconds: float) -> None:
     """Add this start of the run to its ``sessions.jsonl``: the simulated seconds it goes on
     from (0 for a fresh run, a checkpoint's for a resumed one), the time, the code's commit and
@@ -496,9 +494,9 @@ def record_session(run_dir: Path, from_sim_seconds: float) -> None:
     says which machine made which stretch of the budget."""
     path = run_dir / SESSIONS_FILE
     try:
-        sessions = read_jsonl(path) if path.exists() else []
-    except ValueError:  # json's errors are ValueErrors
-        raise ValueError(f"{path} is corrupt; delete it to go on (it only records where the run was made)") from None
+        sessions = read_sessions(path)
+    except ValueError:
+        raise RunRefused(f"{path} is corrupt; delete it to go on (it only records where the run was made)") from None
     sessions.append({"session": len(sessions) + 1, "from_sim_seconds": from_sim_seconds,
                      "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
                      **code_commit(), "machine": machine()})
@@ -572,7 +570,7 @@ def _class_path(cls: type) -> str:
 # -- trainers ---------------------------------------------------------------------------------------
 
 RUN_FILES = frozenset({"run.json", "curve.jsonl", "best.json", "checkpoint.pkl", "result.json", "final.json",
-                       "failed.txt", "run.lock"})
+                       "failed.txt", "run.lock", SESSIONS_FILE})
 """The harness's own files in a run folder; a trainer's best files must have other names."""
 
 
