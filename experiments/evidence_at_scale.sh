@@ -9,10 +9,11 @@
 #
 # Stop it with SIGTERM or Ctrl-C: the run being made writes its checkpoint first.
 #   1. the tuning sweeps of the fairness rule (README, "Tuning"): about 1 h each for the GA and
-#      CMA-ES, about 4 h for PPO;
+#      CMA-ES, about 2.5 h for PPO;
 #   2. experiments/tuned.toml: the settings they chose (python -m optimizers.common.sweep);
-#   3. GA vs CMA-ES vs PPO at the paper budget with them: about 20 h;
-#   4. the paper's Fig. 4 and Fig. 7 at the paper's scale (100 x 100, 3 runs a variant): 15-20 h.
+#   3. GA vs CMA-ES vs PPO at the paper budget with them: about 13 h;
+#   4. the paper's Fig. 4 and Fig. 7 at the paper's scale (100 x 100, 3 runs a variant): about 13 h.
+# (On the 2-core machines of 2026-12-15 to 12-19; experiments/README.md has the estimates' sources.)
 #
 # A step that exits cleanly leaves DIR/.step-done. A sweep with a failed or refused run stops the
 # campaign: its choice decides every later step, so fix the cause and rerun (the sweep tries that
