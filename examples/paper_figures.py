@@ -12,9 +12,10 @@ Two comparisons (``optimizers.compare``), each preset x each seed, into ``--out`
   of the population over generations, per preset the median over seeds and the interquartile band.
 
 ``paper_table.md`` holds the final efficiency per Fig. 7 preset (the harness's final evaluation
-of each run's best: median [IQR] over seeds), with final distance and energy. Each preset's
-problem fitness comes from ``PRESET_FITNESS``. The runs go to ``OUT/runs-<scale>/fig4|fig7``;
-finished runs are reused, so a rerun resumes where it stopped.
+of each run's best: median [IQR] over seeds), with final distance and energy; ``claims.md``
+measures each of the paper's claims about the two figures and judges it by a stated rule
+(``paper_claims.py``). Each preset's problem fitness comes from ``PRESET_FITNESS``. The runs go
+to ``OUT/runs-<scale>/fig4|fig7``; finished runs are reused, so a rerun resumes where it stopped.
 
 Scales (§2.3 gives the paper's; trials are always 20 s):
 
@@ -48,6 +49,7 @@ from optimizers.common.cli import interrupted_exit_code, restore_signals, stop_s
 from optimizers.common.report import summary_rows
 from optimizers.common.results import write_bytes, write_text
 from optimizers.oscillator_ga import PRESET_FITNESS
+from paper_claims import write_claims
 
 FIG4_PRESETS = ("distance",)
 FIG7_PRESETS = ("efficiency", "annealed", "integral", "symmetric", "antisymmetric")
@@ -240,7 +242,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     plot_fig4(fig4, args.out / "fig4.png", f"Fig. 4: fitness = distance {suffix}")
     plot_fig7(fig7, args.out / "fig7.png", f"Fig. 7: fitness = efficiency {suffix}")
     write_table(fig7, fig4, args.out / "paper_table.md", args.scale)
-    print(f"wrote {args.out / 'fig4.png'}, {args.out / 'fig7.png'}, {args.out / 'paper_table.md'}")
+    write_claims(fig4, fig7, args.out / "claims.md", args.scale)
+    print(f"wrote {args.out / 'fig4.png'}, {args.out / 'fig7.png'}, {args.out / 'paper_table.md'}, "
+          f"{args.out / 'claims.md'}")
     return 1 if fig4.failed or fig7.failed else 0
 
 

@@ -176,6 +176,18 @@ def summarize(out_dir: str | Path, allow_env_ids: tuple[str, ...] = (),
     finished run without a ``final.json`` gets its final evaluation here, unless
     ``evaluate_missing`` is False (then it has no row values). Returns the comparison and the
     names of the unfinished run folders, which are left out."""
+    comparison, unfinished = load_finished(out_dir, allow_env_ids, evaluate_missing)
+    fitness = Problem.from_dict(json.loads((comparison.runs[0].run_dir / "run.json").read_text())["problem"]).fitness \
+        if comparison.runs else "fitness"  # load_finished checked that every run has the same problem
+    _report(comparison, f"{fitness} over simulated time, finished runs", allow_env_ids)
+    return comparison, unfinished
+
+
+def load_finished(out_dir: str | Path, allow_env_ids: tuple[str, ...] = (),
+                  evaluate_missing: bool = True) -> tuple[Comparison, list[str]]:
+    """A comparison folder's finished runs with their final evaluations, as :func:`summarize`
+    reads them, writing no report (only a missing ``final.json``, as it says). Returns the
+    comparison and the names of the unfinished run folders."""
     out_dir = Path(out_dir)
     run_dirs = sorted(p for p in out_dir.iterdir() if (p / "run.json").exists()) if out_dir.is_dir() else []
     if not run_dirs:
@@ -204,10 +216,7 @@ def summarize(out_dir: str | Path, allow_env_ids: tuple[str, ...] = (),
         runs.append(result)
     if any(p != problems[0] for p in problems):
         raise ValueError(f"{out_dir} holds runs of different problems; a table compares runs of one")
-    comparison = Comparison(_in_compare_order(runs, out_dir), final, out_dir)
-    _report(comparison, f"{problems[0].fitness if problems else 'fitness'} over simulated time, finished runs",
-            allow_env_ids)
-    return comparison, unfinished
+    return Comparison(_in_compare_order(runs, out_dir), final, out_dir), unfinished
 
 
 def run_folders(folder: Path) -> tuple[bool, list[Path]]:
