@@ -29,12 +29,13 @@ def test_tiny_scale_draws_both_figures_and_the_table(tmp_path):
     table = (out / "paper_table.md").read_text()
     rows = [line for line in table.splitlines() if line.startswith("| ") and not line.startswith("| preset")]
     assert [row.split("|")[1].strip() for row in rows] == list(paper_figures.FIG7_PRESETS)
-    # one seed: Fig. 4's claims are judged within its run, no claim between variants is judged
-    claims = [line.split(" | ")[-1] for line in (out / "claims.md").read_text().splitlines()
-              if line.startswith("| ") and not line.startswith("| claim")]
-    assert len(claims) == 10
-    assert all(v.startswith(("holds: rises", "does not hold: rises")) for v in claims[:2])
-    assert all(v == "not judged: 1 and 1 finished runs (2 each needed) |" for v in claims[2:])
+    # one seed: every claim is measured and none is judged (tests/test_paper_claims.py judges them)
+    claims_md = (out / "claims.md").read_text()
+    verdicts = [line.rstrip(" |").split(" | ")[-1] for line in claims_md.splitlines()
+                if line.startswith("| ") and not line.startswith("| claim")]
+    assert verdicts == ["not judged: 1 finished run(s) (2 needed)"] * 2 \
+        + ["not judged: 1 and 1 finished runs (2 each needed)"] * 12
+    assert "Runs left out: none." in claims_md
 
     # every run ran all its generations and spent exactly its budget (survivors are not re-simulated)
     runs = out / "runs-tiny"
