@@ -38,7 +38,9 @@ The paper defines none of these measures or rules; they are chosen here:
   range] (n runs); the ratio is of medians (undefined unless both are > 0); P(A > B) is the
   probability of improvement over pairs of runs with its 95 % bootstrap interval, as in
   ``summary.md`` (:mod:`optimizers.common.intervals`); p is the exact one-sided permutation test
-  of P(A > B) in the claimed direction (the Mann-Whitney test, ties handled exactly). The claim
+  of P(A > B) in the claimed direction (the Mann-Whitney test, ties handled exactly; one-sided
+  since the paper named the direction, where ``summary.md``'s test of two optimisers, whose
+  direction is read off the runs, is two-sided). The claim
   **holds** when the medians lie the claimed way and p <= ``ALPHA``; it **leans** when the
   medians lie the claimed way and p > ``ALPHA``; otherwise it **does not hold**. With 3 runs a
   variant the smallest p is 1/20 = 0.05, reached only when every run of one beats every run of
@@ -64,7 +66,8 @@ import numpy as np
 
 from optimizers import Comparison, load_curve
 from optimizers.common.comparison import load_finished
-from optimizers.common.intervals import CONFIDENCE, Interval, improvement_intervals, improvement_probability
+from optimizers.common.intervals import (CONFIDENCE, P_TOLERANCE, Interval, improvement_intervals, permutation_p,
+                                         smallest_p)
 from optimizers.common.report import final_scores
 from optimizers.common.results import write_text
 
@@ -76,8 +79,6 @@ ABOUT_TWICE = (1.5, 2.5)
 """The ratios that are "about twice" (claim 3): from 1.5 up to, not including, 2.5."""
 SLIGHTLY_LOWER = (0.8, 1.0)
 """The ratios that are "slightly worse" (claim 4): lower, by less than a fifth."""
-_P_TOLERANCE = 1e-9
-"""p is a ratio of counts (1/20 at 3 runs against 3): compared with ALPHA allowing for its rounding."""
 
 Curve = list[dict[str, Any]]
 
@@ -147,16 +148,6 @@ def _finite(values: Sequence[float]) -> list[float]:
     return [float(v) for v in values if math.isfinite(v)]
 
 
-def permutation_p(x: Sequence[float], y: Sequence[float], higher: bool) -> float:
-    """The exact one-sided permutation p of P(X > Y) (ties count half): the Mann-Whitney test,
-    every split of the pooled runs enumerated."""
-    from scipy import stats
-
-    return float(stats.permutation_test((np.asarray(x), np.asarray(y)), improvement_probability, vectorized=True,
-                                        permutation_type="independent", n_resamples=np.inf,
-                                        alternative="greater" if higher else "less").pvalue)
-
-
 def between(claim: str, measure: str, a: tuple[str, Sequence[float]], b: tuple[str, Sequence[float]], higher: bool,
             size: tuple[float, float] | None = None, size_words: str = "") -> Finding:
     """Claim: A's values are higher than B's (``higher``) or lower; judged as the module says."""
@@ -166,15 +157,15 @@ def between(claim: str, measure: str, a: tuple[str, Sequence[float]], b: tuple[s
                        f"not judged: {len(x)} and {len(y)} finished runs ({MIN_RUNS} each needed)")
     ratio = _ratio(x, y)
     p_improvement = improvement_intervals({a_label: x, b_label: y})[a_label, b_label]
-    p_value = permutation_p(x, y, higher)
-    smallest_p = 1 / math.comb(len(x) + len(y), len(x))
+    p_value = permutation_p(x, y, "greater" if higher else "less")  # the paper named the direction
+    lowest = smallest_p(len(x), len(y), "greater")
     claimed_way = np.median(x) > np.median(y) if higher else np.median(x) < np.median(y)
     if not claimed_way:
         verdict = "does not hold"
-    elif p_value <= ALPHA + _P_TOLERANCE:
+    elif p_value <= ALPHA + P_TOLERANCE:
         verdict = "holds" + _size(ratio, size, size_words)
-    elif smallest_p > ALPHA + _P_TOLERANCE:
-        verdict = (f"leans (with {len(x)} and {len(y)} runs p cannot go below {smallest_p:.2g})"
+    elif lowest > ALPHA + P_TOLERANCE:
+        verdict = (f"leans (with {len(x)} and {len(y)} runs p cannot go below {lowest:.2g})"
                    + _size(ratio, size, size_words))
     else:
         verdict = f"leans (p > {ALPHA:g})" + _size(ratio, size, size_words)
@@ -193,7 +184,7 @@ def within(claim: str, measure: str, label: str, pairs: Sequence[tuple[float, fl
                        f"not judged: {len(pairs)} finished run(s) ({MIN_RUNS} needed)")
     rising = sum(after > before for before, after in pairs)
     p_value = float(stats.binomtest(rising, len(pairs), 0.5, alternative="greater").pvalue)
-    significance = "significant" if p_value <= ALPHA + _P_TOLERANCE else "not significant"
+    significance = "significant" if p_value <= ALPHA + P_TOLERANCE else "not significant"
     verdict = (f"holds in every run ({rising} of {len(pairs)}; sign test {significance} at {ALPHA:g})"
                if rising == len(pairs) else f"does not hold: rises in {rising} of {len(pairs)} runs")
     return Finding(claim, measure, a, b, last, first, _ratio(last, first), None, p_value, verdict)
@@ -265,15 +256,22 @@ def _p_cell(p: Interval | None) -> str:
     return "-" if p is None else f"{p.value:.2f} [{p.low:.2f}, {p.high:.2f}]"
 
 
+TABLE_HEAD = [f"| claim | measure | A | B | A / B | P(A > B) [{CONFIDENCE:.0%} CI] | p | verdict |",
+              "|---|---|---|---|---|---|---|---|"]
+"""The head of a table of findings (``claims.md``, ``campaign_verdict.py``'s ``verdict.md``)."""
+
+
+def finding_row(f: Finding) -> str:
+    """One finding as a row under ``TABLE_HEAD``."""
+    return (f"| {f.claim} | {f.measure} | {f.a}: {_median_iqr(f.a_values)} | {f.b}: {_median_iqr(f.b_values)} "
+            f"| {f.ratio:.2f} | {_p_cell(f.p_improvement)} | {f.p_value:.3g} | {f.verdict} |")
+
+
 def claims_markdown(found: Sequence[Finding], scale_name: str, omitted: Sequence[str] = ()) -> str:
     """``claims.md``: a row per finding, the runs left out, then the rules it was judged by."""
-    ci = f"{CONFIDENCE:.0%} CI"
     lines = [f"The paper's claims measured on this folder's runs ({scale_name} scale); rules in "
-             "`examples/paper_claims.py`. Values: median [IQR] (n runs).", "",
-             f"| claim | measure | A | B | A / B | P(A > B) [{ci}] | p | verdict |", "|---|---|---|---|---|---|---|---|"]
-    for f in found:
-        lines.append(f"| {f.claim} | {f.measure} | {f.a}: {_median_iqr(f.a_values)} | {f.b}: {_median_iqr(f.b_values)} "
-                     f"| {f.ratio:.2f} | {_p_cell(f.p_improvement)} | {f.p_value:.3g} | {f.verdict} |")
+             "`examples/paper_claims.py`. Values: median [IQR] (n runs).", "", *TABLE_HEAD]
+    lines += [finding_row(f) for f in found]
     lines += ["", "Runs left out: " + (", ".join(omitted) if omitted else "none") + ".",
               "", f"Between variants a claim holds when the medians lie the claimed way and the exact one-sided "
                   f"permutation (Mann-Whitney) p <= {ALPHA:g}, leans when they lie that way with a larger p; "

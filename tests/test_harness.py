@@ -193,6 +193,12 @@ def test_summary_says_which_kind_of_cpu_made_each_stretch_of_each_run(tmp_path, 
     table = (tmp_path / "summary.md").read_text()
     assert "| random_search-seed0 | not recorded |" in table
     assert "| random_search-seed1 | unreadable sessions.jsonl |" in table
+    (tmp_path / "random_search-seed1" / "sessions.jsonl").unlink()  # no run has a record: one line says so
+    summarize(tmp_path)
+    table = (tmp_path / "summary.md").read_text()
+    assert "Where the runs were made is not recorded: no run has a sessions.jsonl" in table
+    assert "| random_search-seed0 |" not in table
+    (tmp_path / "random_search-seed1" / "sessions.jsonl").write_text("null\n")
     (tmp_path / "random_search-seed1" / "result.json").unlink()  # so that the run resumes, from its checkpoint
     with pytest.raises(ValueError, match="sessions.jsonl is corrupt; delete it to go on"):
         run("random_search", tiny_problem, Budget(8.0), seed=1, run_dir=tmp_path / "random_search-seed1",

@@ -17,7 +17,7 @@ from scipy import stats
 
 from optimizers import Budget, Problem, compare, registry
 from optimizers.common.comparison import summarize
-from optimizers.common.intervals import improvement_probability, iqm, iqm_intervals
+from optimizers.common.intervals import improvement_probability, iqm, iqm_intervals, permutation_p, separations
 
 HOSTILE = """</pre><script>window.pwned = 1</script><img src=x onerror="window.pwned = 2">'&amp;"""
 """An option value that would run script if the page built HTML from strings."""
@@ -69,6 +69,10 @@ def test_summary_holds_the_interquartile_mean_and_probability_of_improvement(com
     assert rows["random_search"]["p_improvement_over_random_search"] == ""  # not over itself
     table = (out / "summary.md").read_text()
     assert "final fitness, IQM [95% CI]" in table and "Probability of improvement" in table
+    # and whether 3 runs against 3 tell the two apart: never at 0.05, and the table says why
+    (found,) = separations({"random_search": list(x), "noted_search": list(y)})
+    assert f"| {found.higher} | {found.lower} |" in table
+    assert "| no: 3 and 3 runs cannot (smallest p 0.1) |" in table
     assert (out / "profile.png").read_bytes()[:4] == b"\x89PNG"
 
 
@@ -83,6 +87,17 @@ def test_intervals_are_the_same_every_time(comparison, tmp_path):
 def test_interval_statistics_definitions():
     assert iqm([1.0, 2.0, 3.0, 100.0]) == 2.5  # the middle two of four
     assert improvement_probability(np.array([1.0, 2.0]), np.array([2.0, 0.0])) == pytest.approx((0 + 1 + 0.5 + 1) / 4)  # 1>2 no, 1>0, 2=2 half, 2>0
+    # the permutation test of P(X > Y): scipy's Mann-Whitney where there are no ties, exact
+    x, y = [3.0, 4.0, 5.0, 6.0], [1.0, 2.0, 3.5, 7.0]
+    for alternative in ("greater", "less", "two-sided"):
+        assert permutation_p(x, y, alternative) == pytest.approx(
+            stats.mannwhitneyu(x, y, alternative=alternative, method="exact").pvalue)
+    assert permutation_p([1.0, 1.0], [1.0, 1.0], "greater") == 1.0  # all tied: no evidence either way
+    assert np.isnan(permutation_p([1.0], [2.0, 3.0]))
+    far = separations({"a": [1.0, 2.0, 3.0, 4.0], "b": [5.0, 6.0, 7.0, 8.0]})[0]
+    assert (far.higher, far.lower, far.p_value, far.separated) == ("b", "a", pytest.approx(2 / 70), True)
+    close = separations({"a": [1.0, 2.0, 3.0], "b": [5.0, 6.0, 7.0]})[0]
+    assert (close.p_improvement.value, close.p_value, close.separated, close.reachable()) == (1.0, 0.1, False, False)
     one = iqm_intervals({"a": [1.0], "b": [2.0, 2.0, 2.0], "c": []})
     assert one["a"].value == 1.0 and np.isnan(one["a"].low)  # one run: no interval
     assert (one["b"].low, one["b"].high) == (2.0, 2.0) and np.isnan(one["c"].value)
@@ -97,6 +112,7 @@ def test_report_is_one_file_with_every_image_embedded_and_every_string_escaped(c
     assert images == 2 + 2 * 2  # curves, profile, and an animation and a strip per optimiser
     assert page.count('class="optimizer-row"') == 2
     assert 'href="random_search-seed0/"' in page and "comparison.json" in page
+    assert '<table id="separations">' in page and "<td>no: 3 and 3 runs cannot (smallest p 0.1)</td>" in page
 
 
 def _chromium():

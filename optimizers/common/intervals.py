@@ -19,6 +19,13 @@ resample. On this machine (2 cores, beside a running experiment) its 2,000 resam
 three optimisers' IQM took 3.1 s and of the six probabilities of improvement 21.6 s, against
 0.013 s for scipy's 50,000 of one IQM; ``compare`` and ``summary`` compute these every time.
 The numbers are deterministic: every bootstrap draws from ``BOOTSTRAP_SEED``.
+
+Whether two optimisers' runs are told apart at all is a permutation test of the probability of
+improvement (the Mann-Whitney test, ties handled exactly): :func:`permutation_p`, and
+:func:`separations` for every pair of a comparison at ``SIGNIFICANCE``. With few runs the
+bootstrap interval can look decisive (every resample of 3 runs that all beat 3 others gives
+P = 1) while the test cannot reach 0.05: with n and m runs its smallest two-sided p is
+2 / C(n + m, n), 0.1 for 3 against 3.
 """
 
 from __future__ import annotations
@@ -38,6 +45,13 @@ PROFILE_RESAMPLES = 2_000
 """Resamples of each point of a performance profile's band (rliable's default for profiles)."""
 BOOTSTRAP_SEED = 0
 """Seed of every bootstrap: one comparison folder, one set of intervals."""
+SIGNIFICANCE = 0.05
+"""Largest p at which two optimisers' runs are told apart (:func:`separations`)."""
+EXACT_SPLITS = 100_000
+"""Permutation tests enumerate every split of the pooled runs up to this many (3 against 3: 20;
+8 against 8: 12,870), else draw ``BOOTSTRAP_RESAMPLES`` splits from ``BOOTSTRAP_SEED``."""
+P_TOLERANCE = 1e-9
+"""An exact p is a ratio of counts (1/20, 2/20...): compared with a level, allowing for its rounding."""
 BOOTSTRAP_BATCH = 2_000
 """Resamples computed at once: the probability of improvement holds batch x n x m pairs in
 memory (50 runs each: 40 MB a batch, instead of 1 GB for all 50,000 at once)."""
@@ -130,4 +144,62 @@ def performance_profiles(scores: Mapping[str, Sequence[float]], taus: np.ndarray
         band = [_bootstrap((x,), lambda s, axis=-1, t=t: (s > t).mean(axis=axis), PROFILE_RESAMPLES)
                 for t in taus]
         out[label] = (fraction, np.array([b[0] for b in band]), np.array([b[1] for b in band]))
+    return out
+
+
+def permutation_p(x: Sequence[float], y: Sequence[float], alternative: str = "two-sided") -> float:
+    """The permutation p of P(X > Y) (ties counting half), the runs of X and Y exchangeable under
+    the null: ``"greater"`` tests X above Y, ``"less"`` below, ``"two-sided"`` either (for a
+    direction read off the data). Exact up to ``EXACT_SPLITS`` splits; NaN without 2 runs each."""
+    from scipy import stats
+
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if len(x) < 2 or len(y) < 2:
+        return math.nan
+    exact = math.comb(len(x) + len(y), len(x)) <= EXACT_SPLITS
+    return float(stats.permutation_test((x, y), improvement_probability, vectorized=True,
+                                        permutation_type="independent", alternative=alternative,
+                                        n_resamples=np.inf if exact else BOOTSTRAP_RESAMPLES,
+                                        rng=np.random.default_rng(BOOTSTRAP_SEED)).pvalue)
+
+
+def smallest_p(n: int, m: int, alternative: str = "two-sided") -> float:
+    """The smallest p an exact permutation test of n against m runs can give."""
+    one_sided = 1 / math.comb(n + m, n)
+    return min(1.0, 2 * one_sided) if alternative == "two-sided" else one_sided
+
+
+@dataclass(frozen=True)
+class Separation:
+    """Two optimisers, the one with the higher median first: P(higher > lower) with its
+    interval, the two-sided permutation p, and whether it reaches ``SIGNIFICANCE``."""
+
+    higher: str
+    lower: str
+    p_improvement: Interval
+    p_value: float
+    runs: tuple[int, int]
+
+    @property
+    def separated(self) -> bool:
+        return self.p_value <= SIGNIFICANCE + P_TOLERANCE
+
+    def reachable(self) -> bool:
+        """Whether these numbers of runs can reach ``SIGNIFICANCE`` at all."""
+        return smallest_p(*self.runs) <= SIGNIFICANCE + P_TOLERANCE
+
+
+def separations(scores: Mapping[str, Sequence[float]]) -> list[Separation]:
+    """Every pair of optimisers with 2 runs or more each (in the order of ``scores``), the higher
+    median first, tested two-sided (the direction is read off the runs). Pairs of equal medians
+    are tested too, the first-named first."""
+    clean = {k: v for k, v in _clean(scores).items() if len(v) >= 2}
+    intervals = improvement_intervals(clean)
+    labels = list(clean)
+    out = []
+    for i, a in enumerate(labels):
+        for b in labels[i + 1:]:
+            hi, lo = (b, a) if np.median(clean[b]) > np.median(clean[a]) else (a, b)
+            out.append(Separation(hi, lo, intervals[hi, lo], permutation_p(clean[hi], clean[lo]),
+                                  (len(clean[hi]), len(clean[lo]))))
     return out

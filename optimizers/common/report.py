@@ -16,7 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from .intervals import CONFIDENCE, improvement_intervals, iqm_intervals, performance_profiles, profile_thresholds
+from .intervals import (CONFIDENCE, SIGNIFICANCE, improvement_intervals, iqm_intervals, performance_profiles,
+                        profile_thresholds, separations, smallest_p)
 from .records import SESSIONS_FILE, Comparison, read_sessions
 from .robustness import CONDITIONS
 from .results import read_jsonl, write_bytes, write_text
@@ -150,6 +151,40 @@ def improvement_table(rows: Sequence[dict[str, Any]]) -> list[list[str]]:
     return table
 
 
+SEPARATION_NOTE = (
+    "Each pair, the higher median first: P(higher's final fitness > lower's) [{ci}] and the exact "
+    "two-sided permutation test of it (Mann-Whitney; the direction is read off the runs); separated when "
+    "p <= {level:g}. With n and m runs p cannot go below 2 / C(n + m, n): 0.1 for 3 against 3, so 3 seeds "
+    "a method never separate two methods, however far apart; more seeds can.")
+"""How the separation table is judged (summary.md and report.html)."""
+
+
+def separation_table(comparison: Comparison) -> list[list[str]]:
+    """Whether the runs tell each pair of optimisers apart (:func:`.intervals.separations`), as
+    text cells: higher, lower, P(higher > lower) [CI], p, separated."""
+    table = []
+    for f in separations(final_scores(comparison)):
+        if f.separated:
+            word = "yes"
+        elif not f.reachable():
+            word = f"no: {f.runs[0]} and {f.runs[1]} runs cannot (smallest p {smallest_p(*f.runs):.2g})"
+        else:
+            word = "no"
+        p = f.p_improvement
+        table.append([f.higher, f.lower, _interval(p.value, p.low, p.high), f"{f.p_value:.3g}", word])
+    return table
+
+
+def separation_lines(comparison: Comparison) -> list[str]:
+    """:func:`separation_table` as Markdown, after the line that says how it is judged."""
+    table = separation_table(comparison)
+    if not table:
+        return []
+    note = SEPARATION_NOTE.format(ci=f"{CONFIDENCE:.0%} CI", level=SIGNIFICANCE)
+    return (["", f"Told apart? {note}", "", "| higher | lower | P(higher > lower) | p | separated |",
+             "|---|---|---|---|---|"] + ["| " + " | ".join(cells) + " |" for cells in table])
+
+
 def stretches(sessions: Sequence[dict[str, Any]]) -> list[tuple[float, str]]:
     """``(from simulated second, kind of CPU)`` of each session that the run's result still
     stands on: a session that a later one restarted from at or before its own start (a kill
@@ -181,6 +216,9 @@ def machine_lines(comparison: Comparison) -> list[str]:
         return []
     if len(kinds) == 1 and all(not isinstance(m, str) for m in made.values()):
         return ["", f"Every run was made on one kind of CPU: {kinds.pop()} (each run's {SESSIONS_FILE})."]
+    if all(m == "not recorded" for m in made.values()):
+        return ["", f"Where the runs were made is not recorded: no run has a {SESSIONS_FILE} (runs started "
+                "before 2026-12-19 have none)."]
     lines = ["", f"Where the runs were made (each run's {SESSIONS_FILE}: the kind of CPU that went on from each "
              "simulated second; PPO's and CMA-ES's numbers depend on it):", "", "| run | made on |", "|---|---|"]
     for name, m in made.items():
@@ -212,6 +250,7 @@ def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
                   "(ties count half):", "",
                   "| optimizer | " + " | ".join(r["optimizer"] for r in rows) + " |", "|---|" + "---|" * len(rows)]
         lines += ["| " + " | ".join(cells) + " |" for cells in improvement_table(rows)]
+        lines += separation_lines(comparison)
     lines += ["", "Robustness suite (held-out worlds, one change each from the nominal one; fitness, median "
               "over seeds; robust = median over the conditions but nominal; retention = robust / nominal):", "",
               "| optimizer | " + " | ".join(CONDITIONS) + " | robust fitness [IQR] | retention [IQR] |",

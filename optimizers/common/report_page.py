@@ -28,7 +28,9 @@ from typing import Any
 
 from .provenance import provenance
 from .records import Comparison
-from .report import COLUMNS, _fmt, _interval, improvement_table, median_cell, transfer_engines
+from .intervals import CONFIDENCE, SIGNIFICANCE
+from .report import (COLUMNS, SEPARATION_NOTE, _fmt, _interval, improvement_table, median_cell, separation_table,
+                     transfer_engines)
 from .results import write_text
 from .robustness import CONDITIONS
 
@@ -130,6 +132,8 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
         "summary": summary,
         "improvement_labels": [r["optimizer"] for r in rows],
         "improvement": improvement_table(rows) if len(rows) > 1 else [],
+        "separations": separation_table(comparison),
+        "separation_note": SEPARATION_NOTE.format(ci=f"{CONFIDENCE:.0%} CI", level=SIGNIFICANCE),
         "curves": _data_uri(out / "curves.png", "image/png"),
         "profile": _data_uri(out / "profile.png", "image/png"),
         "conditions": CONDITIONS,
