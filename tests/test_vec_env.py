@@ -43,23 +43,24 @@ def _play(vec, steps: int = 100) -> list:
     return out
 
 
-def _same(a, b) -> None:
-    """Equal and of one type and dtype, all the way down (arrays compared bit for bit)."""
-    assert type(a) is type(b)
+def _same(a, b, where: str = "out") -> None:
+    """Equal and of one type and dtype, all the way down (arrays compared bit for bit); a
+    difference is reported with where it is (``out[5][3][0]['distance']``: the index path)."""
+    assert type(a) is type(b), f"{where}: {type(a).__name__} against {type(b).__name__}"
     if isinstance(a, np.ndarray):
-        assert a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b)
+        assert a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b), f"{where}: {a!r} against {b!r}"
     elif isinstance(a, dict):
-        assert a.keys() == b.keys()
+        assert a.keys() == b.keys(), f"{where}: keys {sorted(a)} against {sorted(b)}"
         for k in a:
-            _same(a[k], b[k])
+            _same(a[k], b[k], f"{where}[{k!r}]")
     elif isinstance(a, (list, tuple)):
-        assert len(a) == len(b)
-        for x, y in zip(a, b):
-            _same(x, y)
+        assert len(a) == len(b), f"{where}: length {len(a)} against {len(b)}"
+        for i, (x, y) in enumerate(zip(a, b)):
+            _same(x, y, f"{where}[{i}]")
     elif hasattr(a, "__dataclass_fields__"):
-        _same(vars(a), vars(b))
+        _same(vars(a), vars(b), where)
     else:
-        assert a == b
+        assert a == b, f"{where}: {a!r} against {b!r}"
 
 
 def test_three_envs_in_two_processes_step_as_three_processes():
@@ -80,7 +81,7 @@ def test_envs_stepped_in_this_process_step_as_in_processes_of_their_own():
     for in_process, processes in ((2, 1), (1, 1), (3, 0)):
         vec = GroupedSubprocVecEnv(_fns(3), processes=processes, start_method=_start_method(), in_process=in_process)
         assert len(vec.processes) == processes and [g is None for g, _ in vec.where].count(True) == in_process
-        _same(_play(vec), own)
+        _same(_play(vec), own, f"{in_process} in this process, {processes} worker(s): out")
 
 
 def test_bad_layouts_are_refused_with_the_accepted_values():
