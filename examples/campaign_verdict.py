@@ -3,7 +3,8 @@
     python examples/campaign_verdict.py experiments/paper-budget                    # the claims below
     python examples/campaign_verdict.py experiments/quick-paper --claim "ga > ppo" --claim "ga > cma"
 
-A claim ``"X > Y"`` says that X's runs end above Y's. Each is judged on two measures of the
+A claim ``"X > Y"`` says that X's runs end above Y's. It reads the finished runs and their
+``final.json`` and runs nothing; a run not yet evaluated is listed as left out. Each is judged on two measures of the
 harness's final evaluation of every run's best: the final fitness (the problem's own trial)
 and the robust fitness (the median over the robustness suite's held-out worlds), by the rule
 of ``paper_claims.py``: it **holds** when X's median is above Y's and the exact one-sided
@@ -25,8 +26,9 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from optimizers import Comparison
+from optimizers import Comparison, registry
 from optimizers.common.comparison import load_finished
+from optimizers.common.runner import parse_entry
 from optimizers.common.results import write_text
 from paper_claims import TABLE_HEAD, Finding, between, finding_row, left_out
 
@@ -44,32 +46,60 @@ def parse_claim(text: str) -> tuple[str, str]:
     return parts[0], parts[1]
 
 
-def scores(comparison: Comparison, label: str, key: str) -> list[float]:
-    """``key`` of the final evaluation of each finished run of ``label``."""
-    values = [comparison.final[r.run_dir.name].get(key) for r in comparison.runs
-              if r.label == label and r.status == "done" and r.run_dir.name in comparison.final]
-    return [float(v) for v in values if v is not None]
+def check_entry(entry: str) -> None:
+    """ValueError unless ``entry`` names an optimiser (and one of its presets), with the accepted ones."""
+    name, preset = parse_entry(entry)
+    cls = registry.get(name)  # an unknown name: ValueError naming the available optimisers
+    if preset is not None and preset not in cls.PRESETS:
+        raise ValueError(f"unknown preset {preset!r} for optimizer {name!r}; presets: "
+                         f"{', '.join(cls.PRESETS) or 'none'}")
 
 
-def verdicts(comparison: Comparison, claims: Sequence[str]) -> list[Finding]:
-    labels = {r.label for r in comparison.runs}
-    out = []
+def scores(comparison: Comparison, label: str, key: str) -> tuple[list[float], list[str]]:
+    """``key`` of the final evaluation of each finished run of ``label``, and the names of the
+    finished, evaluated runs whose evaluation lacks it (no robustness suite, say) or has NaN."""
+    values, lacking = [], []
+    for r in comparison.runs:
+        if r.label == label and r.status == "done" and r.run_dir.name in comparison.final:
+            value = comparison.final[r.run_dir.name].get(key)
+            if value is None or value != value:
+                lacking.append(r.run_dir.name)
+            else:
+                values.append(float(value))
+    return values, lacking
+
+
+def verdicts(comparison: Comparison, claims: Sequence[str]) -> tuple[list[Finding], list[str]]:
+    """Each claim judged on each measure, and the runs left out of a measure (``run (no robust
+    fitness)``). An entry with no finished run yet gives rows "not judged"."""
+    out, lacking = [], []
     for claim in claims:
         x, y = parse_claim(claim)
-        missing = [e for e in (x, y) if e not in labels]
-        if missing:
-            raise ValueError(f"claim {claim!r}: {', '.join(missing)} not in {comparison.out_dir} "
-                             f"(its entries: {', '.join(sorted(labels))})")
+        for entry in (x, y):
+            check_entry(entry)
         for key, name in MEASURES.items():
-            out.append(between(claim, name, (x, scores(comparison, x, key)), (y, scores(comparison, y, key)),
-                               higher=True))
-    return out
+            (xs, x_lacking), (ys, y_lacking) = scores(comparison, x, key), scores(comparison, y, key)
+            lacking += [f"{run} (no {key.replace('_', ' ')})" for run in x_lacking + y_lacking]
+            out.append(between(claim, name, (x, xs), (y, ys), higher=True))
+    return out, list(dict.fromkeys(lacking))
 
 
-def verdict_markdown(found: Sequence[Finding], omitted: Sequence[str]) -> str:
-    lines = ["Claims stated before the runs, judged by `examples/campaign_verdict.py`'s rule (exact one-sided "
-             "permutation test, holds at p <= 0.05). Values: median [IQR] (n runs).", "", *TABLE_HEAD]
+def verdict_markdown(found: Sequence[Finding], omitted: Sequence[str], stated_before: bool) -> str:
+    origin = (f"The claims stated before the paper-budget runs (`PAPER_BUDGET_CLAIMS`; README, *Tuning*)"
+              if stated_before else "Claims given on the command line (not known to have been stated before the runs)")
+    lines = [f"{origin}, judged by `examples/campaign_verdict.py`'s rule: holds when A's median is above B's and "
+             "the exact one-sided permutation test of P(A > B) gives p <= 0.05; leans when the median is above "
+             "with a larger p. Values: median [IQR] (n runs).", "", *TABLE_HEAD]
     lines += [finding_row(f) for f in found]
+    holding = sum(f.verdict.startswith("holds") for f in found)
+    judged = sum(not f.verdict.startswith("not judged") for f in found)
+    if holding == len(found):
+        overall = f"yes, all {len(found)} rows hold"
+    elif judged < len(found):
+        overall = f"not yet: {len(found) - judged} of {len(found)} rows not judged ({holding} hold)"
+    else:
+        overall = f"no: {holding} of {len(found)} rows hold"
+    lines += ["", f"Every claim holds on every measure (the verdict as stated): {overall}."]
     lines += ["", "Runs left out: " + (", ".join(omitted) if omitted else "none") + "."]
     return "\n".join(lines) + "\n"
 
@@ -80,12 +110,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--claim", action="append", metavar="'X > Y'",
                         help=f"a claim, repeatable (default: {'; '.join(PAPER_BUDGET_CLAIMS)})")
     args = parser.parse_args(argv)
+    claims = tuple(args.claim or PAPER_BUDGET_CLAIMS)
     try:
-        comparison, unfinished = load_finished(args.folder)
-        found = verdicts(comparison, args.claim or PAPER_BUDGET_CLAIMS)
+        # evaluate_missing=False: a campaign under way may be evaluating a run that just finished
+        comparison, unfinished = load_finished(args.folder, evaluate_missing=False)
+        found, lacking = verdicts(comparison, claims)
     except ValueError as e:
         parser.error(str(e))
-    write_text(args.folder / "verdict.md", verdict_markdown(found, left_out(comparison, unfinished=unfinished)))
+    omitted = left_out(comparison, unfinished=unfinished) + lacking
+    write_text(args.folder / "verdict.md", verdict_markdown(found, omitted, stated_before=claims == PAPER_BUDGET_CLAIMS))
     print(f"wrote {args.folder / 'verdict.md'}")
     return 0
 

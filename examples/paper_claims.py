@@ -5,9 +5,8 @@ judged by a stated rule: ``claims.md``.
     python examples/paper_claims.py experiments/paper-figures --scale paper      # runs-paper
 
 ``paper_figures.py`` writes the same file after its runs. This script reads the finished run
-folders of both figures and trains nothing (a finished run without a ``final.json`` gets its
-final evaluation, as ``humanoid-crawl summary`` gives it); ``claims.md`` lists the runs it left
-out, unfinished or failed.
+folders of both figures and their ``final.json``, and runs nothing; ``claims.md`` lists the runs
+it left out: unfinished, failed, or not yet evaluated.
 
 The claims (Rosen 2008, §3 and §4), and what measures each here:
 
@@ -297,8 +296,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     runs = args.out / f"runs-{args.scale}"
     try:
-        fig4, unfinished4 = load_finished(runs / "fig4")
-        fig7, unfinished7 = load_finished(runs / "fig7")
+        # evaluate_missing=False: the figures' campaign may be evaluating a run that just finished
+        fig4, unfinished4 = load_finished(runs / "fig4", evaluate_missing=False)
+        fig7, unfinished7 = load_finished(runs / "fig7", evaluate_missing=False)
     except ValueError as e:
         parser.error(str(e))
     write_claims(fig4, fig7, args.out / "claims.md", args.scale, unfinished=unfinished4 + unfinished7)

@@ -92,8 +92,20 @@ def test_interval_statistics_definitions():
     for alternative in ("greater", "less", "two-sided"):
         assert permutation_p(x, y, alternative) == pytest.approx(
             stats.mannwhitneyu(x, y, alternative=alternative, method="exact").pvalue)
+    x3, y5 = [3.0, 4.0, 6.5], [1.0, 2.0, 3.5, 5.0, 6.0]  # unequal sizes
+    assert permutation_p(x3, y5, "greater") == pytest.approx(
+        stats.mannwhitneyu(x3, y5, alternative="greater", method="exact").pvalue)
+    # beyond EXACT_SPLITS (10 against 10: 184,756 splits) 50,000 random ones, near the exact p
+    rng = np.random.default_rng(3)
+    x10, y10 = rng.normal(0.8, 1, 10), rng.normal(0, 1, 10)
+    exact = stats.mannwhitneyu(x10, y10, method="exact").pvalue
+    assert permutation_p(x10, y10) == pytest.approx(exact, abs=0.01) and permutation_p(x10, y10) == permutation_p(x10, y10)
     assert permutation_p([1.0, 1.0], [1.0, 1.0], "greater") == 1.0  # all tied: no evidence either way
     assert np.isnan(permutation_p([1.0], [2.0, 3.0]))
+    assert permutation_p([np.nan, 5.0, 6.0], [1.0, 2.0], "greater") == permutation_p([5.0, 6.0], [1.0, 2.0], "greater")
+    # ordered by P(X > Y), not by the median: a has the higher median, b the runs more often above
+    (pair,) = separations({"a": [0.0, 5.0, 5.1], "b": [4.9, 4.95, 100.0]})
+    assert (pair.higher, pair.lower) == ("b", "a") and pair.p_improvement.value == pytest.approx(5 / 9)
     far = separations({"a": [1.0, 2.0, 3.0, 4.0], "b": [5.0, 6.0, 7.0, 8.0]})[0]
     assert (far.higher, far.lower, far.p_value, far.separated) == ("b", "a", pytest.approx(2 / 70), True)
     close = separations({"a": [1.0, 2.0, 3.0], "b": [5.0, 6.0, 7.0]})[0]

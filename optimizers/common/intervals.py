@@ -150,29 +150,32 @@ def performance_profiles(scores: Mapping[str, Sequence[float]], taus: np.ndarray
 def permutation_p(x: Sequence[float], y: Sequence[float], alternative: str = "two-sided") -> float:
     """The permutation p of P(X > Y) (ties counting half), the runs of X and Y exchangeable under
     the null: ``"greater"`` tests X above Y, ``"less"`` below, ``"two-sided"`` either (for a
-    direction read off the data). Exact up to ``EXACT_SPLITS`` splits; NaN without 2 runs each."""
+    direction read off the data). Exact up to ``EXACT_SPLITS`` splits (9 runs against 9), else
+    from ``BOOTSTRAP_RESAMPLES`` random ones; non-finite values are left out; NaN without 2 runs each."""
     from scipy import stats
 
-    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    x, y = (np.array([v for v in values if math.isfinite(v)], dtype=float) for values in (x, y))
     if len(x) < 2 or len(y) < 2:
         return math.nan
     exact = math.comb(len(x) + len(y), len(x)) <= EXACT_SPLITS
     return float(stats.permutation_test((x, y), improvement_probability, vectorized=True,
                                         permutation_type="independent", alternative=alternative,
                                         n_resamples=np.inf if exact else BOOTSTRAP_RESAMPLES,
-                                        rng=np.random.default_rng(BOOTSTRAP_SEED)).pvalue)
+                                        batch=BOOTSTRAP_BATCH, rng=np.random.default_rng(BOOTSTRAP_SEED)).pvalue)
 
 
 def smallest_p(n: int, m: int, alternative: str = "two-sided") -> float:
-    """The smallest p an exact permutation test of n against m runs can give."""
+    """The smallest p an exact permutation test of n against m runs can give (the random one,
+    beyond ``EXACT_SPLITS``, can go lower; no matter at 0.05, which 9 against 9 reaches anyway)."""
     one_sided = 1 / math.comb(n + m, n)
     return min(1.0, 2 * one_sided) if alternative == "two-sided" else one_sided
 
 
 @dataclass(frozen=True)
 class Separation:
-    """Two optimisers, the one with the higher median first: P(higher > lower) with its
-    interval, the two-sided permutation p, and whether it reaches ``SIGNIFICANCE``."""
+    """Two optimisers, the one whose runs more often end above first (P(higher > lower) >= 1/2),
+    that probability with its interval, the two-sided permutation p, and whether it reaches
+    ``SIGNIFICANCE``."""
 
     higher: str
     lower: str
@@ -190,16 +193,16 @@ class Separation:
 
 
 def separations(scores: Mapping[str, Sequence[float]]) -> list[Separation]:
-    """Every pair of optimisers with 2 runs or more each (in the order of ``scores``), the higher
-    median first, tested two-sided (the direction is read off the runs). Pairs of equal medians
-    are tested too, the first-named first."""
+    """Every pair of optimisers with 2 runs or more each (in the order of ``scores``), the one
+    with P(X > Y) >= 1/2 first, tested two-sided (the direction is read off the runs). At
+    P = 1/2 the first-named is first."""
     clean = {k: v for k, v in _clean(scores).items() if len(v) >= 2}
     intervals = improvement_intervals(clean)
     labels = list(clean)
     out = []
     for i, a in enumerate(labels):
         for b in labels[i + 1:]:
-            hi, lo = (b, a) if np.median(clean[b]) > np.median(clean[a]) else (a, b)
+            hi, lo = (b, a) if intervals[b, a].value > 0.5 else (a, b)
             out.append(Separation(hi, lo, intervals[hi, lo], permutation_p(clean[hi], clean[lo]),
                                   (len(clean[hi]), len(clean[lo]))))
     return out

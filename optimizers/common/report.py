@@ -152,10 +152,11 @@ def improvement_table(rows: Sequence[dict[str, Any]]) -> list[list[str]]:
 
 
 SEPARATION_NOTE = (
-    "Each pair, the higher median first: P(higher's final fitness > lower's) [{ci}] and the exact "
-    "two-sided permutation test of it (Mann-Whitney; the direction is read off the runs); separated when "
-    "p <= {level:g}. With n and m runs p cannot go below 2 / C(n + m, n): 0.1 for 3 against 3, so 3 seeds "
-    "a method never separate two methods, however far apart; more seeds can.")
+    "Each pair, the one whose runs more often end above first: P(higher's final fitness > lower's) [{ci}] "
+    "and the two-sided permutation test of it (Mann-Whitney; the direction is read off the runs; exact up to "
+    "9 runs against 9, else 50,000 random splits); separated when p <= {level:g}. With n and m runs p "
+    "cannot go below 2 / C(n + m, n): 0.1 for 3 against 3, so 3 seeds a method never separate two methods "
+    "by this test, however far apart; more seeds can.")
 """How the separation table is judged (summary.md and report.html)."""
 
 
@@ -218,7 +219,7 @@ def machine_lines(comparison: Comparison) -> list[str]:
         return ["", f"Every run was made on one kind of CPU: {kinds.pop()} (each run's {SESSIONS_FILE})."]
     if all(m == "not recorded" for m in made.values()):
         return ["", f"Where the runs were made is not recorded: no run has a {SESSIONS_FILE} (runs started "
-                "before 2026-12-19 have none)."]
+                "before the harness recorded sessions, on 2026-12-19, have none)."]
     lines = ["", f"Where the runs were made (each run's {SESSIONS_FILE}: the kind of CPU that went on from each "
              "simulated second; PPO's and CMA-ES's numbers depend on it):", "", "| run | made on |", "|---|---|"]
     for name, m in made.items():
