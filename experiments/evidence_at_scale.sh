@@ -11,7 +11,8 @@
 #   1. the tuning sweeps of the fairness rule (README, "Tuning"): about 1 h each for the GA and
 #      CMA-ES, about 2.5 h for PPO;
 #   2. experiments/tuned.toml: the settings they chose (python -m optimizers.common.sweep);
-#   3. GA vs CMA-ES vs PPO at the paper budget with them: about 13 h;
+#   3. GA vs CMA-ES vs PPO at the paper budget with them: about 13 h; then its verdict.md, the
+#      claims stated before the baselines' runs judged by their rule (examples/campaign_verdict.py);
 #   4. the paper's Fig. 4 and Fig. 7 at the paper's scale (100 x 100, 3 runs a variant): about 13 h.
 # (On the 2-core machines of 2026-12-15 to 12-19; experiments/README.md has the estimates' sources.)
 #
@@ -72,6 +73,8 @@ mv experiments/tuned.toml.tmp experiments/tuned.toml
 
 step go experiments/paper-budget "${HC[@]}" compare ga:integral cma ppo --budget paper --seeds 3 \
     --config experiments/tuned.toml --out experiments/paper-budget --no-progress ${EXTRA[@]+"${EXTRA[@]}"}
+# Written anew each time from the runs' final.json (instant); a run left out is named in it.
+"$PY" examples/campaign_verdict.py experiments/paper-budget || exit 1
 
 mkdir -p experiments/paper-figures
 step go experiments/paper-figures "$PY" examples/paper_figures.py --scale paper --out experiments/paper-figures \
