@@ -65,7 +65,7 @@ import numpy as np
 
 from optimizers import Comparison, load_curve
 from optimizers.common.comparison import load_finished
-from optimizers.common.intervals import (CONFIDENCE, P_TOLERANCE, Interval, improvement_intervals, permutation_p,
+from optimizers.common.intervals import (CONFIDENCE, Interval, improvement_intervals, permutation_p, reaches,
                                          smallest_p)
 from optimizers.common.report import final_scores
 from optimizers.common.results import write_text
@@ -161,9 +161,9 @@ def between(claim: str, measure: str, a: tuple[str, Sequence[float]], b: tuple[s
     claimed_way = np.median(x) > np.median(y) if higher else np.median(x) < np.median(y)
     if not claimed_way:
         verdict = "does not hold"
-    elif p_value <= ALPHA + P_TOLERANCE:
+    elif reaches(p_value, ALPHA):
         verdict = "holds" + _size(ratio, size, size_words)
-    elif lowest > ALPHA + P_TOLERANCE:
+    elif not reaches(lowest, ALPHA):
         verdict = (f"leans (with {len(x)} and {len(y)} runs p cannot go below {lowest:.2g})"
                    + _size(ratio, size, size_words))
     else:
@@ -183,7 +183,7 @@ def within(claim: str, measure: str, label: str, pairs: Sequence[tuple[float, fl
                        f"not judged: {len(pairs)} finished run(s) ({MIN_RUNS} needed)")
     rising = sum(after > before for before, after in pairs)
     p_value = float(stats.binomtest(rising, len(pairs), 0.5, alternative="greater").pvalue)
-    significance = "significant" if p_value <= ALPHA + P_TOLERANCE else "not significant"
+    significance = "significant" if reaches(p_value, ALPHA) else "not significant"
     verdict = (f"holds in every run ({rising} of {len(pairs)}; sign test {significance} at {ALPHA:g})"
                if rising == len(pairs) else f"does not hold: rises in {rising} of {len(pairs)} runs")
     return Finding(claim, measure, a, b, last, first, _ratio(last, first), None, p_value, verdict)
@@ -215,11 +215,14 @@ FINAL_BEST = "final evaluation of the best"
 def findings(fig4: Comparison, fig7: Comparison) -> list[Finding]:
     """Every claim of the module docstring, measured on the two figures' comparisons."""
     best = final_scores(fig7)
+    curves: dict[str, list[Curve]] = {}  # each variant's curves, read once
 
     def of(label: str, measure: str) -> tuple[str, list[float]]:
         if measure == FINAL_BEST:
             return label, best.get(label, [])
-        return label, [MEASURES[measure](c) for c in _curves(fig7, label)]
+        if label not in curves:
+            curves[label] = _curves(fig7, label)
+        return label, [MEASURES[measure](c) for c in curves[label]]
 
     def rows(claim: str, a: str, b: str, measures: Sequence[str], higher: bool, **size: Any) -> list[Finding]:
         return [between(claim, m, of(a, m), of(b, m), higher, **size) for m in measures]

@@ -164,6 +164,11 @@ def permutation_p(x: Sequence[float], y: Sequence[float], alternative: str = "tw
                                         batch=BOOTSTRAP_BATCH, rng=np.random.default_rng(BOOTSTRAP_SEED)).pvalue)
 
 
+def reaches(p: float, level: float = SIGNIFICANCE) -> bool:
+    """Whether ``p`` is at most ``level``, allowing for the rounding of a ratio of counts (``P_TOLERANCE``)."""
+    return p <= level + P_TOLERANCE
+
+
 def smallest_p(n: int, m: int, alternative: str = "two-sided") -> float:
     """The smallest p an exact permutation test of n against m runs can give (the random one,
     beyond ``EXACT_SPLITS``, can go lower; no matter at 0.05, which 9 against 9 reaches anyway)."""
@@ -185,11 +190,11 @@ class Separation:
 
     @property
     def separated(self) -> bool:
-        return self.p_value <= SIGNIFICANCE + P_TOLERANCE
+        return reaches(self.p_value)
 
     def reachable(self) -> bool:
         """Whether these numbers of runs can reach ``SIGNIFICANCE`` at all."""
-        return smallest_p(*self.runs) <= SIGNIFICANCE + P_TOLERANCE
+        return reaches(smallest_p(*self.runs))
 
 
 def separations(scores: Mapping[str, Sequence[float]]) -> list[Separation]:

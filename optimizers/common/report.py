@@ -157,7 +157,11 @@ SEPARATION_NOTE = (
     "9 runs against 9, else 50,000 random splits); separated when p <= {level:g}. With n and m runs p "
     "cannot go below 2 / C(n + m, n): 0.1 for 3 against 3, so 3 seeds a method never separate two methods "
     "by this test, however far apart; more seeds can.")
-"""How the separation table is judged (summary.md and report.html)."""
+"""How the separation table is judged (summary.md and report.html): see :func:`separation_note`."""
+
+
+def separation_note() -> str:
+    return SEPARATION_NOTE.format(ci=f"{CONFIDENCE:.0%} CI", level=SIGNIFICANCE)
 
 
 def separation_table(comparison: Comparison) -> list[list[str]]:
@@ -181,8 +185,7 @@ def separation_lines(comparison: Comparison) -> list[str]:
     table = separation_table(comparison)
     if not table:
         return []
-    note = SEPARATION_NOTE.format(ci=f"{CONFIDENCE:.0%} CI", level=SIGNIFICANCE)
-    return (["", f"Told apart? {note}", "", "| higher | lower | P(higher > lower) | p | separated |",
+    return (["", f"Told apart? {separation_note()}", "", "| higher | lower | P(higher > lower) | p | separated |",
              "|---|---|---|---|---|"] + ["| " + " | ".join(cells) + " |" for cells in table])
 
 

@@ -28,8 +28,7 @@ from typing import Any
 
 from .provenance import provenance
 from .records import Comparison
-from .intervals import CONFIDENCE, SIGNIFICANCE
-from .report import (COLUMNS, SEPARATION_NOTE, _fmt, _interval, improvement_table, median_cell, separation_table,
+from .report import (COLUMNS, _fmt, _interval, improvement_table, median_cell, separation_note, separation_table,
                      transfer_engines)
 from .results import write_text
 from .robustness import CONDITIONS
@@ -133,7 +132,7 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
         "improvement_labels": [r["optimizer"] for r in rows],
         "improvement": improvement_table(rows) if len(rows) > 1 else [],
         "separations": separation_table(comparison),
-        "separation_note": SEPARATION_NOTE.format(ci=f"{CONFIDENCE:.0%} CI", level=SIGNIFICANCE),
+        "separation_note": separation_note(),
         "curves": _data_uri(out / "curves.png", "image/png"),
         "profile": _data_uri(out / "profile.png", "image/png"),
         "conditions": CONDITIONS,
