@@ -13,8 +13,9 @@ from optimizers import Budget, Problem, compare, run
 from optimizers.common import load_controller, load_curve
 from optimizers.common.evaluation import ProcessEvaluator, SerialEvaluator
 from optimizers.common.problem import PROBLEM_PRESETS, ROBUST_ENV_KWARGS
-from optimizers.common.robustness import CONDITIONS, SUITE_SEED_BASE, run_suite, suite_trials
+from optimizers.common.robustness import CONDITIONS, FINAL_SEED_BASE, SUITE_SEED_BASE, run_suite, suite_trials
 from optimizers.common.comparison import _final_seed_base
+from optimizers.common.provenance import cpu_class
 from optimizers.common.runner import RunSpec, plan
 from optimizers.common.scenarios import MAX_RUN_SEED, TRAINING_SEED_LIMIT, mean_result, scenario_seeds
 
@@ -322,3 +323,39 @@ def test_a_version_3_checkpoint_resumes_only_where_seeds_change_nothing(tmp_path
             run("random_search", budget=Budget(16.0), **kw)
     else:
         assert run("random_search", budget=Budget(16.0), **kw).sim_seconds_used == 16.0
+
+
+@pytest.mark.slow
+def test_a_resumed_comparison_reuses_a_final_evaluation_made_by_the_same_protocol_of_the_same_files(tmp_path, tiny_problem):
+    out = tmp_path / "cmp"
+    args = (["random_search"], tiny_problem, Budget(8.0), [0], out)
+    kwargs = {"options": {"random_search": {"batch_size": 4}}, "evaluator": "serial", "suite_episodes": 1}
+    compare(*args, **kwargs)
+    path = out / "random_search-seed0" / "final.json"
+    before = json.loads(path.read_text())
+    assert before["protocol"]["files"]["best.json"] and before["protocol"]["suite_episodes"] == 1
+    assert before["protocol"]["machine"]["cpu_class"] == cpu_class()
+    stamp = path.stat().st_mtime_ns
+    compare(*args, **kwargs)  # resumed: the run and its final evaluation are reused as they are
+    assert path.stat().st_mtime_ns == stamp
+    compare(*args, **{**kwargs, "suite_episodes": 2})  # another protocol: evaluated again
+    assert json.loads(path.read_text())["protocol"]["suite_episodes"] == 2
+    made = json.loads(path.read_text())
+    for part, key, other in (("files", "best.json", "0" * 64), ("machine", "cpu_class", "GenuineIntel AVX512")):
+        doc = json.loads(json.dumps(made))
+        doc["protocol"][part][key] = other  # as if made for another best.json, on another kind of CPU
+        path.write_text(json.dumps(doc))
+        compare(*args, **{**kwargs, "suite_episodes": 2})
+        assert json.loads(path.read_text()) == made  # evaluated again, bit for bit
+
+
+def test_a_final_evaluations_protocol_covers_the_files_its_best_json_names(tmp_path, tiny_problem):
+    from optimizers.common.comparison import final_protocol
+
+    (tmp_path / "best.json").write_text(json.dumps({"policy": "w.pt", "elsewhere": "../w.pt", "absent": "x.pt"}))
+    (tmp_path / "w.pt").write_bytes(b"weights")
+    first = final_protocol(tmp_path, tiny_problem, 1, 10, FINAL_SEED_BASE)
+    assert sorted(first["files"]) == ["best.json", "w.pt"]  # only plain names of files beside it
+    (tmp_path / "w.pt").write_bytes(b"other weights")
+    assert final_protocol(tmp_path, tiny_problem, 1, 10, FINAL_SEED_BASE)["files"]["w.pt"] != first["files"]["w.pt"]
+    assert final_protocol(tmp_path, tiny_problem, 1, 10, FINAL_SEED_BASE + 1) != first

@@ -4,7 +4,9 @@ every best, and the summary of a comparison folder."""
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
+import os
 import pickle
 import statistics
 import sys
@@ -16,10 +18,10 @@ from .controller_files import load_controller
 from .controllers import JsonController
 from .evaluation import Evaluator, SerialEvaluator, make_evaluator
 from .problem import Budget, Problem, check_env_id
-from .provenance import provenance
+from .provenance import cpu_class, provenance
 from .records import Comparison, RunResult
 from .results import write_json
-from .robustness import DEFAULT_SUITE_EPISODES, FINAL_SEED_BASE, SUITE_SEED_BASE, run_suite, suite_trials
+from .robustness import DEFAULT_SUITE_EPISODES, FINAL_SEED_BASE, SUITE, SUITE_SEED_BASE, run_suite, suite_trials
 from .runner import (Plan, RunFailed, RunRefused, RunSpec, _check_run_dir, _jsonable, _run_planned, _too_small, mark_failed,
                      parse_entry, plan, smallest_budget)
 from .scenarios import TRAINING_SEED_LIMIT
@@ -45,12 +47,11 @@ def final_evaluation(run_dir: Path, problem: Problem, episodes: int | None = Non
     on 2 workers); a controller that cannot be sent to another process (:func:`_travels`)
     runs in this process.
     """
+    episodes = _episodes_of(problem, episodes)
+    protocol = final_protocol(run_dir, problem, episodes, suite_episodes, seed_base)  # before the files are read
     controller, made_for = load_controller(run_dir / "best.json", allow_env_ids)
     if _jsonable(made_for.to_dict()) != _jsonable(problem.to_dict()):
         raise ValueError(f"{run_dir}/best.json was made for another problem: {made_for} != {problem}")
-    if episodes is None:
-        episodes = FINAL_EPISODES_STOCHASTIC if problem.stochastic else 1
-    _check_final_episodes(episodes)
     use = evaluator if evaluator is not None and _travels(controller) else None
     own = SerialEvaluator(problem) if use is None else None
     ev = use or own
@@ -64,7 +65,56 @@ def final_evaluation(run_dir: Path, problem: Problem, episodes: int | None = Non
         if own is not None:
             own.close()
     return out | {"episodes": episodes, "suite": suite["conditions"], "robust_fitness": suite["robust_fitness"],
-                  "retention": suite["retention"], "suite_episodes": suite_episodes}
+                  "retention": suite["retention"], "suite_episodes": suite_episodes,
+                  "protocol": protocol}
+
+
+def final_protocol(run_dir: Path, problem: Problem, episodes: int, suite_episodes: int, seed_base: int) -> dict[str, Any]:
+    """What a final evaluation of ``run_dir``'s best depends on, recorded in its ``final.json``
+    (``protocol``): the problem, the trials (``episodes`` from ``seed_base``, the robustness
+    suite's conditions and ``suite_episodes``), the SHA-256 of ``best.json`` and of every file
+    beside it that it names (a trainer's weights), and the kind of machine (its
+    :func:`~.provenance.cpu_class` and OpenBLAS kernel choice: PPO's and CMA-ES's numbers differ
+    between kinds). :func:`compare` reuses a ``final.json`` whose protocol is the one it would
+    evaluate by, instead of running it again on every resume; so a comparison's final
+    evaluations still all come from the kind of machine its ``comparison.json`` names."""
+    files = {"best.json": _sha256(run_dir / "best.json")}
+    try:
+        doc = json.loads((run_dir / "best.json").read_text())
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError):
+        doc = {}
+    for value in (doc.values() if isinstance(doc, dict) else ()):
+        if isinstance(value, str) and value == Path(value).name and value not in files and (run_dir / value).is_file():
+            files[value] = _sha256(run_dir / value)
+    return _jsonable({"problem": problem.to_dict(), "episodes": episodes, "seed_base": seed_base,
+                      "suite_episodes": suite_episodes,
+                      "suite": [{"name": c.name, "env_kwargs": dict(c.env_kwargs), "draws": c.draws} for c in SUITE],
+                      "files": dict(sorted(files.items())),
+                      "machine": {"cpu_class": cpu_class(), "openblas_coretype": os.environ.get("OPENBLAS_CORETYPE")}})
+
+
+def _sha256(path: Path) -> str | None:
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
+def _reusable_final(run_dir: Path, protocol: dict[str, Any]) -> dict[str, Any] | None:
+    """``run_dir``'s ``final.json`` if it was evaluated by ``protocol`` exactly, else None."""
+    try:
+        final = json.loads((run_dir / "final.json").read_text())
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError):
+        return None
+    return final if isinstance(final, dict) and final.get("protocol") == protocol else None
+
+
+def _episodes_of(problem: Problem, episodes: int | None) -> int:
+    """A final evaluation's trials of the problem: ``episodes``, checked, or the default."""
+    if episodes is None:
+        episodes = FINAL_EPISODES_STOCHASTIC if problem.stochastic else 1
+    _check_final_episodes(episodes)
+    return episodes
 
 
 def _travels(controller: Any) -> bool:
@@ -96,7 +146,8 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
             suite_episodes: int | None = None, final_seed_base: int = FINAL_SEED_BASE) -> Comparison:
     """Every entry (``"ga"``, ``"ga:annealed"``, ``"cma"``, ...) x every seed on one problem and
     budget, each into ``out_dir/<entry>-seed<seed>``; then the final evaluation of every best, a
-    summary table (Markdown + CSV) and a curve plot. Finished runs are reused on a rerun.
+    summary table (Markdown + CSV) and a curve plot. Finished runs are reused on a rerun, and so
+    is a final evaluation made by the same protocol of the same files (:func:`final_protocol`).
 
     ``suite_episodes``: episodes per robustness condition that draws from its seed (default 10;
     1 on the ``smoke`` budget, which checks that everything runs). ``final_seed_base``: the
@@ -138,9 +189,15 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
             try:
                 result = _run_planned(p, run_dir, shared, workers, ray_address, progress, trust_checkpoint)
                 if (run_dir / "best.json").exists():
-                    final[run_dir.name] = final_evaluation(run_dir, problem, final_episodes, evaluator=shared,
-                                                           suite_episodes=suite_episodes, seed_base=final_seed_base)
-                    write_json(run_dir / "final.json", final[run_dir.name])
+                    episodes = _episodes_of(problem, final_episodes)
+                    reused = _reusable_final(run_dir, final_protocol(run_dir, problem, episodes, suite_episodes,
+                                                                     final_seed_base))
+                    if reused is not None:  # a resumed comparison: this run's best was evaluated so already
+                        final[run_dir.name] = reused
+                    else:
+                        final[run_dir.name] = final_evaluation(run_dir, problem, episodes, evaluator=shared,
+                                                               suite_episodes=suite_episodes, seed_base=final_seed_base)
+                        write_json(run_dir / "final.json", final[run_dir.name])
             except RunFailed as e:
                 result = e.result
             except RunRefused as e:  # a folder in use, a checkpoint refused: its files are left as they are
