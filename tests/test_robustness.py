@@ -341,9 +341,9 @@ def test_a_resumed_comparison_reuses_a_final_evaluation_made_by_the_same_protoco
     compare(*args, **{**kwargs, "suite_episodes": 2})  # another protocol: evaluated again
     assert json.loads(path.read_text())["protocol"]["suite_episodes"] == 2
     made = json.loads(path.read_text())
-    for part, key, other in (("files", "best.json", "0" * 64), ("machine", "cpu_class", "GenuineIntel AVX512")):
+    for part, key, other in (("files", "best.json", "0" * 64), ("machine", "cpu_class", "no such CPU"), ("code", "sha256", "0" * 64)):
         doc = json.loads(json.dumps(made))
-        doc["protocol"][part][key] = other  # as if made for another best.json, on another kind of CPU
+        doc["protocol"][part][key] = other  # as if made for another best.json, on another CPU, by other code
         path.write_text(json.dumps(doc))
         compare(*args, **{**kwargs, "suite_episodes": 2})
         assert json.loads(path.read_text()) == made  # evaluated again, bit for bit
@@ -352,10 +352,14 @@ def test_a_resumed_comparison_reuses_a_final_evaluation_made_by_the_same_protoco
 def test_a_final_evaluations_protocol_covers_the_files_its_best_json_names(tmp_path, tiny_problem):
     from optimizers.common.comparison import final_protocol
 
-    (tmp_path / "best.json").write_text(json.dumps({"policy": "w.pt", "elsewhere": "../w.pt", "absent": "x.pt"}))
+    (tmp_path / "best.json").write_text(json.dumps({"policy": "w.pt", "elsewhere": "../w.pt", "absent": "x.pt",
+                                                    "nested": {"files": ["n.npz"]}}))
     (tmp_path / "w.pt").write_bytes(b"weights")
+    (tmp_path / "n.npz").write_bytes(b"statistics")
     first = final_protocol(tmp_path, tiny_problem, 1, 10, FINAL_SEED_BASE)
-    assert sorted(first["files"]) == ["best.json", "w.pt"]  # only plain names of files beside it
+    assert sorted(first["files"]) == ["best.json", "n.npz", "w.pt"]  # only plain names of files beside it
     (tmp_path / "w.pt").write_bytes(b"other weights")
     assert final_protocol(tmp_path, tiny_problem, 1, 10, FINAL_SEED_BASE)["files"]["w.pt"] != first["files"]["w.pt"]
     assert final_protocol(tmp_path, tiny_problem, 1, 10, FINAL_SEED_BASE + 1) != first
+    assert final_protocol(tmp_path, tiny_problem, 1, 10, FINAL_SEED_BASE, on_ray=True)["machine"]["evaluator"] == "ray"
+    assert first["code"]["packages"]["pybullet"] and len(first["code"]["sha256"]) == 64

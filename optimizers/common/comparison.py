@@ -16,9 +16,9 @@ from typing import Any
 
 from .controller_files import load_controller
 from .controllers import JsonController
-from .evaluation import Evaluator, SerialEvaluator, make_evaluator
+from .evaluation import Evaluator, RayEvaluator, SerialEvaluator, make_evaluator
 from .problem import Budget, Problem, check_env_id
-from .provenance import cpu_class, provenance
+from .provenance import code_sha256, cpu_class, distribution_versions, package_versions, provenance
 from .records import Comparison, RunResult
 from .results import write_json
 from .robustness import DEFAULT_SUITE_EPISODES, FINAL_SEED_BASE, SUITE, SUITE_SEED_BASE, run_suite, suite_trials
@@ -48,11 +48,14 @@ def final_evaluation(run_dir: Path, problem: Problem, episodes: int | None = Non
     runs in this process.
     """
     episodes = _episodes_of(problem, episodes)
-    protocol = final_protocol(run_dir, problem, episodes, suite_episodes, seed_base)  # before the files are read
+    protocol = final_protocol(run_dir, problem, episodes, suite_episodes, seed_base,  # before the files are read
+                              on_ray=isinstance(evaluator, RayEvaluator))
     controller, made_for = load_controller(run_dir / "best.json", allow_env_ids)
     if _jsonable(made_for.to_dict()) != _jsonable(problem.to_dict()):
         raise ValueError(f"{run_dir}/best.json was made for another problem: {made_for} != {problem}")
     use = evaluator if evaluator is not None and _travels(controller) else None
+    if use is None:
+        protocol["machine"]["evaluator"] = "local"  # the controller stays in this process
     own = SerialEvaluator(problem) if use is None else None
     ev = use or own
     assert ev is not None
@@ -69,28 +72,50 @@ def final_evaluation(run_dir: Path, problem: Problem, episodes: int | None = Non
                   "protocol": protocol}
 
 
-def final_protocol(run_dir: Path, problem: Problem, episodes: int, suite_episodes: int, seed_base: int) -> dict[str, Any]:
+def final_protocol(run_dir: Path, problem: Problem, episodes: int, suite_episodes: int, seed_base: int,
+                   on_ray: bool = False) -> dict[str, Any]:
     """What a final evaluation of ``run_dir``'s best depends on, recorded in its ``final.json``
-    (``protocol``): the problem, the trials (``episodes`` from ``seed_base``, the robustness
-    suite's conditions and ``suite_episodes``), the SHA-256 of ``best.json`` and of every file
-    beside it that it names (a trainer's weights), and the kind of machine (its
-    :func:`~.provenance.cpu_class` and OpenBLAS kernel choice: PPO's and CMA-ES's numbers differ
-    between kinds). :func:`compare` reuses a ``final.json`` whose protocol is the one it would
-    evaluate by, instead of running it again on every resume; so a comparison's final
-    evaluations still all come from the kind of machine its ``comparison.json`` names."""
+    (``protocol``): the problem; the trials (``episodes`` from ``seed_base``, the robustness
+    suite's conditions and ``suite_episodes``); the SHA-256 of ``best.json`` and of every file
+    beside it that it names (a trainer's weights); the code (this tool's files by
+    :func:`~.provenance.code_sha256`, the versions of the packages that decide a result, and
+    of a plugin optimiser's distribution); and the kind of machine (its
+    :func:`~.provenance.cpu_class` and OpenBLAS kernel choice, since PPO's and CMA-ES's numbers
+    differ between kinds; or a Ray cluster, whose machines are not known here).
+
+    :func:`compare` reuses a ``final.json`` whose protocol is the one it would evaluate by,
+    instead of running it again on every resume, so a comparison's final evaluations still
+    all come from one code and one kind of machine, the one its ``comparison.json`` names."""
     files = {"best.json": _sha256(run_dir / "best.json")}
     try:
         doc = json.loads((run_dir / "best.json").read_text())
     except (OSError, json.JSONDecodeError, UnicodeDecodeError):
         doc = {}
-    for value in (doc.values() if isinstance(doc, dict) else ()):
-        if isinstance(value, str) and value == Path(value).name and value not in files and (run_dir / value).is_file():
+    for value in _strings(doc):
+        if value == Path(value).name and value not in files and (run_dir / value).is_file():
             files[value] = _sha256(run_dir / value)
+    record = doc.get("optimizer") if isinstance(doc, dict) else None
+    entry_point = record.get("entry_point") if isinstance(record, dict) else None
+    plugin = distribution_versions(entry_point.partition(":")[0]) \
+        if isinstance(entry_point, str) and not entry_point.startswith("optimizers.") else {}
     return _jsonable({"problem": problem.to_dict(), "episodes": episodes, "seed_base": seed_base,
                       "suite_episodes": suite_episodes,
                       "suite": [{"name": c.name, "env_kwargs": dict(c.env_kwargs), "draws": c.draws} for c in SUITE],
                       "files": dict(sorted(files.items())),
-                      "machine": {"cpu_class": cpu_class(), "openblas_coretype": os.environ.get("OPENBLAS_CORETYPE")}})
+                      "code": {"sha256": code_sha256(), "packages": package_versions(), "plugin": plugin},
+                      "machine": {"evaluator": "ray" if on_ray else "local", "cpu_class": cpu_class(),
+                                  "openblas_coretype": os.environ.get("OPENBLAS_CORETYPE")}})
+
+
+def _strings(x: Any) -> list[str]:
+    """Every string value in a JSON document, nested ones included."""
+    if isinstance(x, str):
+        return [x]
+    if isinstance(x, dict):
+        return [s for v in x.values() for s in _strings(v)]
+    if isinstance(x, list):
+        return [s for v in x for s in _strings(v)]
+    return []
 
 
 def _sha256(path: Path) -> str | None:
@@ -190,8 +215,8 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
                 result = _run_planned(p, run_dir, shared, workers, ray_address, progress, trust_checkpoint)
                 if (run_dir / "best.json").exists():
                     episodes = _episodes_of(problem, final_episodes)
-                    reused = _reusable_final(run_dir, final_protocol(run_dir, problem, episodes, suite_episodes,
-                                                                     final_seed_base))
+                    reused = None if evaluator == "ray" else _reusable_final(  # a cluster's machines: not known here
+                        run_dir, final_protocol(run_dir, problem, episodes, suite_episodes, final_seed_base))
                     if reused is not None:  # a resumed comparison: this run's best was evaluated so already
                         final[run_dir.name] = reused
                     else:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import hashlib
 import os
 import platform
 import subprocess
@@ -40,6 +41,38 @@ def code_commit() -> dict[str, Any]:
     commit = _git("rev-parse", "HEAD")
     status = _git("status", "--porcelain", "--", "optimizers", "humanoid_crawl_env")
     return {"commit": commit, "modified": bool(status) if status is not None else None}
+
+
+@functools.lru_cache(maxsize=1)
+def code_sha256() -> str:
+    """SHA-256 of the code of the two packages that are running (``optimizers`` and
+    ``humanoid_crawl_env``: every file's path and bytes, compiled ``__pycache__`` left out),
+    checkout or installed wheel alike: two results made by the same code have the same."""
+    import importlib.util
+
+    digest = hashlib.sha256()
+    for name in ("optimizers", "humanoid_crawl_env"):
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.origin is None:
+            digest.update(f"{name}: not found\n".encode())
+            continue
+        root = Path(spec.origin).resolve().parent
+        for path in sorted(f for f in root.rglob("*") if f.is_file() and "__pycache__" not in f.parts):
+            digest.update(f"{name}/{path.relative_to(root).as_posix()}\n".encode())
+            digest.update(hashlib.sha256(path.read_bytes()).digest())
+    return digest.hexdigest()
+
+
+def distribution_versions(module: str) -> dict[str, str]:
+    """The installed distributions that provide the top-level ``module`` (a plugin's), with
+    their versions; empty for a module no distribution provides (e.g. one on ``sys.path``)."""
+    out = {}
+    for dist in metadata.packages_distributions().get(module.partition(".")[0], []):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            pass
+    return out
 
 
 def package_versions() -> dict[str, str | None]:
