@@ -68,7 +68,7 @@ def test_runs_without_a_measure_or_unfinished_are_named_and_the_stated_claims_wa
     # the default claims are the paper-budget campaign's: here its ga:integral has no runs
     assert campaign_verdict.main([str(quick)]) == 0
     text = (quick / "verdict.md").read_text()
-    assert text.startswith("The claims stated before the paper-budget runs")
+    assert text.startswith("The claims stated before the baselines' paper-budget runs")
     assert "(the verdict as stated): not yet: 4 of 4 rows not judged (0 hold)." in text
 
 
