@@ -85,7 +85,7 @@ def verdicts(comparison: Comparison, claims: Sequence[str]) -> tuple[list[Findin
 
 
 def verdict_markdown(found: Sequence[Finding], omitted: Sequence[str], stated_before: bool) -> str:
-    origin = (f"The claims stated before the baselines' paper-budget runs (`PAPER_BUDGET_CLAIMS`; README, *Tuning*)"
+    origin = ("The claims stated before the baselines' paper-budget runs (`PAPER_BUDGET_CLAIMS`; README, *Tuning*)"
               if stated_before else "Claims given on the command line (not known to have been stated before the runs)")
     lines = [f"{origin}, judged by `examples/campaign_verdict.py`'s rule: holds when A's median is above B's and "
              "the exact one-sided permutation test of P(A > B) gives p <= 0.05; leans when the median is above "
