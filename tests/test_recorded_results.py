@@ -7,18 +7,26 @@ is meant, regenerate the file and say so in the commit::
     .venv/bin/python tests/test_recorded_results.py      # rewrites this CPU class's results
 
 The numbers are kept **per CPU class** (``optimizers.common.provenance.cpu_class``: the CPU's
-vendor and the vector instructions PyTorch uses). The GA's results are the same on every class seen so far; CMA-ES's
-go through OpenBLAS's linear algebra and PPO's through PyTorch's kernels, whose code paths, and
-so whose roundings, differ between CPUs, and a rollout amplifies the last bit into another
-trajectory. So an entry is checked against its class's record, and, on a class with no record,
-only where every recorded class agrees (the GA); the others are skipped there, with the command
-that records the class. Regenerating writes the current class and keeps the others: after a
-meant change, regenerate on every class (or delete the classes you cannot run).
+vendor and the vector instructions PyTorch uses). The GA's results are the same on every class
+seen so far. PPO's go through PyTorch's kernels, whose code paths, and so whose roundings,
+differ between CPUs, and a rollout amplifies the last bit into another trajectory. CMA-ES's go
+through OpenBLAS, whose kernels the CPU class does not tell: two AMD EPYC hosts with AVX-512
+(``AuthenticAMD AVX512``) took different ones (Zen-like on 2026-12-19, SkylakeX on 2026-12-21)
+and parted in CMA-ES's last digits. So CMA-ES is recorded, and checked, with OpenBLAS's Haswell
+kernels (``OPENBLAS_CORETYPE=Haswell``, in a child process when this one runs other kernels),
+as ``experiments/evidence_at_scale.sh`` runs it: every x86-64 CPU with AVX2 runs them, and they
+give one result on every class. An entry is checked against its class's record, and, on a
+class with no record, only where every recorded class agrees (the GA, CMA-ES); the others are
+skipped there, with the command that records the class. Regenerating writes the current class
+and keeps the others: after a meant change, regenerate on every class (or delete the classes
+you cannot run).
 """
 
 from __future__ import annotations
 
 import json
+import os
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -33,6 +41,10 @@ ENTRIES = ("ga", "ga:integral", "ga:sensory", "cma", "ppo", "ppo fused_adam=fals
 Adam loop, whose numbers are PPO's from before ``fused_adam``."""
 SEED = 5
 BUDGET_SIM_SECONDS = 60.0
+BLAS_KERNELS = "Haswell"
+"""The OpenBLAS kernels the entries in ``ON_BLAS_KERNELS`` are recorded and checked with."""
+ON_BLAS_KERNELS = ("cma",)
+"""Entries whose numbers go through OpenBLAS's linear algebra (CMA-ES's covariance)."""
 
 
 def recorded(entry: str) -> dict | None:
@@ -61,13 +73,27 @@ def _result(entry: str, run_dir: Path) -> dict[str, float]:
     return {k: result.best[k] for k in ("fitness", "distance", "energy")} | {"sim_seconds_used": result.sim_seconds_used}
 
 
+def _recorded_way(entry: str, run_dir: Path) -> dict[str, float]:
+    """``_result``, with an entry of ``ON_BLAS_KERNELS`` run on OpenBLAS's ``BLAS_KERNELS``: in
+    this process if it already runs them, else in a child process started with
+    ``OPENBLAS_CORETYPE`` set (OpenBLAS picks its kernels once, when it is loaded)."""
+    if entry not in ON_BLAS_KERNELS or os.environ.get("OPENBLAS_CORETYPE") == BLAS_KERNELS:
+        return _result(entry, run_dir)
+    child = subprocess.run([sys.executable, __file__, "--entry", entry, str(run_dir)],
+                           env={**os.environ, "OPENBLAS_CORETYPE": BLAS_KERNELS},
+                           capture_output=True, text=True, check=True)
+    return json.loads(child.stdout.splitlines()[-1])
+
+
 @pytest.mark.parametrize("entry", ENTRIES)
 def test_recorded_result(entry, tmp_path):
     expected = recorded(entry)
     if expected is None:
         pytest.skip(f"{entry}'s result depends on the CPU and none is recorded for this one ({cpu_class()}); "
                     f"`.venv/bin/python tests/test_recorded_results.py` records it")
-    assert _result(entry, tmp_path / "run") == expected, (
+    if entry in ON_BLAS_KERNELS and cpu_class().endswith("DEFAULT"):
+        pytest.skip(f"{entry} is recorded with OpenBLAS's {BLAS_KERNELS} kernels, which need AVX2 and FMA")
+    assert _recorded_way(entry, tmp_path / "run") == expected, (
         f"{entry}'s result changed on {cpu_class()}; if that is meant, regenerate {RECORD.name} "
         "(see this module's docstring)")
 
@@ -82,25 +108,30 @@ def test_the_cpu_class_names_the_vector_instructions_pytorch_uses():
     assert cpu_class().split()[-1] == torch.backends.cpu.get_cpu_capability()
 
 
-def test_the_ga_gives_the_same_results_on_every_recorded_cpu_class():
-    """What the docstring says of the GA, checked on the record (every class holds every entry)."""
+def test_the_ga_and_cma_es_give_the_same_results_on_every_recorded_cpu_class():
+    """What the docstring says of the GA and of CMA-ES on the Haswell kernels, checked on the
+    record (every class holds every entry)."""
     by_class = json.loads(RECORD.read_text())["results"]
     assert all(set(results) == set(ENTRIES) for results in by_class.values())
-    for entry in ("ga", "ga:integral", "ga:sensory"):
+    for entry in ("ga", "ga:integral", "ga:sensory", *ON_BLAS_KERNELS):
         assert len({json.dumps(results[entry]) for results in by_class.values()}) == 1, entry
 
 
 if __name__ == "__main__":
+    if sys.argv[1:2] == ["--entry"]:  # the child process of _recorded_way
+        print(json.dumps(_result(sys.argv[2], Path(sys.argv[3]))))
+        sys.exit(0)
     doc = json.loads(RECORD.read_text()) if RECORD.exists() else {"results": {}}
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
         for entry in ENTRIES:
-            results[entry] = _result(entry, Path(tmp) / entry.replace(":", "-"))
+            results[entry] = _recorded_way(entry, Path(tmp) / entry.replace(":", "-"))
             print(entry, results[entry], file=sys.stderr)
     doc.update({"command": ".venv/bin/python tests/test_recorded_results.py",
                 "problem": "2 s trials, start point at 0.5 s, efficiency fitness", "seed": SEED,
                 "budget_sim_seconds": BUDGET_SIM_SECONDS, "options": "each optimiser's SMOKE_OPTIONS",
-                "results_are": "per CPU class (optimizers.common.provenance.cpu_class)"})
+                "results_are": "per CPU class (optimizers.common.provenance.cpu_class)",
+                "blas_kernels": f"{', '.join(ON_BLAS_KERNELS)} with OPENBLAS_CORETYPE={BLAS_KERNELS}"})
     doc["results"] = {**doc["results"], cpu_class(): results}
     RECORD.write_text(json.dumps(doc, indent=2) + "\n")
     print(f"wrote {cpu_class()}'s results to {RECORD}", file=sys.stderr)
