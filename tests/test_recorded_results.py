@@ -81,7 +81,8 @@ def _recorded_way(entry: str, run_dir: Path) -> dict[str, float]:
         return _result(entry, run_dir)
     child = subprocess.run([sys.executable, __file__, "--entry", entry, str(run_dir)],
                            env={**os.environ, "OPENBLAS_CORETYPE": BLAS_KERNELS},
-                           capture_output=True, text=True, check=True)
+                           capture_output=True, text=True)
+    assert child.returncode == 0, f"{entry} on OpenBLAS's {BLAS_KERNELS} kernels failed:\n{child.stderr[-3000:]}"
     return json.loads(child.stdout.splitlines()[-1])
 
 
