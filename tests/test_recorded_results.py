@@ -11,11 +11,12 @@ vendor and the vector instructions PyTorch uses). The GA's results are the same 
 seen so far. PPO's go through PyTorch's kernels, whose code paths, and so whose roundings,
 differ between CPUs, and a rollout amplifies the last bit into another trajectory. CMA-ES's go
 through OpenBLAS, whose kernels the CPU class does not tell: two AMD EPYC hosts with AVX-512
-(``AuthenticAMD AVX512``) took different ones (Zen-like on 2026-12-19, SkylakeX on 2026-12-21)
-and parted in CMA-ES's last digits. So CMA-ES is recorded, and checked, with OpenBLAS's Haswell
-kernels (``OPENBLAS_CORETYPE=Haswell``, in a child process when this one runs other kernels),
-as ``experiments/evidence_at_scale.sh`` runs it: every x86-64 CPU with AVX2 runs them, and they
-give one result on every class. An entry is checked against its class's record, and, on a
+(``AuthenticAMD AVX512``) took different ones (AVX2 kernels on 2026-12-19, judging by its
+numbers; SkylakeX on 2026-12-21) and parted in CMA-ES's last digits. So CMA-ES is recorded, and
+checked, with OpenBLAS's Haswell kernels (``OPENBLAS_CORETYPE=Haswell``, in a child process
+when this one runs other kernels), as ``experiments/evidence_at_scale.sh`` runs it: every
+x86-64 CPU with AVX2 runs them, and they give one result on every class recorded so far. An
+entry is checked against its class's record, and, on a
 class with no record, only where every recorded class agrees (the GA, CMA-ES); the others are
 skipped there, with the command that records the class. Regenerating writes the current class
 and keeps the others: after a meant change, regenerate on every class (or delete the classes
@@ -73,17 +74,49 @@ def _result(entry: str, run_dir: Path) -> dict[str, float]:
     return {k: result.best[k] for k in ("fitness", "distance", "energy")} | {"sim_seconds_used": result.sim_seconds_used}
 
 
+class KernelsUnavailable(RuntimeError):
+    """numpy's OpenBLAS does not run ``BLAS_KERNELS`` here, even when asked to."""
+
+
+def openblas_kernels() -> str | None:
+    """The kernels numpy's OpenBLAS runs in this process, by OpenBLAS's own name
+    (``"Haswell"``, ``"SkylakeX"``, ``"Zen"``), or None where numpy has no bundled OpenBLAS to ask."""
+    import ctypes
+
+    import numpy
+
+    for lib in sorted((Path(numpy.__file__).parent.parent / "numpy.libs").glob("libscipy_openblas*.so*")):
+        so = ctypes.CDLL(str(lib))  # the library numpy has loaded: the same handle
+        for symbol in ("scipy_openblas_get_corename64_", "scipy_openblas_get_corename"):
+            if hasattr(so, symbol):
+                corename = getattr(so, symbol)
+                corename.restype = ctypes.c_char_p
+                return corename().decode()
+    return None
+
+
 def _recorded_way(entry: str, run_dir: Path) -> dict[str, float]:
     """``_result``, with an entry of ``ON_BLAS_KERNELS`` run on OpenBLAS's ``BLAS_KERNELS``: in
     this process if it already runs them, else in a child process started with
-    ``OPENBLAS_CORETYPE`` set (OpenBLAS picks its kernels once, when it is loaded)."""
-    if entry not in ON_BLAS_KERNELS or os.environ.get("OPENBLAS_CORETYPE") == BLAS_KERNELS:
+    ``OPENBLAS_CORETYPE`` set (OpenBLAS picks its kernels once, when it is loaded). Raises
+    :class:`KernelsUnavailable` where OpenBLAS cannot be told which kernels to run."""
+    if entry not in ON_BLAS_KERNELS:
+        return _result(entry, run_dir)
+    if cpu_class().endswith("DEFAULT"):
+        raise KernelsUnavailable(f"OpenBLAS's {BLAS_KERNELS} kernels need an x86-64 CPU with AVX2 and FMA "
+                                 f"(none detected: cpu_class {cpu_class()!r})")
+    if openblas_kernels() == BLAS_KERNELS:
         return _result(entry, run_dir)
     child = subprocess.run([sys.executable, __file__, "--entry", entry, str(run_dir)],
                            env={**os.environ, "OPENBLAS_CORETYPE": BLAS_KERNELS},
-                           capture_output=True, text=True)
-    assert child.returncode == 0, f"{entry} on OpenBLAS's {BLAS_KERNELS} kernels failed:\n{child.stderr[-3000:]}"
-    return json.loads(child.stdout.splitlines()[-1])
+                           capture_output=True, text=True, timeout=600)
+    assert child.returncode == 0 and child.stdout.strip(), (
+        f"{entry} on OpenBLAS's {BLAS_KERNELS} kernels failed (exit {child.returncode}):\n{child.stderr[-3000:]}")
+    answer = json.loads(child.stdout.splitlines()[-1])
+    if answer["kernels"] != BLAS_KERNELS:
+        raise KernelsUnavailable(f"numpy's OpenBLAS ran {answer['kernels']!r} kernels with "
+                                 f"OPENBLAS_CORETYPE={BLAS_KERNELS} (it must be a DYNAMIC_ARCH build to switch)")
+    return answer["result"]
 
 
 @pytest.mark.parametrize("entry", ENTRIES)
@@ -92,9 +125,11 @@ def test_recorded_result(entry, tmp_path):
     if expected is None:
         pytest.skip(f"{entry}'s result depends on the CPU and none is recorded for this one ({cpu_class()}); "
                     f"`.venv/bin/python tests/test_recorded_results.py` records it")
-    if entry in ON_BLAS_KERNELS and cpu_class().endswith("DEFAULT"):
-        pytest.skip(f"{entry} is recorded with OpenBLAS's {BLAS_KERNELS} kernels, which need AVX2 and FMA")
-    assert _recorded_way(entry, tmp_path / "run") == expected, (
+    try:
+        result = _recorded_way(entry, tmp_path / "run")
+    except KernelsUnavailable as e:
+        pytest.skip(f"{entry} is recorded with OpenBLAS's {BLAS_KERNELS} kernels: {e}")
+    assert result == expected, (
         f"{entry}'s result changed on {cpu_class()}; if that is meant, regenerate {RECORD.name} "
         "(see this module's docstring)")
 
@@ -120,7 +155,7 @@ def test_the_ga_and_cma_es_give_the_same_results_on_every_recorded_cpu_class():
 
 if __name__ == "__main__":
     if sys.argv[1:2] == ["--entry"]:  # the child process of _recorded_way
-        print(json.dumps(_result(sys.argv[2], Path(sys.argv[3]))))
+        print(json.dumps({"kernels": openblas_kernels(), "result": _result(sys.argv[2], Path(sys.argv[3]))}))
         sys.exit(0)
     doc = json.loads(RECORD.read_text()) if RECORD.exists() else {"results": {}}
     results = {}
