@@ -16,11 +16,10 @@ numbers; SkylakeX on 2026-12-21) and parted in CMA-ES's last digits. So CMA-ES i
 checked, with OpenBLAS's Haswell kernels (``OPENBLAS_CORETYPE=Haswell``, in a child process
 when this one runs other kernels), as ``experiments/evidence_at_scale.sh`` runs it: every
 x86-64 CPU with AVX2 runs them, and they give one result on every class recorded so far. An
-entry is checked against its class's record, and, on a
-class with no record, only where every recorded class agrees (the GA, CMA-ES); the others are
-skipped there, with the command that records the class. Regenerating writes the current class
-and keeps the others: after a meant change, regenerate on every class (or delete the classes
-you cannot run).
+entry is checked against its class's record, and, on a class with no record, only where every
+recorded class agrees (the GA, CMA-ES); the others are skipped there, with the command that
+records the class. Regenerating writes the current class and keeps the others: after a meant
+change, regenerate on every class (or delete the classes you cannot run).
 """
 
 from __future__ import annotations
