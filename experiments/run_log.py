@@ -52,7 +52,7 @@ def run_rows(root: Path) -> list[str]:
                 f"{final.get('retention', float('nan')):.2f}"
             )
         else:
-            result = "under way | | "
+            result = "under way | - | -"
         stretches = "; ".join(_stretch(session) for session in sessions)
         name = folder.relative_to(root).as_posix()
         rows.append(f"| `{name}` | {stretches} | {generations} | {wall} | {result} |")

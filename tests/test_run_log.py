@@ -1,4 +1,4 @@
-"""experiments/run_log.py: the run logs that experiments/*/runs.md show are the committed files'."""
+"""experiments/run_log.py: the run-log table of experiments/*/runs.md, from the committed files."""
 
 from __future__ import annotations
 
