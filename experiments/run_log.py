@@ -6,7 +6,8 @@ One row per run folder (a folder with ``sessions.jsonl``), in the order the runs
 stretch of the run (when it started, from which simulated second, on which CPU class, at which
 commit), the last generation (PPO: evaluation) and the wall seconds so far (``curve.jsonl``),
 and the final evaluation (``final.json``: nominal fitness, robust fitness, retention) once the
-run has finished. It reads only JSON, so it runs on any checkout; it writes nothing.
+run has finished. It reads only JSON (no checkpoint), with the harness's own readers; it writes
+nothing.
 """
 
 from __future__ import annotations
@@ -15,11 +16,8 @@ import json
 import sys
 from pathlib import Path
 
-
-def _json_lines(path: Path) -> list[dict]:
-    if not path.exists():
-        return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+from optimizers.common.records import SESSIONS_FILE, read_sessions
+from optimizers.common.results import read_jsonl
 
 
 def _stretch(session: dict) -> str:
@@ -35,13 +33,14 @@ def _stretch(session: dict) -> str:
 def run_rows(root: Path) -> list[str]:
     """The table's rows for every run folder under ``root``, earliest start first."""
     runs = []
-    for sessions_file in root.rglob("sessions.jsonl"):
-        sessions = _json_lines(sessions_file)
+    for sessions_file in root.rglob(SESSIONS_FILE):
+        sessions = read_sessions(sessions_file)
         if sessions:
             runs.append((sessions[0]["started"], sessions_file.parent, sessions))
     rows = []
     for _, folder, sessions in sorted(runs, key=lambda run: run[0]):
-        curve = _json_lines(folder / "curve.jsonl")
+        curve_file = folder / "curve.jsonl"
+        curve = read_jsonl(curve_file) if curve_file.exists() else []
         generations = curve[-1]["generation"] if curve else 0
         wall = f"{curve[-1]['wall_seconds']:,.0f}" if curve else "0"
         final_file = folder / "final.json"
