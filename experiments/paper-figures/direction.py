@@ -1,0 +1,132 @@
+"""Which way the paper-scale bests travel, and how straight: the paper's claims about direction,
+judged from the committed runs (training nothing; each best replayed once on its own problem).
+
+The claims (Rosen 2008):
+- §3: with fitness = distance the robots "would not always move in a straight line; they would
+  sometimes move in a circle, or move in one direction and then back towards the start"; with
+  fitness = efficiency they were "much more likely to move in a relatively straight line".
+- §3 and §4: the symmetric and antisymmetric constraints "helped direct the motion forwards and
+  backwards rather than sideways or diagonally".
+
+The measures, from the centre of mass in the ground plane between t = 2 s (the paper's start of
+the distance) and the end of the 20 s trial; the body starts facing +x:
+- **straightness**: the distance (start to end, the paper's measure) over the length of the
+  path, sampled at every control step (1 = a straight line; 0 = back where it started);
+- **off-axis angle**: the angle between the start-to-end displacement and the body's
+  forwards-backwards axis, in degrees (0 = straight forwards or backwards, 90 = sideways).
+
+The rule, stated before these numbers were first computed (2026-12-24), is ``claims.md``'s
+(``examples/paper_claims.py``'s ``between``: the medians the claimed way and the exact one-sided
+permutation p <= 0.05 hold; the medians the claimed way with a larger p lean):
+- straightness: Fig. 7's `efficiency` runs above Fig. 4's `distance` runs (3 against 3);
+- off-axis angle: `symmetric`, and `antisymmetric`, each below the three unconstrained presets
+  pooled (`efficiency`, `annealed`, `integral`: 3 runs against 9, which can reach p = 0.05),
+  and, as claims.md sets (anti)symmetry against it, below `integral` alone (3 against 3).
+
+    .venv/bin/python experiments/paper-figures/direction.py [RUNS_DIR]   # default: runs-paper
+
+writes ``direction.md`` beside this script. Each replay's distance is checked against the run's
+``final.json`` (the trial is deterministic), so a replay that went another way is an error.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parents[1] / "examples"))
+
+from paper_claims import between, finding_row  # noqa: E402  (examples/ is not a package)
+
+from optimizers.common.controller_files import load_controller  # noqa: E402
+from optimizers.common.results import write_text  # noqa: E402
+
+FIG7 = ("efficiency", "annealed", "integral", "symmetric", "antisymmetric")
+
+
+def travel(best: Path) -> tuple[float, float, float]:
+    """(distance m, straightness, off-axis angle in degrees) of the best in ``best``, replayed."""
+    controller, problem = load_controller(best)
+    env = problem.make_env()
+    try:
+        base = env.unwrapped
+        obs, info = base.reset(seed=0)
+        path = []
+        for step in range(problem.episode_steps):
+            obs, _, terminated, _, info = base.step(controller.act(obs, step / problem.control_hz))
+            if info["start_point"] is not None:
+                path.append(np.asarray(info["com"][:2], dtype=float))
+            if terminated:
+                break
+    finally:
+        env.close()
+    start = np.asarray(info["start_point"], dtype=float)
+    points = np.vstack([start, *path])
+    displacement = points[-1] - start
+    distance = float(np.hypot(*displacement))
+    length = float(np.sum(np.hypot(*np.diff(points, axis=0).T)))
+    angle = math.degrees(math.atan2(abs(displacement[1]), abs(displacement[0])))
+    return distance, distance / length if length > 0 else 0.0, angle
+
+
+def _shown(path: Path) -> str:
+    """``path`` relative to the checkout when it is inside it, as a command would name it."""
+    try:
+        return path.resolve().relative_to(HERE.parents[1]).as_posix()
+    except ValueError:
+        return str(path)
+
+
+def _med(values: list[float]) -> str:
+    q1, m, q3 = np.percentile(values, [25, 50, 75])
+    return f"{m:.3g} [{q1:.3g}, {q3:.3g}]"
+
+
+def main(runs: Path) -> None:
+    import json
+
+    measured: dict[str, list[tuple[float, float, float]]] = {}
+    rows = []
+    for folder, preset in [("fig4", "distance")] + [("fig7", p) for p in FIG7]:
+        for run in sorted((runs / folder).glob(f"ga-{preset}-seed*")):
+            distance, straightness, angle = travel(run / "best.json")
+            recorded = json.loads((run / "final.json").read_text())["distance"]
+            if not math.isclose(distance, recorded, rel_tol=1e-6, abs_tol=1e-6):
+                raise RuntimeError(f"{run}: replayed distance {distance!r} m, final.json {recorded!r} m")
+            measured.setdefault(preset, []).append((distance, straightness, angle))
+            rows.append(f"| {folder}/{run.name} | {distance:.2f} | {straightness:.2f} | {angle:.1f} |")
+    col = {name: {p: [v[k] for v in vs] for p, vs in measured.items()} for k, name in enumerate(("d", "s", "a"))}
+    free = [a for p in ("efficiency", "annealed", "integral") for a in col["a"][p]]
+    findings = [
+        between("§3: efficiency fitness moves straighter than distance fitness", "straightness (distance / path)",
+                ("ga:efficiency", col["s"]["efficiency"]), ("ga:distance", col["s"]["distance"]), higher=True),
+        between("§4: symmetric moves forwards or backwards", "off-axis angle, degrees",
+                ("ga:symmetric", col["a"]["symmetric"]), ("unconstrained (3 presets)", free), higher=False),
+        between("§4: antisymmetric moves forwards or backwards", "off-axis angle, degrees",
+                ("ga:antisymmetric", col["a"]["antisymmetric"]), ("unconstrained (3 presets)", free), higher=False),
+        between("§4: symmetric moves forwards or backwards", "off-axis angle, degrees",
+                ("ga:symmetric", col["a"]["symmetric"]), ("ga:integral", col["a"]["integral"]), higher=False),
+        between("§4: antisymmetric moves forwards or backwards", "off-axis angle, degrees",
+                ("ga:antisymmetric", col["a"]["antisymmetric"]), ("ga:integral", col["a"]["integral"]), higher=False),
+    ]
+    presets = ["| preset | runs | straightness | off-axis angle, degrees |", "|---|---|---|---|"]
+    presets += [f"| {p} | {len(col['s'][p])} | {_med(col['s'][p])} | {_med(col['a'][p])} |" for p in measured]
+    text = "\n".join([
+        f"Direction and straightness of each best (`python experiments/paper-figures/direction.py {_shown(runs)}`; "
+        "rules in its "
+        "docstring): the centre of mass in the ground plane from t = 2 s to the end of the trial. Straightness = "
+        "start-to-end distance / path length; off-axis angle = the displacement's angle from the body's "
+        "forwards-backwards axis (0 = forwards or backwards, 90 = sideways). Median [IQR] over the runs.", "",
+        *presets, "",
+        "| claim | measure | A | B | A / B | P(A > B) [95% CI] | p | verdict |", "|---|---|---|---|---|---|---|---|",
+        *[finding_row(f) for f in findings], "",
+        "| run | distance m | straightness | off-axis angle, degrees |", "|---|---|---|---|", *rows, ""])
+    write_text(HERE / "direction.md", text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1]) if len(sys.argv) > 1 else HERE / "runs-paper")
