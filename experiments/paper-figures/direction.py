@@ -30,6 +30,7 @@ writes ``direction.md`` beside this script. Each replay's distance is checked ag
 """
 from __future__ import annotations
 
+import json
 import math
 import sys
 from pathlib import Path
@@ -39,7 +40,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1] / "examples"))
 
-from paper_claims import between, finding_row  # noqa: E402  (examples/ is not a package)
+from paper_claims import TABLE_HEAD, _median_iqr, between, finding_row  # noqa: E402  (examples/ is not a package)
 
 from optimizers.common.controller_files import load_controller  # noqa: E402
 from optimizers.common.results import write_text  # noqa: E402
@@ -80,15 +81,9 @@ def _shown(path: Path) -> str:
         return str(path)
 
 
-def _med(values: list[float]) -> str:
-    q1, m, q3 = np.percentile(values, [25, 50, 75])
-    return f"{m:.3g} [{q1:.3g}, {q3:.3g}]"
-
-
 def main(runs: Path) -> None:
-    import json
-
-    measured: dict[str, list[tuple[float, float, float]]] = {}
+    straight: dict[str, list[float]] = {}
+    angles: dict[str, list[float]] = {}
     rows = []
     for folder, preset in [("fig4", "distance")] + [("fig7", p) for p in FIG7]:
         for run in sorted((runs / folder).glob(f"ga-{preset}-seed*")):
@@ -96,33 +91,31 @@ def main(runs: Path) -> None:
             recorded = json.loads((run / "final.json").read_text())["distance"]
             if not math.isclose(distance, recorded, rel_tol=1e-6, abs_tol=1e-6):
                 raise RuntimeError(f"{run}: replayed distance {distance!r} m, final.json {recorded!r} m")
-            measured.setdefault(preset, []).append((distance, straightness, angle))
+            straight.setdefault(preset, []).append(straightness)
+            angles.setdefault(preset, []).append(angle)
             rows.append(f"| {folder}/{run.name} | {distance:.2f} | {straightness:.2f} | {angle:.1f} |")
-    col = {name: {p: [v[k] for v in vs] for p, vs in measured.items()} for k, name in enumerate(("d", "s", "a"))}
-    free = [a for p in ("efficiency", "annealed", "integral") for a in col["a"][p]]
+    free = [a for p in ("efficiency", "annealed", "integral") for a in angles[p]]
     findings = [
         between("§3: efficiency fitness moves straighter than distance fitness", "straightness (distance / path)",
-                ("ga:efficiency", col["s"]["efficiency"]), ("ga:distance", col["s"]["distance"]), higher=True),
+                ("ga:efficiency", straight["efficiency"]), ("ga:distance", straight["distance"]), higher=True),
         between("§4: symmetric moves forwards or backwards", "off-axis angle, degrees",
-                ("ga:symmetric", col["a"]["symmetric"]), ("unconstrained (3 presets)", free), higher=False),
+                ("ga:symmetric", angles["symmetric"]), ("unconstrained (3 presets)", free), higher=False),
         between("§4: antisymmetric moves forwards or backwards", "off-axis angle, degrees",
-                ("ga:antisymmetric", col["a"]["antisymmetric"]), ("unconstrained (3 presets)", free), higher=False),
+                ("ga:antisymmetric", angles["antisymmetric"]), ("unconstrained (3 presets)", free), higher=False),
         between("§4: symmetric moves forwards or backwards", "off-axis angle, degrees",
-                ("ga:symmetric", col["a"]["symmetric"]), ("ga:integral", col["a"]["integral"]), higher=False),
+                ("ga:symmetric", angles["symmetric"]), ("ga:integral", angles["integral"]), higher=False),
         between("§4: antisymmetric moves forwards or backwards", "off-axis angle, degrees",
-                ("ga:antisymmetric", col["a"]["antisymmetric"]), ("ga:integral", col["a"]["integral"]), higher=False),
+                ("ga:antisymmetric", angles["antisymmetric"]), ("ga:integral", angles["integral"]), higher=False),
     ]
-    presets = ["| preset | runs | straightness | off-axis angle, degrees |", "|---|---|---|---|"]
-    presets += [f"| {p} | {len(col['s'][p])} | {_med(col['s'][p])} | {_med(col['a'][p])} |" for p in measured]
+    presets = ["| preset | straightness | off-axis angle, degrees |", "|---|---|---|"]
+    presets += [f"| {p} | {_median_iqr(straight[p])} | {_median_iqr(angles[p])} |" for p in straight]
     text = "\n".join([
         f"Direction and straightness of each best (`python experiments/paper-figures/direction.py {_shown(runs)}`; "
-        "rules in its "
-        "docstring): the centre of mass in the ground plane from t = 2 s to the end of the trial. Straightness = "
+        "rules in its docstring): the centre of mass in the ground plane from t = 2 s to the end of the trial. Straightness = "
         "start-to-end distance / path length; off-axis angle = the displacement's angle from the body's "
         "forwards-backwards axis (0 = forwards or backwards, 90 = sideways). Median [IQR] over the runs.", "",
         *presets, "",
-        "| claim | measure | A | B | A / B | P(A > B) [95% CI] | p | verdict |", "|---|---|---|---|---|---|---|---|",
-        *[finding_row(f) for f in findings], "",
+        *TABLE_HEAD, *[finding_row(f) for f in findings], "",
         "| run | distance m | straightness | off-axis angle, degrees |", "|---|---|---|---|", *rows, ""])
     write_text(HERE / "direction.md", text)
     print(text)
