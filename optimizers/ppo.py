@@ -37,7 +37,7 @@ import random
 import sys
 import warnings
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -117,6 +117,14 @@ class PPOConfig(OptimizerConfig):
     over the parameters: the same update with the same settings (SB3's eps 1e-5), in another
     float order, four times faster a step; a PPO update spends about a third of its time in
     Adam otherwise. One seed still gives one result. False: the loop, as SB3 builds it."""
+    compile_loss: bool = field(default=False, metadata={"recorded": "unless default"})
+    """The update's minibatch loss through ``torch.compile`` (:mod:`optimizers.ppo_update`: SB3's
+    ``PPO.train`` loop, copied, its loss compiled): the same update, in other kernels, so other
+    numbers; one seed still gives one result. Needs a C++ compiler (``g++``, or ``$CXX``). Measured
+    (README *Speed*, an AMD EPYC with AVX2): updates 1.4x to 1.6x faster; runs 1.01x to 1.13x
+    today's defaults, 1.95x to 2.13x the settings before issue 16. Off by default, so that every
+    recorded PPO run keeps its numbers and its ``run.json`` (which names this option only when it
+    is on), and no compiler is needed. The preset ``ppo:compiled`` turns it on."""
     net_arch: tuple[int, ...] = (64, 64)
     """Hidden layers of the policy and of the value MLP (SB3's MlpPolicy default, tanh)."""
     normalize_observations: bool = True
@@ -149,6 +157,13 @@ class PPOConfig(OptimizerConfig):
             if not 0 < getattr(self, name) <= 1:
                 raise ValueError(f"{name} must be in (0, 1]; got {getattr(self, name)!r}")
         self.net_arch = tuple(int(n) for n in self.net_arch)
+        if self.compile_loss:
+            from optimizers.ppo_update import cpp_compiler
+
+            if cpp_compiler() is None:
+                raise ValueError("compile_loss=true needs a C++ compiler for torch.compile (g++, or the one $CXX "
+                                 "names), and none is installed: install one (Debian: apt-get install g++) or "
+                                 "leave compile_loss false")
 
 
 class ObservationNormalizer:
@@ -333,7 +348,8 @@ class PPOTrainer(Trainer):
 
     description = "PPO (stable-baselines3), MLP policy, rl-zoo3's HumanoidBulletEnv-v0 hyperparameters."
     Config = PPOConfig
-    PRESETS: ClassVar[dict[str, dict[str, Any]]] = {}
+    PRESETS: ClassVar[dict[str, dict[str, Any]]] = {"compiled": {"compile_loss": True}}
+    """``ppo:compiled``: the update's minibatch loss compiled (:attr:`PPOConfig.compile_loss`)."""
     CONTROLLER_KINDS: ClassVar[tuple[str, ...]] = (KIND,)
     SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {"n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 2,
                                                "n_evaluations": 2}
@@ -387,7 +403,7 @@ class PPOTrainer(Trainer):
 
     def _new_model(self, vec_normalize: VecNormalize) -> PPO:
         cfg: PPOConfig = self.config
-        return PPO(
+        return self._model_class()(
             "MlpPolicy", vec_normalize, learning_rate=cfg.learning_rate, n_steps=cfg.n_steps,
             batch_size=cfg.batch_size, n_epochs=cfg.n_epochs, gamma=cfg.gamma,
             gae_lambda=cfg.gae_lambda, clip_range=cfg.clip_range, ent_coef=cfg.ent_coef,
@@ -397,6 +413,13 @@ class PPOTrainer(Trainer):
                            "optimizer_kwargs": {"eps": 1e-5, **({"fused": True} if cfg.fused_adam else {})}},
             tensorboard_log=cfg.tensorboard_log, verbose=cfg.verbose, seed=int(self.seed), device="cpu",
         )
+
+    def _model_class(self) -> type[PPO]:
+        if self.config.compile_loss:
+            from optimizers.ppo_update import CompiledLossPPO
+
+            return CompiledLossPPO
+        return PPO
 
     def _state(self, callback: _BudgetCallback) -> dict[str, Any]:
         """Everything training continues from, at the start of a rollout."""
@@ -421,7 +444,7 @@ class PPOTrainer(Trainer):
         vec_normalize.returns = saved["returns"].copy()
         # force_reset=False keeps the saved last observation: the environments are mid-episode.
         # (PPO.load also queues reset seeds in the VecEnv; unused, since training never resets it.)
-        model = PPO.load(io.BytesIO(saved["model"]), env=vec_normalize, device="cpu", force_reset=False)
+        model = self._model_class().load(io.BytesIO(saved["model"]), env=vec_normalize, device="cpu", force_reset=False)
         return vec_normalize, model, saved["total_timesteps"]
 
     def _evaluate(self, ctx: TrainingContext, model: PPO, vec_normalize: VecNormalize) -> EpisodeResult:

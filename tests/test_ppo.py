@@ -10,9 +10,12 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
+import stable_baselines3
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv
@@ -22,7 +25,10 @@ from optimizers.common import Budget, PluginError, Problem, load_controller, rol
 from optimizers.common.controllers import controller_kind
 from optimizers.common.charging import ChargedVecEnv
 from optimizers.ppo import KIND, PPOConfig, PPOTrainer, SB3PolicyController
+from optimizers.ppo_update import SB3_VERSION, CompiledLossPPO, cpp_compiler, minibatch_loss
 
+ROOT = Path(__file__).resolve().parents[1]
+NEEDS_COMPILER = pytest.mark.skipif(cpp_compiler() is None, reason="compile_loss needs a C++ compiler: apt-get install g++")
 PROBLEM = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})
 BUDGET = Budget(60.0)
 TINY = {**PPOTrainer.SMOKE_OPTIONS, "n_evaluations": 10}
@@ -159,23 +165,82 @@ def test_config_checks_its_values():
         PPOConfig(gamma=1.5)
 
 
+def test_compile_loss_without_a_compiler_is_a_clear_error(monkeypatch):
+    monkeypatch.setenv("CXX", "no-such-c++-compiler")
+    with pytest.raises(ValueError, match=r"compile_loss=true needs a C\+\+ compiler .*apt-get install g\+\+"):
+        PPOConfig(compile_loss=True)
+    assert not PPOConfig().compile_loss  # off by default: no compiler needed
+
+
+class _EagerCopy(CompiledLossPPO):
+    """The copied loop with its loss run eagerly: what it computes, without the compiler."""
+
+    def minibatch_loss(self):
+        return minibatch_loss
+
+
+def test_the_compiled_loss_update_is_sb3s_own_loop():
+    """``CompiledLossPPO.train`` copies SB3's ``PPO.train``: run eagerly, it ends at SB3's own
+    weights and Adam state bit for bit (a newer SB3 whose loop changed fails here)."""
+    assert stable_baselines3.__version__ == SB3_VERSION
+    torch.set_num_threads(1)
+    states = []
+    for cls in (PPO, _EagerCopy):
+        env = DummyVecEnv([lambda: gym.make("HumanoidCrawl-v0", max_episode_steps=60)] * 2)
+        model = cls("MlpPolicy", env, n_steps=32, batch_size=16, n_epochs=2, seed=3, device="cpu",
+                    policy_kwargs={"optimizer_kwargs": {"eps": 1e-5, "fused": True}})
+        model.learn(128)  # two updates
+        states.append((model.policy.state_dict(), model.policy.optimizer.state_dict()["state"]))
+        env.close()
+    (policy, adam), (copied_policy, copied_adam) = states
+    assert all(torch.equal(policy[k], copied_policy[k]) for k in policy)
+    assert all(torch.equal(adam[i][k], copied_adam[i][k]) for i in adam for k in adam[i])
+
+
+def test_the_paper_budget_campaigns_ppo_runs_are_still_the_runs_its_command_plans():
+    """An option added since (``compile_loss``) is not in ``run.json`` at its default, so the
+    committed runs are the very runs their command asks for, and it reuses them."""
+    for seed in range(3):
+        recorded = json.loads((ROOT / f"experiments/paper-budget/ppo-seed{seed}/run.json").read_text())
+        spec = harness.RunSpec("ppo", Problem.from_dict(recorded["problem"]), Budget(recorded["budget_sim_seconds"]),
+                               seed, None, recorded["options"])
+        assert harness._identity(harness.plan(spec).doc) == harness._identity(recorded)
+    on = harness.plan(harness.RunSpec("ppo", PROBLEM, BUDGET, 0, None, {"compile_loss": True})).doc
+    assert on["config"]["compile_loss"] is True
+
+
+@pytest.mark.slow
+@NEEDS_COMPILER
+def test_compiled_loss_gives_one_result_for_one_seed(tmp_path):
+    runs = [harness.run("ppo", PROBLEM, BUDGET, seed=0, run_dir=tmp_path / f"run{i}",
+                        options={**TINY, "compile_loss": True}) for i in (1, 2)]
+    assert [p["batch_best"] for p in curve(runs[0])] == [p["batch_best"] for p in curve(runs[1])]
+    assert runs[0].best == runs[1].best and (tmp_path / "run1" / "best.json").read_text() == \
+        (tmp_path / "run2" / "best.json").read_text()
+    params = [PPO.load(r.run_dir / "best_model.zip", device="cpu").policy.state_dict() for r in runs]
+    assert all(torch.equal(params[0][k], params[1][k]) for k in params[0])
+
+
 RUN_SCRIPT = """
-import sys
+import json, sys
 from optimizers import Budget, Problem, run
 from optimizers.ppo import PPOTrainer
 run("ppo", Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5}), Budget(float(sys.argv[2])), seed=4,
-    run_dir=sys.argv[1], options=PPOTrainer.SMOKE_OPTIONS)
+    run_dir=sys.argv[1], options={**PPOTrainer.SMOKE_OPTIONS, **json.loads(sys.argv[3])})
 """
 
 
 @pytest.mark.slow
-def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
+@pytest.mark.parametrize("options", [{}, pytest.param({"compile_loss": True}, marks=NEEDS_COMPILER)],
+                         ids=["sb3-update", "compiled-loss"])
+def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path, options):
     """Killed mid-run (process group, env workers too), a PPO run resumes from its last
-    checkpoint, environments mid-episode, and ends with the uninterrupted run's curve and policy."""
+    checkpoint, environments mid-episode, and ends with the uninterrupted run's curve and policy
+    (with the compiled loss too: the resumed process compiles its kernels again)."""
     budget = "40"
-    subprocess.run([sys.executable, "-c", RUN_SCRIPT, str(tmp_path / "whole"), budget], check=True)
-    proc = subprocess.Popen([sys.executable, "-c", RUN_SCRIPT, str(tmp_path / "cut"), budget],
-                            start_new_session=True)
+    script = [sys.executable, "-c", RUN_SCRIPT]
+    subprocess.run([*script, str(tmp_path / "whole"), budget, json.dumps(options)], check=True)
+    proc = subprocess.Popen([*script, str(tmp_path / "cut"), budget, json.dumps(options)], start_new_session=True)
 
     def mid_episode_checkpoint() -> dict | None:
         """The run's checkpoint once it is past a quarter of the budget with episodes under way."""
@@ -194,7 +259,7 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
     assert not (tmp_path / "cut" / "result.json").exists(), "killed too late: the run had finished"
     saved = mid_episode_checkpoint()
     assert saved is not None and saved["sim_seconds_used"] < float(budget)
-    subprocess.run([sys.executable, "-c", RUN_SCRIPT, str(tmp_path / "cut"), budget], check=True)
+    subprocess.run([*script, str(tmp_path / "cut"), budget, json.dumps(options)], check=True)
     whole, resumed = (harness.load_curve(tmp_path / d) for d in ("whole", "cut"))
     without_wall = [[{k: v for k, v in p.items() if k != "wall_seconds"} for p in c] for c in (whole, resumed)]
     assert len(whole) >= 2 and without_wall[0] == without_wall[1]

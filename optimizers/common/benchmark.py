@@ -256,10 +256,11 @@ def loop_rates(trials: int = 12, repeats: int = 2) -> dict[str, float]:
     return {name: seconds / (trials * problem.episode_seconds) for name, seconds in best.items()}
 
 
-PPO_BUDGET = 600.0
-"""Simulated s of each timed PPO run, start-up included: 8 rollouts and updates with 2
-environments, 2 with 8 (2,048 steps an environment each), and one charged evaluation (20 s)
-at the end (``n_evaluations=1``, so that the rate is training's, not evaluation's)."""
+PPO_BUDGET = 1200.0
+"""Simulated s of each timed PPO run, start-up included: 17 rollouts and updates with 2
+environments, 4 with 8 (2,048 steps an environment each; at least 3, for the *steady* rate),
+and one charged evaluation (20 s) at the end (``n_evaluations=1``, so that the rate is
+training's, not evaluation's)."""
 
 
 def _old_layout(n_envs: int, cores: int) -> tuple[int, int]:
@@ -267,50 +268,66 @@ def _old_layout(n_envs: int, cores: int) -> tuple[int, int]:
     return 0, min(n_envs, cores)
 
 
+COMPILED = "PPO, loss compiled (compile_loss)"
 PPO_SETTINGS = {"PPO before: 2 envs, Adam loop": ({"n_envs": 2, "fused_adam": False}, _old_layout),
                 "PPO: 8 envs in 2 workers, Adam loop": ({"n_envs": 8, "fused_adam": False}, _old_layout),
                 "PPO: 8 envs in 2 workers, fused Adam": ({"n_envs": 8, "fused_adam": True}, _old_layout),
-                "PPO now: 8 envs, 4 in the trainer": ({"n_envs": 8, "fused_adam": True}, None)}
+                "PPO now: 8 envs, 4 in the trainer": ({"n_envs": 8, "fused_adam": True}, None),
+                COMPILED: ({"n_envs": 8, "fused_adam": True, "compile_loss": True}, None)}
 """The PPO runs timed, each change on the one before: the defaults until 2026-12-15 (2
 environments, SB3's Adam loop), rl-zoo3's 8 environments (4 in each of 2 workers), fused Adam,
-and today's layout (:func:`~optimizers.common.runner.vec_env_layout`: 4 stepped in the
-trainer's own process, 4 in one worker), which is today's default. ``None``: the harness's
-own layout. No setting changes a result but the first two (tests/test_recorded_results.py)."""
+today's layout (:func:`~optimizers.common.runner.vec_env_layout`: 4 stepped in the trainer's
+own process, 4 in one worker), which is today's default, and the option ``compile_loss``
+(:mod:`optimizers.ppo_update`; left out where no C++ compiler is installed). ``None``: the
+harness's own layout. No setting changes a result but the first two and the last
+(tests/test_recorded_results.py)."""
 
 
-def ppo_rates(budget_seconds: float = PPO_BUDGET, repeats: int = 2) -> dict[str, tuple[float, float]]:
+def timed_calls(method: Callable[..., Any], log: list[float]) -> Callable[..., Any]:
+    """``method``, appending the wall seconds of each call to ``log`` (to time SB3's ``learn`` and ``train``)."""
+    def timed_method(*args: Any, **kwargs: Any) -> Any:
+        start = time.perf_counter()
+        try:
+            return method(*args, **kwargs)
+        finally:
+            log.append(time.perf_counter() - start)
+    return timed_method
+
+
+def ppo_rates(budget_seconds: float = PPO_BUDGET, repeats: int = 2) -> dict[str, tuple[float, float, float]]:
     """For each setting of :data:`PPO_SETTINGS`, PPO runs of ``budget_seconds`` on the paper's
-    problem: ``(simulated s per wall s of the whole run, of its training alone)``, the fastest
-    of ``repeats`` runs each (interleaved: the fastest is the least disturbed; the runs of a
-    setting give the same result). The whole run includes start-up (imports, worker
-    processes, the model) and the final evaluation, about 4 s whatever the setting; training
-    alone is ``model.learn``, its rollouts and updates, which is what a long run's simulated
-    seconds cost."""
+    problem: ``(simulated s per wall s of the whole run, of its training alone, of its training
+    steady)``, the fastest of ``repeats`` runs each (interleaved: the fastest is the least
+    disturbed; the runs of a setting give the same result). The whole run includes start-up
+    (imports, worker processes, the model) and the final evaluation, about 4 s whatever the
+    setting; training alone is ``model.learn``, its rollouts and updates; *steady* leaves out
+    what the first update took more than the median of the others (the compiling, with
+    ``compile_loss``), which is what a long run's simulated seconds cost."""
     import tempfile
     from pathlib import Path
 
     from stable_baselines3 import PPO
 
+    from optimizers.ppo_update import CompiledLossPPO, cpp_compiler
+
     from . import runner
     from .problem import Budget
 
-    rates = {name: (0.0, 0.0) for name in PPO_SETTINGS}
-    learn = PPO.learn
+    settings = {name: setting for name, setting in PPO_SETTINGS.items() if name != COMPILED or cpp_compiler()}
+    rates = {name: (0.0, 0.0, 0.0) for name in settings}
     learning: list[float] = []
+    updates: list[float] = []
 
-    def timed_learn(self: PPO, *args: Any, **kwargs: Any) -> Any:
-        start = time.perf_counter()
-        try:
-            return learn(self, *args, **kwargs)
-        finally:
-            learning.append(time.perf_counter() - start)
-
-    layout = runner.vec_env_layout
+    originals = {"learn": PPO.learn, "train": PPO.train, "compiled": CompiledLossPPO.train,
+                 "layout": runner.vec_env_layout}
     with tempfile.TemporaryDirectory(prefix="humanoid-crawl-bench-ppo-") as tmp:
         for repeat in range(repeats):
-            for k, (name, (options, rule)) in enumerate(PPO_SETTINGS.items()):
+            for k, (name, (options, rule)) in enumerate(settings.items()):
                 learning.clear()
-                PPO.learn, runner.vec_env_layout = timed_learn, rule or layout
+                updates.clear()
+                PPO.learn, runner.vec_env_layout = timed_calls(originals["learn"], learning), rule or originals["layout"]
+                PPO.train = timed_calls(originals["train"], updates)
+                CompiledLossPPO.train = timed_calls(originals["compiled"], updates)
                 try:
                     start = time.perf_counter()
                     result = runner.run("ppo", Problem(), Budget(budget_seconds), seed=0,
@@ -318,10 +335,14 @@ def ppo_rates(budget_seconds: float = PPO_BUDGET, repeats: int = 2) -> dict[str,
                                         options={**options, "n_evaluations": 1}, progress=False)
                     whole = time.perf_counter() - start
                 finally:
-                    PPO.learn, runner.vec_env_layout = learn, layout
+                    PPO.learn, PPO.train, runner.vec_env_layout = (originals["learn"], originals["train"],
+                                                                   originals["layout"])
+                    CompiledLossPPO.train = originals["compiled"]
                 trained = result.sim_seconds_used - Problem().evaluation_seconds  # the steps, not the evaluation
-                rates[name] = (max(rates[name][0], result.sim_seconds_used / whole),
-                               max(rates[name][1], trained / sum(learning)))
+                first_extra = max(0.0, updates[0] - float(np.median(updates[1:]))) if len(updates) > 2 else 0.0
+                new = (result.sim_seconds_used / whole, trained / sum(learning),
+                       trained / (sum(learning) - first_extra))
+                rates[name] = tuple(max(a, b) for a, b in zip(rates[name], new))  # type: ignore[assignment]
     return rates
 
 
@@ -330,18 +351,30 @@ def print_ppo(raw2: float, workers: int) -> None:
     ``workers`` processes."""
     ppo = ppo_rates()
     print(f"\nPPO training (rl-zoo3's hyperparameters; {PPO_BUDGET:g} sim s a run), simulated s per wall s: "
-          "of the whole run (start-up and one evaluation included) and of its training alone (model.learn)")
-    print(f"{'setting':38s} {'whole run':>10s} {'training':>10s}")
-    for name, (whole, training) in ppo.items():
-        print(f"{name:38s} {whole:10.1f} {training:10.1f}")
+          "of the whole run (start-up and one evaluation included), of its training alone (model.learn), "
+          "and of its training less the first update's excess (steady: the compiling)")
+    print(f"{'setting':38s} {'whole run':>10s} {'training':>10s} {'steady':>10s}")
+    for name, rate in ppo.items():
+        print(f"{name:38s} " + " ".join(f"{r:10.1f}" for r in rate))
     print(f"{f'raw, {workers} processes (GA trials)':38s} {raw2:10.1f}")
-    (before, before_t), (eight, eight_t), (fused, fused_t), (now, now_t) = ppo.values()
-    print("ratios                                  whole run   training")
-    print(f"  PPO now / before                      {now / before:6.3f}     {now_t / before_t:6.3f}   (goal >= 2)")
-    print(f"  8 envs / 2 envs, Adam loop            {eight / before:6.3f}     {eight_t / before_t:6.3f}")
-    print(f"  fused Adam / loop, 8 envs             {fused / eight:6.3f}     {fused_t / eight_t:6.3f}")
-    print(f"  4 in the trainer / 2 workers          {now / fused:6.3f}     {now_t / fused_t:6.3f}")
-    print(f"  PPO now / raw {workers} processes             {now / raw2:6.3f}     {now_t / raw2:6.3f}")
+    names = list(PPO_SETTINGS)
+
+    def ratio(label: str, a: str, b: str, goal: str = "") -> None:
+        if a in ppo and b in ppo:
+            print(f"  {label:36s}" + "".join(f" {x / y:10.3f}" for x, y in zip(ppo[a], ppo[b])) + goal)
+
+    print(f"ratios{'':34s}{'whole run':>10s} {'training':>10s} {'steady':>10s}")
+    ratio("PPO now / before", names[3], names[0], "   (goal >= 2)")
+    ratio("8 envs / 2 envs, Adam loop", names[1], names[0])
+    ratio("fused Adam / loop, 8 envs", names[2], names[1])
+    ratio("4 in the trainer / 2 workers", names[3], names[2])
+    ratio("loss compiled / now", COMPILED, names[3])
+    ratio("loss compiled / before", COMPILED, names[0], "   (goal >= 2)")
+    if COMPILED not in ppo:
+        print("  (compile_loss left out: no C++ compiler is installed)")
+    now = ppo[names[3]]
+    print(f"  {f'PPO now / raw {workers} processes':36s} {now[0] / raw2:10.3f} {now[1] / raw2:10.3f} "
+          f"{now[2] / raw2:10.3f}")
 
 
 def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int = 2, only: str | None = None) -> None:

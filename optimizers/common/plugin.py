@@ -77,6 +77,19 @@ class OptimizerConfig:
     """Base of every optimiser's config dataclass; each field has a default and a docstring."""
 
 
+def recorded_config(config: OptimizerConfig) -> dict[str, Any]:
+    """A config's fields as ``run.json`` records them: every one, but for an option added after
+    runs had been recorded whose field says ``metadata={"recorded": "unless default"}``, which is
+    left out while it is at its default. So such an option's default must be what the runs
+    recorded before it did; and their ``run.json`` still names exactly the runs they are (a
+    campaign's command reuses them)."""
+    values = dataclasses.asdict(config)
+    for f in dataclasses.fields(config):
+        if f.metadata.get("recorded") == "unless default" and values[f.name] == f.default:
+            del values[f.name]
+    return values
+
+
 def config_from_dict(config_cls: type[OptimizerConfig], values: Mapping[str, Any] | None) -> OptimizerConfig:
     """Build a config dataclass, with a clear error naming unknown fields and the accepted ones."""
     values = dict(values or {})

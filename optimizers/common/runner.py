@@ -24,7 +24,6 @@ output that breaks the contract, fails the run with one line naming the plugin a
 
 from __future__ import annotations
 
-import dataclasses
 import fcntl
 import functools
 import json
@@ -50,7 +49,7 @@ from .controller_files import SCHEMA_VERSION, controller_document, optimizer_rec
 from .controllers import Controller, controller_kind
 from .evaluation import Evaluator, SerialEvaluator, _start_method, default_workers, make_evaluator
 from .plugin import (AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError, Trainer, TrainingContext,
-                     check_statistics, config_from_dict)
+                     check_statistics, config_from_dict, recorded_config)
 from .problem import Budget, EpisodeResult, Problem
 from .provenance import code_commit, machine
 from .records import SESSIONS_FILE, RunResult, read_sessions
@@ -127,7 +126,7 @@ def plan(spec: RunSpec) -> Plan:
     values = {**presets.get(spec.preset, {}), **(smoke or {}), **dict(spec.options)}
     config = config_from_dict(cls.Config, values)
     doc = {"optimizer": spec.optimizer, "preset": spec.preset, "options": _jsonable(dict(spec.options)),
-           "config": _jsonable(dataclasses.asdict(config)), "problem": _jsonable(spec.problem.to_dict()),
+           "config": _jsonable(recorded_config(config)), "problem": _jsonable(spec.problem.to_dict()),
            "budget_sim_seconds": spec.budget.sim_seconds, "seed": spec.seed}
     if smoke is not None:
         doc["smoke_options"] = _jsonable(smoke)
