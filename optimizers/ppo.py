@@ -117,7 +117,7 @@ class PPOConfig(OptimizerConfig):
     over the parameters: the same update with the same settings (SB3's eps 1e-5), in another
     float order, four times faster a step; a PPO update spends about a third of its time in
     Adam otherwise. One seed still gives one result. False: the loop, as SB3 builds it."""
-    compile_loss: bool = field(default=False, metadata={"recorded": "unless default"})
+    compile_loss: bool = field(default=False, metadata={"unrecorded_when": False})
     """The update's minibatch loss through ``torch.compile`` (:mod:`optimizers.ppo_update`: SB3's
     ``PPO.train`` loop, copied, its loss compiled): the same update, in other kernels, so other
     numbers; one seed still gives one result. Needs a C++ compiler (``g++``, or ``$CXX``). Measured
@@ -157,13 +157,6 @@ class PPOConfig(OptimizerConfig):
             if not 0 < getattr(self, name) <= 1:
                 raise ValueError(f"{name} must be in (0, 1]; got {getattr(self, name)!r}")
         self.net_arch = tuple(int(n) for n in self.net_arch)
-        if self.compile_loss:
-            from optimizers.ppo_update import cpp_compiler
-
-            if cpp_compiler() is None:
-                raise ValueError("compile_loss=true needs a C++ compiler for torch.compile (g++, or the one $CXX "
-                                 "names), and none is installed: install one (Debian: apt-get install g++) or "
-                                 "leave compile_loss false")
 
 
 class ObservationNormalizer:
@@ -364,6 +357,13 @@ class PPOTrainer(Trainer):
     def train(self, ctx: TrainingContext) -> None:
         cfg: PPOConfig = self.config
         torch.set_num_threads(1)  # determinism, and no oversubscription of the env processes' cores
+        if cfg.compile_loss:  # checked here, not in the config: a finished run is reused without compiling
+            from optimizers.ppo_update import cpp_compiler
+
+            if cpp_compiler() is None:
+                raise ValueError("compile_loss=true needs a C++ compiler for torch.compile (g++, or the one $CXX "
+                                 "names), and none is installed: install one (Debian: apt-get install g++) or "
+                                 "leave compile_loss false")
         # Simulated s of one vector step, computed as the harness charges it (n_envs x one control step).
         step_cost = cfg.n_envs * (1.0 / ctx.problem.control_hz)
         if not _fits(ctx, step_cost):

@@ -14,19 +14,21 @@ round differently from eager PyTorch: a run's numbers are not the eager run's, b
 still gives one result (and a resumed run the uninterrupted one's: the kernels are compiled
 again, from the same graph).
 
-It needs a C++ compiler (``g++``, or ``$CXX``) at run time; the first update of a process pays
-the compiling (about 6 s here, seconds more with a cold TorchInductor cache), later ones reuse
-it. ``dynamic=False``: each minibatch shape gets its own kernels, so a run's numbers do not
-depend on which shapes the process compiled before. Compile workers: one, in this process
-(TorchInductor's default, a pool of one subprocess a core, made the environments' rollouts
-slower beside it; measured in ``experiments/ppo-speed/compiled_update.py``).
+It needs a C++ compiler (``g++``, or ``$CXX``) and the Python headers at run time; a model's
+first update pays the compiling (2 to 6 s here with TorchInductor's disk cache warm, more with
+it cold), later ones reuse it. ``dynamic=False``: each minibatch shape gets its own kernels
+(a smaller last minibatch one more compiling), and each model its own compiled function
+(:func:`compile_minibatch_loss`), so a run's numbers do not depend on what the process
+compiled before.
 """
 
 from __future__ import annotations
 
 import os
 import shutil
+import types
 import warnings
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -72,41 +74,52 @@ def minibatch_loss(policy: Any, observations: torch.Tensor, actions: torch.Tenso
     return loss, statistics
 
 
-_compiled: Any = None
+def compile_minibatch_loss() -> Callable[..., tuple[torch.Tensor, torch.Tensor]]:
+    """:func:`minibatch_loss` through ``torch.compile``, for one model.
 
-
-def compiled_minibatch_loss() -> Any:
-    """:func:`minibatch_loss` through ``torch.compile`` (made once a process, lazily: importing
-    TorchInductor takes a second)."""
-    global _compiled
-    if _compiled is None:
-        import torch._inductor.config as inductor
-
-        inductor.compile_threads = 1  # no pool of compile processes beside the environments
-        _compiled = torch.compile(minibatch_loss, dynamic=False)
-    return _compiled
+    Each call compiles a copy with its own code object. Dynamo keeps its compiled versions per
+    code object, and past ``recompile_limit`` (8) versions it runs the function eagerly, without
+    a word; one model needs one version a minibatch shape, while a process that trains many
+    models (a sweep, a comparison's runs one after another) would pass the limit with one
+    shared function, and its later runs would get eager numbers. With a copy each, no run's
+    numbers depend on what the process compiled before. (TorchInductor's disk cache still
+    spares the compiling itself when the same graph was compiled before.) One compile process,
+    this one, unless ``TORCHINDUCTOR_COMPILE_THREADS`` says otherwise: TorchInductor's default,
+    one compile process a core, left the rollouts slower beside it."""
+    function = types.FunctionType(minibatch_loss.__code__.replace(), minibatch_loss.__globals__,
+                                  minibatch_loss.__name__)
+    options = {} if "TORCHINDUCTOR_COMPILE_THREADS" in os.environ else {"compile_threads": 1}
+    return torch.compile(function, dynamic=False, options=options)
 
 
 class CompiledLossPPO(PPO):
     """SB3's ``PPO``, its update's minibatch loss compiled (see the module's docstring).
 
     Everything but ``train`` is SB3's: rollouts, the buffer, saving and loading (a model saved
-    by it loads with ``PPO.load``; the compiling is not part of the model)."""
+    by it loads with ``PPO.load``; the compiled function is not saved). The kernels use the torch
+    thread count in force at the first update (``PPOTrainer`` sets 1)."""
 
-    def minibatch_loss(self) -> Any:
-        """The loss function ``train`` calls: compiled."""
-        return compiled_minibatch_loss()
-
-    def train(self) -> None:
-        """stable-baselines3 2.9.2's ``PPO.train``, the minibatch loss from :meth:`minibatch_loss`."""
+    def _setup_model(self) -> None:
+        super()._setup_model()
         if self.clip_range_vf is not None or self.target_kl is not None or isinstance(self.action_space, spaces.Discrete):
             raise ValueError("CompiledLossPPO copies PPO.train without value clipping, target KL or discrete "
                              "actions; use SB3's PPO for those")
+        self.loss_function = self.minibatch_loss()
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "loss_function"]
+
+    def minibatch_loss(self) -> Callable[..., tuple[torch.Tensor, torch.Tensor]]:
+        """The loss function ``train`` calls, made once a model: compiled."""
+        return compile_minibatch_loss()
+
+    def train(self) -> None:
+        """stable-baselines3 2.9.2's ``PPO.train``, the minibatch loss from :meth:`minibatch_loss`."""
         if stable_baselines3.__version__ != SB3_VERSION:
             warnings.warn(f"CompiledLossPPO.train is a copy of stable-baselines3 {SB3_VERSION}'s PPO.train; this is "
                           f"{stable_baselines3.__version__}, whose loop may differ (tests/test_ppo.py compares them)",
                           stacklevel=2)
-        loss_of = self.minibatch_loss()
+        loss_of = self.loss_function
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
         clip_range = self.clip_range(self._current_progress_remaining)  # type: ignore[operator]

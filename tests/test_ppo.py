@@ -165,10 +165,12 @@ def test_config_checks_its_values():
         PPOConfig(gamma=1.5)
 
 
-def test_compile_loss_without_a_compiler_is_a_clear_error(monkeypatch):
+def test_compile_loss_without_a_compiler_is_a_clear_error(tmp_path, monkeypatch):
     monkeypatch.setenv("CXX", "no-such-c++-compiler")
-    with pytest.raises(ValueError, match=r"compile_loss=true needs a C\+\+ compiler .*apt-get install g\+\+"):
-        PPOConfig(compile_loss=True)
+    with pytest.raises(harness.RunFailed, match=r"compile_loss=true needs a C\+\+ compiler .*apt-get install g\+\+"):
+        harness.run("ppo", PROBLEM, BUDGET, seed=0, run_dir=tmp_path / "run", options={**TINY, "compile_loss": True})
+    assert json.loads((tmp_path / "run" / "result.json").read_text())["status"] == "failed"
+    assert "curve.jsonl" not in {f.name for f in (tmp_path / "run").iterdir()}  # refused before any step
     assert not PPOConfig().compile_loss  # off by default: no compiler needed
 
 
@@ -183,18 +185,24 @@ def test_the_compiled_loss_update_is_sb3s_own_loop():
     """``CompiledLossPPO.train`` copies SB3's ``PPO.train``: run eagerly, it ends at SB3's own
     weights and Adam state bit for bit (a newer SB3 whose loop changed fails here)."""
     assert stable_baselines3.__version__ == SB3_VERSION
+    threads = torch.get_num_threads()
     torch.set_num_threads(1)
     states = []
-    for cls in (PPO, _EagerCopy):
-        env = DummyVecEnv([lambda: gym.make("HumanoidCrawl-v0", max_episode_steps=60)] * 2)
-        model = cls("MlpPolicy", env, n_steps=32, batch_size=16, n_epochs=2, seed=3, device="cpu",
-                    policy_kwargs={"optimizer_kwargs": {"eps": 1e-5, "fused": True}})
-        model.learn(128)  # two updates
-        states.append((model.policy.state_dict(), model.policy.optimizer.state_dict()["state"]))
-        env.close()
-    (policy, adam), (copied_policy, copied_adam) = states
+    try:
+        for cls in (PPO, _EagerCopy):
+            env = DummyVecEnv([lambda: gym.make("HumanoidCrawl-v0", max_episode_steps=60)] * 2)
+            model = cls("MlpPolicy", env, n_steps=32, batch_size=16, n_epochs=2, seed=3, device="cpu", ent_coef=0.01,
+                        policy_kwargs={"optimizer_kwargs": {"eps": 1e-5, "fused": True}})
+            model.learn(128)  # two updates
+            states.append((model.policy.state_dict(), model.policy.optimizer.state_dict()["state"],
+                           dict(model.logger.name_to_value)))
+            env.close()
+    finally:
+        torch.set_num_threads(threads)
+    (policy, adam, logged), (copied_policy, copied_adam, copied_logged) = states
     assert all(torch.equal(policy[k], copied_policy[k]) for k in policy)
     assert all(torch.equal(adam[i][k], copied_adam[i][k]) for i in adam for k in adam[i])
+    assert copied_logged == logged and "train/entropy_loss" in logged  # SB3's statistics, the same values
 
 
 def test_the_paper_budget_campaigns_ppo_runs_are_still_the_runs_its_command_plans():

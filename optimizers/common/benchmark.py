@@ -322,7 +322,10 @@ def ppo_rates(budget_seconds: float = PPO_BUDGET, repeats: int = 2) -> dict[str,
                  "layout": runner.vec_env_layout}
     with tempfile.TemporaryDirectory(prefix="humanoid-crawl-bench-ppo-") as tmp:
         for repeat in range(repeats):
-            for k, (name, (options, rule)) in enumerate(settings.items()):
+            order = list(enumerate(settings.items()))  # every other repeat backwards: no setting always last
+            for k, (name, (options, rule)) in order[::-1] if repeat % 2 else order:
+                if name not in rates:
+                    continue
                 learning.clear()
                 updates.clear()
                 PPO.learn, runner.vec_env_layout = timed_calls(originals["learn"], learning), rule or originals["layout"]
@@ -334,6 +337,12 @@ def ppo_rates(budget_seconds: float = PPO_BUDGET, repeats: int = 2) -> dict[str,
                                         run_dir=Path(tmp) / f"{k}-{repeat}",
                                         options={**options, "n_evaluations": 1}, progress=False)
                     whole = time.perf_counter() - start
+                except runner.RunFailed as e:
+                    if name != COMPILED:
+                        raise
+                    print(f"{COMPILED} left out: {e}")  # the compiler is there but cannot build (no Python headers?)
+                    del rates[name]
+                    continue
                 finally:
                     PPO.learn, PPO.train, runner.vec_env_layout = (originals["learn"], originals["train"],
                                                                    originals["layout"])
@@ -371,7 +380,7 @@ def print_ppo(raw2: float, workers: int) -> None:
     ratio("loss compiled / now", COMPILED, names[3])
     ratio("loss compiled / before", COMPILED, names[0], "   (goal >= 2)")
     if COMPILED not in ppo:
-        print("  (compile_loss left out: no C++ compiler is installed)")
+        print("  (compile_loss left out: no C++ compiler, or it failed; see above)")
     now = ppo[names[3]]
     print(f"  {f'PPO now / raw {workers} processes':36s} {now[0] / raw2:10.3f} {now[1] / raw2:10.3f} "
           f"{now[2] / raw2:10.3f}")

@@ -79,13 +79,13 @@ class OptimizerConfig:
 
 def recorded_config(config: OptimizerConfig) -> dict[str, Any]:
     """A config's fields as ``run.json`` records them: every one, but for an option added after
-    runs had been recorded whose field says ``metadata={"recorded": "unless default"}``, which is
-    left out while it is at its default. So such an option's default must be what the runs
-    recorded before it did; and their ``run.json`` still names exactly the runs they are (a
-    campaign's command reuses them)."""
+    runs had been recorded, whose field says ``metadata={"unrecorded_when": VALUE}``: VALUE is
+    what those runs ran with, and the field is left out while it holds it. Their ``run.json``
+    still names exactly the runs they are (a campaign's command reuses them), and if the default
+    ever changes, a run with the new default names the option and is not taken for an old one."""
     values = dataclasses.asdict(config)
     for f in dataclasses.fields(config):
-        if f.metadata.get("recorded") == "unless default" and values[f.name] == f.default:
+        if "unrecorded_when" in f.metadata and values[f.name] == f.metadata["unrecorded_when"]:
             del values[f.name]
     return values
 
