@@ -121,10 +121,11 @@ class PPOConfig(OptimizerConfig):
     """The update's minibatch loss through ``torch.compile`` (:mod:`optimizers.ppo_update`: SB3's
     ``PPO.train`` loop, copied, its loss compiled): the same update, in other kernels, so other
     numbers; one seed still gives one result. Needs a C++ compiler (``g++``, or ``$CXX``). Measured
-    (README *Speed*, an AMD EPYC with AVX2): updates 1.4x to 1.6x faster; runs 1.01x to 1.13x
-    today's defaults, 1.95x to 2.13x the settings before issue 16. Off by default, so that every
-    recorded PPO run keeps its numbers and its ``run.json`` (which names this option only when it
-    is on), and no compiler is needed. The preset ``ppo:compiled`` turns it on."""
+    (README *Speed*, an AMD EPYC with AVX2): updates 1.4x to 1.6x faster; a simulated second
+    1.03x to 1.15x faster than today's defaults, 1.93x to 2.13x than the settings before issue
+    16. Off by default, so that every recorded PPO run keeps its numbers and its ``run.json``
+    (which names this option only when it is on), and no compiler is needed. The preset
+    ``ppo:compiled`` turns it on."""
     net_arch: tuple[int, ...] = (64, 64)
     """Hidden layers of the policy and of the value MLP (SB3's MlpPolicy default, tanh)."""
     normalize_observations: bool = True
