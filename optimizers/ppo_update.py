@@ -15,9 +15,10 @@ still gives one result (and a resumed run the uninterrupted one's: the kernels a
 again, from the same graph).
 
 It needs a C++ compiler (``g++``, or ``$CXX``) and the Python headers at run time; a model's
-first update pays the compiling (2 to 6 s here with TorchInductor's disk cache warm, more with
-it cold), later ones reuse it. ``dynamic=False``: each minibatch shape gets its own kernels
-(a smaller last minibatch one more compiling), and each model its own compiled function
+first update pays the compiling (1 to 3 s more than the later updates in the runs measured
+here, with TorchInductor's disk cache warm; more with it cold), later ones reuse it.
+``dynamic=False``: each minibatch shape gets its own kernels (a smaller last minibatch one
+more compiling), and each model its own compiled function
 (:func:`compile_minibatch_loss`), so a run's numbers do not depend on what the process
 compiled before.
 """
@@ -104,6 +105,10 @@ class CompiledLossPPO(PPO):
         if self.clip_range_vf is not None or self.target_kl is not None or isinstance(self.action_space, spaces.Discrete):
             raise ValueError("CompiledLossPPO copies PPO.train without value clipping, target KL or discrete "
                              "actions; use SB3's PPO for those")
+        if stable_baselines3.__version__ != SB3_VERSION:
+            warnings.warn(f"CompiledLossPPO.train is a copy of stable-baselines3 {SB3_VERSION}'s PPO.train; this is "
+                          f"{stable_baselines3.__version__}, whose loop may differ (tests/test_ppo.py compares them)",
+                          stacklevel=2)
         self.loss_function = self.minibatch_loss()
 
     def _excluded_save_params(self) -> list[str]:
@@ -115,10 +120,6 @@ class CompiledLossPPO(PPO):
 
     def train(self) -> None:
         """stable-baselines3 2.9.2's ``PPO.train``, the minibatch loss from :meth:`minibatch_loss`."""
-        if stable_baselines3.__version__ != SB3_VERSION:
-            warnings.warn(f"CompiledLossPPO.train is a copy of stable-baselines3 {SB3_VERSION}'s PPO.train; this is "
-                          f"{stable_baselines3.__version__}, whose loop may differ (tests/test_ppo.py compares them)",
-                          stacklevel=2)
         loss_of = self.loss_function
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)

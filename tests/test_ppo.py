@@ -183,7 +183,7 @@ class _EagerCopy(CompiledLossPPO):
 
 def test_the_compiled_loss_update_is_sb3s_own_loop():
     """``CompiledLossPPO.train`` copies SB3's ``PPO.train``: run eagerly, it ends at SB3's own
-    weights and Adam state bit for bit (a newer SB3 whose loop changed fails here)."""
+    weights, Adam state and logged statistics bit for bit (a newer SB3 whose loop changed fails here)."""
     assert stable_baselines3.__version__ == SB3_VERSION
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
