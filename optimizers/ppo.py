@@ -117,15 +117,16 @@ class PPOConfig(OptimizerConfig):
     over the parameters: the same update with the same settings (SB3's eps 1e-5), in another
     float order, four times faster a step; a PPO update spends about a third of its time in
     Adam otherwise. One seed still gives one result. False: the loop, as SB3 builds it."""
-    compile_loss: bool = field(default=False, metadata={"unrecorded_when": False})
-    """The update's minibatch loss through ``torch.compile`` (:mod:`optimizers.ppo_update`: SB3's
-    ``PPO.train`` loop, copied, its loss compiled): the same update, in other kernels, so other
-    numbers; one seed still gives one result. Needs a C++ compiler (``g++``, or ``$CXX``). Measured
-    (README *Speed*, an AMD EPYC with AVX2): updates 1.4x to 1.6x faster; a simulated second
-    1.03x to 1.15x faster than today's defaults, 1.93x to 2.13x than the settings before issue
-    16. Off by default, so that every recorded PPO run keeps its numbers and its ``run.json``
-    (which names this option only when it is on), and no compiler is needed. The preset
-    ``ppo:compiled`` turns it on."""
+    compile_update: bool = field(default=False, metadata={"unrecorded_when": False})
+    """The update's whole gradient step through ``torch.compile`` (:mod:`optimizers.ppo_update`:
+    SB3's ``PPO.train`` loop, copied, each step's loss, gradient, clipping and Adam step one compiled
+    function): the same update, in other kernels, so other numbers; one seed still gives one
+    result. It takes Adam's step itself, as SB3's Adam loop does, so it needs ``fused_adam=false``
+    (the preset ``ppo:compiled`` sets both), and a C++ compiler (``g++``, or ``$CXX``). Measured
+    (README *Speed*, an AMD EPYC with AVX2): updates about 2.2x faster than today's defaults'; a
+    simulated second 2.01x to 2.42x cheaper than with the settings before issue 16 (steady, four
+    paired runs, median 2.26x). Off by default, so that every recorded PPO run keeps its numbers
+    and its ``run.json`` (which names this option only when it is on), and no compiler is needed."""
     net_arch: tuple[int, ...] = (64, 64)
     """Hidden layers of the policy and of the value MLP (SB3's MlpPolicy default, tanh)."""
     normalize_observations: bool = True
@@ -158,6 +159,9 @@ class PPOConfig(OptimizerConfig):
             if not 0 < getattr(self, name) <= 1:
                 raise ValueError(f"{name} must be in (0, 1]; got {getattr(self, name)!r}")
         self.net_arch = tuple(int(n) for n in self.net_arch)
+        if self.compile_update and self.fused_adam:
+            raise ValueError("compile_update=true takes Adam's step itself, as SB3's Adam loop does, not fused: "
+                             "set fused_adam=false too (the preset ppo:compiled sets both)")
 
 
 class ObservationNormalizer:
@@ -342,8 +346,8 @@ class PPOTrainer(Trainer):
 
     description = "PPO (stable-baselines3), MLP policy, rl-zoo3's HumanoidBulletEnv-v0 hyperparameters."
     Config = PPOConfig
-    PRESETS: ClassVar[dict[str, dict[str, Any]]] = {"compiled": {"compile_loss": True}}
-    """``ppo:compiled``: the update's minibatch loss compiled (:attr:`PPOConfig.compile_loss`)."""
+    PRESETS: ClassVar[dict[str, dict[str, Any]]] = {"compiled": {"compile_update": True, "fused_adam": False}}
+    """``ppo:compiled``: the update's gradient step compiled (:attr:`PPOConfig.compile_update`)."""
     CONTROLLER_KINDS: ClassVar[tuple[str, ...]] = (KIND,)
     SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {"n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 2,
                                                "n_evaluations": 2}
@@ -358,13 +362,13 @@ class PPOTrainer(Trainer):
     def train(self, ctx: TrainingContext) -> None:
         cfg: PPOConfig = self.config
         torch.set_num_threads(1)  # determinism, and no oversubscription of the env processes' cores
-        if cfg.compile_loss:  # checked here, not in the config: a finished run is reused without compiling
+        if cfg.compile_update:  # checked here, not in the config: a finished run is reused without compiling
             from optimizers.ppo_update import cpp_compiler
 
             if cpp_compiler() is None:
-                raise ValueError("compile_loss=true needs a C++ compiler for torch.compile (g++, or the one $CXX "
+                raise ValueError("compile_update=true needs a C++ compiler for torch.compile (g++, or the one $CXX "
                                  "names), and none is installed: install one (Debian: apt-get install g++) or "
-                                 "leave compile_loss false")
+                                 "leave compile_update false")
         # Simulated s of one vector step, computed as the harness charges it (n_envs x one control step).
         step_cost = cfg.n_envs * (1.0 / ctx.problem.control_hz)
         if not _fits(ctx, step_cost):
@@ -416,10 +420,10 @@ class PPOTrainer(Trainer):
         )
 
     def _model_class(self) -> type[PPO]:
-        if self.config.compile_loss:
-            from optimizers.ppo_update import CompiledLossPPO
+        if self.config.compile_update:
+            from optimizers.ppo_update import CompiledUpdatePPO
 
-            return CompiledLossPPO
+            return CompiledUpdatePPO
         return PPO
 
     def _state(self, callback: _BudgetCallback) -> dict[str, Any]:

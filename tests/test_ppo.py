@@ -4,6 +4,7 @@ replays to its logged fitness, and gives one result for one seed."""
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import signal
@@ -25,10 +26,10 @@ from optimizers.common import Budget, PluginError, Problem, load_controller, rol
 from optimizers.common.controllers import controller_kind
 from optimizers.common.charging import ChargedVecEnv
 from optimizers.ppo import KIND, PPOConfig, PPOTrainer, SB3PolicyController
-from optimizers.ppo_update import SB3_VERSION, CompiledLossPPO, cpp_compiler, minibatch_loss
+from optimizers.ppo_update import SB3_VERSION, CompiledUpdatePPO, cpp_compiler, gradient_step
 
 ROOT = Path(__file__).resolve().parents[1]
-NEEDS_COMPILER = pytest.mark.skipif(cpp_compiler() is None, reason="compile_loss needs a C++ compiler: apt-get install g++")
+NEEDS_COMPILER = pytest.mark.skipif(cpp_compiler() is None, reason="compile_update needs a C++ compiler: apt-get install g++")
 PROBLEM = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})
 BUDGET = Budget(60.0)
 TINY = {**PPOTrainer.SMOKE_OPTIONS, "n_evaluations": 10}
@@ -165,25 +166,34 @@ def test_config_checks_its_values():
         PPOConfig(gamma=1.5)
 
 
-def test_compile_loss_without_a_compiler_is_a_clear_error(tmp_path, monkeypatch):
+COMPILED = PPOTrainer.PRESETS["compiled"]
+
+
+def test_compile_update_without_a_compiler_is_a_clear_error(tmp_path, monkeypatch):
     monkeypatch.setenv("CXX", "no-such-c++-compiler")
-    with pytest.raises(harness.RunFailed, match=r"compile_loss=true needs a C\+\+ compiler .*apt-get install g\+\+"):
-        harness.run("ppo", PROBLEM, BUDGET, seed=0, run_dir=tmp_path / "run", options={**TINY, "compile_loss": True})
+    with pytest.raises(harness.RunFailed, match=r"compile_update=true needs a C\+\+ compiler .*apt-get install g\+\+"):
+        harness.run("ppo", PROBLEM, BUDGET, seed=0, run_dir=tmp_path / "run", options={**TINY, **COMPILED})
     assert json.loads((tmp_path / "run" / "result.json").read_text())["status"] == "failed"
     assert "curve.jsonl" not in {f.name for f in (tmp_path / "run").iterdir()}  # refused before any step
-    assert not PPOConfig().compile_loss  # off by default: no compiler needed
+    assert not PPOConfig().compile_update  # off by default: no compiler needed
+    with pytest.raises(ValueError, match="compile_update=true takes Adam's step itself.*set fused_adam=false"):
+        PPOConfig(compile_update=True)  # fused_adam defaults to true: the compiled step is not fused Adam
 
 
-class _EagerCopy(CompiledLossPPO):
-    """The copied loop with its loss run eagerly: what it computes, without the compiler."""
+class _EagerCopy(CompiledUpdatePPO):
+    """The copied loop with its gradient step run eagerly: what it computes, without the compiler."""
 
-    def minibatch_loss(self):
-        return minibatch_loss
+    def gradient_step(self):
+        return gradient_step
 
 
-def test_the_compiled_loss_update_is_sb3s_own_loop():
-    """``CompiledLossPPO.train`` copies SB3's ``PPO.train``: run eagerly, it ends at SB3's own
-    weights, Adam state and logged statistics bit for bit (a newer SB3 whose loop changed fails here)."""
+def test_the_compiled_update_is_sb3s_own_loop_and_adam():
+    """``CompiledUpdatePPO.train`` copies SB3's ``PPO.train``, with the gradient, the clipping and
+    Adam's step written out: run eagerly, it ends at SB3's own weights (with Adam's loop, what
+    ``fused_adam=false`` builds), Adam state and logged statistics bit for bit, through minibatches
+    of 21, 21, 21 and 1 sample (the last one's advantages not normalised), and through a save and
+    a load between updates (Adam's state from the file). A newer SB3 or torch whose loop, Adam or
+    clipping changed fails here."""
     assert stable_baselines3.__version__ == SB3_VERSION
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
@@ -191,9 +201,14 @@ def test_the_compiled_loss_update_is_sb3s_own_loop():
     try:
         for cls in (PPO, _EagerCopy):
             env = DummyVecEnv([lambda: gym.make("HumanoidCrawl-v0", max_episode_steps=60)] * 2)
-            model = cls("MlpPolicy", env, n_steps=32, batch_size=16, n_epochs=2, seed=3, device="cpu", ent_coef=0.01,
-                        policy_kwargs={"optimizer_kwargs": {"eps": 1e-5, "fused": True}})
+            model = cls("MlpPolicy", env, n_steps=32, batch_size=21, n_epochs=2, seed=3, device="cpu", ent_coef=0.01,
+                        policy_kwargs={"optimizer_kwargs": {"eps": 1e-5}})
             model.learn(128)  # two updates
+            saved = io.BytesIO()
+            model.save(saved)
+            saved.seek(0)
+            model = cls.load(saved, env=env, device="cpu")
+            model.learn(64, reset_num_timesteps=False)  # a third, from the file's Adam state
             states.append((model.policy.state_dict(), model.policy.optimizer.state_dict()["state"],
                            dict(model.logger.name_to_value)))
             env.close()
@@ -202,26 +217,40 @@ def test_the_compiled_loss_update_is_sb3s_own_loop():
     (policy, adam, logged), (copied_policy, copied_adam, copied_logged) = states
     assert all(torch.equal(policy[k], copied_policy[k]) for k in policy)
     assert all(torch.equal(adam[i][k], copied_adam[i][k]) for i in adam for k in adam[i])
+    assert adam[0]["step"].item() == 3 * 2 * 4  # 3 updates of 2 epochs of 4 minibatches
     assert copied_logged == logged and "train/entropy_loss" in logged  # SB3's statistics, the same values
 
 
+@pytest.mark.parametrize("kwargs", [{"target_kl": 0.01}, {"clip_range_vf": 0.2}, {"use_sde": True},
+                                    {"policy_kwargs": {"optimizer_kwargs": {"fused": True}}},
+                                    {"policy_kwargs": {"optimizer_kwargs": {"weight_decay": 0.1}}}],
+                         ids=["target_kl", "clip_range_vf", "gSDE", "fused-adam", "weight-decay"])
+def test_the_compiled_update_refuses_what_its_copy_does_not_compute(kwargs):
+    env = DummyVecEnv([lambda: gym.make("HumanoidCrawl-v0", max_episode_steps=60)])
+    try:
+        with pytest.raises(ValueError, match="CompiledUpdatePPO"):
+            CompiledUpdatePPO("MlpPolicy", env, n_steps=32, batch_size=16, device="cpu", **kwargs)
+    finally:
+        env.close()
+
+
 def test_the_paper_budget_campaigns_ppo_runs_are_still_the_runs_its_command_plans():
-    """An option added since (``compile_loss``) is not in ``run.json`` at its default, so the
+    """An option added since (``compile_update``) is not in ``run.json`` at its default, so the
     committed runs are the very runs their command asks for, and it reuses them."""
     for seed in range(3):
         recorded = json.loads((ROOT / f"experiments/paper-budget/ppo-seed{seed}/run.json").read_text())
         spec = harness.RunSpec("ppo", Problem.from_dict(recorded["problem"]), Budget(recorded["budget_sim_seconds"]),
                                seed, None, recorded["options"])
         assert harness._identity(harness.plan(spec).doc) == harness._identity(recorded)
-    on = harness.plan(harness.RunSpec("ppo", PROBLEM, BUDGET, 0, None, {"compile_loss": True})).doc
-    assert on["config"]["compile_loss"] is True
+    on = harness.plan(harness.RunSpec("ppo", PROBLEM, BUDGET, 0, None, COMPILED)).doc
+    assert on["config"]["compile_update"] is True
 
 
 @pytest.mark.slow
 @NEEDS_COMPILER
-def test_compiled_loss_gives_one_result_for_one_seed(tmp_path):
+def test_compiled_update_gives_one_result_for_one_seed(tmp_path):
     runs = [harness.run("ppo", PROBLEM, BUDGET, seed=0, run_dir=tmp_path / f"run{i}",
-                        options={**TINY, "compile_loss": True}) for i in (1, 2)]
+                        options={**TINY, **COMPILED}) for i in (1, 2)]
     assert [p["batch_best"] for p in curve(runs[0])] == [p["batch_best"] for p in curve(runs[1])]
     assert runs[0].best == runs[1].best and (tmp_path / "run1" / "best.json").read_text() == \
         (tmp_path / "run2" / "best.json").read_text()
@@ -239,12 +268,12 @@ run("ppo", Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5}), Budget(
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("options", [{}, pytest.param({"compile_loss": True}, marks=NEEDS_COMPILER)],
-                         ids=["sb3-update", "compiled-loss"])
+@pytest.mark.parametrize("options", [{}, pytest.param(COMPILED, marks=NEEDS_COMPILER)],
+                         ids=["sb3-update", "compiled-update"])
 def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path, options):
     """Killed mid-run (process group, env workers too), a PPO run resumes from its last
     checkpoint, environments mid-episode, and ends with the uninterrupted run's curve and policy
-    (with the compiled loss too: the resumed process compiles its kernels again)."""
+    (with the compiled update too: the resumed process compiles its kernels again)."""
     budget = "40"
     script = [sys.executable, "-c", RUN_SCRIPT]
     subprocess.run([*script, str(tmp_path / "whole"), budget, json.dumps(options)], check=True)

@@ -1,10 +1,12 @@
-"""Where a PPO run's time goes, today's defaults against ``compile_loss`` (``ppo:compiled``):
+"""Where a PPO run's time goes, today's defaults against ``ppo:compiled`` (``compile_update``):
 each update (``train``) timed, the rollouts (``learn`` less the updates), and Python's garbage
 collector, in runs of SIM_SECONDS through the harness, the two interleaved, PAIRS times.
 
     .venv/bin/python experiments/ppo-speed/compiled_phases.py [SIM_SECONDS] [PAIRS]
 
 The bench (``humanoid-crawl bench --only ppo``) gives the rates; this shows which phase moved.
+(Its runs of the first session of 2026-12-24, in the README, timed the option before it, the
+loss alone compiled, ``compile_loss``, at commit e6a32dd.)
 """
 import gc
 import sys
@@ -17,11 +19,12 @@ from stable_baselines3 import PPO
 from optimizers.common import runner
 from optimizers.common.benchmark import timed_calls
 from optimizers.common.problem import Budget, Problem
-from optimizers.ppo_update import CompiledLossPPO
+from optimizers.ppo import PPOTrainer
+from optimizers.ppo_update import CompiledUpdatePPO
 
 
 def main(sim_seconds: float, pairs: int) -> None:
-    originals = {"learn": PPO.learn, "train": PPO.train, "compiled": CompiledLossPPO.train}
+    originals = {"learn": PPO.learn, "train": PPO.train, "compiled": CompiledUpdatePPO.train}
     learning: list[float] = []
     updates: list[float] = []
     collecting = {"total": 0.0, "start": 0.0}
@@ -33,12 +36,12 @@ def main(sim_seconds: float, pairs: int) -> None:
             collecting["total"] += time.perf_counter() - collecting["start"]
 
     PPO.learn, PPO.train = timed_calls(originals["learn"], learning), timed_calls(originals["train"], updates)
-    CompiledLossPPO.train = timed_calls(originals["compiled"], updates)
+    CompiledUpdatePPO.train = timed_calls(originals["compiled"], updates)
     gc.callbacks.append(on_gc)
     try:
         with tempfile.TemporaryDirectory(prefix="compiled-phases-") as tmp:
             for pair in range(pairs):
-                for name, options in (("now", {}), ("compile_loss", {"compile_loss": True})):
+                for name, options in (("now", {}), ("compiled", PPOTrainer.PRESETS["compiled"])):
                     learning.clear()
                     updates.clear()
                     collecting["total"] = 0.0
@@ -50,7 +53,7 @@ def main(sim_seconds: float, pairs: int) -> None:
                           f"rollouts {sum(learning) - sum(updates):5.1f} s; garbage collector {collecting['total']:.2f} s; "
                           f"best {result.best_fitness!r}", flush=True)
     finally:
-        PPO.learn, PPO.train, CompiledLossPPO.train = originals["learn"], originals["train"], originals["compiled"]
+        PPO.learn, PPO.train, CompiledUpdatePPO.train = originals["learn"], originals["train"], originals["compiled"]
         gc.callbacks.remove(on_gc)
 
 

@@ -12,9 +12,10 @@ compiled runs of a seed give the same result bit for bit.
 
     .venv/bin/python experiments/ppo-speed/compiled_update.py [SIM_SECONDS] [REPEATS]
 
-Since 2026-12-24 the same loop is the package's option ``compile_loss`` (``ppo:compiled``,
-``optimizers/ppo_update.py``), compiling in one process; this script is kept as the record of
-the runs the README quotes.
+The same loop was the package's option ``compile_loss`` for a session on 2026-12-24 (commit
+e6a32dd), compiling in one process; since then the package compiles the whole gradient step
+(``compile_update``, ``ppo:compiled``, ``optimizers/ppo_update.py``). This script is kept as the
+record of the runs the README quotes.
 
 Training alone is ``model.learn``; "steady" leaves out the compiling, taken as the first
 ``train`` call's time less the median of the later ones (so a run needs 3 updates or more:

@@ -268,17 +268,17 @@ def _old_layout(n_envs: int, cores: int) -> tuple[int, int]:
     return 0, min(n_envs, cores)
 
 
-COMPILED = "PPO, loss compiled (compile_loss)"
+COMPILED = "PPO, update compiled (compile_update)"
 PPO_SETTINGS = {"PPO before: 2 envs, Adam loop": ({"n_envs": 2, "fused_adam": False}, _old_layout),
                 "PPO: 8 envs in 2 workers, Adam loop": ({"n_envs": 8, "fused_adam": False}, _old_layout),
                 "PPO: 8 envs in 2 workers, fused Adam": ({"n_envs": 8, "fused_adam": True}, _old_layout),
                 "PPO now: 8 envs, 4 in the trainer": ({"n_envs": 8, "fused_adam": True}, None),
-                COMPILED: ({"n_envs": 8, "fused_adam": True, "compile_loss": True}, None)}
+                COMPILED: ({"n_envs": 8, "fused_adam": False, "compile_update": True}, None)}
 """The PPO runs timed, each change on the one before: the defaults until 2026-12-15 (2
 environments, SB3's Adam loop), rl-zoo3's 8 environments (4 in each of 2 workers), fused Adam,
 today's layout (:func:`~optimizers.common.runner.vec_env_layout`: 4 stepped in the trainer's
-own process, 4 in one worker), which is today's default, and the option ``compile_loss``
-(:mod:`optimizers.ppo_update`; left out where no C++ compiler is installed). ``None``: the
+own process, 4 in one worker), which is today's default, and the preset ``ppo:compiled``
+(``compile_update``, :mod:`optimizers.ppo_update`; left out where no C++ compiler is installed). ``None``: the
 harness's own layout. No setting changes a result but the first two and the last
 (tests/test_recorded_results.py)."""
 
@@ -294,63 +294,69 @@ def timed_calls(method: Callable[..., Any], log: list[float]) -> Callable[..., A
     return timed_method
 
 
-def ppo_rates(budget_seconds: float = PPO_BUDGET, repeats: int = 2) -> dict[str, tuple[float, float, float]]:
-    """For each setting of :data:`PPO_SETTINGS`, PPO runs of ``budget_seconds`` on the paper's
-    problem: ``(simulated s per wall s of the whole run, of its training alone, of its training
-    steady)``, the fastest of ``repeats`` runs each (interleaved: the fastest is the least
-    disturbed; the runs of a setting give the same result). The whole run includes start-up
-    (imports, worker processes, the model) and the final evaluation, about 4 s whatever the
-    setting; training alone is ``model.learn``, its rollouts and updates; *steady* leaves out
-    what the first update took more than the median of the others (the compiling, with
-    ``compile_loss``), which is what a long run's simulated seconds cost."""
-    import tempfile
-    from pathlib import Path
-
+def timed_ppo_run(name: str, run_dir: Any, budget_seconds: float = PPO_BUDGET) -> tuple[float, float, float]:
+    """One PPO run of the setting ``name`` of :data:`PPO_SETTINGS` on the paper's problem, in
+    ``run_dir``: ``(simulated s per wall s of the whole run, of its training alone, of its training
+    steady)``. The whole run includes start-up (imports, worker processes, the model) and the final
+    evaluation, about 4 s whatever the setting; training alone is ``model.learn``, its rollouts
+    and updates; *steady* leaves out what the first update took more than the median of the
+    others (the compiling, with ``compile_update``), which is what a long run's simulated seconds
+    cost. Raises :class:`~optimizers.common.runner.RunFailed` if the run fails."""
     from stable_baselines3 import PPO
 
-    from optimizers.ppo_update import CompiledLossPPO, cpp_compiler
+    from optimizers.ppo_update import CompiledUpdatePPO
 
     from . import runner
     from .problem import Budget
 
-    settings = {name: setting for name, setting in PPO_SETTINGS.items() if name != COMPILED or cpp_compiler()}
-    rates = {name: (0.0, 0.0, 0.0) for name in settings}
+    options, rule = PPO_SETTINGS[name]
     learning: list[float] = []
     updates: list[float] = []
-
-    originals = {"learn": PPO.learn, "train": PPO.train, "compiled": CompiledLossPPO.train,
+    originals = {"learn": PPO.learn, "train": PPO.train, "compiled": CompiledUpdatePPO.train,
                  "layout": runner.vec_env_layout}
+    PPO.learn, runner.vec_env_layout = timed_calls(originals["learn"], learning), rule or originals["layout"]
+    PPO.train = timed_calls(originals["train"], updates)
+    CompiledUpdatePPO.train = timed_calls(originals["compiled"], updates)
+    try:
+        start = time.perf_counter()
+        result = runner.run("ppo", Problem(), Budget(budget_seconds), seed=0, run_dir=run_dir,
+                            options={**options, "n_evaluations": 1}, progress=False)
+        whole = time.perf_counter() - start
+    finally:
+        PPO.learn, PPO.train, runner.vec_env_layout = originals["learn"], originals["train"], originals["layout"]
+        CompiledUpdatePPO.train = originals["compiled"]
+    trained = result.sim_seconds_used - Problem().evaluation_seconds  # the steps, not the evaluation
+    first_extra = max(0.0, updates[0] - float(np.median(updates[1:]))) if len(updates) > 2 else 0.0
+    return result.sim_seconds_used / whole, trained / sum(learning), trained / (sum(learning) - first_extra)
+
+
+def ppo_rates(budget_seconds: float = PPO_BUDGET, repeats: int = 2) -> dict[str, tuple[float, float, float]]:
+    """For each setting of :data:`PPO_SETTINGS`, :func:`timed_ppo_run`'s three rates, the fastest
+    of ``repeats`` runs each (interleaved: the fastest is the least disturbed; the runs of a
+    setting give the same result)."""
+    import tempfile
+    from pathlib import Path
+
+    from optimizers.ppo_update import cpp_compiler
+
+    from . import runner
+
+    settings = [name for name in PPO_SETTINGS if name != COMPILED or cpp_compiler()]
+    rates = {name: (0.0, 0.0, 0.0) for name in settings}
     with tempfile.TemporaryDirectory(prefix="humanoid-crawl-bench-ppo-") as tmp:
         for repeat in range(repeats):
-            order = list(enumerate(settings.items()))  # every other repeat backwards: no setting always last
-            for k, (name, (options, rule)) in order[::-1] if repeat % 2 else order:
+            order = list(enumerate(settings))  # every other repeat backwards: no setting always last
+            for k, name in order[::-1] if repeat % 2 else order:
                 if name not in rates:
                     continue
-                learning.clear()
-                updates.clear()
-                PPO.learn, runner.vec_env_layout = timed_calls(originals["learn"], learning), rule or originals["layout"]
-                PPO.train = timed_calls(originals["train"], updates)
-                CompiledLossPPO.train = timed_calls(originals["compiled"], updates)
                 try:
-                    start = time.perf_counter()
-                    result = runner.run("ppo", Problem(), Budget(budget_seconds), seed=0,
-                                        run_dir=Path(tmp) / f"{k}-{repeat}",
-                                        options={**options, "n_evaluations": 1}, progress=False)
-                    whole = time.perf_counter() - start
+                    new = timed_ppo_run(name, Path(tmp) / f"{k}-{repeat}", budget_seconds)
                 except runner.RunFailed as e:
                     if name != COMPILED:
                         raise
                     print(f"{COMPILED} left out: {e}")  # the compiler is there but cannot build (no Python headers?)
                     del rates[name]
                     continue
-                finally:
-                    PPO.learn, PPO.train, runner.vec_env_layout = (originals["learn"], originals["train"],
-                                                                   originals["layout"])
-                    CompiledLossPPO.train = originals["compiled"]
-                trained = result.sim_seconds_used - Problem().evaluation_seconds  # the steps, not the evaluation
-                first_extra = max(0.0, updates[0] - float(np.median(updates[1:]))) if len(updates) > 2 else 0.0
-                new = (result.sim_seconds_used / whole, trained / sum(learning),
-                       trained / (sum(learning) - first_extra))
                 rates[name] = tuple(max(a, b) for a, b in zip(rates[name], new))  # type: ignore[assignment]
     return rates
 
@@ -377,10 +383,10 @@ def print_ppo(raw2: float, workers: int) -> None:
     ratio("8 envs / 2 envs, Adam loop", names[1], names[0])
     ratio("fused Adam / loop, 8 envs", names[2], names[1])
     ratio("4 in the trainer / 2 workers", names[3], names[2])
-    ratio("loss compiled / now", COMPILED, names[3])
-    ratio("loss compiled / before", COMPILED, names[0], "   (goal >= 2)")
+    ratio("update compiled / now", COMPILED, names[3])
+    ratio("update compiled / before", COMPILED, names[0], "   (goal >= 2)")
     if COMPILED not in ppo:
-        print("  (compile_loss left out: no C++ compiler, or it failed; see above)")
+        print("  (compile_update left out: no C++ compiler, or it failed; see above)")
     now = ppo[names[3]]
     print(f"  {f'PPO now / raw {workers} processes':36s} {now[0] / raw2:10.3f} {now[1] / raw2:10.3f} "
           f"{now[2] / raw2:10.3f}")
