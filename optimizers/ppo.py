@@ -122,11 +122,23 @@ class PPOConfig(OptimizerConfig):
     SB3's ``PPO.train`` loop, copied, each step's loss, gradient, clipping and Adam step one compiled
     function): the same update, in other kernels, so other numbers; one seed still gives one
     result. It takes Adam's step itself, as SB3's Adam loop does, so it needs ``fused_adam=false``
-    (the preset ``ppo:compiled`` sets both), and a C++ compiler (``g++``, or ``$CXX``). Measured
-    (README *Speed*, an AMD EPYC with AVX2): updates about 2.2x faster than today's defaults'; a
-    simulated second 2.01x to 2.42x cheaper than with the settings before issue 16 (steady, four
-    paired runs, median 2.26x). Off by default, so that every recorded PPO run keeps its numbers
-    and its ``run.json`` (which names this option only when it is on), and no compiler is needed."""
+    (the preset ``ppo:compiled`` sets both), and a C++ compiler (``g++``, or ``$CXX``); its kernels:
+    ``compile_kernels``. Measured (README *Speed*): updates about 2.2x faster than today's
+    defaults'; a simulated second about 2.4x cheaper than with the settings before issue 16
+    (steady; 2.0x to 2.4x on a slower, noisier AVX2 host). Off by default, so that every recorded
+    PPO run keeps its numbers and its ``run.json`` (which names this option only when it is on),
+    and no compiler is needed."""
+    compile_kernels: str = field(default="portable", metadata={"unrecorded_when": "portable"})
+    """With ``compile_update``, how TorchInductor builds the step's kernels
+    (:func:`optimizers.ppo_update.kernel_options`). ``"portable"``: on an x86-64 CPU with AVX2 or
+    AVX-512, AVX2 kernels built for ``x86-64-v3``, so that a seed gives the same numbers on
+    AVX2 and AVX-512 machines of one vendor, as eager PPO does; TorchInductor's own choice, the
+    widest vectors and ``-march=native``, gives another result on each (measured on an AVX-512 AMD
+    EPYC). ``"native"``: TorchInductor's own choice, a few per cent faster on that AVX-512
+    machine (1.04x to 1.05x in the bench's ``native kernels / portable``; README *Speed*), its
+    numbers that kind of CPU's. ``x86-64-v3`` needs g++ 11 or clang 12 or newer. (Until this
+    option, commit 44d8442, ``compile_update`` had TorchInductor's own kernels; no run of it was
+    recorded.)"""
     net_arch: tuple[int, ...] = (64, 64)
     """Hidden layers of the policy and of the value MLP (SB3's MlpPolicy default, tanh)."""
     normalize_observations: bool = True
@@ -159,6 +171,14 @@ class PPOConfig(OptimizerConfig):
             if not 0 < getattr(self, name) <= 1:
                 raise ValueError(f"{name} must be in (0, 1]; got {getattr(self, name)!r}")
         self.net_arch = tuple(int(n) for n in self.net_arch)
+        from optimizers.ppo_update import KERNELS
+
+        if self.compile_kernels not in KERNELS:
+            raise ValueError(f"compile_kernels must be one of {', '.join(map(repr, KERNELS))}; "
+                             f"got {self.compile_kernels!r}")
+        if self.compile_kernels != "portable" and not self.compile_update:
+            raise ValueError(f"compile_kernels={self.compile_kernels!r} builds compile_update's kernels: "
+                             "set compile_update=true too, or leave compile_kernels at 'portable'")
         if self.compile_update and self.fused_adam:
             raise ValueError("compile_update=true takes Adam's step itself, as SB3's Adam loop does, not fused: "
                              "set fused_adam=false too (the preset ppo:compiled sets both)")
@@ -421,9 +441,9 @@ class PPOTrainer(Trainer):
 
     def _model_class(self) -> type[PPO]:
         if self.config.compile_update:
-            from optimizers.ppo_update import CompiledUpdatePPO
+            from optimizers.ppo_update import CompiledUpdatePPO, NativeKernelsPPO
 
-            return CompiledUpdatePPO
+            return NativeKernelsPPO if self.config.compile_kernels == "native" else CompiledUpdatePPO
         return PPO
 
     def _state(self, callback: _BudgetCallback) -> dict[str, Any]:

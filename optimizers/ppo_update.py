@@ -14,7 +14,9 @@ and torch's (``Adam``'s single-tensor loop, which SB3's Adam is on a CPU without
 how they are computed changes, so compiled kernels round differently from eager PyTorch: a run's
 numbers are not the eager run's, but one seed still gives one result (and a resumed run the
 uninterrupted one's: the kernels are compiled again, from the same graph). Run eagerly, the step
-ends where SB3's own loop does, bit for bit (``tests/test_ppo.py``).
+ends where SB3's own loop does, bit for bit (``tests/test_ppo.py``). On x86-64 the kernels are
+AVX2's, built for ``x86-64-v3``, whatever vectors the host has (:data:`PORTABLE_KERNELS`), so
+that a seed's numbers should not change between AVX2 and AVX-512 machines of one vendor.
 
 It needs a C++ compiler (``g++``, or ``$CXX``) and the Python headers at run time; a model's first
 update pays the compiling (seconds with TorchInductor's disk cache warm; about half a minute
@@ -31,6 +33,7 @@ step compiled is about 2x faster again: README *Speed*.)
 from __future__ import annotations
 
 import os
+import platform
 import shutil
 import types
 import warnings
@@ -56,6 +59,22 @@ constraints.txt; ``tests/test_ppo.py`` checks the copy, run eagerly, against SB3
 TORCH_VERSION = "2.13.0"
 """The torch whose ``Adam`` (single-tensor loop) and ``clip_grad_norm_`` :func:`gradient_step`
 writes out (pinned in constraints.txt; the same test compares them)."""
+
+PORTABLE_KERNELS = {"cpp.simdlen": 256, "cpp.march": "x86-64-v3"}
+"""TorchInductor's code generation for the compiled step on an x86-64 CPU with AVX2 or AVX-512: AVX2
+vectors (256 bits), built for ``x86-64-v3`` (AVX2, FMA), not TorchInductor's own choice of the
+widest vectors the CPU has and ``-march=native``. Kernels built for AVX-512 sum in other orders and
+round otherwise: on an AVX-512 AMD EPYC, a seed's compiled run and the same run with AVX2 kernels
+ended at other weights, and these kernels gave the very numbers TorchInductor's own AVX2 kernels
+give there (``ATEN_CPU_CAPABILITY=avx2`` and a fresh TorchInductor cache; measured 2026-12-24).
+With these options both kinds of machine build the same kernels from the same source; what else
+the step calls is PyTorch's own (the matrix products), which gives eager PPO one result on AMD's AVX2
+and AVX-512 machines alike (README *Comparing optimisers*). So a run stopped on one should resume on
+the other to the same numbers (not yet run across two machines). What it costs on an AVX-512 machine:
+README *Speed*."""
+
+KERNELS = ("portable", "native")
+"""The choices of :attr:`~optimizers.ppo.PPOConfig.compile_kernels`: :func:`kernel_options`."""
 
 STATISTICS = ("policy_gradient_loss", "clip_fraction", "value_loss", "entropy_loss", "approx_kl", "loss")
 """What a gradient step returns, in this order, as one detached tensor: SB3's logged values."""
@@ -149,8 +168,9 @@ def gradient_step(loss: _MinibatchLoss, names: Sequence[str], parameters: list[t
     return statistics
 
 
-def compile_gradient_step() -> Callable[..., torch.Tensor]:
-    """:func:`gradient_step` through ``torch.compile``, for one model, as one graph.
+def compile_gradient_step(kernels: str = "portable") -> Callable[..., torch.Tensor]:
+    """:func:`gradient_step` through ``torch.compile``, for one model, as one graph, its kernels
+    as :func:`kernel_options` builds them for ``kernels`` (one of :data:`KERNELS`).
 
     ``fullgraph=True``: a step that could not be traced whole fails, instead of running its
     gradient eagerly between compiled pieces. Each call compiles a copy with its own code object.
@@ -165,12 +185,28 @@ def compile_gradient_step() -> Callable[..., torch.Tensor]:
     argument checks for the whole process; they are turned back to what they were, so that the
     process's other SB3 runs keep theirs (the compiled step states its own, :func:`evaluate_actions`)."""
     function = types.FunctionType(gradient_step.__code__.replace(), gradient_step.__globals__, gradient_step.__name__)
-    options = {} if "TORCHINDUCTOR_COMPILE_THREADS" in os.environ else {"compile_threads": 1}
+    options = kernel_options(kernels)
+    if "TORCHINDUCTOR_COMPILE_THREADS" not in os.environ:
+        options["compile_threads"] = 1
     validate_args = Distribution._validate_args
     try:
         return torch.compile(function, fullgraph=True, dynamic=False, options=options)
     finally:
         Distribution.set_default_validate_args(validate_args)
+
+
+def kernel_options(kernels: str = "portable") -> dict[str, Any]:
+    """TorchInductor's options for the compiled step's kernels. ``"portable"``:
+    :data:`PORTABLE_KERNELS` on an x86-64 CPU with AVX2 or AVX-512, and elsewhere (another
+    architecture, an x86-64 CPU without AVX2) TorchInductor's own choice, whose numbers are then
+    that kind of CPU's. ``"native"``: TorchInductor's own choice everywhere (the widest vectors,
+    ``-march=native``)."""
+    if kernels not in KERNELS:
+        raise ValueError(f"kernels must be one of {', '.join(map(repr, KERNELS))}; got {kernels!r}")
+    if (kernels == "portable" and platform.machine().lower() in ("x86_64", "amd64")
+            and torch.backends.cpu.get_cpu_capability() in ("AVX2", "AVX512")):
+        return dict(PORTABLE_KERNELS)
+    return {}
 
 
 class CompiledUpdatePPO(PPO):
@@ -182,6 +218,9 @@ class CompiledUpdatePPO(PPO):
     torch thread count in force at the first update (``PPOTrainer`` sets 1). What the copy does
     not compute is refused (:meth:`_check_copied`), when the model is set up and at every update
     (loading a model replaces its optimizer's settings after it is set up)."""
+
+    kernels = "portable"
+    """How its kernels are built (:func:`kernel_options`); :class:`NativeKernelsPPO`: ``"native"``."""
 
     def _setup_model(self) -> None:
         super()._setup_model()
@@ -221,7 +260,7 @@ class CompiledUpdatePPO(PPO):
 
     def gradient_step(self) -> Callable[..., torch.Tensor]:
         """The gradient step ``train`` calls, made once a model: compiled."""
-        return compile_gradient_step()
+        return compile_gradient_step(self.kernels)
 
     def _adam_state(self) -> tuple[list[torch.Tensor], ...]:
         """The parameters (detached: updated in place) and Adam's moments and step counts, from
@@ -276,3 +315,9 @@ class CompiledUpdatePPO(PPO):
             self.logger.record("train/std", torch.exp(self.policy.log_std).mean().item())
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/clip_range", clip_range)
+
+
+class NativeKernelsPPO(CompiledUpdatePPO):
+    """:class:`CompiledUpdatePPO` with TorchInductor's own kernels (``compile_kernels="native"``)."""
+
+    kernels = "native"

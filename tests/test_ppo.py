@@ -7,6 +7,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import platform
 import signal
 import subprocess
 import sys
@@ -164,6 +165,10 @@ def test_config_checks_its_values():
         PPOConfig(n_envs=0)
     with pytest.raises(ValueError, match="gamma"):
         PPOConfig(gamma=1.5)
+    with pytest.raises(ValueError, match="compile_kernels must be one of 'portable', 'native'; got 'avx512'"):
+        PPOConfig(compile_kernels="avx512")
+    with pytest.raises(ValueError, match="set compile_update=true too"):
+        PPOConfig(compile_kernels="native")
 
 
 COMPILED = PPOTrainer.PRESETS["compiled"]
@@ -235,15 +240,17 @@ def test_the_compiled_update_refuses_what_its_copy_does_not_compute(kwargs):
 
 
 def test_the_paper_budget_campaigns_ppo_runs_are_still_the_runs_its_command_plans():
-    """An option added since (``compile_update``) is not in ``run.json`` at its default, so the
-    committed runs are the very runs their command asks for, and it reuses them."""
+    """Options added since (``compile_update``, ``compile_kernels``) are not in ``run.json`` at their
+    defaults, so the committed runs are the very runs their command asks for, and it reuses them."""
     for seed in range(3):
         recorded = json.loads((ROOT / f"experiments/paper-budget/ppo-seed{seed}/run.json").read_text())
         spec = harness.RunSpec("ppo", Problem.from_dict(recorded["problem"]), Budget(recorded["budget_sim_seconds"]),
                                seed, None, recorded["options"])
         assert harness._identity(harness.plan(spec).doc) == harness._identity(recorded)
     on = harness.plan(harness.RunSpec("ppo", PROBLEM, BUDGET, 0, None, COMPILED)).doc
-    assert on["config"]["compile_update"] is True
+    assert on["config"]["compile_update"] is True and "compile_kernels" not in on["config"]
+    native = harness.plan(harness.RunSpec("ppo", PROBLEM, BUDGET, 0, None, {**COMPILED, "compile_kernels": "native"}))
+    assert native.doc["config"]["compile_kernels"] == "native"
 
 
 @pytest.mark.slow
@@ -306,6 +313,30 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path, options):
     # the resumed session went on from the checkpoint it loaded (the one read above, after the kill)
     sessions = harness.read_sessions(tmp_path / "cut" / harness.SESSIONS_FILE)
     assert [s["from_sim_seconds"] for s in sessions] == [0.0, saved["sim_seconds_used"]]
+
+
+@pytest.mark.slow
+@NEEDS_COMPILER
+@pytest.mark.skipif(platform.machine() != "x86_64" or torch.backends.cpu.get_cpu_capability() != "AVX512",
+                    reason="needs an x86-64 host with AVX-512, whose own kernels TorchInductor would build otherwise")
+def test_a_compiled_runs_numbers_do_not_depend_on_the_vectors_the_host_has(tmp_path):
+    """ppo:compiled's kernels are AVX2's, built for x86-64-v3, whatever the host's widest vectors
+    are: a seed's run with torch told the host has AVX2 at most (ATEN_CPU_CAPABILITY=avx2: the
+    kernels TorchInductor would build for an AVX2 CPU) ends at the very numbers of the run on the
+    host's own AVX-512. Each process compiles into a cache of its own: TorchInductor's disk cache
+    does not key its kernels by that variable. (With TorchInductor's own kernels,
+    compile_kernels="native", the two runs end apart.)"""
+    host = {k: v for k, v in os.environ.items() if k != "ATEN_CPU_CAPABILITY"}
+    for name, env in (("own", host), ("avx2", {**host, "ATEN_CPU_CAPABILITY": "avx2"})):
+        env = {**env, "TORCHINDUCTOR_CACHE_DIR": str(tmp_path / f"inductor-{name}")}
+        subprocess.run([sys.executable, "-c", RUN_SCRIPT, str(tmp_path / name), "20", json.dumps(COMPILED)],
+                       check=True, env=env)
+    curves = [[{k: v for k, v in p.items() if k != "wall_seconds"} for p in harness.load_curve(tmp_path / d)]
+              for d in ("own", "avx2")]
+    assert len(curves[0]) >= 2 and curves[0] == curves[1]
+    assert (tmp_path / "own" / "best.json").read_text() == (tmp_path / "avx2" / "best.json").read_text()
+    params = [PPO.load(tmp_path / d / "best_model.zip", device="cpu").policy.state_dict() for d in ("own", "avx2")]
+    assert all(torch.equal(params[0][k], params[1][k]) for k in params[0])
 
 
 def test_an_episode_journal_brings_a_fresh_env_to_the_same_state():

@@ -269,17 +269,22 @@ def _old_layout(n_envs: int, cores: int) -> tuple[int, int]:
 
 
 COMPILED = "PPO, update compiled (compile_update)"
+NATIVE = "PPO, compiled, native kernels"
+COMPILED_SETTINGS = (COMPILED, NATIVE)
+"""The settings that need a C++ compiler: left out where none is installed, or where it cannot build."""
 PPO_SETTINGS = {"PPO before: 2 envs, Adam loop": ({"n_envs": 2, "fused_adam": False}, _old_layout),
                 "PPO: 8 envs in 2 workers, Adam loop": ({"n_envs": 8, "fused_adam": False}, _old_layout),
                 "PPO: 8 envs in 2 workers, fused Adam": ({"n_envs": 8, "fused_adam": True}, _old_layout),
                 "PPO now: 8 envs, 4 in the trainer": ({"n_envs": 8, "fused_adam": True}, None),
-                COMPILED: ({"n_envs": 8, "fused_adam": False, "compile_update": True}, None)}
+                COMPILED: ({"n_envs": 8, "fused_adam": False, "compile_update": True}, None),
+                NATIVE: ({"n_envs": 8, "fused_adam": False, "compile_update": True, "compile_kernels": "native"}, None)}
 """The PPO runs timed, each change on the one before: the defaults until 2026-12-15 (2
 environments, SB3's Adam loop), rl-zoo3's 8 environments (4 in each of 2 workers), fused Adam,
 today's layout (:func:`~optimizers.common.runner.vec_env_layout`: 4 stepped in the trainer's
-own process, 4 in one worker), which is today's default, and the preset ``ppo:compiled``
-(``compile_update``, :mod:`optimizers.ppo_update`; left out where no C++ compiler is installed). ``None``: the
-harness's own layout. No setting changes a result but the first two and the last
+own process, 4 in one worker), which is today's default, the preset ``ppo:compiled``
+(``compile_update``, :mod:`optimizers.ppo_update`), and the same with TorchInductor's own kernels
+(``compile_kernels="native"``; the last two left out where no C++ compiler is installed). ``None``:
+the harness's own layout. No setting changes a result but the first two and the last two
 (tests/test_recorded_results.py)."""
 
 
@@ -341,7 +346,7 @@ def ppo_rates(budget_seconds: float = PPO_BUDGET, repeats: int = 2) -> dict[str,
 
     from . import runner
 
-    settings = [name for name in PPO_SETTINGS if name != COMPILED or cpp_compiler()]
+    settings = [name for name in PPO_SETTINGS if name not in COMPILED_SETTINGS or cpp_compiler()]
     rates = {name: (0.0, 0.0, 0.0) for name in settings}
     with tempfile.TemporaryDirectory(prefix="humanoid-crawl-bench-ppo-") as tmp:
         for repeat in range(repeats):
@@ -352,9 +357,9 @@ def ppo_rates(budget_seconds: float = PPO_BUDGET, repeats: int = 2) -> dict[str,
                 try:
                     new = timed_ppo_run(name, Path(tmp) / f"{k}-{repeat}", budget_seconds)
                 except runner.RunFailed as e:
-                    if name != COMPILED:
+                    if name not in COMPILED_SETTINGS:
                         raise
-                    print(f"{COMPILED} left out: {e}")  # the compiler is there but cannot build (no Python headers?)
+                    print(f"{name} left out: {e}")  # the compiler is there but cannot build (no Python headers?)
                     del rates[name]
                     continue
                 rates[name] = tuple(max(a, b) for a, b in zip(rates[name], new))  # type: ignore[assignment]
@@ -385,6 +390,7 @@ def print_ppo(raw2: float, workers: int) -> None:
     ratio("4 in the trainer / 2 workers", names[3], names[2])
     ratio("update compiled / now", COMPILED, names[3])
     ratio("update compiled / before", COMPILED, names[0], "   (goal >= 2)")
+    ratio("native kernels / portable", NATIVE, COMPILED)
     if COMPILED not in ppo:
         print("  (compile_update left out: no C++ compiler, or it failed; see above)")
     now = ppo[names[3]]
