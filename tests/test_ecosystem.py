@@ -3,6 +3,7 @@ optional extras (video, GUI helpers, progress bars) that Gymnasium and SB3 need 
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import subprocess
@@ -49,12 +50,24 @@ def test_sb3_progress_bar(capsys):
     env.close()
 
 
+def rl_zoo3_folder() -> Path:
+    """rl-zoo3's package folder, found without importing rl_zoo3 (or the test skipped): its
+    import replaces Gymnasium's ``TimeLimit`` for the whole process (``rl_zoo3.gym_patches``), and
+    the envs a test process made after it would be wrapped otherwise than its worker processes'
+    (which failed tests/test_vec_env.py's comparison of in-process and worker environments)."""
+    spec = importlib.util.find_spec("rl_zoo3")
+    if spec is None or spec.origin is None:
+        pytest.skip("the zoo extra (rl-zoo3) is not installed")
+    return Path(spec.origin).parent
+
+
 def test_the_zoo_hyperparameters_are_rl_zoo3s_humanoid_entry():
     yaml = pytest.importorskip("yaml")
-    rl_zoo3 = pytest.importorskip("rl_zoo3", reason="the zoo extra (rl-zoo3) is not installed")
+    folder = rl_zoo3_folder()
     from humanoid_crawl_env.zoo import hyperparams
 
-    zoo = yaml.safe_load((Path(rl_zoo3.__file__).parent / "hyperparams" / "ppo.yml").read_text())
+    zoo = yaml.safe_load((folder / "hyperparams" / "ppo.yml").read_text())
+    assert "rl_zoo3" not in sys.modules  # nor did the package's own zoo module import it
     assert hyperparams[ENV_ID] == zoo["HumanoidBulletEnv-v0"]
 
 
@@ -63,7 +76,7 @@ def test_rl_zoo3_trains_with_the_shipped_hyperparameters_and_records_a_video(tmp
     """rl-zoo3 reads the shipped file (8 envs, normalisation: asserted below; every value: the
     test above) and trains; the rollout and epochs are cut down (``-params``) so that one update
     costs seconds, not the 16,384 steps x 10 epochs of the real one."""
-    pytest.importorskip("rl_zoo3", reason="the zoo extra (rl-zoo3) is not installed")
+    rl_zoo3_folder()
     train = subprocess.run([sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", ENV_ID,
                             "--gym-packages", "humanoid_crawl_env", "--conf-file", "humanoid_crawl_env.zoo",
                             "-f", "logs", "-n", "1024", "--seed", "0", "--eval-freq", "-1",
