@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 from optimizers.common.records import SESSIONS_FILE, read_sessions
-from optimizers.common.results import read_jsonl
+from optimizers.common.run_files import read_jsonl
 
 
 def _stretch(session: dict) -> str:

@@ -49,6 +49,7 @@ from stable_baselines3.common.logger import HumanOutputFormat, Logger
 from stable_baselines3.common.vec_env import VecNormalize
 
 from optimizers.common import (Controller, EpisodeResult, OptimizerConfig, Trainer, TrainingContext,
+                               check_npz, check_torch_archive, exists, is_regular, read_bytes,
                                register_controller_kind)
 
 KIND = "sb3_ppo"
@@ -234,10 +235,11 @@ def _plain_file(path: Path, doc: Mapping[str, Any], key: str) -> Path:
     if not isinstance(name, str) or not name or Path(name).name != name or name in (".", ".."):
         raise ValueError(f"{path}: {key!r} must be a plain file name in the folder of best.json; got {name!r}")
     file = Path(path).parent / name
-    if file.is_symlink():
-        raise ValueError(f"{path}: the policy file {name} is a symbolic link; only a file beside best.json is read")
-    if not file.is_file():
+    if not exists(file):
         raise ValueError(f"{path}: the policy file {name} is missing beside it")
+    if not is_regular(file):
+        raise ValueError(f"{path}: the policy file {name} is not a regular file (a link, a FIFO or a device); only "
+                         f"a file beside best.json is read")
     return file
 
 
@@ -271,24 +273,31 @@ def load_sb3_ppo(path: Path, doc: Mapping[str, Any]) -> SB3PolicyController:
     spaces = env.observation_space, env.action_space
     env.close()
     try:
-        with warnings.catch_warnings():  # torch warns about foreign pickle protocols before refusing them
-            warnings.simplefilter("ignore")
-            state = torch.load(weights, map_location="cpu", weights_only=True)  # tensors, nothing else
         net = list(architecture["net_arch"])
         # ortho_init=False: the weights are loaded next, so no time or global random numbers go to initialising them
         policy = ActorCriticPolicy(*spaces, lr_schedule=lambda _: 0.0, net_arch={"pi": net, "vf": net},
                                    activation_fn=ACTIVATIONS[architecture["activation"]], ortho_init=False)
+        own = policy.state_dict()
+        # sizes from the archive's headers first: a file that would allocate more than the policy holds is refused
+        check_torch_archive(weights, sum(t.numel() * t.element_size() for t in own.values()))
+        with warnings.catch_warnings():  # torch warns about foreign pickle protocols before refusing them
+            warnings.simplefilter("ignore")
+            state = torch.load(io.BytesIO(read_bytes(weights)), map_location="cpu", weights_only=True)  # tensors only
+        if not isinstance(state, Mapping) or set(state) != set(own) or any(
+                not isinstance(state[k], torch.Tensor) or state[k].shape != own[k].shape for k in own):
+            raise ValueError(f"the weights are not of this architecture's tensors ({len(own)} of their shapes)")
         policy.load_state_dict(state)  # strict: every tensor of the architecture, of its shape
         normalization = None
         if normalization_file is not None:
-            with np.load(normalization_file, allow_pickle=False) as stats:
+            shape = spaces[0].shape
+            data = check_npz(normalization_file, {"mean": (shape, ("<f8", "<f4")), "var": (shape, ("<f8", "<f4"))})
+            with np.load(io.BytesIO(data), allow_pickle=False) as stats:
                 normalization = ObservationNormalizer(stats["mean"], stats["var"], float(doc["epsilon"]),
                                                       float(doc["clip_obs"]))
             if normalization.mean.shape != spaces[0].shape or normalization.var.shape != spaces[0].shape:
                 raise ValueError(f"statistics of shape {normalization.mean.shape}, observations {spaces[0].shape}")
     except Exception as e:  # a corrupt, foreign or crafted file: one clear line, nothing run
-        first = (str(e).strip().splitlines() or [""])[0]
-        raise ValueError(f"{path}: cannot load the PPO policy ({type(e).__name__}: {first})") from None
+        raise ValueError(f"{path}: cannot load the PPO policy ({type(e).__name__}: {' '.join(str(e).split())})") from None
     policy.set_training_mode(False)
     return SB3PolicyController(policy, normalization)
 

@@ -15,7 +15,7 @@ from conftest import EXAMPLES
 from custom_optimizer import RandomSearch
 from optimizers import Budget, compare, load_controller, registry, run
 from optimizers.common import final_evaluation, load_curve, provenance
-from optimizers.common.results import read_jsonl
+from optimizers.common.run_files import read_jsonl
 
 
 def _without_wall(curve):

@@ -12,7 +12,9 @@
 * where trials run: :mod:`.evaluation` (serial, process pool, Ray); a trainer's charged
   environments: :mod:`.charging`
 * runs: :mod:`.runner`; comparisons and the final evaluation: :mod:`.comparison`; what they
-  leave: :mod:`.records`, :mod:`.results`, :mod:`.report`; replays: :mod:`.replay`
+  leave: :mod:`.records`, :mod:`.results`, :mod:`.report`; replays: :mod:`.replay`; reading the
+  files of a folder a user may have been sent (regular files only, size limits, typed fields):
+  :mod:`.run_files`
 * the command line: :mod:`.cli`; speed: :mod:`.benchmark`
 """
 
@@ -28,6 +30,7 @@ from .plugin import (RESERVED_STATISTICS, AskTellOptimizer, BudgetSpent, Optimiz
 from .problem import BUDGET_PRESETS, FITNESSES, Budget, EpisodeResult, Problem
 from .records import Comparison, RunResult
 from .registry import available, get, register
+from .run_files import RunFileError, check_npz, check_torch_archive, exists, is_regular, read_bytes
 from .runner import RunFailed, load_curve, run
 from .sensors import CHANNELS as SENSOR_CHANNELS
 from .sensors import sensor_channels
@@ -37,7 +40,7 @@ __all__ = [
     "AskTellOptimizer", "BUDGET_PRESETS", "Budget", "BudgetSpent", "Comparison", "Constraints", "Controller",
     "EpisodeResult", "FITNESSES", "JsonController", "OpenLoopController", "OptimizerConfig", "OscillatorBank",
     "OscillatorGraph", "OscillatorGraphController", "PluginError", "Problem", "RESERVED_STATISTICS", "RunFailed",
-    "RunResult", "SENSOR_CHANNELS", "SYMMETRIES", "SensorLayer", "SensoryGraphController", "Trainer", "TrainingContext", "available",
-    "compare", "config_from_dict", "controller_kinds", "final_evaluation", "get", "load_controller", "load_curve", "register",
+    "RunFileError", "RunResult", "SENSOR_CHANNELS", "SYMMETRIES", "SensorLayer", "SensoryGraphController", "Trainer", "TrainingContext", "available",
+    "check_npz", "check_torch_archive", "compare", "config_from_dict", "exists", "is_regular", "read_bytes", "controller_kinds", "final_evaluation", "get", "load_controller", "load_curve", "register",
     "register_controller_kind", "rollout", "run", "save_controller", "sensor_channels", "summarize",
 ]

@@ -28,9 +28,10 @@ from typing import Any
 
 from . import registry
 from .plugin import AskTellOptimizer, PluginError, config_fields
-from .problem import BUDGET_PRESETS, FITNESSES, PROBLEM_PRESETS, Budget, Problem
+from .problem import BUDGET_PRESETS, DIVERGED_FITNESS, FITNESSES, PROBLEM_PRESETS, Budget, Problem
 from .robustness import DEFAULT_SUITE_EPISODES
 from .runner import RunFailed
+from .run_files import LIMITS, printable, read_final, read_text
 
 EPILOG = """examples:
   humanoid-crawl list
@@ -194,7 +195,7 @@ def _settings(args: argparse.Namespace) -> dict[str, Any]:
     settings: dict[str, Any] = {}
     if getattr(args, "config", None):
         try:
-            settings = tomllib.loads(args.config.read_text())
+            settings = tomllib.loads(read_text(args.config, LIMITS["config.toml"], follow=True))
         except FileNotFoundError:
             raise ValueError(f"config file not found: {args.config}") from None
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
@@ -210,6 +211,10 @@ def _settings(args: argparse.Namespace) -> dict[str, Any]:
     settings["env_kwargs"] = {**settings.get("env_kwargs", {}), **dict(args.env_kw)}
     return settings
 
+
+MAX_SEEDS = 1000
+"""The most seeds a comparison or sweep runs per optimiser or setting (its runs are planned and
+their folders checked before the first starts)."""
 
 TOML_KEYS: dict[str, tuple[type, ...]] = {
     "optimizers": (list,), "seeds": (int,), "seed": (int,), "budget": (str, int, float), "fitness": (str,),
@@ -257,6 +262,19 @@ def _problem(settings: dict[str, Any], entries: list[str]) -> Problem:
 def _evaluator(settings: dict[str, Any]) -> dict[str, Any]:
     kind = settings.get("evaluator", "ray" if settings.get("ray_address") else "process")
     return {"evaluator": kind, "workers": settings.get("workers"), "ray_address": settings.get("ray_address")}
+
+
+def say(text: str, end: str = "\n", file: Any = None) -> None:
+    """Print ``text`` with every control character but its newlines escaped
+    (:func:`.run_files.printable`): names and labels from a folder a user was sent never reach
+    the terminal raw (no escape sequence sets a title, clears the screen or hides text)."""
+    print("\n".join(printable(line) for line in text.split("\n")), end=end, file=file or sys.stdout)
+
+
+def _diverged_note(measures: dict[str, Any]) -> str:
+    """``measures``' count of diverged trials, as a clause (none: "")."""
+    n = measures.get("diverged") or 0
+    return f"; {n} trial(s) DIVERGED (physics blew up; scored {DIVERGED_FITNESS:g})" if n else ""
 
 
 def cmd_list(args: argparse.Namespace) -> int:
@@ -350,8 +368,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if unknown:
         raise ValueError(f"options given for {unknown}, which are not compared ({entries})")
     seeds = int(s.get("seeds", 3))
-    if seeds < 1:
-        raise ValueError(f"--seeds must be >= 1; got {seeds}")
+    if not 1 <= seeds <= MAX_SEEDS:
+        raise ValueError(f"--seeds must be in 1..{MAX_SEEDS} (seeds 0 .. N-1 of every optimiser); got {seeds}")
     out = Path(s.get("out") or "results/compare")
     budget = Budget.parse(s.get("budget", "quick"))
     _say_smoke(budget, entries)
@@ -359,9 +377,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
                          options=options, final_episodes=s.get("final_episodes"),
                          suite_episodes=s.get("suite_episodes"),
                          progress=not args.no_progress, trust_checkpoint=args.trust_checkpoint, **_evaluator(s))
-    print((out / "summary.md").read_text(), end="")
-    print(f"table: {out / 'summary.md'} and .csv; curves: {out / 'curves.png'}; report: {out / 'report.html'}; "
-          f"runs in {out}/")
+    say(comparison.summary, end="")
+    say(f"table: {out / 'summary.md'} and .csv; curves: {out / 'curves.png'}; report: {out / 'report.html'}; "
+        f"runs in {out}/")
     if comparison.failed:
         names = ", ".join(r.run_dir.name for r in comparison.failed)
         print(f"humanoid-crawl: {len(comparison.failed)} run(s) failed: {names} (see failed.txt in each)",
@@ -379,11 +397,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     out = Path(s.get("out") or f"results/sweep-{args.optimizer.replace(':', '-')}")
     budget = Budget.parse(s.get("budget", "quick"))
     _say_smoke(budget, [args.optimizer])
-    result = sweep(args.optimizer, grid, _problem(s, [args.optimizer]), budget, int(s.get("seeds", 2)), out,
+    seeds = int(s.get("seeds", 2))
+    if not 1 <= seeds <= MAX_SEEDS:
+        raise ValueError(f"--seeds must be in 1..{MAX_SEEDS} (seeds 100 .. 100+N-1 of every setting); got {seeds}")
+    result = sweep(args.optimizer, grid, _problem(s, [args.optimizer]), budget, seeds, out,
                    base_options=options, progress=not args.no_progress, trust_checkpoint=args.trust_checkpoint,
                    suite_episodes=s.get("suite_episodes", SWEEP_SUITE_EPISODES), **_evaluator(s))
-    print((out / "sweep.md").read_text(), end="")
-    print(f"sweep: {out / 'sweep.md'} and .json; each setting's comparison in {out}/NN-.../")
+    say(read_text(out / "sweep.md"), end="")
+    say(f"sweep: {out / 'sweep.md'} and .json; each setting's comparison in {out}/NN-.../")
     return 0 if result.chosen is not None and not any(r["failed"] for r in result.rows) else 1
 
 
@@ -397,8 +418,13 @@ def cmd_replay(args: argparse.Namespace) -> int:
                       strip_frames=args.strip_frames, allow_env_ids=tuple(args.allow_env_id), seed=args.seed,
                       env_kwargs=dict(args.env_kw))
     for line in measures.get("sensors", []):  # a closed-loop graph: what it reads and where it sends it
-        print(line)
-    print(f"distance {measures['distance']:.3f} m, energy {measures['energy']:.0f} N·m·s, "
+        say(line)
+    if "diverged" in measures:
+        say(f"humanoid-crawl: the trial DIVERGED at t = {measures['time']:.2f} s ({measures['diverged']}): "
+            f"no distance or efficiency is reported" + (f"; wrote {' and '.join(outputs)}" if outputs else ""),
+            file=sys.stderr)
+        return 1
+    say(f"distance {measures['distance']:.3f} m, energy {measures['energy']:.0f} N·m·s, "
           f"efficiency {measures['efficiency']:.4g} m/(N·m·s)" + (f"; wrote {' and '.join(outputs)}" if outputs else ""))
     return 0
 
@@ -419,10 +445,12 @@ def cmd_summary(args: argparse.Namespace) -> int:
 
     comparison, unfinished = summarize(args.folder, tuple(args.allow_env_id))
     out = comparison.out_dir
-    print((out / "summary.md").read_text(), end="")
-    print(f"table: {out / 'summary.md'} and .csv; curves: {out / 'curves.png'}; report: {out / 'report.html'}")
+    for note in comparison.notes:
+        say(f"humanoid-crawl: {note}", file=sys.stderr)
+    say(comparison.summary, end="")
+    say(f"table: {out / 'summary.md'} and .csv; curves: {out / 'curves.png'}; report: {out / 'report.html'}")
     if unfinished:
-        print(f"left out, not finished: {', '.join(unfinished)}")
+        say(f"left out, not finished: {', '.join(map(printable, unfinished))}")
     return 0
 
 
@@ -430,9 +458,11 @@ def cmd_report(args: argparse.Namespace) -> int:
     from .comparison import summarize
 
     comparison, unfinished = summarize(args.folder, tuple(args.allow_env_id))
-    print(f"wrote {comparison.out_dir / 'report.html'}")
+    for note in comparison.notes:
+        say(f"humanoid-crawl: {note}", file=sys.stderr)
+    say(f"wrote {comparison.out_dir / 'report.html'}")
     if unfinished:
-        print(f"left out, not finished: {', '.join(unfinished)}")
+        say(f"left out, not finished: {', '.join(map(printable, unfinished))}")
     return 0
 
 
@@ -440,18 +470,17 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from .comparison import evaluate_runs
 
     kind = args.evaluator or ("ray" if args.ray_address else "process")
-    done, errors = evaluate_runs(args.folder, evaluator=kind, workers=args.workers, ray_address=args.ray_address,
-                                 final_episodes=args.final_episodes,
-                                 suite_episodes=DEFAULT_SUITE_EPISODES if args.suite_episodes is None else args.suite_episodes,
-                                 allow_env_ids=tuple(args.allow_env_id))
-    if (args.folder / "summary.md").exists() and not (args.folder / "run.json").exists():
-        print((args.folder / "summary.md").read_text(), end="")
+    done, errors, summary = evaluate_runs(
+        args.folder, evaluator=kind, workers=args.workers, ray_address=args.ray_address,
+        final_episodes=args.final_episodes, allow_env_ids=tuple(args.allow_env_id),
+        suite_episodes=DEFAULT_SUITE_EPISODES if args.suite_episodes is None else args.suite_episodes)
+    say(summary, end="")  # the table this evaluation computed, never a summary.md found in the folder
     for run_dir in done:
-        final = json.loads((run_dir / "final.json").read_text())
-        print(f"{run_dir.name}: fitness {final['fitness']:.4g}, robust {final['robust_fitness']:.4g}, "
-              f"retention {final['retention']:.2f}; wrote {run_dir / 'final.json'}")
+        final = read_final(run_dir)
+        say(f"{run_dir.name}: fitness {final['fitness']:.4g}, robust {final['robust_fitness']:.4g}, "
+            f"retention {final['retention']:.2f}" + _diverged_note(final) + f"; wrote {run_dir / 'final.json'}")
     for name, error in errors.items():
-        print(f"humanoid-crawl: {name}: {error}", file=sys.stderr)
+        say(f"humanoid-crawl: {name}: {error}", file=sys.stderr)
     return 1 if errors else 0
 
 
@@ -460,12 +489,12 @@ def cmd_transfer(args: argparse.Namespace) -> int:
 
     done, errors = transfer_folder(args.folder, args.engine, args.evaluator, args.workers, tuple(args.allow_env_id))
     for name, t in done.items():
-        print(f"{name}: fitness {t['source_fitness']:.4g} in {t['trained_in']}, {t['fitness']:.4g} in {args.engine} "
-              f"(kept {t['kept']:.2f})")
-    if (args.folder / "transfer.md").exists():
-        print(f"table: {args.folder / 'transfer.md'}; the summary and report show it")
+        say(f"{name}: fitness {t['source_fitness']:.4g} in {t['trained_in']}, {t['fitness']:.4g} in {args.engine} "
+            f"(kept {t['kept']:.2f})" + _diverged_note(t))
+    if not (args.folder / "run.json").exists():
+        say(f"table: {args.folder / 'transfer.md'}; the summary and report show it")
     for name, error in errors.items():
-        print(f"humanoid-crawl: {name}: {error}", file=sys.stderr)
+        say(f"humanoid-crawl: {name}: {error}", file=sys.stderr)
     return 1 if errors else 0
 
 
@@ -537,8 +566,8 @@ def main(argv: list[str] | None = None) -> int:
         expected = isinstance(e, (ValueError, OSError, ImportError, RuntimeError, PluginError))
         message = str(e) if expected and str(e) else f"{type(e).__name__}: {e}"
         message = " ".join(message.split())  # one line, whatever the exception wrote
-        print(f"humanoid-crawl: error: {message}" + ("" if expected or args.debug else " (--debug for the traceback)"),
-              file=sys.stderr)
+        say(f"humanoid-crawl: error: {message}" + ("" if expected or args.debug else " (--debug for the traceback)"),
+            file=sys.stderr)
         return 2
     finally:
         restore_signals(previous)

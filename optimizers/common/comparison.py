@@ -21,7 +21,10 @@ from .problem import Budget, Problem, check_env_id
 from .provenance import code_sha256, cpu_class, distribution_versions, package_versions, provenance
 from .records import Comparison, RunResult
 from .results import write_json
-from .robustness import DEFAULT_SUITE_EPISODES, FINAL_SEED_BASE, SUITE, SUITE_SEED_BASE, run_suite, suite_trials
+from .run_files import (RunFileError, exists, is_regular, read_bytes, read_comparison, read_final, read_json, read_result,
+                        read_run_spec, run_dirs as listed_run_dirs)
+from .robustness import (DEFAULT_SUITE_EPISODES, FINAL_SEED_BASE, SUITE, SUITE_SEED_BASE, diverged_of, run_suite,
+                         suite_trials)
 from .runner import (Plan, RunFailed, RunRefused, RunSpec, _check_run_dir, _jsonable, _run_planned, _too_small, mark_failed,
                      parse_entry, plan, smallest_budget)
 from .scenarios import TRAINING_SEED_LIMIT
@@ -63,6 +66,7 @@ def final_evaluation(run_dir: Path, problem: Problem, episodes: int | None = Non
         results = ev.evaluate([controller] * episodes, seeds=[seed_base + j for j in range(episodes)])
         out: dict[str, Any] = {key: statistics.fmean(getattr(r, key) for r in results)
                                for key in ("fitness", "distance", "energy", "efficiency")}
+        out |= diverged_of(results)
         suite = run_suite(controller, problem, ev, suite_episodes)
     finally:
         if own is not None:
@@ -88,11 +92,11 @@ def final_protocol(run_dir: Path, problem: Problem, episodes: int, suite_episode
     all come from one code and one kind of machine, the one its ``comparison.json`` names."""
     files = {"best.json": _sha256(run_dir / "best.json")}
     try:
-        doc = json.loads((run_dir / "best.json").read_text())
-    except (OSError, json.JSONDecodeError, UnicodeDecodeError):
+        doc = read_json(run_dir / "best.json")
+    except (OSError, ValueError):
         doc = {}
     for value in _strings(doc):
-        if value == Path(value).name and value not in files and (run_dir / value).is_file():
+        if value == Path(value).name and value not in files and is_regular(run_dir / value):
             files[value] = _sha256(run_dir / value)
     record = doc.get("optimizer") if isinstance(doc, dict) else None
     entry_point = record.get("entry_point") if isinstance(record, dict) else None
@@ -120,18 +124,18 @@ def _strings(x: Any) -> list[str]:
 
 def _sha256(path: Path) -> str | None:
     try:
-        return hashlib.sha256(path.read_bytes()).hexdigest()
-    except OSError:
+        return hashlib.sha256(read_bytes(path)).hexdigest()
+    except (OSError, ValueError):
         return None
 
 
 def _reusable_final(run_dir: Path, protocol: dict[str, Any]) -> dict[str, Any] | None:
     """``run_dir``'s ``final.json`` if it was evaluated by ``protocol`` exactly, else None."""
     try:
-        final = json.loads((run_dir / "final.json").read_text())
-    except (OSError, json.JSONDecodeError, UnicodeDecodeError):
+        final = read_final(run_dir)
+    except (OSError, ValueError):
         return None
-    return final if isinstance(final, dict) and final.get("protocol") == protocol else None
+    return final if final.get("protocol") == protocol else None
 
 
 def _episodes_of(problem: Problem, episodes: int | None) -> int:
@@ -256,44 +260,56 @@ def summarize(out_dir: str | Path, allow_env_ids: tuple[str, ...] = (),
     """The table and the plot of a comparison folder's finished runs, running no run (a look
     at a comparison still under way, or at one whose runs came from several machines): a
     finished run without a ``final.json`` gets its final evaluation here, unless
-    ``evaluate_missing`` is False (then it has no row values). Returns the comparison and the
-    names of the unfinished run folders, which are left out."""
+    ``evaluate_missing`` is False (then it has no row values). Returns the comparison (its
+    ``summary``: the table as text, for printing) and the names of the unfinished run folders,
+    which are left out."""
     comparison, unfinished = load_finished(out_dir, allow_env_ids, evaluate_missing)
-    fitness = Problem.from_dict(json.loads((comparison.runs[0].run_dir / "run.json").read_text())["problem"]).fitness \
+    fitness = Problem.from_dict(read_run_spec(comparison.runs[0].run_dir)["problem"]).fitness \
         if comparison.runs else "fitness"  # load_finished checked that every run has the same problem
     _report(comparison, f"{fitness} over simulated time, finished runs", allow_env_ids)
     return comparison, unfinished
+
+
+def _problem_of(run_dir: Path, allow_env_ids: tuple[str, ...]) -> Problem:
+    """The problem ``run_dir``'s ``run.json`` records, its env id checked; refused by file and field."""
+    path = run_dir / "run.json"
+    doc = read_run_spec(run_dir)["problem"]
+    check_env_id(doc.get("env_id", Problem.env_id), str(path), allow_env_ids)
+    try:
+        return Problem.from_dict(doc)
+    except (KeyError, TypeError, ValueError, AttributeError) as e:
+        raise RunFileError(f"{path}: field 'problem' is not a problem ({type(e).__name__}: "
+                           f"{' '.join(str(e).split())})") from None
 
 
 def load_finished(out_dir: str | Path, allow_env_ids: tuple[str, ...] = (),
                   evaluate_missing: bool = True) -> tuple[Comparison, list[str]]:
     """A comparison folder's finished runs with their final evaluations, as :func:`summarize`
     reads them, writing no report (only a missing ``final.json``, as it says). Returns the
-    comparison and the names of the unfinished run folders."""
+    comparison and the names of the unfinished run folders. Every file is read by
+    :mod:`.run_files`' rules: a malformed one is refused in one line naming it and its field."""
     out_dir = Path(out_dir)
-    run_dirs = sorted(p for p in out_dir.iterdir() if (p / "run.json").exists()) if out_dir.is_dir() else []
-    if not run_dirs:
+    dirs = listed_run_dirs(out_dir)
+    if not dirs:
         raise ValueError(f"{out_dir} holds no run folders (folders with a run.json)")
     runs, final, unfinished, problems = [], {}, [], []
-    for run_dir in run_dirs:
+    for run_dir in dirs:
+        problem = _problem_of(run_dir, allow_env_ids)
+        if not exists(run_dir / "result.json"):
+            unfinished.append(run_dir.name)
+            continue
+        doc = read_result(run_dir)
         try:
-            problem_doc = json.loads((run_dir / "run.json").read_text())["problem"]
-            check_env_id(problem_doc.get("env_id", Problem.env_id), str(run_dir / "run.json"), allow_env_ids)
-            problem = Problem.from_dict(problem_doc)
-            if not (run_dir / "result.json").exists():
-                unfinished.append(run_dir.name)
-                continue
-            result = dataclasses.replace(RunResult.from_dict(json.loads((run_dir / "result.json").read_text())),
-                                         run_dir=run_dir)
-            if result.status == "done" and (run_dir / "best.json").exists():
-                if (run_dir / "final.json").exists():
-                    final[run_dir.name] = json.loads((run_dir / "final.json").read_text())
-                elif evaluate_missing:  # by the protocol its comparison recorded
-                    final[run_dir.name] = final_evaluation(run_dir, problem, allow_env_ids=allow_env_ids,
-                                                           **_recorded_protocol(run_dir))
-                    write_json(run_dir / "final.json", final[run_dir.name])
-        except (json.JSONDecodeError, KeyError, TypeError, AttributeError) as e:
-            raise ValueError(f"{run_dir} holds a corrupt file ({type(e).__name__}: {e})") from None
+            result = dataclasses.replace(RunResult.from_dict(doc), run_dir=run_dir)
+        except TypeError as e:  # a field this version does not know
+            raise RunFileError(f"{run_dir / 'result.json'}: {' '.join(str(e).split())}") from None
+        if result.status == "done" and exists(run_dir / "best.json"):
+            if exists(run_dir / "final.json"):
+                final[run_dir.name] = read_final(run_dir)
+            elif evaluate_missing:  # by the protocol its comparison recorded
+                final[run_dir.name] = final_evaluation(run_dir, problem, allow_env_ids=allow_env_ids,
+                                                       **_recorded_protocol(run_dir))
+                write_json(run_dir / "final.json", final[run_dir.name])
         problems.append(problem)
         runs.append(result)
     if any(p != problems[0] for p in problems):
@@ -302,10 +318,16 @@ def load_finished(out_dir: str | Path, allow_env_ids: tuple[str, ...] = (),
 
 
 def run_folders(folder: Path) -> tuple[bool, list[Path]]:
-    """Whether ``folder`` is one run folder, and the run folders it is or holds (those with a run.json)."""
-    single = (folder / "run.json").exists()
-    run_dirs = [folder] if single else sorted(p for p in folder.iterdir() if (p / "run.json").exists()) \
-        if folder.is_dir() else []
+    """Whether ``folder`` is one run folder, and the run folders it is or holds (those with a
+    run.json; a link to a folder there is refused). A run folder that also holds run folders
+    (a run written into a comparison folder) is refused: which one was meant is not known."""
+    folder = Path(folder)
+    single = exists(folder / "run.json")
+    inside = listed_run_dirs(folder)
+    if single and inside:
+        raise ValueError(f"{folder} is a run folder and also holds run folders ({inside[0].name}, ...): a run was "
+                         f"written into a comparison folder; move it out, then name one of them")
+    run_dirs = [folder] if single else inside
     if not run_dirs:
         raise ValueError(f"{folder} is neither a run folder nor holds any (folders with a run.json)")
     return single, run_dirs
@@ -314,10 +336,8 @@ def run_folders(folder: Path) -> tuple[bool, list[Path]]:
 def _final_seed_base(run_dir: Path) -> int:
     """The final evaluation's first seed for a run: what its comparison recorded (a sweep's
     setting records its own), else the held-out default."""
-    try:
-        value = json.loads((run_dir.parent / "comparison.json").read_text()).get("final_seed_base")
-    except (OSError, json.JSONDecodeError, AttributeError):
-        return FINAL_SEED_BASE
+    made = read_comparison(run_dir.parent)
+    value = None if made is None else made.get("final_seed_base")
     if value is None:
         return FINAL_SEED_BASE
     _check_final_seed_base(value, f"{run_dir.parent / 'comparison.json'}: final_seed_base")
@@ -335,11 +355,7 @@ def _check_final_seed_base(value: Any, what: str) -> None:
 def _recorded_protocol(run_dir: Path) -> dict[str, Any]:
     """The final evaluation's ``episodes``, ``suite_episodes`` and ``seed_base`` its comparison
     recorded (``comparison.json``), each where recorded, else the defaults."""
-    try:
-        made = json.loads((run_dir.parent / "comparison.json").read_text())
-    except (OSError, json.JSONDecodeError):
-        made = {}
-    made = made if isinstance(made, dict) else {}
+    made = read_comparison(run_dir.parent) or {}
     protocol: dict[str, Any] = {"seed_base": _final_seed_base(run_dir)}
     for key, name in (("final_episodes", "episodes"), ("suite_episodes", "suite_episodes")):
         value = made.get(key)
@@ -351,11 +367,10 @@ def _recorded_protocol(run_dir: Path) -> dict[str, Any]:
 def _in_compare_order(runs: list[RunResult], out_dir: Path) -> list[RunResult]:
     """Runs in the order of the last ``compare``'s entries and seeds (its ``comparison.json``),
     so that its table and a later summary's list the optimisers alike; else by folder name."""
-    try:
-        made = json.loads((out_dir / "comparison.json").read_text())
-        entries, seeds = list(made["entries"]), list(made["seeds"])
-    except (OSError, json.JSONDecodeError, KeyError, TypeError):
+    made = read_comparison(out_dir)
+    if not made or "entries" not in made or "seeds" not in made:
         return runs
+    entries, seeds = list(made["entries"]), list(made["seeds"])
 
     def place(r: RunResult) -> tuple[int, int, str]:
         return (entries.index(r.label) if r.label in entries else len(entries),
@@ -367,11 +382,12 @@ def _in_compare_order(runs: list[RunResult], out_dir: Path) -> list[RunResult]:
 def evaluate_runs(folder: str | Path, *, evaluator: str = "process", workers: int | None = None,
                   ray_address: str | None = None, final_episodes: int | None = None,
                   suite_episodes: int = DEFAULT_SUITE_EPISODES, allow_env_ids: tuple[str, ...] = ()
-                  ) -> tuple[list[Path], dict[str, str]]:
+                  ) -> tuple[list[Path], dict[str, str], str]:
     """The final evaluation, robustness suite included, of finished runs, run again: ``folder``
     is one run folder or a comparison folder (then its summary is rewritten too). Each run's
     ``final.json`` is replaced; a run whose evaluation fails is reported and the others go on.
-    Returns the run folders evaluated and the error of each that failed."""
+    Returns the run folders evaluated, the error of each that failed, and the summary table
+    this call computed ("" for one run folder, or where no summary could be made)."""
     folder = Path(folder)
     single, run_dirs = run_folders(folder)
     suite_trials(Problem(), suite_episodes)
@@ -382,11 +398,9 @@ def evaluate_runs(folder: str | Path, *, evaluator: str = "process", workers: in
     try:
         for run_dir in run_dirs:
             try:
-                doc = json.loads((run_dir / "run.json").read_text())["problem"]
-                check_env_id(doc.get("env_id", Problem.env_id), str(run_dir / "run.json"), allow_env_ids)
-                problem = Problem.from_dict(doc)
-                result = json.loads((run_dir / "result.json").read_text()) if (run_dir / "result.json").exists() else {}
-                if result.get("status") != "done" or not (run_dir / "best.json").exists():
+                problem = _problem_of(run_dir, allow_env_ids)
+                result = read_result(run_dir) if exists(run_dir / "result.json") else {}
+                if result.get("status") != "done" or not exists(run_dir / "best.json"):
                     errors[run_dir.name] = "not finished (no result.json saying done, or no best.json)"
                     continue
                 key = json.dumps(problem.to_dict(), sort_keys=True)
@@ -398,17 +412,18 @@ def evaluate_runs(folder: str | Path, *, evaluator: str = "process", workers: in
                 write_json(run_dir / "final.json", final)
                 done.append(run_dir)
             except Exception as e:  # one run's bad files must not stop the others
-                kept = " (its old final.json is left as it was)" if (run_dir / "final.json").exists() else ""
+                kept = " (its old final.json is left as it was)" if exists(run_dir / "final.json") else ""
                 errors[run_dir.name] = " ".join(f"{type(e).__name__}: {e}".split()) + kept
     finally:
         for ev in evaluators.values():
             ev.close()
+    summary = ""
     if not single and done:
         try:
-            summarize(folder, allow_env_ids, evaluate_missing=False)
+            summary = summarize(folder, allow_env_ids, evaluate_missing=False)[0].summary
         except ValueError as e:  # e.g. runs of several problems: each final.json is written all the same
             errors["summary"] = str(e)
-    return done, errors
+    return done, errors, summary
 
 
 def _report(comparison: Comparison, title: str, allow_env_ids: tuple[str, ...] = ()) -> None:
@@ -416,7 +431,7 @@ def _report(comparison: Comparison, title: str, allow_env_ids: tuple[str, ...] =
     from .report import plot_curves, plot_profiles, write_summary
     from .report_page import write_report
 
-    rows = write_summary(comparison)
+    rows = write_summary(comparison)  # and comparison.summary, the table as text
     plot_curves([r.run_dir for r in comparison.runs if r.status == "done"], comparison.out_dir / "curves.png",
                 title=title)
     plot_profiles(comparison, comparison.out_dir / "profile.png")

@@ -17,7 +17,6 @@ whatever module path the file names. Version-1 files (no ``optimizer``) and vers
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -28,6 +27,7 @@ from .controllers import Controller, JsonController, controller_kind, controller
 from .plugin import PluginError
 from .problem import Problem, check_env_id
 from .results import write_json
+from .run_files import RunFileError, read_json
 
 SCHEMA_VERSION = 3
 """Version of the controller JSON files (2: the optimiser that made it is recorded; 3: a graph
@@ -106,16 +106,17 @@ def _check_kind_of_optimizer(path: Path, doc: Mapping[str, Any], kind: Any) -> N
 def load_controller(path: str | Path, allow_env_ids: tuple[str, ...] = ()) -> tuple[Controller, Problem]:
     """Read a controller file written by :func:`save_controller` (or a trainer's ``best.json``).
 
-    Nothing in the file runs code: its env id must be this package's (or in ``allow_env_ids``),
+    Nothing in the file runs code, and it is read only as a regular file (never through a
+    link, a FIFO or a device) of at most :data:`~.run_files.LIMITS`' bytes: its env id must be this package's (or in ``allow_env_ids``),
     its controller kind one the optimiser that made it declares, and a kind kept in files
     loads them as plain data (see each loader)."""
     path = Path(path)
     try:
-        doc = json.loads(path.read_text())
+        doc = read_json(path)  # a regular file, not a link, within its size limit (:mod:`.run_files`)
     except FileNotFoundError:
         raise ValueError(f"controller file not found: {path}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise ValueError(f"controller file {path} is not valid JSON: {e}") from None
+    except RunFileError as e:
+        raise ValueError(f"controller file {e}") from None
     if not isinstance(doc, dict) or doc.get("schema_version") not in READABLE_VERSIONS:
         raise ValueError(f"{path}: not a controller file of schema version {', '.join(map(str, READABLE_VERSIONS))}")
     problem_doc = doc.get("problem")

@@ -24,7 +24,7 @@ from typing import Any, ClassVar, Union
 import gymnasium as gym
 import numpy as np
 
-from .problem import EpisodeResult, Problem
+from .problem import DIVERGED_FITNESS, EpisodeResult, Problem
 
 
 class Controller(ABC):
@@ -143,8 +143,8 @@ def rollout(env: gym.Env, controller: Controller, problem: Problem, seed: int = 
             obs, _, terminated, _, info = base.step(controller.act(obs, float(t)))
             if terminated:
                 break
-    # A trial whose physics blew up is worth nothing, however far its last finite state got:
-    # optimisers must not learn to exploit an engine fault (the paper's §3 drop at generation 69).
-    fitness = 0.0 if terminated else info[problem.fitness]
+    # A trial whose physics diverged is worth nothing, however far its last finite state got
+    fitness = DIVERGED_FITNESS if terminated else info[problem.fitness]
+    reason = str(info.get("divergence_reason") or info.get("termination_reason") or "diverged") if terminated else ""
     return EpisodeResult(float(fitness), float(info["distance"]), float(info["energy"]),
-                         float(info["efficiency"]), float(info["time"]), bool(terminated))
+                         float(info["efficiency"]), float(info["time"]), bool(terminated), reason)

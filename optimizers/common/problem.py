@@ -230,9 +230,18 @@ class Budget:
                              f"simulated seconds; got {value!r}") from None
 
 
+DIVERGED_FITNESS = 0.0
+"""The fitness of a trial whose physics diverged (the env's ``info["diverged"]``: a non-finite
+or impossible state, the episode ``terminated``): the least any trial scores, since distance
+(and so efficiency) is never negative, so a diverged trial never ranks above a real gait, and
+an optimiser cannot learn to exploit an engine fault (the paper's §3 drop at generation 69)."""
+
+
 @dataclass(frozen=True)
 class EpisodeResult:
-    """The paper's measures of one trial, and what it cost. ``fitness`` is 0 if ``terminated``."""
+    """The paper's measures of one trial, and what it cost. ``terminated``: the physics diverged
+    (the only way this env ends an episode early); then ``fitness`` is :data:`DIVERGED_FITNESS`
+    and ``reason`` says what broke."""
 
     fitness: float
     distance: float
@@ -240,6 +249,7 @@ class EpisodeResult:
     efficiency: float
     sim_seconds: float
     terminated: bool = False
+    reason: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .results import read_jsonl
+from .run_files import RunFileError, exists, read_jsonl
 
 SESSIONS_FILE = "sessions.jsonl"
 """A run folder's record of where each stretch of the run was made (:func:`~optimizers.common.runner.record_session`)."""
@@ -37,7 +37,7 @@ class RunResult:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> RunResult:
-        return cls(**{**d, "run_dir": Path(d["run_dir"])})
+        return cls(**{**d, "run_dir": Path(str(d.get("run_dir", ".")))})
 
 
 @dataclass
@@ -47,6 +47,12 @@ class Comparison:
     runs: list[RunResult]
     final: dict[str, dict[str, Any]]  # run folder name -> final evaluation
     out_dir: Path
+    summary: str = ""
+    """The summary table as Markdown, once :func:`~.report.write_summary` has made it: what the
+    commands print (the table they computed, never a ``summary.md`` they found)."""
+    notes: list[str] = dataclasses.field(default_factory=list)
+    """One line each, for the terminal: what the report could not show (a best that cannot be
+    replayed here, and why)."""
 
     @property
     def failed(self) -> list[RunResult]:
@@ -54,12 +60,12 @@ class Comparison:
 
 
 def read_sessions(path: Path) -> list[dict[str, Any]]:
-    """A run's ``sessions.jsonl`` ([] when there is none); ValueError if a line is not a session's."""
-    if not path.exists():
+    """A run's ``sessions.jsonl`` ([] when there is none; :mod:`.run_files`' rules and limit);
+    :class:`~.run_files.RunFileError` if a line is not a session's."""
+    if not exists(path):
         return []
-    sessions = read_jsonl(path)  # json's errors are ValueErrors
-    for line in sessions:
-        if not (isinstance(line, dict) and isinstance(line.get("from_sim_seconds"), (int, float))
-                and isinstance(line.get("machine"), dict)):
-            raise ValueError(f"{path}: not a session's line: {line!r}")
+    sessions = read_jsonl(path)
+    for n, line in enumerate(sessions, 1):
+        if not (isinstance(line.get("from_sim_seconds"), (int, float)) and isinstance(line.get("machine"), dict)):
+            raise RunFileError(f"{path}: line {n} is not a session's (from_sim_seconds, machine)")
     return sessions

@@ -31,7 +31,8 @@ def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, f
     ``strip``, a PNG of ``strip_frames`` frames side by side, from the start to the end of
     the trial at equal steps (a gait at a glance, small enough for a README); a strip may go
     with a GIF or an MP4, both from the one trial. Without any, the PyBullet GUI shows the
-    trial in real time (needs a display)."""
+    trial in real time (needs a display). A trial whose physics diverged ends there; its
+    measures then hold ``diverged``, the env's reason (and no number of it is a result)."""
     controller, problem = load_controller(path, allow_env_ids)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0; got {seed!r}")
@@ -75,6 +76,8 @@ def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, f
     if video is not None:
         write_video(Path(video), [frames[k] for k in sorted(video_shots) if k in frames], problem.control_hz / every)
     measures: dict[str, Any] = {k: float(info[k]) for k in ("time", "distance", "energy", "efficiency")}
+    if terminated:  # the physics diverged: what it measured is no result (the env's info says why)
+        measures["diverged"] = str(info.get("divergence_reason") or info.get("termination_reason") or "diverged")
     if isinstance(controller, SensoryGraphController):
         measures["sensors"] = controller.sensors.describe(controller.frequencies_hz)
     return measures

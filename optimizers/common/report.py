@@ -18,9 +18,11 @@ import numpy as np
 
 from .intervals import (CONFIDENCE, SIGNIFICANCE, improvement_intervals, iqm_intervals, performance_profiles,
                         profile_thresholds, separations, smallest_p)
+from .problem import DIVERGED_FITNESS
 from .records import SESSIONS_FILE, Comparison, read_sessions
 from .robustness import CONDITIONS
-from .results import read_jsonl, write_bytes, write_text
+from .results import write_bytes, write_text
+from .run_files import exists, printable, read_curve, read_run_spec, read_transfer
 
 COLUMNS = ("fitness", "distance", "energy")
 """The final evaluation's measures of the problem itself."""
@@ -47,15 +49,8 @@ def _median_iqr(values: Sequence[float]) -> tuple[float, float, float]:
 
 def transfers(comparison: Comparison) -> dict[str, dict[str, dict[str, Any]]]:
     """Each finished run's ``transfer.json`` (:mod:`.transfer`), by run folder name: {engine: measures}."""
-    out = {}
-    for r in comparison.runs:
-        path = r.run_dir / "transfer.json"
-        if r.status == "done" and path.exists():
-            try:
-                out[r.run_dir.name] = json.loads(path.read_text())
-            except json.JSONDecodeError:
-                raise ValueError(f"{path} is corrupt; run humanoid-crawl transfer again") from None
-    return out
+    return {r.run_dir.name: read_transfer(r.run_dir) for r in comparison.runs
+            if r.status == "done" and exists(r.run_dir / "transfer.json")}
 
 
 def transfer_engines(comparison: Comparison) -> list[str]:
@@ -186,7 +181,8 @@ def separation_lines(comparison: Comparison) -> list[str]:
     if not table:
         return []
     return (["", f"Told apart? {separation_note()}", "", "| higher | lower | P(higher > lower) | p | separated |",
-             "|---|---|---|---|---|"] + ["| " + " | ".join(cells) + " |" for cells in table])
+             "|---|---|---|---|---|"] + ["| " + " | ".join([*map(cell_text, cells[:2]), *cells[2:]]) + " |"
+                                         for cells in table])
 
 
 def stretches(sessions: Sequence[dict[str, Any]]) -> list[tuple[float, str]]:
@@ -226,12 +222,56 @@ def machine_lines(comparison: Comparison) -> list[str]:
     lines = ["", f"Where the runs were made (each run's {SESSIONS_FILE}: the kind of CPU that went on from each "
              "simulated second; PPO's and CMA-ES's numbers depend on it):", "", "| run | made on |", "|---|---|"]
     for name, m in made.items():
-        cell = m if isinstance(m, str) else "; ".join(f"{kind} from {start:,.0f} s" for start, kind in m)
-        lines.append(f"| {name} | {cell} |")
+        lines.append(f"| {cell_text(name)} | {cell_text(m if isinstance(m, str) else stretches_cell(m))} |")
     return lines
 
 
+def divergences(comparison: Comparison) -> list[tuple[str, str, int, str]]:
+    """Every place a finished run's judged trials diverged: (run, where, trials, first reason),
+    where is ``final`` (the problem's own trials), ``suite: CONDITION`` or ``transfer: ENGINE``."""
+    found = []
+    moved = transfers(comparison)
+    for r in comparison.runs:
+        name = r.run_dir.name
+        final = comparison.final.get(name, {})
+        places = [("final", final)] + [(f"suite: {c}", v) for c, v in final.get("suite", {}).items()] \
+            + [(f"transfer: {e}", t) for e, t in moved.get(name, {}).items()]
+        found += [(name, where, int(d["diverged"]), str(d.get("divergence", ""))) for where, d in places
+                  if isinstance(d, dict) and d.get("diverged")]
+    return found
+
+
+def diverged_lines(comparison: Comparison) -> list[str]:
+    """The table of :func:`divergences` (none: no lines)."""
+    found = divergences(comparison)
+    if not found:
+        return []
+    return ["", f"Diverged trials (the physics blew up; each scored {DIVERGED_FITNESS:g}, never ranked as a gait):", "",
+            "| run | where | trials | first reason |", "|---|---|---|---|"] + \
+        [f"| {cell_text(n)} | {cell_text(w)} | {k} | {cell_text(why)} |" for n, w, k, why in found]
+
+
+STRETCHES_SHOWN = 6
+"""The most stretches a run's cell lists in the table of where runs were made; the rest are counted."""
+
+
+def stretches_cell(made: Sequence[tuple[float, str]]) -> str:
+    """A run's stretches as one cell: every one, or the first and last few and how many between."""
+    parts = [f"{kind} from {start:,.0f} s" for start, kind in made]
+    if len(parts) > STRETCHES_SHOWN:
+        half = STRETCHES_SHOWN // 2
+        parts = parts[:half] + [f"... {len(parts) - 2 * half:,} more ..."] + parts[-half:]
+    return "; ".join(parts)
+
+
+def cell_text(text: Any) -> str:
+    """``text`` as one Markdown table cell: control characters escaped (:func:`.run_files.printable`), ``|`` too."""
+    return printable(text).replace("|", "\\|")
+
+
 def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
+    """Write summary.md, .csv and .json of ``comparison``; set ``comparison.summary`` to the
+    Markdown table; return the rows."""
     rows = summary_rows(comparison)
     out = comparison.out_dir
     buf = io.StringIO()
@@ -247,13 +287,14 @@ def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
     for r in rows:
         cells = [median_cell(r, k) for k in COLUMNS]
         cells.insert(1, _interval(r["fitness_iqm"], r["fitness_iqm_low"], r["fitness_iqm_high"]))
-        lines.append(f"| {r['optimizer']} | {r['runs']} ({r['failed']}) | " + " | ".join(cells)
+        lines.append(f"| {cell_text(r['optimizer'])} | {r['runs']} ({r['failed']}) | " + " | ".join(cells)
                      + f" | {_fmt(r['sim_seconds_median'])} | {_fmt(r['wall_seconds_median'])} |")
     if len(rows) > 1:
         lines += ["", f"Probability of improvement, P(row's final fitness > column's) [{ci}], over pairs of runs "
                   "(ties count half):", "",
-                  "| optimizer | " + " | ".join(r["optimizer"] for r in rows) + " |", "|---|" + "---|" * len(rows)]
-        lines += ["| " + " | ".join(cells) + " |" for cells in improvement_table(rows)]
+                  "| optimizer | " + " | ".join(cell_text(r["optimizer"]) for r in rows) + " |",
+                  "|---|" + "---|" * len(rows)]
+        lines += ["| " + " | ".join([cell_text(cells[0]), *cells[1:]]) + " |" for cells in improvement_table(rows)]
         lines += separation_lines(comparison)
     lines += ["", "Robustness suite (held-out worlds, one change each from the nominal one; fitness, median "
               "over seeds; robust = median over the conditions but nominal; retention = robust / nominal):", "",
@@ -262,16 +303,18 @@ def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
     for r in rows:
         cells = [_fmt(r[f"suite_{n}_median"]) for n in CONDITIONS]
         cells += [median_cell(r, k) for k in ("robust_fitness", "retention")]
-        lines.append(f"| {r['optimizer']} | " + " | ".join(cells) + " |")
+        lines.append(f"| {cell_text(r['optimizer'])} | " + " | ".join(cells) + " |")
     for engine in transfer_engines(comparison):
         lines += ["", f"Transfer to {engine} (each best replayed there; kept = fitness there / fitness in the "
                   "engine it was trained in; median [IQR] over seeds):", "",
                   f"| optimizer | fitness in {engine} | kept |", "|---|---|---|"]
         for r in rows:
             cells = [median_cell(r, f"transfer_{engine}_{k}") for k in ("fitness", "kept")]
-            lines.append(f"| {r['optimizer']} | " + " | ".join(cells) + " |")
+            lines.append(f"| {cell_text(r['optimizer'])} | " + " | ".join(cells) + " |")
+    lines += diverged_lines(comparison)
     lines += machine_lines(comparison)
-    write_text(out / "summary.md", "\n".join(lines) + "\n")
+    comparison.summary = "\n".join(lines) + "\n"
+    write_text(out / "summary.md", comparison.summary)
     write_text(out / "summary.json", json.dumps(_nulls(rows), indent=2, allow_nan=False) + "\n")
     return rows
 
@@ -316,9 +359,9 @@ def plot_curves(run_dirs: Sequence[Path], path: Path, key: str = "best", title: 
 
     groups: dict[str, list[list[dict[str, Any]]]] = defaultdict(list)
     for d in map(Path, run_dirs):
-        curve = read_jsonl(d / "curve.jsonl") if (d / "curve.jsonl").exists() else []
+        curve = read_curve(d) if exists(d / "curve.jsonl") else []
         if curve:
-            spec = json.loads((d / "run.json").read_text())
+            spec = read_run_spec(d)
             label = spec["optimizer"] + (f":{spec['preset']}" if spec.get("preset") else "")
             groups[label].append(curve)
     fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import base64
 import hashlib
+import io
 import json
 import math
 from collections.abc import Sequence
@@ -28,10 +29,12 @@ from typing import Any
 
 from .provenance import provenance
 from .records import Comparison
-from .report import (COLUMNS, _fmt, _interval, improvement_table, median_cell, separation_note, separation_table,
-                     transfer_engines)
+from .problem import DIVERGED_FITNESS
+from .report import (COLUMNS, _fmt, _interval, divergences, improvement_table, median_cell, separation_note,
+                     separation_table, transfer_engines)
 from .results import write_text
 from .robustness import CONDITIONS
+from .run_files import check_real_dir, exists, read_bytes, read_comparison, read_run_spec
 
 REPORT_FILE = "report.html"
 MEDIA_DIR = "report_media"
@@ -41,24 +44,63 @@ STRIP_FRAMES = 6
 TEMPLATE = "report.html.j2"
 
 
-def _data_uri(path: Path, mime: str) -> str | None:
-    if not path.exists():
+IMAGE_SIGNATURES = {"image/png": (b"\x89PNG\r\n\x1a\n",), "image/gif": (b"GIF87a", b"GIF89a")}
+MAX_IMAGE_SIDE = 32_768
+"""Pixels, the widest or tallest image embedded (a 6-frame strip of 4096-pixel frames is 24,576)."""
+
+
+def _image(path: Path, mime: str) -> bytes | None:
+    """The bytes of the image at ``path`` if it is what ``mime`` says (signature, header and
+    size checked by Pillow), else None: a cached file that is not is rendered again. A link or
+    any other non-regular file there is refused (:mod:`.run_files`)."""
+    from PIL import Image
+
+    data = read_bytes(path)
+    if not data.startswith(IMAGE_SIGNATURES[mime]):
         return None
-    return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode("ascii")
+    try:
+        with Image.open(io.BytesIO(data)) as image:
+            ok = image.format == mime.split("/")[1].upper() and max(image.size) <= MAX_IMAGE_SIDE
+    except Exception:  # Pillow's errors for a malformed image are of many kinds
+        return None
+    return data if ok else None
+
+
+def _data_uri(path: Path, mime: str) -> str | None:
+    """``path``'s image as a data URI (None where there is none, or it is not the image it claims)."""
+    if not exists(path):
+        return None
+    data = _image(path, mime)
+    return None if data is None else f"data:{mime};base64," + base64.b64encode(data).decode("ascii")
+
+
+def _cached(path: Path, mime: str) -> bool:
+    """Whether the cached medium ``path`` is there and is what it claims; a bad one is removed
+    (the name itself: a link is refused before, by :func:`_image`), to be rendered again."""
+    if not exists(path):
+        return False
+    if _image(path, mime) is not None:
+        return True
+    path.unlink()
+    return False
 
 
 def _gait_media(run_dir: Path, media: Path, allow_env_ids: tuple[str, ...] = ()) -> dict[str, Any]:
     """The animation and strip of ``run_dir``'s best, rendered once per best.json and frame
-    settings (the hash of both names the files)."""
+    settings (the hash of both names the files). A cached file is used only if it is a regular
+    file that is the image it claims to be; a link there is refused, a file that is not an
+    image is rendered again."""
     from .replay import replay
 
     best = run_dir / "best.json"
-    key = hashlib.sha256(best.read_bytes() + f"{GAIT_FPS}/{STRIP_FRAMES}".encode()).hexdigest()[:16]
+    key = hashlib.sha256(read_bytes(best) + f"{GAIT_FPS}/{STRIP_FRAMES}".encode()).hexdigest()[:16]
     gif, strip = media / f"{run_dir.name}-{key}.gif", media / f"{run_dir.name}-{key}.png"
+    check_real_dir(media)
+    have_gif, have_strip = _cached(gif, "image/gif"), _cached(strip, "image/png")
     try:
-        if not (gif.exists() and strip.exists()):  # the missing ones, from one trial
-            replay(best, gif=None if gif.exists() else gif, fps=GAIT_FPS, allow_env_ids=allow_env_ids,
-                   strip=None if strip.exists() else strip, strip_frames=STRIP_FRAMES)
+        if not (have_gif and have_strip):  # the missing ones, from one trial
+            replay(best, gif=None if have_gif else gif, fps=GAIT_FPS, allow_env_ids=allow_env_ids,
+                   strip=None if have_strip else strip, strip_frames=STRIP_FRAMES)
     except Exception as e:  # a best that cannot be replayed is said so in the page; the rest is shown
         return {"error": " ".join(f"{type(e).__name__}: {e}".split())}
     return {"gif": _data_uri(gif, "image/gif"), "strip": _data_uri(strip, "image/png"), "error": None}
@@ -72,18 +114,11 @@ def _environment():
                               trim_blocks=True, lstrip_blocks=True)
 
 
-def _read_json(path: Path) -> Any:
-    try:
-        return json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError):
-        return None
-
-
 def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title: str,
                    gaits: bool = True, allow_env_ids: tuple[str, ...] = ()) -> dict[str, Any]:
     """Everything the template shows, as plain data (strings and numbers)."""
     out = comparison.out_dir
-    specs = {r.run_dir.name: _read_json(r.run_dir / "run.json") or {} for r in comparison.runs}
+    specs = {r.run_dir.name: read_run_spec(r.run_dir) for r in comparison.runs}
     first = next((s for s in specs.values() if s), {})
     media = out / MEDIA_DIR
     best_gaits = []
@@ -94,8 +129,10 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
             continue
         top = max(done, key=lambda r: comparison.final[r.run_dir.name]["fitness"])
         entry = {"label": label, "run": top.run_dir.name, "fitness": _fmt(comparison.final[top.run_dir.name]["fitness"])}
-        best_gaits.append({**entry, **(_gait_media(top.run_dir, media, allow_env_ids) if gaits
-                                       else {"error": "not rendered"})})
+        shown = _gait_media(top.run_dir, media, allow_env_ids) if gaits else {"error": "not rendered"}
+        if gaits and shown["error"]:
+            comparison.notes.append(f"{top.run_dir / 'best.json'}: its gait is not shown in the report: {shown['error']}")
+        best_gaits.append({**entry, **shown})
     summary = [{"optimizer": r["optimizer"], "runs": r["runs"], "failed": r["failed"],
                 "iqm": _interval(r["fitness_iqm"], r["fitness_iqm_low"], r["fitness_iqm_high"]),
                 **{k: median_cell(r, k) for k in COLUMNS},
@@ -118,7 +155,7 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
                  "cells": [median_cell(r, f"transfer_{e}_{k}") for e in engines for k in ("fitness", "kept")]}
                 for r in rows] if engines else []
     budgets = sorted({s.get("budget_sim_seconds") for s in specs.values() if s.get("budget_sim_seconds")})
-    made = _read_json(out / "comparison.json")
+    made = read_comparison(out)
     return {
         "title": title,
         "folder": out.name,
@@ -139,6 +176,8 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
         "robustness": robustness,
         "transfer_engines": engines,
         "transfer": transfer,
+        "diverged": [{"run": n, "where": w, "trials": k, "reason": why} for n, w, k, why in divergences(comparison)],
+        "diverged_fitness": f"{DIVERGED_FITNESS:g}",
         "gaits": best_gaits,
         "runs": runs,
     }

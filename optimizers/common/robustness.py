@@ -35,13 +35,13 @@ fitness / nominal fitness (1 = as good anywhere as on the exact start).
 from __future__ import annotations
 
 import statistics
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from .controllers import Controller
 from .evaluation import Evaluator
-from .problem import VARIATION_KEYS, Problem
+from .problem import VARIATION_KEYS, EpisodeResult, Problem
 from .scenarios import TRAINING_SEED_LIMIT
 
 SUITE_SEED_BASE = TRAINING_SEED_LIMIT + 1_000_000
@@ -109,6 +109,14 @@ def suite_trials(problem: Problem, episodes: int = DEFAULT_SUITE_EPISODES) -> li
     return out
 
 
+def diverged_of(results: Sequence[EpisodeResult]) -> dict[str, Any]:
+    """``{"diverged": count, "divergence": the first one's reason}`` of trials whose physics
+    diverged (scored :data:`~.problem.DIVERGED_FITNESS`), or {} where none did, so the files of
+    runs without one keep their layout."""
+    broken = [r for r in results if r.terminated]
+    return {"diverged": len(broken), "divergence": broken[0].reason} if broken else {}
+
+
 def run_suite(controller: Controller, problem: Problem, evaluator: Evaluator,
               episodes: int = DEFAULT_SUITE_EPISODES) -> dict[str, Any]:
     """The suite's measures for one controller: ``{"conditions": {name: {fitness, distance,
@@ -125,7 +133,8 @@ def run_suite(controller: Controller, problem: Problem, evaluator: Evaluator,
             conditions[name] = {"skipped": lacking(nominal_problem(problem), condition)}
             continue
         conditions[name] = {"fitness": statistics.fmean(r.fitness for r in mine),
-                            "distance": statistics.fmean(r.distance for r in mine), "episodes": len(mine)}
+                            "distance": statistics.fmean(r.distance for r in mine), "episodes": len(mine),
+                            **diverged_of(mine)}
     robust = statistics.median(conditions[n]["fitness"] for n in CONDITIONS
                                if n != "nominal" and "fitness" in conditions[n])
     nominal = conditions["nominal"]["fitness"]

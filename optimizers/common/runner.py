@@ -53,7 +53,8 @@ from .plugin import (AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError
 from .problem import Budget, EpisodeResult, Problem
 from .provenance import code_commit, machine
 from .records import SESSIONS_FILE, RunResult, read_sessions
-from .results import read_jsonl, write_bytes, write_json, write_jsonl
+from .results import write_bytes, write_json, write_jsonl
+from .run_files import RunFileError, exists, read_bytes, read_json, read_jsonl, read_result, run_dirs as listed_run_dirs
 from .scenarios import MAX_RUN_SEED, TRAINING_SEED_LIMIT, evaluate_on_scenarios, scenario_seeds
 from .signing import UntrustedFile, check_key, sign, verify
 
@@ -320,11 +321,12 @@ def _run_locked(p: Plan, run_dir: Path, evaluator: str | Evaluator, workers: int
         raise RunRefused(str(e)) from None
     created = _claim_run_dir(run_dir, p.doc)
     finished = run_dir / "result.json"
-    if finished.exists():
+    if exists(finished):
         try:
-            done = RunResult.from_dict(json.loads(finished.read_text()))
-        except (json.JSONDecodeError, TypeError, KeyError):
-            raise ValueError(f"{finished} is corrupt; delete it to finish the run again") from None
+            done = RunResult.from_dict(read_result(run_dir))
+        except (ValueError, TypeError) as e:
+            raise ValueError(f"{finished} is corrupt ({' '.join(str(e).split())}); delete it to finish the run "
+                             f"again") from None
         if done.status == "done":
             return done
     own_evaluator = not isinstance(evaluator, Evaluator)
@@ -369,12 +371,18 @@ def mark_failed(spec: RunSpec, run_dir: Path, e: BaseException) -> RunResult:
 def _check_run_dir(run_dir: Path, spec_doc: dict[str, Any]) -> bool:
     """Whether ``run_dir`` already holds this very run; an error if it holds another one."""
     path = run_dir / "run.json"
-    if not path.exists():
+    if run_dir.is_symlink():
+        raise ValueError(f"run folder {run_dir} is a symbolic link; name a real folder, so that every file is "
+                         f"written where it says")
+    if exists(run_dir / "comparison.json") or listed_run_dirs(run_dir):
+        raise ValueError(f"{run_dir} is a comparison folder (it holds run folders or a comparison.json); "
+                         f"give the run a folder of its own, e.g. {run_dir / 'run-name'}")
+    if not exists(path):
         return False
     try:
-        existing = json.loads(path.read_text())
-    except json.JSONDecodeError:
-        raise ValueError(f"{path} is corrupt; remove the folder to start this run afresh") from None
+        existing = read_json(path)
+    except ValueError as e:
+        raise ValueError(f"{e}; remove the folder to start this run afresh") from None
     if _identity(existing) != _identity(spec_doc):
         raise ValueError(f"{run_dir} holds a different run (see its run.json); choose another folder")
     return True
@@ -429,7 +437,7 @@ def _evaluate_batch(spec: RunSpec, evaluator: Evaluator, controllers: list, gene
 def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: bool, trust: bool = False) -> RunResult:
     spec, label = p.spec, p.spec.label
     checkpoint = run_dir / "checkpoint.pkl"
-    state = _load_checkpoint(checkpoint, p, trust) if checkpoint.exists() else None
+    state = _load_checkpoint(checkpoint, p, trust) if exists(checkpoint) else None
     if state is None:
         optimizer = p.build()
         curve: list[dict[str, Any]] = []
@@ -537,8 +545,8 @@ def _load_checkpoint(path: Path, plan: Plan | None = None, trust: bool = False) 
     """The state in a checkpoint, once its signature holds (or ``trust``), and only if it is of
     this very run (``plan``): its run.json fingerprint and optimiser class."""
     try:
-        data = verify(path.read_bytes(), f"checkpoint {path}", trust)
-    except UntrustedFile as e:
+        data = verify(read_bytes(path), f"checkpoint {path}", trust)
+    except (UntrustedFile, RunFileError) as e:
         raise RunRefused(str(e)) from None
     try:
         state = pickle.loads(data)
@@ -730,7 +738,7 @@ def _run_trainer(p: Plan, run_dir: Path, *, progress: bool, trust: bool = False)
     best) as they were then, and ends as an uninterrupted run would."""
     spec = p.spec
     checkpoint = run_dir / "checkpoint.pkl"
-    state = _load_checkpoint(checkpoint, p, trust) if checkpoint.exists() else None
+    state = _load_checkpoint(checkpoint, p, trust) if exists(checkpoint) else None
     trainer = p.build()
     assert isinstance(trainer, Trainer)
     if state is None:

@@ -37,6 +37,7 @@ import numpy as np
 from .intervals import iqm_intervals
 from .problem import Budget, Problem
 from .records import Comparison
+from .run_files import read_json
 from .results import write_json, write_text
 from .robustness import VALIDATION_SEED_BASE
 from .runner import RunSpec, parse_entry, plan
@@ -208,7 +209,7 @@ def tuned_toml(sweep_files: Sequence[str | Path]) -> str:
     tables, entries = [], set()
     for file in sweep_files:
         try:
-            doc = json.loads(Path(file).read_text())
+            doc = read_json(Path(file))
             entry, chosen, base = doc["entry"], doc["chosen_options"], doc.get("base_options") or {}
         except (OSError, ValueError, KeyError, TypeError) as e:
             raise ValueError(f"{file}: not a sweep.json ({type(e).__name__}: {e})") from None

@@ -14,7 +14,6 @@ world the other engine does not have yet) is reported and the others go on.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import statistics
 from pathlib import Path
@@ -25,6 +24,8 @@ from .controller_files import load_controller
 from .evaluation import make_evaluator
 from .problem import Problem
 from .results import write_json, write_text
+from .robustness import diverged_of
+from .run_files import exists, printable, read_final, read_result, read_transfer
 
 TRANSFER_FILE = "transfer.json"
 ENGINES = ("pybullet", "mujoco")
@@ -39,8 +40,7 @@ def transfer_run(run_dir: Path, engine: str, evaluator: str = "serial", workers:
         raise ValueError(f"{run_dir.name} was made in {engine!r} already; transfer it to another engine")
     twin = transfer_problem(made_for, engine)
     twin.make_env().close()  # a world the other engine does not have is refused here, by name
-    final_path = run_dir / "final.json"
-    final = json.loads(final_path.read_text()) if final_path.exists() else {}
+    final = read_final(run_dir) if exists(run_dir / "final.json") else {}
     # the final evaluation's very trials: its episodes, from its comparison's first seed
     episodes = int(final.get("episodes", FINAL_EPISODES_STOCHASTIC if made_for.stochastic else 1))
     seed_base = _final_seed_base(run_dir)
@@ -50,12 +50,12 @@ def transfer_run(run_dir: Path, engine: str, evaluator: str = "serial", workers:
     finally:
         ev.close()
     out: dict[str, Any] = {key: statistics.fmean(getattr(r, key) for r in results)
-                           for key in ("fitness", "distance", "energy")}
+                           for key in ("fitness", "distance", "energy")} | diverged_of(results)
     source = final.get("fitness", math.nan)
     out |= {"episodes": episodes, "trained_in": trained_in, "source_fitness": source,
             "kept": out["fitness"] / source if source and math.isfinite(source) else math.nan}
     path = run_dir / TRANSFER_FILE
-    doc = json.loads(path.read_text()) if path.exists() else {}
+    doc = read_transfer(run_dir) if exists(path) else {}
     doc[engine] = out
     write_json(path, doc)
     return out
@@ -73,8 +73,8 @@ def transfer_folder(folder: str | Path, engine: str, evaluator: str = "serial", 
     done, errors = {}, {}
     for run_dir in run_dirs:
         try:
-            result = json.loads((run_dir / "result.json").read_text()) if (run_dir / "result.json").exists() else {}
-            if result.get("status") != "done" or not (run_dir / "best.json").exists():
+            result = read_result(run_dir) if exists(run_dir / "result.json") else {}
+            if result.get("status") != "done" or not exists(run_dir / "best.json"):
                 errors[run_dir.name] = "not finished (no result.json saying done, or no best.json)"
                 continue
             done[run_dir.name] = transfer_run(run_dir, engine, evaluator, workers, allow_env_ids)
@@ -84,10 +84,10 @@ def transfer_folder(folder: str | Path, engine: str, evaluator: str = "serial", 
         lines = [f"Transfer to {engine}: each best replayed in it (fitness; kept = {engine} / trained-in engine).",
                  "", "| run | trained in | fitness there | fitness in " + engine + " | kept |", "|---|---|---|---|---|"]
         for name, t in done.items():
-            lines.append(f"| {name} | {t['trained_in']} | {t['source_fitness']:.4g} | {t['fitness']:.4g} "
+            lines.append(f"| {printable(name)} | {t['trained_in']} | {t['source_fitness']:.4g} | {t['fitness']:.4g} "
                          f"| {t['kept']:.2f} |")
         for name, error in errors.items():
-            lines.append(f"| {name} | - | - | - | {error} |")
+            lines.append(f"| {printable(name)} | - | - | - | {printable(error)} |")
         write_text(folder / "transfer.md", "\n".join(lines) + "\n")
         try:
             summarize(folder, allow_env_ids, evaluate_missing=False)
