@@ -31,6 +31,17 @@ segment moments of 1e-3 to 1.6 kg m^2). Contacts: MuJoCo leaves out parent-child
 default, which is what the PyBullet body sets up (the URDF's direct pairs by Bullet's flag,
 the hinge-2 pairs by a filter).
 
+One term in the MJCF has no line in the URDF: every hinge has a cubic damper,
+``damping="0 0 c"`` (a torque of -c v^3 at a joint speed v, :data:`JOINT_DAMPING_CUBIC`). It
+stands for Bullet's cap on joint speed (:data:`JOINT_SPEED_CAP`), which the URDF body has from
+PyBullet itself and MuJoCo has not: a joint driven at full torque settles near the cap, as it stops
+at it in Bullet. Without it, full torque flung the light hands and feet to 450 to 600 rad/s
+(bang-bang actions at the control rate), so fast that a 1/240 s step turned a hand 2 rad, and the
+step's explicit Coriolis and centripetal terms pumped energy into the chain until MuJoCo's state
+was NaN (10 of 20 such 20 s episodes). The cubic is the steepest damping law MuJoCo has, so that
+it costs least at ordinary speeds: 0.17 N·m at 15 rad/s (the committed bests spend 85 % of their
+joint-time below it, in either engine), 1.35 N·m at 30, 50 N·m at the cap.
+
 ``python -m humanoid_crawl_env.anthropometry`` rewrites ``assets/humanoid.urdf`` and
 ``assets/humanoid.xml``; a test checks the shipped files match this module.
 """
@@ -45,6 +56,18 @@ HEIGHT_M = 1.75
 MASS_KG = 70.0
 CROSS_LINK_MASS = 0.05
 """kg of each hinge-2's light cross link (taken off the chest); small next to any segment."""
+
+JOINT_SPEED_CAP = 100.0
+"""rad/s: Bullet's cap on every joint's speed (its default ``maxJointVelocity``; the URDF's
+``velocity`` limit says the same), in PyBullet by the engine, in the MJCF as a damper."""
+CAP_TORQUE = 50.0
+"""N·m that the MJCF's joint damper resists with at :data:`JOINT_SPEED_CAP`: the env's default
+motor strength (``body.DEFAULT_STRENGTH``; a test keeps the two equal), so that a motor at full
+strength cannot drive its joint much past the cap."""
+JOINT_DAMPING_CUBIC = CAP_TORQUE / JOINT_SPEED_CAP**3
+"""N·m·s^3/rad^3, the c of every MJCF hinge's damper -c v^3 (MuJoCo's polynomial damping,
+``damping="0 0 c"``; MuJoCo integrates joint damping implicitly, which a damper this stiff at
+hundreds of rad/s needs)."""
 
 URDF_PATH = Path(__file__).parent / "assets" / "humanoid.urdf"
 MJCF_PATH = Path(__file__).parent / "assets" / "humanoid.xml"
@@ -351,8 +374,9 @@ def _mjcf_body(seg: Segment, cross_links: int, indent: str) -> list[str]:
 def build_mjcf() -> str:
     """The humanoid as MJCF text (MuJoCo): one body per segment, nested as the joints are,
     a free joint at the pelvis, the URDF's revolute axes as hinge joints (a hinge-2's two in
-    the child's body), and a torque motor per joint named after its Axis (gear 1: the env
-    sets the torque in N·m). The world (ground, physics step) is the env's."""
+    the child's body) with the cubic damper that stands for Bullet's speed cap (see the module
+    docstring), and a torque motor per joint named after its Axis (gear 1: the env sets the
+    torque in N·m). The world (ground, physics step, integrator) is the env's."""
     children: dict[str, list[Joint]] = {}
     for j in JOINTS:
         children.setdefault(j.parent, []).append(j)
@@ -366,7 +390,7 @@ def build_mjcf() -> str:
             lines = [f'{indent}<body name="{name}" pos="{_f(*joint.origin)}">']
             for ax in joint.axes:
                 lines.append(f'{indent}  <joint name="{ax.name}" type="hinge" axis="{_f(*ax.axis)}" '
-                             f'range="{ax.lower:.6g} {ax.upper:.6g}"/>')
+                             f'range="{ax.lower:.6g} {ax.upper:.6g}" damping="{_f(0, 0, JOINT_DAMPING_CUBIC)}"/>')
         lines += _mjcf_body(seg, 1 if joint is not None and joint.kind == "hinge-2" else 0, indent + "  ")
         for child in children.get(name, []):
             lines += body(child.child, child, indent + "  ")

@@ -12,16 +12,25 @@ mass the env's tally measures. The contact choices that make it the PyBullet wor
 - sliding friction only (``condim`` 3), as Bullet's default spinning and rolling friction 0;
 - parent-child pairs do not collide (MuJoCo's default filter), as in the PyBullet body.
 
+Bullet caps every joint's speed at 100 rad/s (its default ``maxJointVelocity``); MuJoCo has no
+cap, so the MJCF gives every hinge a cubic damper that reaches the default 50 N·m at 100 rad/s
+(:mod:`.anthropometry`): under any action a joint stays near or below the cap, where the 1/240 s
+step is stable. The integrator is ``implicitfast``, MuJoCo's recommended one: it integrates that
+damper implicitly (explicitly, a damper this stiff at the speeds it is there for would itself
+diverge), as ``Euler`` does joint damping (the two give the same states bit for bit here); the
+full ``implicit`` is no help (with its Coriolis derivatives, bang-bang actions diverged at once
+without the damper). The committed bests spend 85 % of their joint-time under 15 rad/s (where
+the damper costs 0.17 N·m) in either engine; their fastest 1 % is at PyBullet's cap there, and at
+76 rad/s and more in MuJoCo (92 without the damper, up to 560 rad/s at one joint); the
+integrator-exploiting gaits found at 100 N·m run their joints at the cap (``experiments/flail-100nm*``).
+
 What is not twinned: PyBullet gives every multibody link a velocity damping of
 0.04 x (1 + |v|) per second, linear and angular, by default (the env keeps it: the paper's
 problem and every recorded number run with it); MuJoCo has no such term. Over 0.5 s of free
 fall the PyBullet body falls 2.7 cm less (1.209 m against 1.236 m), and a joint driven alone
 turns about 1 % less; with that damping off the two engines agree to 1e-5
-(``tests/test_mujoco_parity.py``). Joint limits are a hard constraint in Bullet and a soft
-one in MuJoCo. Bullet caps every joint's speed at 100 rad/s (its default ``maxJointVelocity``);
-MuJoCo has no cap. Ordinary gaits stay far below it (90 % of joint speeds under 15 rad/s), but
-the integrator-exploiting gaits found at 100 N·m run their joints at that cap
-(``experiments/flail-100nm*``).
+(``tests/test_mujoco_parity.py``, the damper off). Joint limits are a hard constraint in Bullet
+and a soft one in MuJoCo. The speed cap is a hard clamp in Bullet and a smooth damper in MuJoCo.
 
 Headless (no ``DISPLAY``), ``import humanoid_crawl_env`` sets ``MUJOCO_GL=egl`` unless it is
 set, so that MuJoCo renders through EGL (Debian's libegl1 and Mesa). MuJoCo is optional for users (``pip install 'humanoid-crawl[mujoco]'``); importing this module
@@ -65,7 +74,9 @@ def build_model(physics_hz: int = 240, friction: float = 0.8, *, fixed_base: boo
     g = -GRAVITY if gravity else 0.0
     # autoreset off: a blow-up stays a blow-up (the env ends the episode), as in PyBullet
     flags = '<flag autoreset="disable"/>' if contacts else '<flag autoreset="disable" contact="disable"/>'
-    world = (f'  <option timestep="{1.0 / physics_hz!r}" gravity="0 0 {g!r}">{flags}</option>\n'
+    # implicitfast: the joints' cubic damper is integrated implicitly (see the module docstring)
+    world = (f'  <option timestep="{1.0 / physics_hz!r}" gravity="0 0 {g!r}" integrator="implicitfast">'
+             f'{flags}</option>\n'
              '  <default><geom condim="3" friction="1 0 0"/></default>\n  <worldbody>\n')
     if floor:  # a checker floor as PyBullet's, and a light above
         patch = "" if rough is None else \

@@ -144,3 +144,17 @@ def test_a_hinge_2_turns_its_second_axis_with_the_first_as_the_cross_link_does(m
     axis_world = data.xaxis[abduction]
     # flexion about -y by 90 degrees takes +x (the abduction axis at rest) to +z
     np.testing.assert_allclose(axis_world, [0.0, 0.0, 1.0], atol=1e-9)
+
+
+def test_every_hinge_has_the_speed_cap_damper_and_the_free_joint_none(model, urdf):
+    """The one term the URDF has no line for: a cubic damper on every hinge that resists the
+    default motor strength at Bullet's speed cap (also the URDF's velocity limit)."""
+    from humanoid_crawl_env.anthropometry import CAP_TORQUE, JOINT_DAMPING_CUBIC, JOINT_SPEED_CAP
+    from humanoid_crawl_env.body import DEFAULT_STRENGTH
+
+    _, joints = urdf
+    assert CAP_TORQUE == DEFAULT_STRENGTH
+    assert {float(j.find("limit").get("velocity")) for j in joints if j.get("type") == "revolute"} == {JOINT_SPEED_CAP}
+    assert JOINT_DAMPING_CUBIC * JOINT_SPEED_CAP**3 == pytest.approx(CAP_TORQUE)
+    np.testing.assert_allclose(model.dof_dampingpoly[6:], [[0.0, JOINT_DAMPING_CUBIC]] * 20, rtol=1e-5)
+    assert not model.dof_damping.any() and not model.dof_dampingpoly[:6].any()

@@ -3,10 +3,12 @@
 Tolerances and why:
 - standing centre of mass: 1e-6 m, the MJCF's numbers being written to 6 significant digits;
 - free fall and one joint under torque: PyBullet gives every multibody link a velocity damping
-  of 0.04 x (1 + |v|) per second (linear and angular) by default, which MuJoCo has not. With it
-  switched off the engines agree to 1e-5 (both step semi-implicit Euler); with it on, as the
-  env runs, the body falls 2.7 cm less in 0.5 s (1.209 m against 1.236) and a joint turns
-  about 1 % less: these tests pin both facts;
+  of 0.04 x (1 + |v|) per second (linear and angular) by default, which MuJoCo has not; the
+  MJCF's joints have a cubic damper instead, its stand-in for Bullet's cap on joint speed
+  (:mod:`humanoid_crawl_env.anthropometry`). With both switched off the engines agree to 1e-5
+  (both step semi-implicit Euler); with both on, as the env runs, the body falls 2.7 cm less in
+  0.5 s in PyBullet (1.209 m against 1.236; the damper does not act on a fall) and the joints
+  turn within 3 %: these tests pin both facts;
 - joint limits are left out of the torque test (a hard limit in Bullet, a soft constraint in
   MuJoCo: they differ by design), and so are contacts (a welded pelvis counts as the world
   in MuJoCo, whose parent-child filter then no longer applies to it).
@@ -99,10 +101,16 @@ def test_free_fall(damping):
 def test_one_joint_under_constant_torque_moves_the_whole_chain_alike(damping):
     """Base welded, no gravity, no contacts: 0.1 N·m on the left elbow for 0.5 s. The elbow
     turns about 1 rad and, by reaction, the shoulder and wrist too; every one of the 20 angles
-    agrees between the engines (no limit is reached)."""
+    agrees between the engines (no limit is reached). Undamped: Bullet without its link damping,
+    MuJoCo without the joints' cubic damper (the MJCF's stand-in for Bullet's speed cap), to 1e-5
+    rad (measured 1.9e-6). As the env runs them, both damped: to 3 % (measured: 0.16 % at the
+    elbow, 2.2 % at the wrist it swings, the largest; the damper resists the wrist's few rad/s with
+    2e-3 N·m, a fiftieth of this test's 0.1 N·m and nothing beside a motor's 50)."""
     torques = [0.0] * len(MOTOR_NAMES)
     torques[MOTOR_NAMES.index("left_elbow_flexion")] = 0.1
     model = build_model(fixed_base=True, gravity=False, floor=False, contacts=False)
+    if not damping:
+        model.dof_dampingpoly[:] = 0.0
     data = mujoco.MjData(model)
     data.ctrl[:] = torques
     for _ in range(STEPS):
@@ -116,8 +124,8 @@ def test_one_joint_under_constant_torque_moves_the_whole_chain_alike(damping):
     lower, upper = model.jnt_range[moved, 0], model.jnt_range[moved, 1]
     assert moved.sum() >= 3 and np.all((theirs[moved] > lower + 1e-3) & (theirs[moved] < upper - 1e-3))
     if damping:
-        np.testing.assert_allclose(ours, theirs, rtol=0.02, atol=2e-3)  # measured: 0.75 % at the elbow
-        assert ours[elbow] < theirs[elbow]  # Bullet's damping holds it back
+        np.testing.assert_allclose(ours, theirs, rtol=0.03, atol=2e-3)
+        assert ours[elbow] == pytest.approx(theirs[elbow], rel=0.005)
     else:
         np.testing.assert_allclose(ours, theirs, atol=1e-5)
     bullet.close()
@@ -142,3 +150,29 @@ def test_with_no_torque_both_bodies_fall_back_and_come_to_rest_alike():
         ends[engine] = coms[-1]
     assert abs(ends["pybullet"][0] - ends["mujoco"][0]) < 0.05
     assert abs(ends["pybullet"][2] - ends["mujoco"][2]) < 0.03
+
+
+@pytest.mark.parametrize("motor", ["left_wrist_flexion", "left_ankle_dorsiflexion"])
+def test_full_torque_on_a_light_segment_settles_near_bullets_speed_cap(motor):
+    """Base welded, no gravity, contacts or joint limits: the default 50 N·m on the wrist (the
+    0.42 kg hand) or the ankle alone for 1 s. Bullet caps a joint at 100 rad/s; the twin's cubic
+    damper holds it near that (measured: 105 and 106 rad/s, the reaction turning the parent a
+    little), and MuJoCo raises no warning. Without the damper the joint passes 500 rad/s within
+    0.1 s, where a 1/240 s step turns the segment by radians, and MuJoCo's state is NaN by 0.25 s:
+    the cause of the twin's blow-ups under bang-bang actions."""
+    i = MOTOR_NAMES.index(motor)
+    for damper in (True, False):
+        model = build_model(fixed_base=True, gravity=False, floor=False, contacts=False)
+        model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_LIMIT
+        if not damper:
+            model.dof_dampingpoly[:] = 0.0
+        data = mujoco.MjData(model)
+        data.ctrl[i] = 50.0
+        for _ in range(240):
+            mujoco.mj_step(model, data)
+        warned = data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
+        if damper:
+            assert np.isfinite(data.qvel).all() and not warned
+            assert 95.0 < data.qvel[i] < 115.0 and np.abs(data.qvel).max() < 115.0
+        else:
+            assert warned and not np.isfinite(data.qpos).all()

@@ -7,44 +7,44 @@
       <inertial pos="0 0 0.04" mass="9.94" diaginertia="0.089654 0.0448512 0.089654"/>
       <geom type="capsule" size="0.1" fromto="0 -0.07 0.04 0 0.07 0.04" rgba="0.2 0.2 0.25 1" mass="0"/>
       <body name="chest" pos="0 0 0.1">
-        <joint name="waist_flexion" type="hinge" axis="0 1 0" range="-0.523599 1.5708"/>
-        <joint name="waist_lateral" type="hinge" axis="1 0 0" range="-0.610865 0.610865"/>
+        <joint name="waist_flexion" type="hinge" axis="0 1 0" range="-0.523599 1.5708" damping="0 0 5e-05"/>
+        <joint name="waist_lateral" type="hinge" axis="1 0 0" range="-0.610865 0.610865" damping="0 0 5e-05"/>
         <inertial pos="0 0 0.215787" mass="24.6" diaginertia="0.524345 0.47133 0.208937"/>
         <geom type="capsule" size="0.13" fromto="0 0 0.1 0 0 0.24" rgba="0.25 0.45 0.75 1" mass="0"/>
         <geom type="capsule" size="0.06" fromto="0 -0.145 0.4 0 0.145 0.4" rgba="0.25 0.45 0.75 1" mass="0"/>
         <body name="head" pos="0 0 0.45">
-          <joint name="neck_flexion" type="hinge" axis="0 1 0" range="-0.872665 1.0472"/>
-          <joint name="neck_lateral" type="hinge" axis="1 0 0" range="-0.698132 0.698132"/>
+          <joint name="neck_flexion" type="hinge" axis="0 1 0" range="-0.872665 1.0472" damping="0 0 5e-05"/>
+          <joint name="neck_lateral" type="hinge" axis="1 0 0" range="-0.698132 0.698132" damping="0 0 5e-05"/>
           <inertial pos="0 0 0.138776" mass="5.72" diaginertia="0.0338674 0.0338674 0.0244497"/>
           <geom type="capsule" size="0.1" fromto="0 0 0.11 0 0 0.17" rgba="0.93 0.76 0.62 1" mass="0"/>
         </body>
         <body name="left_upper_arm" pos="0 0.2 0.404">
-          <joint name="left_shoulder_flexion" type="hinge" axis="0 -1 0" range="-0.872665 3.14159"/>
-          <joint name="left_shoulder_abduction" type="hinge" axis="1 0 0" range="-0.523599 2.96706"/>
+          <joint name="left_shoulder_flexion" type="hinge" axis="0 -1 0" range="-0.872665 3.14159" damping="0 0 5e-05"/>
+          <joint name="left_shoulder_abduction" type="hinge" axis="1 0 0" range="-0.523599 2.96706" damping="0 0 5e-05"/>
           <inertial pos="0 0 -0.158701" mass="2.01" diaginertia="0.0167332 0.0167332 0.00191391"/>
           <geom type="capsule" size="0.045" fromto="0 0 -0.2805 0 0 -0.045" rgba="0.25 0.45 0.75 1" mass="0"/>
           <body name="left_forearm" pos="0 0 -0.3255">
-            <joint name="left_elbow_flexion" type="hinge" axis="0 -1 0" range="0 2.61799"/>
+            <joint name="left_elbow_flexion" type="hinge" axis="0 -1 0" range="0 2.61799" damping="0 0 5e-05"/>
             <inertial pos="0 0 -0.12775" mass="1.12" diaginertia="0.00541954 0.00541954 0.000773039"/>
             <geom type="capsule" size="0.038" fromto="0 0 -0.2175 0 0 -0.038" rgba="0.93 0.76 0.62 1" mass="0"/>
             <body name="left_hand" pos="0 0 -0.2555">
-              <joint name="left_wrist_flexion" type="hinge" axis="0 -1 0" range="-1.39626 1.39626"/>
+              <joint name="left_wrist_flexion" type="hinge" axis="0 -1 0" range="-1.39626 1.39626" damping="0 0 5e-05"/>
               <inertial pos="0 0 -0.0945" mass="0.42" diaginertia="0.00111033 0.00111033 0.000180053"/>
               <geom type="capsule" size="0.03" fromto="0 0 -0.159 0 0 -0.03" rgba="0.93 0.76 0.62 1" mass="0"/>
             </body>
           </body>
         </body>
         <body name="right_upper_arm" pos="0 -0.2 0.404">
-          <joint name="right_shoulder_flexion" type="hinge" axis="0 -1 0" range="-0.872665 3.14159"/>
-          <joint name="right_shoulder_abduction" type="hinge" axis="-1 0 0" range="-0.523599 2.96706"/>
+          <joint name="right_shoulder_flexion" type="hinge" axis="0 -1 0" range="-0.872665 3.14159" damping="0 0 5e-05"/>
+          <joint name="right_shoulder_abduction" type="hinge" axis="-1 0 0" range="-0.523599 2.96706" damping="0 0 5e-05"/>
           <inertial pos="0 0 -0.158701" mass="2.01" diaginertia="0.0167332 0.0167332 0.00191391"/>
           <geom type="capsule" size="0.045" fromto="0 0 -0.2805 0 0 -0.045" rgba="0.25 0.45 0.75 1" mass="0"/>
           <body name="right_forearm" pos="0 0 -0.3255">
-            <joint name="right_elbow_flexion" type="hinge" axis="0 -1 0" range="0 2.61799"/>
+            <joint name="right_elbow_flexion" type="hinge" axis="0 -1 0" range="0 2.61799" damping="0 0 5e-05"/>
             <inertial pos="0 0 -0.12775" mass="1.12" diaginertia="0.00541954 0.00541954 0.000773039"/>
             <geom type="capsule" size="0.038" fromto="0 0 -0.2175 0 0 -0.038" rgba="0.93 0.76 0.62 1" mass="0"/>
             <body name="right_hand" pos="0 0 -0.2555">
-              <joint name="right_wrist_flexion" type="hinge" axis="0 -1 0" range="-1.39626 1.39626"/>
+              <joint name="right_wrist_flexion" type="hinge" axis="0 -1 0" range="-1.39626 1.39626" damping="0 0 5e-05"/>
               <inertial pos="0 0 -0.0945" mass="0.42" diaginertia="0.00111033 0.00111033 0.000180053"/>
               <geom type="capsule" size="0.03" fromto="0 0 -0.159 0 0 -0.03" rgba="0.93 0.76 0.62 1" mass="0"/>
             </body>
@@ -52,32 +52,32 @@
         </body>
       </body>
       <body name="left_thigh" pos="0 0.09 0">
-        <joint name="left_hip_flexion" type="hinge" axis="0 -1 0" range="-0.523599 2.0944"/>
-        <joint name="left_hip_abduction" type="hinge" axis="1 0 0" range="-0.523599 0.872665"/>
+        <joint name="left_hip_flexion" type="hinge" axis="0 -1 0" range="-0.523599 2.0944" damping="0 0 5e-05"/>
+        <joint name="left_hip_abduction" type="hinge" axis="1 0 0" range="-0.523599 0.872665" damping="0 0 5e-05"/>
         <inertial pos="0 0 -0.212855" mass="7.05" diaginertia="0.0974446 0.0974446 0.0186579"/>
         <geom type="capsule" size="0.075" fromto="0 0 -0.35375 0 0 -0.075" rgba="0.2 0.2 0.25 1" mass="0"/>
         <body name="left_shank" pos="0 0 -0.42875">
-          <joint name="left_knee_flexion" type="hinge" axis="0 1 0" range="0 2.61799"/>
+          <joint name="left_knee_flexion" type="hinge" axis="0 1 0" range="0 2.61799" damping="0 0 5e-05"/>
           <inertial pos="0 0 -0.21525" mass="3.255" diaginertia="0.0452004 0.0452004 0.00393216"/>
           <geom type="capsule" size="0.05" fromto="0 0 -0.3805 0 0 -0.05" rgba="0.2 0.2 0.25 1" mass="0"/>
           <body name="left_foot" pos="0 0 -0.4305">
-            <joint name="left_ankle_dorsiflexion" type="hinge" axis="0 -1 0" range="-0.872665 0.523599"/>
+            <joint name="left_ankle_dorsiflexion" type="hinge" axis="0 -1 0" range="-0.872665 0.523599" damping="0 0 5e-05"/>
             <inertial pos="0.0665 0 -0.03325" mass="1.015" diaginertia="0.000597776 0.00534795 0.00534795"/>
             <geom type="capsule" size="0.035" fromto="-0.0315 0 -0.03325 0.1645 0 -0.03325" rgba="0.1 0.1 0.1 1" mass="0"/>
           </body>
         </body>
       </body>
       <body name="right_thigh" pos="0 -0.09 0">
-        <joint name="right_hip_flexion" type="hinge" axis="0 -1 0" range="-0.523599 2.0944"/>
-        <joint name="right_hip_abduction" type="hinge" axis="-1 0 0" range="-0.523599 0.872665"/>
+        <joint name="right_hip_flexion" type="hinge" axis="0 -1 0" range="-0.523599 2.0944" damping="0 0 5e-05"/>
+        <joint name="right_hip_abduction" type="hinge" axis="-1 0 0" range="-0.523599 0.872665" damping="0 0 5e-05"/>
         <inertial pos="0 0 -0.212855" mass="7.05" diaginertia="0.0974446 0.0974446 0.0186579"/>
         <geom type="capsule" size="0.075" fromto="0 0 -0.35375 0 0 -0.075" rgba="0.2 0.2 0.25 1" mass="0"/>
         <body name="right_shank" pos="0 0 -0.42875">
-          <joint name="right_knee_flexion" type="hinge" axis="0 1 0" range="0 2.61799"/>
+          <joint name="right_knee_flexion" type="hinge" axis="0 1 0" range="0 2.61799" damping="0 0 5e-05"/>
           <inertial pos="0 0 -0.21525" mass="3.255" diaginertia="0.0452004 0.0452004 0.00393216"/>
           <geom type="capsule" size="0.05" fromto="0 0 -0.3805 0 0 -0.05" rgba="0.2 0.2 0.25 1" mass="0"/>
           <body name="right_foot" pos="0 0 -0.4305">
-            <joint name="right_ankle_dorsiflexion" type="hinge" axis="0 -1 0" range="-0.872665 0.523599"/>
+            <joint name="right_ankle_dorsiflexion" type="hinge" axis="0 -1 0" range="-0.872665 0.523599" damping="0 0 5e-05"/>
             <inertial pos="0.0665 0 -0.03325" mass="1.015" diaginertia="0.000597776 0.00534795 0.00534795"/>
             <geom type="capsule" size="0.035" fromto="-0.0315 0 -0.03325 0.1645 0 -0.03325" rgba="0.1 0.1 0.1 1" mass="0"/>
           </body>
