@@ -6,9 +6,11 @@ Times, per simulated second on one core, (1) raw PyBullet, the same model steppe
 ``setJointMotorControlArray(TORQUE_CONTROL)`` + ``stepSimulation`` at every physics step
 and nothing else; (2) ``env.unwrapped.step``; (3) ``env.step`` through the wrappers that
 ``gymnasium.make`` adds; (4) where the mujoco package is installed, ``env.step`` of the
-MuJoCo twin (``engine="mujoco"``). All replay the same actions from the same start (in
-MuJoCo they drive the body through other contacts: the same actions, not the same states);
-see :func:`run` for how noise is kept out. Prints the ratios to raw.
+MuJoCo twin (``engine="mujoco"``), and (5) the same twin without its joints' cubic damper
+(the stand-in for Bullet's speed cap) on MuJoCo's semi-implicit ``Euler``: what the damper and
+its implicit integration cost. All replay the same actions from the same start (in MuJoCo they
+drive the body through other contacts: the same actions, not the same states); see :func:`run`
+for how noise is kept out. Prints the ratios to raw.
 """
 
 from __future__ import annotations
@@ -88,6 +90,17 @@ def time_mujoco(seconds: float) -> np.ndarray:
     return _time_steps(gym.make(ENV_ID, engine="mujoco", max_episode_steps=10**9), seconds)
 
 
+def time_mujoco_undamped(seconds: float) -> np.ndarray:
+    """As :func:`time_mujoco`, the twin's joints undamped and stepped by semi-implicit Euler."""
+    import mujoco
+
+    env = gym.make(ENV_ID, engine="mujoco", max_episode_steps=10**9)
+    model = env.unwrapped._model
+    model.dof_dampingpoly[:] = 0.0
+    model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    return _time_steps(env, seconds)
+
+
 CANDIDATES: dict[str, Callable[[float], np.ndarray]] = {
     "raw stepSimulation + torques": time_raw,
     "env.unwrapped.step": time_unwrapped,
@@ -97,6 +110,7 @@ try:
     import mujoco  # noqa: F401
 
     CANDIDATES["env.step, engine='mujoco'"] = time_mujoco
+    CANDIDATES["  the same, no joint damper"] = time_mujoco_undamped
 except ImportError:  # the twin is optional
     pass
 
@@ -140,6 +154,8 @@ def main(argv: list[str] | None = None) -> None:
     twin, env_step = best.get("env.step, engine='mujoco'"), best["env.step (gymnasium.make)"]
     if twin is not None:
         print(f"  MuJoCo env.step / PyBullet env.step {twin / env_step:6.3f}   (per simulated s; below 1: MuJoCo is faster)")
+        undamped = best["  the same, no joint damper"]
+        print(f"  MuJoCo with / without joint damper  {twin / undamped:6.3f}   (per simulated s; the damper's cost)")
 
 
 if __name__ == "__main__":
