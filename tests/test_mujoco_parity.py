@@ -134,7 +134,7 @@ def test_one_joint_under_constant_torque_moves_the_whole_chain_alike(damping):
 def test_with_no_torque_both_bodies_fall_back_and_come_to_rest_alike():
     """5 s of zero torque from standing: both engines' bodies fall backwards and lie still, the
     centres of mass within 3.5 cm of each other (measured: PyBullet at x -0.588, z 0.157;
-    MuJoCo at x -0.554, z 0.143). The poses differ in detail (the pelvis ends 89 degrees back
+    MuJoCo at x -0.547, z 0.146). The poses differ in detail (the pelvis ends 89 degrees back
     in PyBullet, 60 in MuJoCo; PyBullet's fall drifts 5 cm sideways, MuJoCo's stays in the
     mirror plane): contact is where the engines differ most (a soft contact model in MuJoCo)."""
     import gymnasium as gym
