@@ -4,7 +4,8 @@ Unlike the open-loop GA and CMA-ES, PPO learns a closed-loop policy: an MLP from
 observations (joint angles and velocities, pelvis state, centre-of-mass height and the
 env's 1 Hz phase clock; 59 with ``contact_sensors``, the ground contacts too) to the 20 motor
 actions. It is trained on the env's own reward, ``distance progress - energy_weight x energy``
-(the energy-penalised reward, see :class:`humanoid_crawl_env.HumanoidCrawlEnv`; it has no
+(``energy_weight``: the problem's, or :attr:`PPOConfig.reward_energy_weight` in its training
+environments only; the energy-penalised reward, see :class:`humanoid_crawl_env.HumanoidCrawlEnv`; it has no
 injury term, also under the fitness ``safe_efficiency``), and judged like every other optimiser: its
 current deterministic policy is evaluated by the harness's protocol (the problem's
 fitness, §2.4) at regular points of the budget, which gives it a curve on the same axes.
@@ -140,6 +141,15 @@ class PPOConfig(OptimizerConfig):
     numbers that kind of CPU's. ``x86-64-v3`` needs g++ 11 or clang 12 or newer. (Until this
     option, commit 44d8442, ``compile_update`` had TorchInductor's own kernels; no run of it was
     recorded.)"""
+    reward_energy_weight: float | None = field(default=None, metadata={"unrecorded_when": None})
+    """m per N·m·s: the energy weight of the reward PPO trains on (``distance progress -
+    reward_energy_weight x energy``), set in its training environments only
+    (``ctx.make_vec_env(reward=...)``, :data:`optimizers.common.problem.REWARD_ENV_KWARGS`). The
+    reward is PPO's own surrogate of the fitness, as the GA's mutation rates are the GA's own; the
+    problem, its fitness (efficiency = distance / (energy + k) does not depend on it) and every
+    evaluation, the final one included, stay the comparison's (docs/fairness.md). None: the
+    problem's env's ``energy_weight`` (1e-4 by default), as every PPO run before this option, whose
+    ``run.json`` it is left out of at None."""
     net_arch: tuple[int, ...] = (64, 64)
     """Hidden layers of the policy and of the value MLP (SB3's MlpPolicy default, tanh)."""
     normalize_observations: bool = True
@@ -163,6 +173,10 @@ class PPOConfig(OptimizerConfig):
             value = getattr(self, name)
             if not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be an integer >= 1; got {value!r}")
+        if self.reward_energy_weight is not None and not (
+                math.isfinite(self.reward_energy_weight) and self.reward_energy_weight >= 0):
+            raise ValueError(f"reward_energy_weight must be None or a finite number >= 0; "
+                             f"got {self.reward_energy_weight!r}")
         if self.n_steps * self.n_envs < 2:
             raise ValueError("n_steps x n_envs must be > 1 (PPO's advantage normalisation needs two samples)")
         for name in ("learning_rate", "clip_range", "clip_obs"):
@@ -409,7 +423,8 @@ class PPOTrainer(Trainer):
             except ImportError:
                 raise ImportError("tensorboard_log needs the tensorboard package (pip install tensorboard)") from None
         saved = ctx.load_checkpoint()
-        vec = ctx.make_vec_env(cfg.n_envs)  # charged by the harness; worker processes unless n_envs is 1
+        reward = None if cfg.reward_energy_weight is None else {"energy_weight": cfg.reward_energy_weight}
+        vec = ctx.make_vec_env(cfg.n_envs, reward)  # charged by the harness; worker processes unless n_envs is 1
         try:
             if saved is None:
                 vec_normalize = VecNormalize(vec, norm_obs=cfg.normalize_observations,

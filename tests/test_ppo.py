@@ -119,7 +119,7 @@ def test_one_env_runs_in_process(tmp_path, monkeypatch):
                                          harness.BudgetMeter(budget))
     made = []
     make_vec_env = ctx.make_vec_env
-    monkeypatch.setattr(ctx, "make_vec_env", lambda n: made.append(make_vec_env(n)) or made[-1])
+    monkeypatch.setattr(ctx, "make_vec_env", lambda n, reward=None: made.append(make_vec_env(n, reward)) or made[-1])
     trainer = PPOTrainer(PPOConfig(n_envs=1, n_steps=16, batch_size=16, n_epochs=1, n_evaluations=2), PROBLEM, 0)
     trainer.train(ctx)  # called directly: a BudgetSpent from the charged env would fail this test
     [vec] = made
@@ -127,6 +127,36 @@ def test_one_env_runs_in_process(tmp_path, monkeypatch):
     assert ctx.meter.used <= budget.sim_seconds  # and no further step and evaluation would have fitted:
     assert ctx.meter.used + 1 / PROBLEM.control_hz + EVALUATION > budget.sim_seconds
     assert len(ctx.curve) in (1, 2) and (tmp_path / "best.json").exists()
+
+
+def test_reward_energy_weight_changes_the_training_reward_and_nothing_else(tmp_path):
+    """PPO's surrogate (docs/fairness.md): its training envs pay ``progress - w x energy`` with the
+    option's w, step for step the same bodies, distances, energies and efficiencies as the problem's
+    own env; the run's problem, and so its evaluations and final evaluation, stay the comparison's."""
+    budget = Budget(60.0)
+    ctx = harness.HarnessTrainingContext(harness.RunSpec("ppo", PROBLEM, budget, 0), tmp_path, harness.BudgetMeter(budget))
+    tuned, own = ctx.make_vec_env(1, {"energy_weight": 0.5}), ctx.make_vec_env(1)
+    try:
+        tuned.reset(), own.reset()
+        action = np.full((1, 20), 0.7, dtype=np.float32)
+        for _ in range(40):
+            (_, r_tuned, _, [i_tuned]), (_, r_own, _, [i_own]) = tuned.step(action), own.step(action)
+            for key in ("distance", "energy", "efficiency", "step_energy", "reward_progress"):
+                assert i_tuned[key] == i_own[key]
+            assert i_tuned["reward_energy"] == -0.5 * i_tuned["step_energy"]
+            assert i_own["reward_energy"] == -1e-4 * i_own["step_energy"]
+            assert r_tuned[0] == np.float32(i_tuned["reward_progress"] + i_tuned["reward_energy"])
+        assert i_tuned["step_energy"] > 0
+    finally:
+        tuned.close(), own.close()
+    assert ctx.problem == PROBLEM
+    with pytest.raises(PluginError, match="would change the problem itself"):
+        ctx.make_vec_env(1, {"friction": 0.5})
+    doc = harness.plan(harness.RunSpec("ppo", PROBLEM, budget, 0, None, {"reward_energy_weight": 2e-4})).doc
+    assert doc["config"]["reward_energy_weight"] == 2e-4 and doc["problem"] == PROBLEM.to_dict()
+    assert "reward_energy_weight" not in harness.plan(harness.RunSpec("ppo", PROBLEM, budget, 0)).doc["config"]
+    with pytest.raises(ValueError, match="reward_energy_weight must be"):
+        PPOConfig(reward_energy_weight=-1e-4)
 
 
 def test_loader_is_registered_and_refuses_missing_files(tmp_path):

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from optimizers import Budget, Problem
-from optimizers.common.sweep import SWEEP_SEED_BASE, grid_settings, sweep
+from optimizers.common.sweep import SWEEP_SEED_BASE, grid_settings, next_value, sweep
 
 TINY = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})
 
@@ -79,12 +79,14 @@ def test_an_unknown_option_is_refused_before_anything_runs(tmp_path):
 def test_sweep_command(tmp_path):
     out = tmp_path / "sweep"
     done = subprocess.run([sys.executable, "-m", "optimizers.common.cli", "sweep", "random_search",
-                           "--grid", "max_amplitude=[1.0,0.3]", "--option", "batch_size=4", "--seeds", "1",
+                           "--grid", "max_amplitude=[1.0,0.3]", "--extend", "max_amplitude=[0.2,1.0]",
+                           "--option", "batch_size=4", "--seeds", "1",
                            "--budget", "8", "--episode-seconds", "2", "--env-kw", "start_time=0.5",
                            "--evaluator", "serial", "--out", str(out), "--no-progress"],
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
-    assert "Sweep of random_search: 2 setting(s) x 1 seed(s) (100)" in done.stdout
+    assert "setting(s) x 1 seed(s) (100)" in done.stdout
+    assert "extended past a chosen edge value within its bounds (max_amplitude 0.2 to 1)" in done.stdout
     assert (out / "00-max_amplitude=1.0" / "report.html").exists() and (out / "01-max_amplitude=0.3").is_dir()
 
 
@@ -124,3 +126,111 @@ def test_the_chosen_settings_become_compares_toml(tmp_path):
         out = subprocess.run([sys.executable, "-m", "optimizers.common.sweep", *map(str, args)], capture_output=True,
                              text=True)
         assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr, out.stderr
+
+
+@pytest.mark.parametrize("values, chosen, bounds, expected", [
+    ([0.2, 0.1, 0.4], 0.4, (0.025, 1.6), (0.8, "edge")),
+    ([0.2, 0.1, 0.4], 0.1, (0.025, 1.6), (0.05, "edge")),
+    ([0.2, 0.1, 0.4], 0.2, (0.025, 1.6), (None, "interior")),
+    ([0.2, 0.1, 0.4, 0.8, 1.6], 1.6, (0.025, 1.6), (None, "bound")),
+    ([18, 9, 36], 9, (4, 144), (4, "edge")),
+    ([18, 9, 36, 4], 4, (4, 144), (None, "bound")),
+])
+def test_an_edge_choice_extends_by_halving_or_doubling_within_its_bounds(values, chosen, bounds, expected):
+    assert next_value(values, chosen, bounds) == expected
+
+
+@pytest.mark.parametrize("grid, extend, message", [
+    ({"weight_sigma": [0.2, 0.4]}, {"sigma0": [0.1, 1.0]}, "not in the grid"),
+    ({"weight_sigma": [0.2]}, {"weight_sigma": [0.1, 1.0]}, "2 or more positive numbers"),
+    ({"weight_sigma": [0.2, 0.4]}, {"weight_sigma": [0.3, 1.0]}, "outside its bounds"),
+    ({"weight_sigma": [0.2, 0.4]}, {"weight_sigma": 1.0}, "needs its bounds"),
+])
+def test_bad_extensions_are_refused_before_anything_runs(tmp_path, grid, extend, message):
+    with pytest.raises(ValueError, match=message):
+        sweep("ga", grid, TINY, Budget(8.0), 1, tmp_path / "s", extend=extend, evaluator="serial")
+    assert not (tmp_path / "s").exists()
+
+
+SMALL_GA = {"population_size": 4, "survivors": 2, "offspring_per_survivor": 1}
+
+
+@pytest.mark.slow
+def test_an_extended_sweep_goes_past_an_edge_choice_until_it_is_interior_or_at_its_bound(tmp_path):
+    """Without annealing the GA never reads its temperature: every setting ties, the default is
+    kept, and a default at the grid's low edge is bracketed by one halving (2.0 in 1.0 .. 4.0),
+    or stops at its bound. Resumed, the sweep reuses every run and takes the same steps."""
+    result = sweep("ga", {"initial_temperature": [2.0, 4.0]}, TINY, Budget(8.0), 1, tmp_path / "free",
+                   base_options=SMALL_GA, extend={"initial_temperature": (0.5, 16.0)}, evaluator="serial")
+    assert result.settings == [{"initial_temperature": v} for v in (2.0, 4.0, 1.0)]
+    assert result.chosen == 0 and result.passes[0]["stopped"] == {"initial_temperature": "interior"}
+    assert result.sim_seconds == 3 * 8.0  # the extension's run charged like the grid's
+    assert "initial_temperature = 2 (interior" in (tmp_path / "free" / "sweep.md").read_text()
+    stamp = (tmp_path / "free" / "02-initial_temperature=1.0" / "ga-seed100" / "result.json").stat().st_mtime_ns
+    again = sweep("ga", {"initial_temperature": [2.0, 4.0]}, TINY, Budget(8.0), 1, tmp_path / "free",
+                  base_options=SMALL_GA, extend={"initial_temperature": (0.5, 16.0)}, evaluator="serial")
+    assert again.settings == result.settings and again.chosen == 0
+    assert (tmp_path / "free" / "02-initial_temperature=1.0" / "ga-seed100" / "result.json").stat().st_mtime_ns == stamp
+    bounded = sweep("ga", {"initial_temperature": [2.0, 4.0]}, TINY, Budget(8.0), 1, tmp_path / "bound",
+                    base_options=SMALL_GA, extend={"initial_temperature": (2.0, 16.0)}, evaluator="serial")
+    assert len(bounded.settings) == 2 and bounded.passes[0]["stopped"] == {"initial_temperature": "bound"}
+
+
+@pytest.mark.slow
+def test_a_coordinate_sweep_tunes_one_knob_at_a_time_from_the_last_choice(tmp_path):
+    """The second knob's pass starts from the first's choice (not run again) with the second at
+    its default; its other values run with the first knob at its choice."""
+    result = sweep("ga", {"initial_temperature": [2.0, 4.0], "temperature_decay": [0.98, 0.49]}, TINY, Budget(8.0),
+                   1, tmp_path, base_options=SMALL_GA, extend={"initial_temperature": (0.5, 16.0)},
+                   coordinate=True, evaluator="serial")
+    assert result.settings == [{"initial_temperature": 2.0}, {"initial_temperature": 4.0},
+                               {"initial_temperature": 1.0}, {"initial_temperature": 2.0, "temperature_decay": 0.49}]
+    assert [p["settings"] for p in result.passes] == [[0, 1, 2], [0, 3]]
+    assert result.chosen_options == {"initial_temperature": 2.0}  # every tie keeps the default
+    doc = json.loads((tmp_path / "sweep.json").read_text())
+    assert doc["mode"] == "coordinate" and doc["sim_seconds_total"] == 4 * 8.0
+
+
+def test_the_fairness_rules_sweeps_are_valid_and_name_their_reasons():
+    """Each method's two knobs (docs/fairness.md): grids with the default first inside their bounds,
+    every setting a valid run of the quick budget; PPO's second knob is its reward's energy weight."""
+    from optimizers.common.fairness import RULE
+    from optimizers.common.runner import RunSpec, parse_entry, plan
+    from optimizers.common.sweep import check_extension
+
+    assert set(RULE) == {"ga:integral", "cma", "ppo"}
+    assert RULE["ppo"].knobs[1].name == "reward_energy_weight"
+    for entry, tuning in RULE.items():
+        grid = {k.name: list(k.grid) for k in tuning.knobs}
+        check_extension(grid, {k.name: k.bounds for k in tuning.knobs})
+        name, preset = parse_entry(entry)
+        for k in tuning.knobs:
+            assert k.why and k.bounds_why
+            for v in (*k.grid, *k.bounds):
+                plan(RunSpec(name, Problem(), Budget.parse("quick"), SWEEP_SEED_BASE, preset, {k.name: v}))
+
+
+def test_the_rule_in_the_docs_the_campaign_and_the_code_agree():
+    """docs/fairness.md's table, the campaign's runner and README commands are the rule the code
+    holds (optimizers/common/fairness.py): the same knobs in the same order, grids and bounds."""
+    import shlex
+    from pathlib import Path
+
+    from optimizers.common.fairness import RULE, SWEEP_SEEDS, VERDICT_SEEDS
+
+    root = Path(__file__).resolve().parents[1]
+    rows = [[c.strip() for c in line.strip().strip("|").split("|")]
+            for line in (root / "docs/fairness.md").read_text().splitlines() if line.startswith("| `")]
+    documented = [(m.strip("`"), k.strip("`"), [float(v) for v in grid.split(",")],
+                   tuple(float(b) for b in bounds.split(" to "))) for m, k, grid, bounds, *_ in rows]
+    assert documented == [(t.entry, k.name, [float(v) for v in k.grid], tuple(float(b) for b in k.bounds))
+                          for t in RULE.values() for k in t.knobs]
+    runner = (root / "experiments/paper-budget-v2/run.sh").read_text()
+    readme = (root / "experiments/paper-budget-v2/README.md").read_text().replace(" \\\n      ", " ")
+    for entry, tuning in RULE.items():
+        args = shlex.join(tuning.sweep_args(f"experiments/paper-budget-v2/sweep-{entry.split(':')[0]}"))
+        assert f'"${{HC[@]}}" {args} ' in runner
+        assert f"humanoid-crawl {args}\n" in readme
+    compare = f"compare ga:integral cma ppo --budget paper --seeds {VERDICT_SEEDS} --config " \
+              "experiments/paper-budget-v2/tuned.toml --out experiments/paper-budget-v2"
+    assert compare in runner and compare in readme and f"--seeds {SWEEP_SEEDS} " in runner

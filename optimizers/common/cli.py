@@ -130,6 +130,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("optimizer", help="name, optionally with a preset: ga:integral, cma, ppo, ...")
     p.add_argument("--grid", action="append", type=_key_value, default=[], metavar="KEY=[V1,V2,...]",
                    help="an option and its values, the default first (repeatable: every combination runs)")
+    p.add_argument("--extend", action="append", type=_key_value, default=[], metavar="KEY=[LOW,HIGH]",
+                   help="while KEY's chosen value is the largest (smallest) tried, add its double (half) and run "
+                        "it, up to the bounds LOW and HIGH (repeatable; docs/fairness.md)")
+    p.add_argument("--coordinate", action="store_true",
+                   help="tune the --grid knobs one at a time, in their order, each from the one before's choice "
+                        "(default: every combination)")
     p.add_argument("--seeds", type=int, help="seeds per setting, 100 .. 100+N-1 (default 2)")
     p.add_argument("--out", type=Path, help="output folder (default results/sweep-<optimizer>)")
     p.add_argument("--suite-episodes", type=int, help="episodes per drawing robustness condition (default 1)")
@@ -401,7 +407,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if not 1 <= seeds <= MAX_SEEDS:
         raise ValueError(f"--seeds must be in 1..{MAX_SEEDS} (seeds 100 .. 100+N-1 of every setting); got {seeds}")
     result = sweep(args.optimizer, grid, _problem(s, [args.optimizer]), budget, seeds, out,
-                   base_options=options, progress=not args.no_progress, trust_checkpoint=args.trust_checkpoint,
+                   base_options=options, extend=dict(args.extend), coordinate=args.coordinate,
+                   progress=not args.no_progress, trust_checkpoint=args.trust_checkpoint,
                    suite_episodes=s.get("suite_episodes", SWEEP_SUITE_EPISODES), **_evaluator(s))
     say(read_text(out / "sweep.md"), end="")
     say(f"sweep: {out / 'sweep.md'} and .json; each setting's comparison in {out}/NN-.../")

@@ -312,8 +312,11 @@ class TrainingContext(ABC):
         return self.budget.sim_seconds - self.sim_seconds_used
 
     @abstractmethod
-    def make_vec_env(self, n_envs: int) -> Any:
-        """A stable-baselines3 VecEnv of ``n_envs`` environments of the problem (with more than
+    def make_vec_env(self, n_envs: int, reward: Mapping[str, float] | None = None) -> Any:
+        """A stable-baselines3 VecEnv of ``n_envs`` environments of the problem, their reward's
+        keywords set from ``reward`` (only :data:`~optimizers.common.problem.REWARD_ENV_KWARGS`,
+        e.g. ``{"energy_weight": 2e-4}``: the trainer's own surrogate; the fitness and
+        :meth:`evaluate` stay the problem's) (with more than
         one, an equal share a core, the trainer's own process stepping one share when there are
         more environments than cores: :func:`optimizers.common.runner.vec_env_layout`; each
         bit-identical to SB3's ``SubprocVecEnv``: see :mod:`optimizers.common.vec_env`), every step of which is charged to the budget; a step that would

@@ -50,6 +50,13 @@ def check_env_id(env_id: Any, what: str, allowed: tuple[str, ...] = ()) -> None:
                          f"if you trust it")
 
 
+REWARD_ENV_KWARGS: tuple[str, ...] = ("energy_weight",)
+"""The env keywords that change the reward (``reward = distance progress - energy_weight x
+energy``, :class:`humanoid_crawl_env.HumanoidCrawlEnv`) and nothing else: not the physics, not
+``info``'s distance, energy or efficiency, so not any fitness. A trainer that learns from the
+reward may set them for its own training (:meth:`Problem.with_reward`); the problem is unchanged."""
+
+
 @dataclass(frozen=True)
 class Problem:
     """What every optimiser in a comparison is judged on: one environment, one trial length, one fitness."""
@@ -135,6 +142,17 @@ class Problem:
     def with_env_kwargs(self, **kwargs: Any) -> Problem:
         """This problem with some environment keywords changed (e.g. ``reset_noise_scale``)."""
         return dataclasses.replace(self, env_kwargs={**self.env_kwargs, **kwargs})
+
+    def with_reward(self, **kwargs: Any) -> Problem:
+        """This problem with the reward of its environments changed, and nothing else: only
+        :data:`REWARD_ENV_KWARGS` may be given (ValueError naming them otherwise). For a
+        trainer's own training environments (PPO's ``reward_energy_weight``); the problem it is
+        judged on, its fitness and its final evaluation, stays ``self``."""
+        other = sorted(set(kwargs) - set(REWARD_ENV_KWARGS))
+        if other:
+            raise ValueError(f"only the reward's keywords ({', '.join(REWARD_ENV_KWARGS)}) may change for training; "
+                             f"got {other}: they would change the problem itself")
+        return self.with_env_kwargs(**kwargs)
 
     def to_dict(self) -> dict[str, Any]:
         d = {"env_id": self.env_id, "env_kwargs": dict(self.env_kwargs),

@@ -639,7 +639,7 @@ class HarnessTrainingContext(TrainingContext):
     def sim_seconds_used(self) -> float:
         return self.meter.used
 
-    def make_vec_env(self, n_envs: int) -> Any:
+    def make_vec_env(self, n_envs: int, reward: Mapping[str, float] | None = None) -> Any:
         from stable_baselines3.common.vec_env import DummyVecEnv
 
         from .charging import ChargedVecEnv
@@ -647,7 +647,11 @@ class HarnessTrainingContext(TrainingContext):
 
         if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
             raise PluginError(f"{self.label}: ctx.make_vec_env(n_envs) needs an integer >= 1; got {n_envs!r}")
-        fns = [functools.partial(_make_env, self.problem.to_dict()) for _ in range(n_envs)]
+        try:
+            problem = self.problem.with_reward(**dict(reward or {}))
+        except ValueError as e:
+            raise PluginError(f"{self.label}: ctx.make_vec_env: {e}") from None
+        fns = [functools.partial(_make_env, problem.to_dict()) for _ in range(n_envs)]
         if n_envs == 1:
             vec = DummyVecEnv(fns)
         else:  # each environment's steps bit-identical to SubprocVecEnv's process of its own

@@ -1,24 +1,39 @@
-"""The tuning rule: every method gets the same small, charged sweep, chosen by a stated rule.
+"""The tuning rule: every method gets the same small, charged sweep, chosen by a stated rule
+(docs/fairness.md; the rule's knobs, grids and bounds per method: :mod:`.fairness`).
 
-A sweep runs one optimiser entry with each setting of a small grid of its options (every
-combination, in the order given: put the default first), on the comparison's problem, for
-``seeds`` seeds at a small budget, each setting into a compare folder of its own
-(``out/NN-key=value/``, with its table and report). Every trial of every run is charged like
-any other and the sweep's total simulated seconds are reported beside the choice.
+A sweep runs one optimiser entry with each setting of a small grid of its options, on the
+comparison's problem, for ``seeds`` seeds at a small budget, each setting into a compare folder
+of its own (``out/NN-key=value/``, with its table and report). Every trial of every run is
+charged like any other and the sweep's total simulated seconds are reported beside the choice.
 
-**The rule.** The chosen setting is the one with the highest median final fitness over its
-seeds (the statistic the comparison tables lead with), among the settings whose runs all
-finished with a finite fitness; a tie goes to the setting earlier in the grid, so with the
-default first a sweep that finds nothing better keeps the default. The sweep's optimiser
-seeds start at :data:`SWEEP_SEED_BASE`, apart from a comparison's 0, 1, 2, ..., and its final
-evaluations draw their worlds from
-:data:`~optimizers.common.robustness.VALIDATION_SEED_BASE`, apart from the comparison's held-out
-ones (on the paper's deterministic problem every trial is the same world anyway): tuning never
-chooses on the runs or the worlds the verdict is measured on.
+**Settings.** By default every combination of the grid's values, in the order given (put the
+default first). With ``coordinate``, one knob at a time in the grid's order: a pass over knob
+k runs its values with the knobs before it at their chosen values and the knobs after it left
+at the entry's defaults; a pass after the first starts from the previous pass's choice, which
+is knob k at its default, so the first value of every grid after the first must be the entry's
+default (that setting is not run twice).
+
+**Extension.** For a knob given in ``extend`` with its bounds ``(low, high)``, a chosen value
+at the edge of the values tried is not a bracketed optimum: the next doubling beyond the
+largest value (or halving below the smallest) is added and run, and the choice made again,
+until the chosen value lies strictly inside the values tried or the next value would pass
+its bound (:func:`next_value`; integers halve by floor division). With every combination, each
+extended knob grows its values and every new combination runs.
+
+**The rule.** The chosen setting (of a pass, and of the sweep) is the one with the highest
+median final fitness over its seeds (the statistic the comparison tables lead with), among
+the settings whose runs all finished with a finite fitness; a tie goes to the setting
+earlier in the grid (a pass's default first, the grid's values next, the extension's last),
+so a sweep that finds nothing better keeps the default. The sweep's optimiser seeds start at
+:data:`SWEEP_SEED_BASE`, apart from a comparison's 0, 1, 2, ..., and its final evaluations draw
+their worlds from :data:`~optimizers.common.robustness.VALIDATION_SEED_BASE`, apart from the
+comparison's (on the paper's deterministic problem every trial is the same world anyway):
+tuning never chooses on the runs or the worlds the verdict is measured on.
 
 It writes ``out/sweep.json`` and ``out/sweep.md`` (every setting, its runs, median [IQR] and
-IQM of the final fitness, simulated seconds used; the choice and the options to pass to
-``compare``). A rerun reuses every finished run, like ``compare``.
+IQM of the final fitness, simulated seconds used; each pass, its values and why it stopped;
+the choice and the options to pass to ``compare``). A rerun reuses every finished run, like
+``compare``, and so takes the same extensions again for free.
 """
 
 from __future__ import annotations
@@ -28,7 +43,7 @@ import json
 import math
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -58,9 +73,17 @@ class SweepResult:
     """Index of the chosen setting in ``settings``; None if no setting finished all its runs."""
     sim_seconds: float
     out_dir: Path
+    passes: list[dict[str, Any]] = field(default_factory=list)
+    """Each pass (one, of every combination; with ``coordinate``, one a knob): its ``knobs``, the
+    ``values`` tried (the extension's appended), the ``settings`` (indices) it chose among, its
+    ``chosen`` index and, per extended knob, why it stopped (``"interior"``, ``"bound"``)."""
+    coordinate: bool = False
+    extend: dict[str, tuple[float, float]] = field(default_factory=dict)
 
     @property
     def chosen_options(self) -> dict[str, Any] | None:
+        """The chosen setting's options: the knobs its pass and the passes before it set (a knob
+        left at the entry's default is not named)."""
         return None if self.chosen is None else dict(self.settings[self.chosen])
 
 
@@ -90,48 +113,171 @@ def _median_iqr(values: Sequence[float]) -> tuple[float, float, float]:
     return float(med), float(q1), float(q3)
 
 
-def sweep(entry: str, grid: Mapping[str, Sequence[Any]], problem: Problem, budget: Budget, seeds: int,
-          out_dir: str | Path, *, base_options: Mapping[str, Any] | None = None, evaluator: str = "process",
-          workers: int | None = None, ray_address: str | None = None, progress: bool = False,
-          suite_episodes: int = SWEEP_SUITE_EPISODES, trust_checkpoint: bool = False) -> SweepResult:
-    """Run ``entry`` with every setting of ``grid`` (on top of ``base_options``) for ``seeds``
-    seeds from :data:`SWEEP_SEED_BASE`, and choose by the module's rule. Every run of every
-    setting is checked before any starts (an unknown option, a bad value: one line)."""
-    from .comparison import compare
+Bounds = tuple[float, float]
+"""``(low, high)``: the values an extended knob may take, both included."""
 
-    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
-        raise ValueError(f"a sweep needs seeds >= 1; got {seeds!r}")
-    settings = grid_settings(grid)
-    seed_list = [SWEEP_SEED_BASE + i for i in range(seeds)]
-    name, preset = parse_entry(entry)
-    for setting in settings:  # every setting parses before anything runs
-        for s in seed_list:
-            plan(RunSpec(name, problem, budget, s, preset, {**dict(base_options or {}), **setting}))
-    out_dir = Path(out_dir)
-    rows, spent = [], 0.0
-    for i, setting in enumerate(settings):
-        folder = out_dir / setting_folder(i, setting)
-        comparison: Comparison = compare([entry], problem, budget, seed_list, folder,
-                                         options={entry: {**dict(base_options or {}), **setting}},
-                                         evaluator=evaluator, workers=workers, ray_address=ray_address,
-                                         progress=progress, trust_checkpoint=trust_checkpoint,
-                                         suite_episodes=suite_episodes, final_seed_base=VALIDATION_SEED_BASE)
+
+def _numeric(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def next_value(values: Sequence[float], chosen: float, bounds: Bounds) -> tuple[float | None, str]:
+    """The value an extension adds after ``chosen`` was chosen among ``values``, and why:
+    ``(2 x largest, "edge")`` when ``chosen`` is the largest, ``(smallest / 2, "edge")`` when it
+    is the smallest (integers: ``smallest // 2``), ``(None, "interior")`` when it lies strictly
+    inside, ``(None, "bound")`` when that value would pass ``bounds`` (or repeat one, as an
+    integer halving can)."""
+    if chosen not in values:
+        raise ValueError(f"{chosen!r} is not one of the values tried, {list(values)!r}")
+    low, high = bounds
+    if min(values) < chosen < max(values):
+        return None, "interior"
+    integer = all(isinstance(v, int) and not isinstance(v, bool) for v in values)
+    if chosen == max(values):
+        candidate = chosen * 2
+    else:
+        candidate = chosen // 2 if integer else chosen / 2
+    if not low <= candidate <= high or candidate in values:
+        return None, "bound"
+    return candidate, "edge"
+
+
+def check_extension(grid: Mapping[str, Sequence[Any]], extend: Mapping[str, Bounds]) -> None:
+    """ValueError unless every extended knob is in the grid with 2 or more positive numbers
+    inside its bounds ``(low, high)``, 0 < low <= high."""
+    for key, bounds in extend.items():
+        if key not in grid:
+            raise ValueError(f"--extend {key}: {key} is not in the grid ({', '.join(grid)})")
+        if isinstance(bounds, (str, bytes)) or not isinstance(bounds, Sequence) or len(bounds) != 2 \
+                or not all(_numeric(b) for b in bounds) or not 0 < bounds[0] <= bounds[1]:
+            raise ValueError(f"--extend {key} needs its bounds [low, high] with 0 < low <= high, e.g. "
+                             f"{key}=[0.01,1.0]; got {bounds!r}")
+        values = list(grid[key])
+        if len(values) < 2 or not all(_numeric(v) and v > 0 for v in values):
+            raise ValueError(f"an extended knob needs 2 or more positive numbers in its grid (an edge to "
+                             f"extend from); {key} has {values!r}")
+        outside = [v for v in values if not bounds[0] <= v <= bounds[1]]
+        if outside:
+            raise ValueError(f"{key}'s grid has {outside} outside its bounds {list(bounds)}")
+
+
+class _Runs:
+    """The sweep's settings, each run once (by its options) into its own folder, in the order first asked for."""
+
+    def __init__(self, entry: str, problem: Problem, budget: Budget, seeds: list[int], out_dir: Path,
+                 base: dict[str, Any], compare_kwargs: dict[str, Any]) -> None:
+        self.entry, self.problem, self.budget, self.seeds, self.out_dir = entry, problem, budget, seeds, out_dir
+        self.base, self.compare_kwargs = base, compare_kwargs
+        self.settings: list[dict[str, Any]] = []
+        self.rows: list[dict[str, Any]] = []
+        self.spent = 0.0
+
+    def check(self, setting: Mapping[str, Any]) -> None:
+        name, preset = parse_entry(self.entry)
+        for s in self.seeds:
+            plan(RunSpec(name, self.problem, self.budget, s, preset, {**self.base, **setting}))
+
+    def index(self, setting: Mapping[str, Any]) -> int:
+        """The setting's place in the sweep, its runs made (or reused from their folders) first."""
+        from .comparison import compare
+
+        key = json.dumps(dict(setting), sort_keys=True)
+        for i, known in enumerate(self.settings):
+            if json.dumps(known, sort_keys=True) == key:
+                return i
+        self.check(setting)
+        i = len(self.settings)
+        folder = self.out_dir / setting_folder(i, setting)
+        comparison: Comparison = compare([self.entry], self.problem, self.budget, self.seeds, folder,
+                                         options={self.entry: {**self.base, **setting}},
+                                         final_seed_base=VALIDATION_SEED_BASE, **self.compare_kwargs)
         done = [r for r in comparison.runs if r.status == "done" and r.run_dir.name in comparison.final]
         scores = [float(comparison.final[r.run_dir.name]["fitness"]) for r in done]
         done = [r for r, f in zip(done, scores) if math.isfinite(f)]
         scores = [f for f in scores if math.isfinite(f)]
-        spent += sum(r.sim_seconds_used for r in comparison.runs)
+        used = sum(r.sim_seconds_used for r in comparison.runs)
+        self.spent += used
         med, q1, q3 = _median_iqr(scores)
         iqm = iqm_intervals({"x": scores})["x"]
-        rows.append({"setting": dict(setting), "folder": folder.name, "runs": len(comparison.runs),
-                     "failed": len(comparison.runs) - len(done), "fitness": scores,
-                     "fitness_median": med, "fitness_q1": q1, "fitness_q3": q3,
-                     "fitness_iqm": iqm.value, "fitness_iqm_low": iqm.low, "fitness_iqm_high": iqm.high,
-                     "sim_seconds": sum(r.sim_seconds_used for r in comparison.runs)})
-    eligible = [i for i, r in enumerate(rows) if r["failed"] == 0 and r["fitness"]]
-    chosen = max(eligible, key=lambda i: (rows[i]["fitness_median"], -i)) if eligible else None
-    result = SweepResult(entry, settings, rows, chosen, spent, out_dir)
-    _write(result, problem, budget, seed_list, dict(base_options or {}))
+        self.settings.append(dict(setting))
+        self.rows.append({"setting": dict(setting), "folder": folder.name, "runs": len(comparison.runs),
+                          "failed": len(comparison.runs) - len(done), "fitness": scores,
+                          "fitness_median": med, "fitness_q1": q1, "fitness_q3": q3,
+                          "fitness_iqm": iqm.value, "fitness_iqm_low": iqm.low, "fitness_iqm_high": iqm.high,
+                          "sim_seconds": used})
+        return i
+
+    def choose(self, indices: Sequence[int]) -> int | None:
+        """The rule among ``indices``: the highest median, ties to the one listed first; None if none finished."""
+        eligible = [(p, i) for p, i in enumerate(indices) if self.rows[i]["failed"] == 0 and self.rows[i]["fitness"]]
+        if not eligible:
+            return None
+        return max(eligible, key=lambda pi: (self.rows[pi[1]]["fitness_median"], -pi[0]))[1]
+
+
+def sweep(entry: str, grid: Mapping[str, Sequence[Any]], problem: Problem, budget: Budget, seeds: int,
+          out_dir: str | Path, *, base_options: Mapping[str, Any] | None = None,
+          extend: Mapping[str, Bounds] | None = None, coordinate: bool = False, evaluator: str = "process",
+          workers: int | None = None, ray_address: str | None = None, progress: bool = False,
+          suite_episodes: int = SWEEP_SUITE_EPISODES, trust_checkpoint: bool = False) -> SweepResult:
+    """Run ``entry`` with the settings of ``grid`` (on top of ``base_options``; every combination,
+    or with ``coordinate`` one knob at a time), extended past a chosen edge value for the knobs of
+    ``extend`` within their bounds, for ``seeds`` seeds from :data:`SWEEP_SEED_BASE`, and choose
+    by the module's rule. Every setting of the grid is checked before any runs (an unknown
+    option, a bad value: one line), and every added one before it runs."""
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
+        raise ValueError(f"a sweep needs seeds >= 1; got {seeds!r}")
+    settings = grid_settings(grid)
+    check_extension(grid, extend or {})
+    bounds: dict[str, Bounds] = {k: (v[0], v[1]) for k, v in (extend or {}).items()}
+    runs = _Runs(entry, problem, budget, [SWEEP_SEED_BASE + i for i in range(seeds)], Path(out_dir),
+                 dict(base_options or {}),
+                 {"evaluator": evaluator, "workers": workers, "ray_address": ray_address, "progress": progress,
+                  "trust_checkpoint": trust_checkpoint, "suite_episodes": suite_episodes})
+    for setting in settings:  # every setting of the grid parses before anything runs
+        runs.check(setting)
+    passes: list[dict[str, Any]] = []
+    chosen: int | None = None
+    if not coordinate:
+        values = {k: list(v) for k, v in grid.items()}
+        while True:
+            indices = [runs.index(s) for s in grid_settings(values)]
+            chosen = runs.choose(indices)
+            stops, grew = {}, False
+            for key, bound in bounds.items():
+                if chosen is None:
+                    break
+                value, stops[key] = next_value(values[key], runs.settings[chosen][key], bound)
+                if value is not None:
+                    values[key].append(value)
+                    grew = True
+            if not grew:
+                break
+        passes.append({"knobs": list(grid), "values": values, "settings": indices, "chosen": chosen,
+                       "stopped": stops})
+    else:
+        fixed: dict[str, Any] = {}
+        for key in grid:
+            values = list(grid[key])
+            while True:
+                indices = [chosen if j == 0 and chosen is not None else runs.index({**fixed, key: v})
+                           for j, v in enumerate(values)]
+                picked = runs.choose(indices)
+                stop = None
+                if picked is None or key not in bounds:
+                    break
+                value, stop = next_value(values, values[indices.index(picked)], bounds[key])
+                if value is None:
+                    break
+                values.append(value)
+            passes.append({"knobs": [key], "values": {key: values}, "settings": indices, "chosen": picked,
+                           "stopped": {} if stop is None else {key: stop}})
+            chosen = picked
+            if chosen is None:
+                break
+            fixed = {**fixed, key: values[indices.index(chosen)]}
+    result = SweepResult(entry, runs.settings, runs.rows, chosen, runs.spent, Path(out_dir), passes, coordinate, bounds)
+    _write(result, problem, budget, runs.seeds, runs.base)
     return result
 
 
@@ -147,6 +293,9 @@ def _write(result: SweepResult, problem: Problem, budget: Budget, seeds: list[in
         "rule": "highest median final fitness over seeds, among settings whose runs all finished with a "
                 "finite fitness; ties to the setting earlier in the grid",
         "final_seed_base": VALIDATION_SEED_BASE,
+        "mode": "coordinate" if result.coordinate else "grid",
+        "extend": {k: list(v) for k, v in result.extend.items()},
+        "passes": result.passes,
         "settings": result.rows, "chosen": result.chosen, "chosen_options": chosen,
         "sim_seconds_total": result.sim_seconds})
     lines = [f"Sweep of {result.entry}: {len(result.settings)} setting(s) x {len(seeds)} seed(s) "
@@ -162,6 +311,7 @@ def _write(result: SweepResult, problem: Problem, budget: Budget, seeds: list[in
                      f"[{_fmt(r['fitness_q1'])}, {_fmt(r['fitness_q3'])}] | {_fmt(r['fitness_iqm'])}{ci} "
                      f"| {r['sim_seconds']:g} | {'yes' if i == result.chosen else ''} |")
     lines.append("")
+    lines += _pass_lines(result)
     if chosen is None:
         lines.append("No setting finished all its runs: nothing is chosen.")
     else:
@@ -169,6 +319,36 @@ def _write(result: SweepResult, problem: Problem, budget: Budget, seeds: list[in
                      "finished; a tie goes to the earlier setting. Chosen, for compare's TOML:")
         lines += ["", "```toml", *_toml_table(result.entry, {**base, **chosen}), "```"]
     write_text(result.out_dir / "sweep.md", "\n".join(lines) + "\n")
+
+
+def _pass_lines(result: SweepResult) -> list[str]:
+    """A line per pass: its knobs, the values tried, the choice and why its extension stopped."""
+    if not result.extend and not result.coordinate:
+        return []
+    why = {"interior": "interior: it lies inside the values tried", "edge": "at an edge, not extended",
+           "bound": "at its bound: the next halving or doubling would pass it"}
+    lines = [("One knob at a time" if result.coordinate else "Every combination")
+             + (", extended past a chosen edge value within its bounds (" +
+                "; ".join(f"{k} {v[0]:g} to {v[1]:g}" for k, v in result.extend.items()) + ")"
+                if result.extend else "") + ":", ""]
+    for n, p in enumerate(result.passes, 1):
+        values = "; ".join(f"{k} = {', '.join(f'{v:g}' if _numeric(v) else str(v) for v in vs)}"
+                           for k, vs in p["values"].items())
+        if p["chosen"] is None:
+            lines.append(f"{n}. {values}: nothing chosen (no setting finished all its runs).")
+            continue
+        chosen = result.settings[p["chosen"]]
+        picks = []
+        for k, vs in p["values"].items():
+            value = chosen.get(k, vs[0])
+            stop = p["stopped"].get(k)
+            picks.append(f"{k} = {value:g}" if _numeric(value) else f"{k} = {value}")
+            if stop is not None:
+                picks[-1] += f" ({why[stop]})"
+            elif k not in result.extend:
+                picks[-1] += " (not extended)"
+        lines.append(f"{n}. {values}: chose {', '.join(picks)}.")
+    return lines + [""]
 
 
 def _toml_value(value: Any) -> str | None:
