@@ -5,14 +5,17 @@
 
 A claim ``"X > Y"`` says that X's runs end above Y's. It reads the finished runs and their
 ``final.json`` and runs nothing; a run not yet evaluated is listed as left out. Each is judged on two measures of the
-harness's final evaluation of every run's best: the final fitness (the problem's own trial)
-and the robust fitness (the median over the robustness suite's held-out worlds), by the rule
-of ``paper_claims.py``: it **holds** when X's median is above Y's and the exact one-sided
-permutation test of P(X > Y) gives p <= 0.05 (with 3 runs against 3, only when every run of X
-beats every run of Y), **leans** when the medians lie that way with a larger p, and otherwise
-**does not hold**. One-sided, because the direction was stated before the runs; the
-comparison's ``summary.md`` tests every pair two-sided instead, and with 3 seeds a method can
-separate none.
+harness's final evaluation of every run's best: the final fitness (the problem's own trial: on
+the paper's deterministic problem, the best's training world replayed, equal to its training
+fitness bit for bit, so in-sample) and the robust fitness (the median over the robustness
+suite's worlds, each one change from the nominal world: out of sample). The rule is
+``paper_claims.py``'s and docs/fairness.md's: p is the exact two-sided permutation test of
+P(X > Y) (Mann-Whitney, every split enumerated), adjusted by Holm's correction over the
+verdict's rows (claims x measures, one family); a row **holds** when X's median is above Y's
+and its adjusted p <= 0.05, and is otherwise **not separated**, its effect (the ratio of
+medians, P(X > Y) with its interval) reported as it is. With 5 runs against 5 the smallest p is
+2 / C(10, 5) = 0.0079, under the 0.05 / 4 = 0.0125 the smallest of four rows needs; with 3
+against 3 it is 0.1, and no row can hold.
 
 ``PAPER_BUDGET_CLAIMS`` are the paper-budget campaign's, stated on 2026-12-20 while its first
 run was under way (from the ``quick`` comparison, where the GA's runs beat every CMA-ES and PPO
@@ -30,11 +33,12 @@ from optimizers import Comparison, registry
 from optimizers.common.comparison import load_finished
 from optimizers.common.runner import parse_entry
 from optimizers.common.results import write_text
-from paper_claims import TABLE_HEAD, Finding, between, finding_row, left_out
+from paper_claims import ALPHA, RULE_TEXT, TABLE_HEAD, Finding, between, finding_row, judge, left_out
 
 PAPER_BUDGET_CLAIMS = ("ga:integral > ppo", "ga:integral > cma")
 """The claims the paper-budget campaign (``experiments/paper-budget``) is judged on."""
-MEASURES = {"fitness": "final fitness", "robust_fitness": "robust fitness (held-out worlds)"}
+MEASURES = {"fitness": "final fitness (training world, replayed)",
+            "robust_fitness": "robust fitness (out-of-sample worlds)"}
 """``final.json`` keys judged, and their names in ``verdict.md``."""
 
 
@@ -70,8 +74,8 @@ def scores(comparison: Comparison, label: str, key: str) -> tuple[list[float], l
 
 
 def verdicts(comparison: Comparison, claims: Sequence[str]) -> tuple[list[Finding], list[str]]:
-    """Each claim judged on each measure, and the runs left out of a measure (``run (no robust
-    fitness)``). An entry with no finished run yet gives rows "not judged"."""
+    """Each claim judged on each measure, the rows one family (Holm), and the runs left out of a
+    measure (``run (no robust fitness)``). An entry with no finished run yet gives rows "not judged"."""
     out, lacking = [], []
     for claim in claims:
         x, y = parse_claim(claim)
@@ -81,15 +85,14 @@ def verdicts(comparison: Comparison, claims: Sequence[str]) -> tuple[list[Findin
             (xs, x_lacking), (ys, y_lacking) = scores(comparison, x, key), scores(comparison, y, key)
             lacking += [f"{run} (no {key.replace('_', ' ')})" for run in x_lacking + y_lacking]
             out.append(between(claim, name, (x, xs), (y, ys), higher=True))
-    return out, list(dict.fromkeys(lacking))
+    return judge(out), list(dict.fromkeys(lacking))
 
 
 def verdict_markdown(found: Sequence[Finding], omitted: Sequence[str], stated_before: bool) -> str:
     origin = ("The claims stated before the baselines' paper-budget runs (`PAPER_BUDGET_CLAIMS`; README, *Tuning*)"
               if stated_before else "Claims given on the command line (not known to have been stated before the runs)")
-    lines = [f"{origin}, judged by `examples/campaign_verdict.py`'s rule: holds when A's median is above B's and "
-             "the exact one-sided permutation test of P(A > B) gives p <= 0.05; leans when the median is above "
-             "with a larger p. Values: median [IQR] (n runs).", "", *TABLE_HEAD]
+    lines = [f"{origin}, judged by the rule of `examples/campaign_verdict.py` and docs/fairness.md. "
+             "Values: median [IQR] (n runs).", "", *TABLE_HEAD]
     lines += [finding_row(f) for f in found]
     holding = sum(f.verdict.startswith("holds") for f in found)
     judged = sum(not f.verdict.startswith("not judged") for f in found)
@@ -99,7 +102,9 @@ def verdict_markdown(found: Sequence[Finding], omitted: Sequence[str], stated_be
         overall = f"not yet: {len(found) - judged} of {len(found)} rows not judged ({holding} hold)"
     else:
         overall = f"no: {holding} of {len(found)} rows hold"
-    lines += ["", f"Every claim holds on every measure (the verdict as stated): {overall}."]
+    lines += ["", RULE_TEXT.format(alpha=ALPHA, rows=sum(f.p_adjusted == f.p_adjusted for f in found), within="",
+                                   every=""),
+              "", f"Every claim holds on every measure (the verdict as stated): {overall}."]
     lines += ["", "Runs left out: " + (", ".join(omitted) if omitted else "none") + "."]
     return "\n".join(lines) + "\n"
 

@@ -36,17 +36,21 @@ The paper defines none of these measures or rules; they are chosen here:
 * **Between variants** (claims 2 to 4): each variant's runs give a median [interquartile
   range] (n runs); the ratio is of medians (undefined unless both are > 0); P(A > B) is the
   probability of improvement over pairs of runs with its 95 % bootstrap interval, as in
-  ``summary.md`` (:mod:`optimizers.common.intervals`); p is the exact one-sided permutation test
-  of P(A > B) in the claimed direction (the Mann-Whitney test, ties handled exactly; one-sided
-  since the paper named the direction, where ``summary.md``'s test of two optimisers, whose
-  direction is read off the runs, is two-sided). The claim
-  **holds** when the medians lie the claimed way and p <= ``ALPHA``; it **leans** when the
-  medians lie the claimed way and p > ``ALPHA``; otherwise it **does not hold**. With 3 runs a
-  variant the smallest p is 1/20 = 0.05, reached only when every run of one beats every run of
-  the other; with fewer runs a claim cannot hold, and its verdict says so. Each row is a test
-  of its own at ``ALPHA``, with no correction for the number of rows.
-* **Within runs** (claim 1): the claim holds when the measure rises in every run, of at least
-  ``MIN_RUNS``; p is the one-sided sign test (3 rising runs of 3: p = 1/8, not significant).
+  ``summary.md`` (:mod:`optimizers.common.intervals`); p is the exact two-sided permutation test
+  of P(A > B) (the Mann-Whitney test, every split of the pooled runs enumerated, ties handled
+  exactly: :func:`~optimizers.common.intervals.permutation_p`), two-sided although the paper
+  named the direction, as every comparison here is tested.
+* **Within runs** (claim 1): each run's measure at its last generation against its first; p is
+  the exact two-sided sign test of the runs that rise (``scipy.stats.binomtest``).
+* **The family**: every row of one file is one family, and each row's p is adjusted by Holm's
+  correction over it (:func:`~optimizers.common.intervals.holm`). A row **holds** when the
+  medians (within runs: every run) lie the claimed way and its adjusted p <= ``ALPHA``; when the
+  adjusted p <= ``ALPHA`` the other way it is **separated the other way**; otherwise it is **not
+  separated**, and its effect (the ratio of medians, P(A > B) with its interval) is reported as
+  it is, with no word for which way it points. With n runs against n the smallest p is
+  2 / C(2n, n) (3 against 3: 0.1; 5 against 5: 0.0079), with n runs of a sign test 2 / 2^n (3:
+  0.25), and Holm over m rows asks the smallest of them for p <= ``ALPHA`` / m; a row whose runs
+  cannot get there says so. With fewer than ``MIN_RUNS`` runs a row is not judged.
 * **Size words**: "about twice" means a ratio in ``ABOUT_TWICE``; "slightly worse" a ratio in
   ``SLIGHTLY_LOWER``. A claim whose direction holds and whose ratio lies outside says so.
 """
@@ -54,6 +58,7 @@ The paper defines none of these measures or rules; they are chosen here:
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from collections.abc import Callable, Sequence
@@ -65,13 +70,13 @@ import numpy as np
 
 from optimizers import Comparison, load_curve
 from optimizers.common.comparison import load_finished
-from optimizers.common.intervals import (CONFIDENCE, Interval, improvement_intervals, permutation_p, reaches,
+from optimizers.common.intervals import (CONFIDENCE, Interval, holm, improvement_intervals, permutation_p, reaches,
                                          smallest_p)
 from optimizers.common.report import final_scores
 from optimizers.common.results import write_text
 
 ALPHA = 0.05
-"""Largest one-sided p at which a claim holds."""
+"""Largest Holm-adjusted two-sided p at which a claim holds (a family: the rows of one file)."""
 MIN_RUNS = 2
 """Fewest finished runs a variant (or Fig. 4) needs for a claim to be judged at all."""
 ABOUT_TWICE = (1.5, 2.5)
@@ -106,7 +111,8 @@ def drawdown(values: Sequence[float]) -> float:
 
 @dataclass(frozen=True)
 class Finding:
-    """One claim measured: A against B, the statistics and the verdict."""
+    """One claim measured: A against B, the statistics and the verdict (:func:`judge` gives the
+    verdict of a row that was judged, from its family)."""
 
     claim: str
     measure: str
@@ -118,6 +124,16 @@ class Finding:
     p_improvement: Interval | None
     p_value: float
     verdict: str
+    p_adjusted: float = math.nan
+    """``p_value`` after Holm's correction over the rows judged together (NaN until :func:`judge`)."""
+    claimed_way: bool | None = None
+    """Whether the medians (within runs: every run) lie the claimed way; None if not judged."""
+    lowest: float = math.nan
+    """The smallest p these numbers of runs can give."""
+    size_note: str = ""
+    """What the ratio says of a size word (", about twice"), for a row that holds."""
+    effect_note: str = ""
+    """The effect in words a row states whatever its verdict (within runs: "rises in 3 of 3 runs")."""
 
 
 def _median_iqr(values: Sequence[float]) -> str:
@@ -149,26 +165,18 @@ def _finite(values: Sequence[float]) -> list[float]:
 
 def between(claim: str, measure: str, a: tuple[str, Sequence[float]], b: tuple[str, Sequence[float]], higher: bool,
             size: tuple[float, float] | None = None, size_words: str = "") -> Finding:
-    """Claim: A's values are higher than B's (``higher``) or lower; judged as the module says."""
+    """Claim: A's values are higher than B's (``higher``) or lower; measured as the module says
+    (its verdict: :func:`judge`, over the rows judged together)."""
     (a_label, x), (b_label, y) = (a[0], _finite(a[1])), (b[0], _finite(b[1]))
     if len(x) < MIN_RUNS or len(y) < MIN_RUNS:
         return Finding(claim, measure, a_label, b_label, x, y, math.nan, None, math.nan,
                        f"not judged: {len(x)} and {len(y)} finished runs ({MIN_RUNS} each needed)")
     ratio = _ratio(x, y)
     p_improvement = improvement_intervals({a_label: x, b_label: y})[a_label, b_label]
-    p_value = permutation_p(x, y, "greater" if higher else "less")  # the paper named the direction
-    lowest = smallest_p(len(x), len(y), "greater")
-    claimed_way = np.median(x) > np.median(y) if higher else np.median(x) < np.median(y)
-    if not claimed_way:
-        verdict = "does not hold"
-    elif reaches(p_value, ALPHA):
-        verdict = "holds" + _size(ratio, size, size_words)
-    elif not reaches(lowest, ALPHA):
-        verdict = (f"leans (with {len(x)} and {len(y)} runs p cannot go below {lowest:.2g})"
-                   + _size(ratio, size, size_words))
-    else:
-        verdict = f"leans (p > {ALPHA:g})" + _size(ratio, size, size_words)
-    return Finding(claim, measure, a_label, b_label, x, y, ratio, p_improvement, p_value, verdict)
+    claimed_way = bool(np.median(x) > np.median(y) if higher else np.median(x) < np.median(y))
+    return Finding(claim, measure, a_label, b_label, x, y, ratio, p_improvement, permutation_p(x, y, "two-sided"),
+                   "", claimed_way=claimed_way, lowest=smallest_p(len(x), len(y), "two-sided"),
+                   size_note=_size(ratio, size, size_words), effect_note=f"{len(x)} and {len(y)} runs")
 
 
 def within(claim: str, measure: str, label: str, pairs: Sequence[tuple[float, float]]) -> Finding:
@@ -182,11 +190,34 @@ def within(claim: str, measure: str, label: str, pairs: Sequence[tuple[float, fl
         return Finding(claim, measure, a, b, last, first, math.nan, None, math.nan,
                        f"not judged: {len(pairs)} finished run(s) ({MIN_RUNS} needed)")
     rising = sum(after > before for before, after in pairs)
-    p_value = float(stats.binomtest(rising, len(pairs), 0.5, alternative="greater").pvalue)
-    significance = "significant" if reaches(p_value, ALPHA) else "not significant"
-    verdict = (f"holds in every run ({rising} of {len(pairs)}; sign test {significance} at {ALPHA:g})"
-               if rising == len(pairs) else f"does not hold: rises in {rising} of {len(pairs)} runs")
-    return Finding(claim, measure, a, b, last, first, _ratio(last, first), None, p_value, verdict)
+    p_value = float(stats.binomtest(rising, len(pairs), 0.5, alternative="two-sided").pvalue)
+    return Finding(claim, measure, a, b, last, first, _ratio(last, first), None, p_value, "",
+                   claimed_way=rising == len(pairs), lowest=2 / 2 ** len(pairs),
+                   effect_note=f"rises in {rising} of {len(pairs)} runs")
+
+
+def judge(found: Sequence[Finding]) -> list[Finding]:
+    """The rows of one file, one family: each judged row's p adjusted by Holm's correction over
+    the judged rows and its verdict by the module's rule; rows not judged are left as they are."""
+    adjusted = holm([f.p_value if not f.verdict else math.nan for f in found])
+    family = sum(math.isfinite(p) for p in adjusted)
+    out = []
+    for f, p in zip(found, adjusted):
+        if f.verdict:  # not judged
+            out.append(f)
+            continue
+        if reaches(p, ALPHA):
+            verdict = ("holds" + f.size_note) if f.claimed_way else "separated the other way"
+        else:
+            verdict = "not separated"
+            notes = [f.effect_note] if f.effect_note.startswith("rises") else []
+            if not reaches(f.lowest * family, ALPHA):
+                runs = f.effect_note if not f.effect_note.startswith("rises") else f"{len(f.a_values)} runs"
+                notes.append(f"{runs}: p >= {f.lowest:.2g}"
+                             + (f"; the smallest of {family} rows needs {ALPHA / family:.3g}" if family > 1 else ""))
+            verdict += f" ({'; '.join(notes)})" if notes else ""
+        out.append(dataclasses.replace(f, p_adjusted=p, verdict=verdict))
+    return out
 
 
 def _curves(comparison: Comparison, label: str) -> list[Curve]:
@@ -213,7 +244,8 @@ FINAL_BEST = "final evaluation of the best"
 
 
 def findings(fig4: Comparison, fig7: Comparison) -> list[Finding]:
-    """Every claim of the module docstring, measured on the two figures' comparisons."""
+    """Every claim of the module docstring, measured on the two figures' comparisons and judged
+    as one family (:func:`judge`)."""
     best = final_scores(fig7)
     curves: dict[str, list[Curve]] = {}  # each variant's curves, read once
 
@@ -242,7 +274,7 @@ def findings(fig4: Comparison, fig7: Comparison) -> list[Finding]:
     for preset in ("symmetric", "antisymmetric"):
         out += rows(f"§4: {preset} slightly worse", f"ga:{preset}", "ga:integral", ["final population mean", FINAL_BEST],
                     higher=False, size=SLIGHTLY_LOWER, size_words="slightly worse")
-    return out
+    return judge(out)
 
 
 def left_out(*comparisons: Comparison, unfinished: Sequence[str] = ()) -> list[str]:
@@ -258,15 +290,23 @@ def _p_cell(p: Interval | None) -> str:
     return "-" if p is None else f"{p.value:.2f} [{p.low:.2f}, {p.high:.2f}]"
 
 
-TABLE_HEAD = [f"| claim | measure | A | B | A / B | P(A > B) [{CONFIDENCE:.0%} CI] | p | verdict |",
-              "|---|---|---|---|---|---|---|---|"]
+TABLE_HEAD = [f"| claim | measure | A | B | A / B | P(A > B) [{CONFIDENCE:.0%} CI] | p | p, Holm | verdict |",
+              "|---|---|---|---|---|---|---|---|---|"]
 """The head of a table of findings (``claims.md``, ``campaign_verdict.py``'s ``verdict.md``)."""
 
 
 def finding_row(f: Finding) -> str:
     """One finding as a row under ``TABLE_HEAD``."""
     return (f"| {f.claim} | {f.measure} | {f.a}: {_median_iqr(f.a_values)} | {f.b}: {_median_iqr(f.b_values)} "
-            f"| {f.ratio:.2f} | {_p_cell(f.p_improvement)} | {f.p_value:.3g} | {f.verdict} |")
+            f"| {f.ratio:.2f} | {_p_cell(f.p_improvement)} | {f.p_value:.3g} | {f.p_adjusted:.3g} | {f.verdict} |")
+
+
+RULE_TEXT = (
+    "p: the exact two-sided permutation (Mann-Whitney) test of P(A > B), every split of the pooled runs "
+    "enumerated{within}; p, Holm: adjusted by Holm's correction over the {rows} rows judged here, one family. "
+    "A row holds when the medians{every} lie the claimed way and the adjusted p <= {alpha:g}; otherwise it is "
+    "not separated, and A / B and P(A > B) are its effect as measured.")
+"""How a table of findings is judged, for the line under it (``claims.md``, ``verdict.md``)."""
 
 
 def claims_markdown(found: Sequence[Finding], scale_name: str, omitted: Sequence[str] = ()) -> str:
@@ -275,13 +315,13 @@ def claims_markdown(found: Sequence[Finding], scale_name: str, omitted: Sequence
              "`examples/paper_claims.py`. Values: median [IQR] (n runs).", "", *TABLE_HEAD]
     lines += [finding_row(f) for f in found]
     lines += ["", "Runs left out: " + (", ".join(omitted) if omitted else "none") + ".",
-              "", f"Between variants a claim holds when the medians lie the claimed way and the exact one-sided "
-                  f"permutation (Mann-Whitney) p <= {ALPHA:g}, leans when they lie that way with a larger p; "
-                  "each row is its own test, with no correction for the number of rows. Within runs (Fig. 4) "
-                  f"it holds when the measure rises in every run (p: one-sided sign test). \"About twice\": "
-                  f"{ABOUT_TWICE[0]:g} to {ABOUT_TWICE[1]:g}; \"slightly worse\": {SLIGHTLY_LOWER[0]:g} to "
-                  f"{SLIGHTLY_LOWER[1]:g}. Backsliding: the population mean's falls from one generation to the next "
-                  "summed, or its largest fall below an earlier peak, over its peak."]
+              "", RULE_TEXT.format(alpha=ALPHA, rows=sum(math.isfinite(f.p_adjusted) for f in found),
+                                   within=" (within runs, Fig. 4: the exact two-sided sign test)",
+                                   every=" (within runs: every run)"),
+              f"\"About twice\": {ABOUT_TWICE[0]:g} to {ABOUT_TWICE[1]:g}; \"slightly worse\": {SLIGHTLY_LOWER[0]:g} to "
+              f"{SLIGHTLY_LOWER[1]:g}. Backsliding: the population mean's falls from one generation to the next "
+              "summed, or its largest fall below an earlier peak, over its peak. \"Final evaluation of the best\": "
+              "on this deterministic problem, the best's own training world replayed (in-sample)."]
     return "\n".join(lines) + "\n"
 
 

@@ -1,5 +1,6 @@
 """examples/campaign_verdict.py on committed comparisons: a claim stated with its direction is
-judged one-sided on the final and the robust fitness, runs missing from a measure are named,
+judged on the final and the robust fitness by the exact two-sided test with Holm's correction
+over the verdict's rows (docs/fairness.md), runs missing from a measure are named,
 bad claims are refused with the accepted form, and the README states the paper-budget claims
 the script judges."""
 
@@ -31,26 +32,50 @@ def _verdicts(folder: Path) -> list[tuple[str, str, str]]:
     return [(r[0].strip(), r[1], r[-1].strip()) for r in rows]
 
 
-def test_every_ga_run_above_every_ppo_run_holds_and_the_reverse_does_not(quick):
+FINAL, ROBUST_FITNESS = "final fitness (training world, replayed)", "robust fitness (out-of-sample worlds)"
+
+
+def _five_seeds(folder: Path, labels: tuple[str, ...]) -> None:
+    """Seeds 3 and 4 of each label, made up from seeds 0 and 1 (their final and robust fitness
+    times 1.01): 5 runs a method, as the second edition's verdict has."""
+    for label in labels:
+        for seed, source in ((3, 0), (4, 1)):
+            run = folder / f"{label}-seed{seed}"
+            shutil.copytree(folder / f"{label}-seed{source}", run)
+            spec = json.loads((run / "run.json").read_text())
+            (run / "run.json").write_text(json.dumps({**spec, "seed": seed}))
+            final = json.loads((run / "final.json").read_text())
+            final.update({k: final[k] * 1.01 for k in ("fitness", "robust_fitness")})
+            (run / "final.json").write_text(json.dumps(final))
+
+
+def test_five_runs_each_all_above_hold_after_holms_correction_and_three_cannot(quick):
     before = {p.relative_to(quick) for p in quick.rglob("*") if p.is_file()}
     assert campaign_verdict.main([str(quick), "--claim", "ga > ppo", "--claim", "ppo > cma"]) == 0
-    assert _verdicts(quick) == [("ga > ppo", "final fitness", "holds"),
-                                ("ga > ppo", "robust fitness (held-out worlds)", "holds"),
-                                ("ppo > cma", "final fitness", "does not hold"),
-                                ("ppo > cma", "robust fitness (held-out worlds)", "does not hold")]
+    assert {p.relative_to(quick) for p in quick.rglob("*") if p.is_file()} == before | {Path("verdict.md")}
+    not_reached = "not separated (3 and 3 runs: p >= 0.1; the smallest of 4 rows needs 0.0125)"
+    assert _verdicts(quick) == [("ga > ppo", FINAL, not_reached), ("ga > ppo", ROBUST_FITNESS, not_reached),
+                                ("ppo > cma", FINAL, not_reached), ("ppo > cma", ROBUST_FITNESS, not_reached)]
     text = (quick / "verdict.md").read_text()
     assert text.startswith("Claims given on the command line (not known to have been stated before the runs)")
-    assert "| 0.05 | holds |" in text and "Runs left out: none." in text
-    assert "(the verdict as stated): no: 2 of 4 rows hold." in text
-    assert {p.relative_to(quick) for p in quick.rglob("*") if p.is_file()} == before | {Path("verdict.md")}
+    assert "| 1.00 [1.00, 1.00] | 0.1 | 0.4 | not separated" in text and "Runs left out: none." in text
+    assert "(the verdict as stated): no: 0 of 4 rows hold." in text
+    _five_seeds(quick, ("ga", "ppo"))
+    assert campaign_verdict.main([str(quick), "--claim", "ga > ppo", "--claim", "ppo > ga"]) == 0
+    assert _verdicts(quick) == [("ga > ppo", FINAL, "holds"), ("ga > ppo", ROBUST_FITNESS, "holds"),
+                                ("ppo > ga", FINAL, "separated the other way"),
+                                ("ppo > ga", ROBUST_FITNESS, "separated the other way")]
+    assert "| 1.00 [1.00, 1.00] | 0.00794 | 0.0317 | holds |" in (quick / "verdict.md").read_text()  # 4 x 2/252
 
 
-def test_medians_the_claimed_way_without_every_run_above_lean(tmp_path):
+def test_medians_the_claimed_way_without_every_run_above_are_not_separated(tmp_path):
     copy = tmp_path / "quick-robust"
     shutil.copytree(ROBUST, copy)
     assert campaign_verdict.main([str(copy), "--claim", "cma > ppo"]) == 0
-    assert _verdicts(copy) == [("cma > ppo", "final fitness", "leans (p > 0.05)"),
-                               ("cma > ppo", "robust fitness (held-out worlds)", "does not hold")]
+    verdicts = _verdicts(copy)
+    assert [v[:2] for v in verdicts] == [("cma > ppo", FINAL), ("cma > ppo", ROBUST_FITNESS)]
+    assert all(v[2].startswith("not separated") for v in verdicts)
+    assert "lean" not in (copy / "verdict.md").read_text()
 
 
 def test_runs_without_a_measure_or_unfinished_are_named_and_the_stated_claims_wait_for_their_runs(quick):
@@ -60,9 +85,10 @@ def test_runs_without_a_measure_or_unfinished_are_named_and_the_stated_claims_wa
     final.write_text(json.dumps(doc))
     (quick / "ppo-seed2" / "result.json").unlink()  # as if still running
     assert campaign_verdict.main([str(quick), "--claim", "ga > ppo"]) == 0
-    assert _verdicts(quick) == [("ga > ppo", "final fitness", "leans (with 3 and 2 runs p cannot go below 0.1)"),
-                                ("ga > ppo", "robust fitness (held-out worlds)",
-                                 "leans (with 2 and 2 runs p cannot go below 0.17)")]
+    assert _verdicts(quick) == [("ga > ppo", FINAL, "not separated (3 and 2 runs: p >= 0.2; the smallest of 2 rows "
+                                                    "needs 0.025)"),
+                                ("ga > ppo", ROBUST_FITNESS, "not separated (2 and 2 runs: p >= 0.33; the smallest "
+                                                             "of 2 rows needs 0.025)")]
     text = (quick / "verdict.md").read_text()
     assert "Runs left out: ppo-seed2 (unfinished), ga-seed1 (no robust fitness)." in text
     # the default claims are the paper-budget campaign's: here its ga:integral has no runs

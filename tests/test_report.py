@@ -17,7 +17,7 @@ from scipy import stats
 
 from optimizers import Budget, Problem, compare, registry
 from optimizers.common.comparison import summarize
-from optimizers.common.intervals import improvement_probability, iqm, iqm_intervals, permutation_p, separations
+from optimizers.common.intervals import holm, improvement_probability, iqm, iqm_intervals, permutation_p, separations
 
 HOSTILE = """</pre><script>window.pwned = 1</script><img src=x onerror="window.pwned = 2">'&amp;"""
 """An option value that would run script if the page built HTML from strings."""
@@ -110,6 +110,16 @@ def test_interval_statistics_definitions():
     assert (far.higher, far.lower, far.p_value, far.separated) == ("b", "a", pytest.approx(2 / 70), True)
     close = separations({"a": [1.0, 2.0, 3.0], "b": [5.0, 6.0, 7.0]})[0]
     assert (close.p_improvement.value, close.p_value, close.separated, close.reachable()) == (1.0, 0.1, False, False)
+    # Holm's correction over a family: the i-th smallest of m times (m - i + 1), non-decreasing, NaN left out
+    assert holm([0.01, 0.04, 0.03]) == pytest.approx([0.03, 0.06, 0.06])
+    assert holm([0.5, 0.9]) == pytest.approx([1.0, 1.0]) and holm([np.nan, 0.02]) == [pytest.approx(np.nan, nan_ok=True), 0.02]
+    # three optimisers are three pairs: 5 runs against 5, each clean, all hold (3 x 2/252 = 0.024);
+    # 4 against 4 cannot (3 x 2/70 = 0.086), and the table says so
+    five = separations({"a": [1.0, 2, 3, 4, 5], "b": [6.0, 7, 8, 9, 10], "c": [11.0, 12, 13, 14, 15]})
+    assert [(f.p_value, f.p_adjusted, f.separated) for f in five] == [(pytest.approx(2 / 252), pytest.approx(6 / 252),
+                                                                       True)] * 3
+    four = separations({"a": [1.0, 2, 3, 4], "b": [6.0, 7, 8, 9], "c": [11.0, 12, 13, 14]})
+    assert all(f.p_adjusted == pytest.approx(6 / 70) and not f.separated and not f.reachable() for f in four)
     one = iqm_intervals({"a": [1.0], "b": [2.0, 2.0, 2.0], "c": []})
     assert one["a"].value == 1.0 and np.isnan(one["a"].low)  # one run: no interval
     assert (one["b"].low, one["b"].high) == (2.0, 2.0) and np.isnan(one["c"].value)

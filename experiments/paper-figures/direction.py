@@ -15,13 +15,15 @@ the distance) and the end of the 20 s trial; the body starts facing +x:
 - **off-axis angle**: the angle between the start-to-end displacement and the body's
   forwards-backwards axis, in degrees (0 = straight forwards or backwards, 90 = sideways).
 
-The rule, stated before these numbers were first computed (2026-12-24), is ``claims.md``'s
-(``examples/paper_claims.py``'s ``between``: the medians the claimed way and the exact one-sided
-permutation p <= 0.05 hold; the medians the claimed way with a larger p lean):
+The rule is ``claims.md``'s (``examples/paper_claims.py``'s ``between`` and ``judge``; docs/fairness.md):
+the exact two-sided permutation test of P(A > B), Holm's correction over this file's five rows (one
+family); a row holds when the medians lie the claimed way and its adjusted p <= 0.05, and is
+otherwise not separated. The rows, stated before these numbers were first computed:
 - straightness: Fig. 7's `efficiency` runs above Fig. 4's `distance` runs (3 against 3);
 - off-axis angle: `symmetric`, and `antisymmetric`, each below the three unconstrained presets
-  pooled (`efficiency`, `annealed`, `integral`: 3 runs against 9, which can reach p = 0.05),
-  and, as claims.md sets (anti)symmetry against it, below `integral` alone (3 against 3).
+  pooled (`efficiency`, `annealed`, `integral`: 3 runs against 9, smallest two-sided p
+  2 / C(12, 3) = 0.0091), and, as claims.md sets (anti)symmetry against it, below `integral`
+  alone (3 against 3: 0.1). Over 5 rows Holm asks the smallest for 0.01.
 
     .venv/bin/python experiments/paper-figures/direction.py [RUNS_DIR]   # default: runs-paper
 
@@ -40,7 +42,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1] / "examples"))
 
-from paper_claims import TABLE_HEAD, _median_iqr, between, finding_row  # noqa: E402  (examples/ is not a package)
+from paper_claims import TABLE_HEAD, _median_iqr, between, finding_row, judge  # noqa: E402  (examples/ is not a package)
 
 from optimizers.common.controller_files import load_controller  # noqa: E402
 from optimizers.common.results import write_text  # noqa: E402
@@ -95,7 +97,7 @@ def main(runs: Path) -> None:
             angles.setdefault(preset, []).append(angle)
             rows.append(f"| {folder}/{run.name} | {distance:.2f} | {straightness:.2f} | {angle:.1f} |")
     free = [a for p in ("efficiency", "annealed", "integral") for a in angles[p]]
-    findings = [
+    findings = judge([
         between("§3: efficiency fitness moves straighter than distance fitness", "straightness (distance / path)",
                 ("ga:efficiency", straight["efficiency"]), ("ga:distance", straight["distance"]), higher=True),
         between("§4: symmetric moves forwards or backwards", "off-axis angle, degrees",
@@ -106,7 +108,7 @@ def main(runs: Path) -> None:
                 ("ga:symmetric", angles["symmetric"]), ("ga:integral", angles["integral"]), higher=False),
         between("§4: antisymmetric moves forwards or backwards", "off-axis angle, degrees",
                 ("ga:antisymmetric", angles["antisymmetric"]), ("ga:integral", angles["integral"]), higher=False),
-    ]
+    ])
     presets = ["| preset | straightness | off-axis angle, degrees |", "|---|---|---|"]
     presets += [f"| {p} | {_median_iqr(straight[p])} | {_median_iqr(angles[p])} |" for p in straight]
     text = "\n".join([

@@ -21,15 +21,20 @@ three optimisers' IQM took 3.1 s and of the six probabilities of improvement 21.
 The numbers are deterministic: every bootstrap draws from ``BOOTSTRAP_SEED``.
 
 Whether two optimisers' runs are told apart at all is a permutation test of the probability of
-improvement (the Mann-Whitney test, ties handled exactly): :func:`permutation_p`, and
-:func:`separations` for every pair of a comparison at ``SIGNIFICANCE``. With few runs the
-bootstrap interval can look decisive (every resample of 3 runs that all beat 3 others gives
-P = 1) while the test cannot reach 0.05: with n and m runs its smallest two-sided p is
-2 / C(n + m, n), 0.1 for 3 against 3.
+improvement (the Mann-Whitney test, ties handled exactly): :func:`permutation_p`, exact by
+enumerating every split of the pooled runs up to ``EXACT_SPLITS`` (the two-sided p twice the
+smaller one-sided one, capped at 1: scipy's ``mannwhitneyu(method="exact")`` where no runs tie),
+and :func:`separations` for every pair of a comparison at ``SIGNIFICANCE``, with Holm's
+correction over the pairs (:func:`holm`). With few runs the bootstrap interval can look decisive
+(every resample of 3 runs that all beat 3 others gives P = 1) while the test cannot reach 0.05:
+with n and m runs its smallest two-sided p is 2 / C(n + m, n), 0.1 for 3 against 3 and 0.0079
+for 5 against 5; over a family of m tests Holm's correction asks the smallest of them for
+p <= 0.05 / m.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -176,31 +181,50 @@ def smallest_p(n: int, m: int, alternative: str = "two-sided") -> float:
     return min(1.0, 2 * one_sided) if alternative == "two-sided" else one_sided
 
 
+def holm(p_values: Sequence[float]) -> list[float]:
+    """Holm's step-down adjusted p values of a family of tests, in the order given (Holm 1979, "A
+    simple sequentially rejective multiple test procedure"): the i-th smallest of m finite p times
+    (m - i + 1), made non-decreasing in that order and capped at 1. A test rejects at level alpha
+    when its adjusted p is at most alpha, which holds the family's chance of any false rejection
+    to alpha. NaN p values (tests not made) stay NaN and do not count in m."""
+    finite = sorted((p, i) for i, p in enumerate(p_values) if math.isfinite(p))
+    out = [math.nan] * len(p_values)
+    running = 0.0
+    for rank, (p, i) in enumerate(finite):
+        running = max(running, min(1.0, (len(finite) - rank) * p))
+        out[i] = running
+    return out
+
+
 @dataclass(frozen=True)
 class Separation:
     """Two optimisers, the one whose runs more often end above first (P(higher > lower) >= 1/2),
-    that probability with its interval, the two-sided permutation p, and whether it reaches
-    ``SIGNIFICANCE``."""
+    that probability with its interval, the two-sided permutation p, that p adjusted by Holm's
+    correction over the ``family`` of pairs tested together, and whether it reaches ``SIGNIFICANCE``."""
 
     higher: str
     lower: str
     p_improvement: Interval
     p_value: float
     runs: tuple[int, int]
+    p_adjusted: float = math.nan
+    family: int = 1
 
     @property
     def separated(self) -> bool:
-        return reaches(self.p_value)
+        """Whether the Holm-adjusted p is at most ``SIGNIFICANCE``."""
+        return reaches(self.p_adjusted)
 
     def reachable(self) -> bool:
-        """Whether these numbers of runs can reach ``SIGNIFICANCE`` at all."""
-        return reaches(smallest_p(*self.runs))
+        """Whether these numbers of runs can reach ``SIGNIFICANCE`` at all, in a family of this size
+        (Holm: the smallest p of ``family`` tests must be at most ``SIGNIFICANCE / family``)."""
+        return reaches(smallest_p(*self.runs) * self.family)
 
 
 def separations(scores: Mapping[str, Sequence[float]]) -> list[Separation]:
     """Every pair of optimisers with 2 runs or more each (in the order of ``scores``), the one
-    with P(X > Y) >= 1/2 first, tested two-sided (the direction is read off the runs). At
-    P = 1/2 the first-named is first."""
+    with P(X > Y) >= 1/2 first, tested two-sided (the direction is read off the runs), the pairs
+    one family for Holm's correction. At P = 1/2 the first-named is first."""
     clean = {k: v for k, v in _clean(scores).items() if len(v) >= 2}
     intervals = improvement_intervals(clean)
     labels = list(clean)
@@ -210,4 +234,5 @@ def separations(scores: Mapping[str, Sequence[float]]) -> list[Separation]:
             hi, lo = (b, a) if intervals[b, a].value > 0.5 else (a, b)
             out.append(Separation(hi, lo, intervals[hi, lo], permutation_p(clean[hi], clean[lo]),
                                   (len(clean[hi]), len(clean[lo]))))
-    return out
+    adjusted = holm([f.p_value for f in out])
+    return [dataclasses.replace(f, p_adjusted=a, family=len(out)) for f, a in zip(out, adjusted)]

@@ -149,9 +149,10 @@ def improvement_table(rows: Sequence[dict[str, Any]]) -> list[list[str]]:
 SEPARATION_NOTE = (
     "Each pair, the one whose runs more often end above first: P(higher's final fitness > lower's) [{ci}] "
     "and the two-sided permutation test of it (Mann-Whitney; the direction is read off the runs; exact up to "
-    "9 runs against 9, else 50,000 random splits); separated when p <= {level:g}. With n and m runs p "
-    "cannot go below 2 / C(n + m, n): 0.1 for 3 against 3, so 3 seeds a method never separate two methods "
-    "by this test, however far apart; more seeds can.")
+    "9 runs against 9, else 50,000 random splits), with Holm's correction over the pairs; separated when the "
+    "adjusted p <= {level:g}. With n and m runs p cannot go below 2 / C(n + m, n): 0.1 for 3 against 3, so 3 "
+    "seeds a method never separate two methods by this test, however far apart; 5 against 5 can (0.0079), "
+    "and over 3 pairs Holm asks the smallest for p <= 0.05 / 3.")
 """How the separation table is judged (summary.md and report.html): see :func:`separation_note`."""
 
 
@@ -161,17 +162,19 @@ def separation_note() -> str:
 
 def separation_table(comparison: Comparison) -> list[list[str]]:
     """Whether the runs tell each pair of optimisers apart (:func:`.intervals.separations`), as
-    text cells: higher, lower, P(higher > lower) [CI], p, separated."""
+    text cells: higher, lower, P(higher > lower) [CI], p, p adjusted (Holm), separated."""
     table = []
     for f in separations(final_scores(comparison)):
         if f.separated:
             word = "yes"
         elif not f.reachable():
-            word = f"no: {f.runs[0]} and {f.runs[1]} runs cannot (smallest p {smallest_p(*f.runs):.2g})"
+            word = f"no: {f.runs[0]} and {f.runs[1]} runs cannot (smallest p {smallest_p(*f.runs):.2g}"
+            word += f", {f.family} pairs)" if f.family > 1 else ")"
         else:
             word = "no"
         p = f.p_improvement
-        table.append([f.higher, f.lower, _interval(p.value, p.low, p.high), f"{f.p_value:.3g}", word])
+        table.append([f.higher, f.lower, _interval(p.value, p.low, p.high), f"{f.p_value:.3g}",
+                      f"{f.p_adjusted:.3g}", word])
     return table
 
 
@@ -180,9 +183,9 @@ def separation_lines(comparison: Comparison) -> list[str]:
     table = separation_table(comparison)
     if not table:
         return []
-    return (["", f"Told apart? {separation_note()}", "", "| higher | lower | P(higher > lower) | p | separated |",
-             "|---|---|---|---|---|"] + ["| " + " | ".join([*map(cell_text, cells[:2]), *cells[2:]]) + " |"
-                                         for cells in table])
+    return (["", f"Told apart? {separation_note()}", "", "| higher | lower | P(higher > lower) | p | p, Holm | separated |",
+             "|---|---|---|---|---|---|"] + ["| " + " | ".join([*map(cell_text, cells[:2]), *cells[2:]]) + " |"
+                                             for cells in table])
 
 
 def stretches(sessions: Sequence[dict[str, Any]]) -> list[tuple[float, str]]:
