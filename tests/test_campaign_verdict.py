@@ -118,3 +118,24 @@ def test_the_readme_states_the_claims_the_script_judges_by_default():
     stated = stated[stated.index("The claims are"):stated.index(", each on the final fitness")]
     claims = re.findall(r"`([^`]+)`", stated)
     assert tuple(claims) == campaign_verdict.PAPER_BUDGET_CLAIMS
+
+
+def test_the_readme_quotes_the_paper_budget_verdict_as_verdict_md_has_it():
+    """The README's verdict paragraph and its results in brief give verdict.md's ratios, its p and
+    Holm-adjusted p, and say no more than its verdicts do."""
+    rows = [[c.strip() for c in line.strip().strip("|").split("|")]
+            for line in (ROOT / "experiments/paper-budget/verdict.md").read_text().splitlines()
+            if line.startswith("| ") and not line.startswith("| claim")]
+    readme = (ROOT / "README.md").read_text()
+    paragraph = readme[readme.index("**The verdict** (`experiments/paper-budget/verdict.md`"):]
+    paragraph = paragraph[:paragraph.index("**What we see.**")]
+    brief = readme[readme.index("- **GA against CMA-ES and PPO at the paper budget**"):]
+    brief = brief[:brief.index("\n- **", 1)]
+    for text in (paragraph, brief):
+        text = " ".join(text.split())
+        for c in rows:
+            assert f"{c[4]}x" in text, c[4]
+        (p,), (adjusted,) = {c[6] for c in rows}, {c[7] for c in rows}
+        assert f"p = {p}" in text and f"{adjusted} after Holm" in text
+        if not any(c[8].startswith("holds") for c in rows):
+            assert re.search(r"not separated|no row is separated", text) and "holds" not in text

@@ -156,9 +156,13 @@ def test_committed_small_scale_claims_are_what_the_rules_give_for_its_runs(tmp_p
     assert written == {p.relative_to(SMALL) for p in SMALL.rglob("*") if p.is_file()}
 
 
-def test_the_readme_quotes_the_committed_small_scale_claims_row_for_row():
+@pytest.mark.parametrize("folder", ["paper-figures-small", "paper-figures"])
+def test_the_readme_quotes_the_committed_claims_row_for_row(folder):
+    """README's tables of the claims at each scale give each row's ratio, p, Holm-adjusted p and
+    verdict as the committed claims.md has them."""
     readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
-    for line in (SMALL / "claims.md").read_text().splitlines():
+    claims = SMALL.parent / folder / "claims.md"
+    for line in claims.read_text().splitlines():
         if line.startswith("| ") and not line.startswith("| claim"):
             c = [cell.strip() for cell in line.strip().strip("|").split("|")]
-            assert f"| {c[0]} | {c[1]} | {c[4]} | {c[6]} | {c[7]} |" in readme, c
+            assert f"| {c[0]} | {c[1]} | {c[4]} | {c[6]} | {c[7]} | {c[8]} |" in readme, c
