@@ -33,6 +33,9 @@ The paper defines none of these measures or rules; they are chosen here:
 * **Backsliding** of a curve, two ways: the sum of its falls from one generation to the next,
   and its largest fall below an earlier peak; each as a fraction of its highest value (0: it
   never falls). The first counts every slip, noise included; the second only the deepest.
+* **Final evaluation of the best**: the harness's ``final.json``. On the paper's deterministic
+  problem it is the best's own training world replayed, equal to its training fitness bit for
+  bit: exact, but in-sample (the robustness suite's worlds are the out-of-sample measure).
 * **Between variants** (claims 2 to 4): each variant's runs give a median [interquartile
   range] (n runs); the ratio is of medians (undefined unless both are > 0); P(A > B) is the
   probability of improvement over pairs of runs with its 95 % bootstrap interval, as in
@@ -240,7 +243,8 @@ MEASURES: dict[str, Callable[[Curve], float]] = {
 }
 """The measures of one run's curve that the claims compare, by name."""
 FINAL_BEST = "final evaluation of the best"
-"""The harness's final evaluation of each run's best (``final.json``), the other measure."""
+"""The harness's final evaluation of each run's best (``final.json``), the other measure: on a
+deterministic problem, its training world replayed."""
 
 
 def findings(fig4: Comparison, fig7: Comparison) -> list[Finding]:
