@@ -157,6 +157,13 @@ def test_reward_energy_weight_changes_the_training_reward_and_nothing_else(tmp_p
     assert "reward_energy_weight" not in harness.plan(harness.RunSpec("ppo", PROBLEM, budget, 0)).doc["config"]
     with pytest.raises(ValueError, match="reward_energy_weight must be"):
         PPOConfig(reward_energy_weight=-1e-4)
+    # a whole run with it: trained on its reward, judged on the problem's fitness and recorded so
+    run = harness.run("ppo", PROBLEM, BUDGET, seed=0, run_dir=tmp_path / "run",
+                      options={**TINY, "reward_energy_weight": 0.5})
+    assert run.status == "done" and run.sim_seconds_used <= BUDGET.sim_seconds
+    assert json.loads((run.run_dir / "run.json").read_text())["config"]["reward_energy_weight"] == 0.5
+    best = json.loads((run.run_dir / "best.json").read_text())
+    assert Problem.from_dict(best["problem"]) == PROBLEM
 
 
 def test_loader_is_registered_and_refuses_missing_files(tmp_path):
