@@ -34,11 +34,6 @@ class StringStatistic(RandomSearch):
         return {"spread": "hello"}
 
 
-class ReservedStatistic(RandomSearch):
-    def _tell(self, controllers, fitness):
-        return {"batch_best": 1.0}
-
-
 class NanStatistic(RandomSearch):
     def _tell(self, controllers, fitness):
         return {"spread": float("nan")}
@@ -69,11 +64,6 @@ class SilentTrainer(Trainer):
         pass
 
 
-class StatisticTrainer(SilentTrainer):
-    def train(self, ctx):
-        ctx.log(ctx.evaluate(_gait()), median=2.0)
-
-
 class OwnKindTrainer(SilentTrainer):
     def train(self, ctx):
         result = ctx.evaluate(_gait())
@@ -97,12 +87,10 @@ class NoBudgetSaid(SilentTrainer):
     (ArraysSearch, "arrays_search._ask() must return a non-empty list of JsonController; got ndarray"),
     (EmptySearch, "empty_search._ask() must return a non-empty list of JsonController; got an empty list"),
     (StringStatistic, "string_statistic._tell(): statistic 'spread' must be a finite float; got str 'hello'"),
-    (ReservedStatistic, "reserved_statistic._tell(): statistic 'batch_best' is reserved for the harness"),
     (NanStatistic, "nan_statistic._tell(): statistic 'spread' must be a finite float; got nan"),
     (ExitingSearch, "exiting_search: tell() raised SystemExit: 3"),
     (BrokenControllerSearch, "broken_controller_search: a trial of a controller from ask() raised ValueError"),
     (SilentTrainer, "silent_trainer: train() returned without logging a point"),
-    (StatisticTrainer, "statistic_trainer: ctx.log(): statistic 'median' is reserved for the harness"),
     (OwnKindTrainer, "own_kind_trainer: ctx.save_best(): no loader is registered for controller kind 'no_such_kind'"),
 ])
 def test_a_contract_violation_is_one_line_naming_the_plugin_and_fails_the_run(cls, message, tmp_path, tiny_problem,

@@ -14,15 +14,24 @@ Fitness is higher-better. Every optimiser is built as ``cls(config, problem, see
 budget=budget)``; all its randomness must come from generators seeded by ``seed``.
 Whatever a plugin returns is checked where it enters the harness, and a violation is a
 :class:`PluginError`: one line naming the plugin, the method and what was expected.
+
+The contract has a version, :data:`PLUGIN_CONTRACT`, that moves with the package's release
+number (semantic versioning: while the package is 0.x, a contract change bumps the minor
+version). A change deprecates before it removes: a plugin written to the previous contract
+keeps working, with a :class:`PluginContractWarning` that names the change and the fix, for at
+least one minor version (:data:`DEPRECATED_REMOVED_IN`). The changes and their migration are in
+the CHANGELOG and on the docs' plugin page.
 """
 
 from __future__ import annotations
 
+import abc
 import ast
 import dataclasses
 import inspect
 import math
 import textwrap
+import warnings
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -33,6 +42,28 @@ import numpy as np
 
 from .controllers import Controller, JsonController
 from .problem import FITNESSES, Budget, EpisodeResult, Problem
+
+
+PLUGIN_CONTRACT = 2
+"""The plugin contract's version (package 0.2.0). 2: an ask/tell optimiser writes ``_ask`` and
+``_tell`` (the base class's ``ask`` and ``tell`` check the batch and keep the generation count),
+and the harness's own curve keys (:data:`RESERVED_STATISTICS`) are not a plugin's statistics.
+1 (package 0.1.0 as first published): the plugin wrote ``ask`` and ``tell`` itself, and its
+statistics could take any name."""
+DEPRECATED_REMOVED_IN = "0.3.0"
+"""The release from which contract 1's ways are refused instead of adapted with a warning."""
+
+
+class PluginContractWarning(FutureWarning):
+    """A plugin written to an earlier plugin contract: it still runs (adapted), until
+    :data:`DEPRECATED_REMOVED_IN`; the message names the change and the fix. A ``FutureWarning``
+    so that it is shown by default, in the CLI too."""
+
+
+def contract_warning(owner: str, change: str, fix: str) -> None:
+    """Warn, once per place, that ``owner`` uses contract 1's ``change``, and how to move on."""
+    warnings.warn(f"{owner}: {change} is plugin contract 1 (humanoid-crawl 0.1.0), deprecated in 0.2.0 and refused "
+                  f"from {DEPRECATED_REMOVED_IN}; {fix}", PluginContractWarning, stacklevel=3)
 
 
 class PluginError(Exception):
@@ -48,8 +79,9 @@ RESERVED_STATISTICS = ("generation", "sim_seconds", "wall_seconds", "best", "bat
 
 
 def check_statistics(owner: str, stats: Any) -> dict[str, float]:
-    """A plugin's statistics as ``{name: float}``: names are non-empty strings that are not
-    :data:`RESERVED_STATISTICS`, values finite real numbers (``None`` means none)."""
+    """A plugin's statistics as ``{name: float}``: names are non-empty strings, values finite real
+    numbers (``None`` means none). A name of :data:`RESERVED_STATISTICS` (allowed by contract 1)
+    is kept as ``plugin_<name>``, with a :class:`PluginContractWarning`."""
     if stats is None:
         return {}
     if not isinstance(stats, Mapping):
@@ -60,8 +92,10 @@ def check_statistics(owner: str, stats: Any) -> dict[str, float]:
         if not isinstance(key, str) or not key:
             raise PluginError(f"{owner}: a statistic's name must be a non-empty str; got {key!r}")
         if key in RESERVED_STATISTICS:
-            raise PluginError(f"{owner}: statistic {key!r} is reserved for the harness "
-                              f"(reserved: {', '.join(RESERVED_STATISTICS)}); give it another name")
+            contract_warning(owner, f"statistic {key!r}, a name the harness's curve now keeps for itself",
+                             f"it is kept as 'plugin_{key}'; give it another name (reserved: "
+                             f"{', '.join(RESERVED_STATISTICS)})")
+            key = f"plugin_{key}"
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
             raise PluginError(f"{owner}: statistic {key!r} must be a finite float; got {type(value).__name__} {value!r}")
         if not math.isfinite(float(value)):
@@ -236,6 +270,26 @@ class AskTellOptimizer(Optimizer):
     The object must pickle: its pickle is the run's checkpoint, and an unpickled copy must
     continue exactly as the original would.
     """
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Adapt a contract-1 plugin, which writes ``ask`` and ``tell`` and no ``_ask``/``_tell``:
+        its methods become ``_ask``/``_tell`` under the base class's checks, with a warning. A class
+        with both (its own ``ask`` over an inherited ``_ask``) is refused at registration."""
+        super().__init_subclass__(**kwargs)
+        own = cls.__dict__
+        inherited = {name: any(name in k.__dict__ and not getattr(k.__dict__[name], "__isabstractmethod__", False)
+                               for k in cls.__mro__[1:] if k is not AskTellOptimizer) for name in ("_ask", "_tell")}
+        if not (("ask" in own or "tell" in own) and "_ask" not in own and "_tell" not in own
+                and not any(inherited.values())):
+            return
+        for old, new in (("ask", "_ask"), ("tell", "_tell")):
+            if old in own:
+                setattr(cls, new, own[old])
+                setattr(cls, old, getattr(AskTellOptimizer, old))
+        abc.update_abstractmethods(cls)
+        contract_warning(cls.__name__, "overriding ask() and tell()",
+                         "rename them _ask() and _tell(): the base class's ask() and tell() call them, check the "
+                         "batch and the fitnesses, and keep the generation count")
 
     def __init__(self, config: OptimizerConfig, problem: Problem, seed: int, budget: Budget | None = None) -> None:
         super().__init__(config, problem, seed, budget)

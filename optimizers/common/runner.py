@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import fcntl
 import functools
+import inspect
 import json
 import math
 import os
@@ -49,7 +50,7 @@ from .controller_files import SCHEMA_VERSION, controller_document, optimizer_rec
 from .controllers import Controller, controller_kind
 from .evaluation import Evaluator, SerialEvaluator, _start_method, default_workers, make_evaluator
 from .plugin import (AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError, Trainer, TrainingContext,
-                     check_statistics, config_from_dict, recorded_config)
+                     check_statistics, config_from_dict, contract_warning, recorded_config)
 from .problem import Budget, EpisodeResult, Problem
 from .provenance import code_commit, machine
 from .records import SESSIONS_FILE, RunResult, read_sessions
@@ -98,13 +99,30 @@ class Plan:
     def build(self) -> AskTellOptimizer | Trainer:
         """A new optimiser, as the harness builds it; whatever its constructor raises is a PluginError."""
         spec = self.spec
-        optimizer = _plugin(spec.label, "the constructor", self.cls, self.config, spec.problem, spec.seed,
-                            budget=spec.budget)
+        if _takes_budget(self.cls):
+            optimizer = _plugin(spec.label, "the constructor", self.cls, self.config, spec.problem, spec.seed,
+                                budget=spec.budget)
+        else:
+            contract_warning(spec.label, "a constructor without the budget keyword",
+                             "take it: __init__(self, config, problem, seed, budget=None), and call "
+                             "super().__init__(config, problem, seed, budget)")
+            optimizer = _plugin(spec.label, "the constructor", self.cls, self.config, spec.problem, spec.seed)
+            optimizer.budget = spec.budget
         if not hasattr(optimizer, "budget") or (isinstance(optimizer, AskTellOptimizer)
                                                 and not hasattr(optimizer, "generation")):
             raise PluginError(f"{spec.label}: the constructor must call super().__init__(config, problem, seed, "
                               f"budget)")
         return optimizer
+
+
+def _takes_budget(cls: type) -> bool:
+    """Whether ``cls(config, problem, seed, budget=...)`` is accepted (contract 2); contract 1's
+    constructors took three arguments."""
+    try:
+        parameters = inspect.signature(cls.__init__).parameters.values()
+    except (TypeError, ValueError):
+        return True
+    return any(p.name == "budget" or p.kind is p.VAR_KEYWORD for p in parameters)
 
 
 def plan(spec: RunSpec) -> Plan:
