@@ -321,3 +321,11 @@ def test_a_checkpoint_key_of_the_wrong_length_is_refused(tmp_path):
     empty.write_bytes(b"")
     out = cli(*RUN, "--budget", "8", "--out", str(tmp_path / "run"), env={"HUMANOID_CRAWL_KEY_FILE": str(empty)})
     assert "is not 32 bytes" in one_line_error(out) and "pickling" not in out.stderr
+
+
+def test_a_finished_run_leaves_no_lock_and_a_piped_run_no_progress_bar(tmp_path):
+    out = subprocess.run(CLI + [a for a in RUN if a != "--no-progress"] + ["--budget", "8", "--out", str(tmp_path / "run")],
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert not (tmp_path / "run" / "run.lock").exists()
+    assert "\r" not in out.stderr and "\x1b[" not in out.stderr

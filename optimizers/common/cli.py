@@ -85,7 +85,8 @@ def _add_problem_options(p: argparse.ArgumentParser) -> None:
                    help="optimiser config field, e.g. population_size=50 (repeatable; for compare: "
                         "ENTRY.KEY=VALUE, e.g. cma.population_size=100)")
     p.add_argument("--config", type=Path, help="TOML file of options (flags win)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars (none either when stderr is not "
+                                                               "a terminal)")
     p.add_argument("--trust-checkpoint", action="store_true",
                    help="resume from a checkpoint that this user's key did not sign (one you made on another "
                         "machine): it is a pickle, and unpickling runs code")
@@ -277,6 +278,12 @@ def say(text: str, end: str = "\n", file: Any = None) -> None:
     print("\n".join(printable(line) for line in text.split("\n")), end=end, file=file or sys.stdout)
 
 
+def _progress(args: argparse.Namespace) -> bool:
+    """Progress bars: unless --no-progress, and only on a terminal (piped to a log, tqdm's carriage
+    returns and cursor escapes would fill it)."""
+    return not args.no_progress and sys.stderr.isatty()
+
+
 def _diverged_note(measures: dict[str, Any]) -> str:
     """``measures``' count of diverged trials, as a clause (none: "")."""
     n = measures.get("diverged") or 0
@@ -334,7 +341,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     _say_smoke(budget, [args.optimizer])
     try:
         result = run(args.optimizer, _problem(s, [args.optimizer]), budget, seed, out,
-                     options=options, progress=not args.no_progress, trust_checkpoint=args.trust_checkpoint,
+                     options=options, progress=_progress(args), trust_checkpoint=args.trust_checkpoint,
                      **_evaluator(s))
     except RunFailed:
         return 1  # the run said why, in one line, and left failed.txt
@@ -342,7 +349,22 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"{result.label} seed {seed}: best {best.get('fitness', float('nan')):.4g} "
           f"(distance {best.get('distance', float('nan')):.3f} m, energy {best.get('energy', float('nan')):.0f} N·m·s) "
           f"after {result.sim_seconds_used:.0f} sim s, {result.wall_seconds:.0f} s wall; files in {out}")
+    for line in _unspent([result], budget):
+        say(line)
     return 0
+
+
+UNSPENT_SHOWN = 0.01
+"""A run that left more than this fraction of its budget unspent is named after the table."""
+
+
+def _unspent(results: list[Any], budget: Budget) -> list[str]:
+    """A line for each finished run that spent noticeably less than its budget: its next
+    generation (or update) would have overspent it, so it stopped early."""
+    return [f"note: {r.run_dir.name} spent {r.sim_seconds_used:,.0f} of its {budget.sim_seconds:,.0f} sim s: its "
+            f"next generation would have overspent the budget (runs are compared at the budget, each spends what "
+            f"fits)" for r in results
+            if r.status == "done" and r.sim_seconds_used < (1 - UNSPENT_SHOWN) * budget.sim_seconds]
 
 
 def _say_smoke(budget: Budget, entries: list[str]) -> None:
@@ -382,10 +404,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
     comparison = compare(entries, _problem(s, entries), budget, list(range(seeds)), out,
                          options=options, final_episodes=s.get("final_episodes"),
                          suite_episodes=s.get("suite_episodes"),
-                         progress=not args.no_progress, trust_checkpoint=args.trust_checkpoint, **_evaluator(s))
+                         progress=_progress(args), trust_checkpoint=args.trust_checkpoint, **_evaluator(s))
     say(comparison.summary, end="")
     say(f"table: {out / 'summary.md'} and .csv; curves: {out / 'curves.png'}; report: {out / 'report.html'}; "
         f"runs in {out}/")
+    for line in _unspent(comparison.runs, budget):
+        say(line)
     if comparison.failed:
         names = ", ".join(r.run_dir.name for r in comparison.failed)
         print(f"humanoid-crawl: {len(comparison.failed)} run(s) failed: {names} (see failed.txt in each)",
@@ -408,7 +432,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise ValueError(f"--seeds must be in 1..{MAX_SEEDS} (seeds 100 .. 100+N-1 of every setting); got {seeds}")
     result = sweep(args.optimizer, grid, _problem(s, [args.optimizer]), budget, seeds, out,
                    base_options=options, extend=dict(args.extend), coordinate=args.coordinate,
-                   progress=not args.no_progress, trust_checkpoint=args.trust_checkpoint,
+                   progress=_progress(args), trust_checkpoint=args.trust_checkpoint,
                    suite_episodes=s.get("suite_episodes", SWEEP_SUITE_EPISODES), **_evaluator(s))
     say(read_text(out / "sweep.md"), end="")
     say(f"sweep: {out / 'sweep.md'} and .json; each setting's comparison in {out}/NN-.../")

@@ -293,7 +293,9 @@ def _run_planned(p: Plan, run_dir: Path, evaluator: str | Evaluator, workers: in
 
 class RunLock:
     """The run folder, locked for the run's life (``run.lock``, an exclusive ``flock``): a second
-    command on the same folder is refused with the process that holds it."""
+    command on the same folder is refused with the process that holds it. The lock file is
+    removed when the run ends (while still locked), so a finished folder holds none; a process
+    that opened it just before is refused, since its lock is then on a file no longer there."""
 
     def __init__(self, run_dir: Path) -> None:
         self.path = Path(run_dir) / "run.lock"
@@ -314,6 +316,13 @@ class RunLock:
                 holder = os.read(fd, 64).decode(errors="replace").strip() or "another process"
                 raise RunRefused(f"run folder {self.path.parent} is in use by process {holder}; wait for it to "
                                  f"end, or choose another folder") from None
+            try:
+                current = os.lstat(self.path)
+            except FileNotFoundError:
+                current = None
+            if current is None or (current.st_dev, current.st_ino) != (os.fstat(fd).st_dev, os.fstat(fd).st_ino):
+                raise RunRefused(f"run folder {self.path.parent} was in use by another process a moment ago; run "
+                                 f"the command again")
             os.ftruncate(fd, 0)
             os.write(fd, f"{os.getpid()}\n".encode())
         except BaseException:
@@ -324,7 +333,7 @@ class RunLock:
 
     def __exit__(self, *exc: Any) -> None:
         if self._fd is not None:
-            os.ftruncate(self._fd, 0)
+            self.path.unlink(missing_ok=True)  # still locked: nobody else holds this file
             fcntl.flock(self._fd, fcntl.LOCK_UN)
             os.close(self._fd)
             self._fd = None
