@@ -51,6 +51,39 @@ and none can be tuned to one moment."""
 MIN_PUSH_INTERVAL = 0.05
 """s, the shortest accepted mean time between pushes (gaps of at least 25 ms, six physics
 steps): a push is one physics step of force, and shorter gaps would be a steady wind."""
+MAX_PUSH_INTERVAL = 1e6
+"""s, the longest accepted mean time between pushes (any gap beyond the episode means no push after the first)."""
+MIN_PHYSICS_HZ = 240
+"""Hz, the slowest accepted physics rate, from a measured table (``experiments/physics-rates/``:
+three committed bests and the limp body at 30 to 960 Hz, five nudged trials each, both
+engines). Below 240 Hz the integrator, not the gait, makes the result: PyBullet at 30 and 60 Hz
+flings the actuated body (pelvis at 150 to 170 m/s, centre of mass up to 79 m high, medians of
+21 to 72 m against 9 to 11 m at 240 Hz), at 120 Hz the medians fall to a third or a tenth;
+MuJoCo blows up at 30 and 60 Hz and, in one trial of five, at 120 Hz (a distance of 5e67 m).
+From 240 Hz up the fastest pelvis (3 to 4 m/s) and the highest centre of mass (1.0 m) no longer
+change with the rate, and the medians stay within the gaits' own chaos (PyBullet's
+ga-integral-seed0 8.85, 7.32, 8.10 m at 240, 480, 960 Hz; a gait evolved at 240 Hz may lose up
+to half at 480). 240 Hz is the default, at which every recorded result was made."""
+MAX_PHYSICS_HZ = 2400
+"""Hz, the fastest accepted physics rate: ten times the default. The cost grows with the rate
+(one 20 s trial with ``env.step``: 0.73 s at 240 Hz, 2.47 s at 960 Hz in PyBullet; 0.40 and
+1.24 s in MuJoCo, ``experiments/physics-rates/``), and from 240 Hz up the table shows no more
+stability to buy; a faster rate would spend an optimiser's time for nothing."""
+MIN_CONTROL_HZ = 10
+"""Hz, the slowest accepted control rate (a control step of at most 0.1 s): a gait's
+oscillators run at about 1 to 3 Hz (the paper's frequencies, §2.2), and 10 actions a second
+still draws a 3 Hz sine with three points a cycle; ``control_hz`` must also divide ``physics_hz``."""
+MIN_RENDER_SIDE, MAX_RENDER_SIDE = 16, 4096
+"""Pixels, the accepted ``render_width`` and ``render_height``: a frame under 16 pixels shows no
+body; 4096 is the widest screen a frame is meant for (and the renderers allocate per pixel)."""
+MAX_RENDER_PIXELS = 2048 * 2048
+"""The largest accepted ``render_width x render_height``: PyBullet's ER_TINY_RENDERER holds
+about 38 bytes a pixel while it draws (measured: 2048 x 2048 took the process from 75 to 228
+MB), so this keeps a frame to about 160 MB; 16000 x 16000 (256 Mpixel) made it abort after 3
+GB, and a negative size killed it with std::bad_alloc, both before any Python error."""
+MAX_FRICTION = 10.0
+"""The largest accepted coefficient of friction (``friction`` and ``friction_range``): rubber on
+concrete is about 0.6 to 0.9 and 10 already holds like glue; a larger number is a typo."""
 MAX_PUSH = 200.0
 """N·s, the largest accepted push: it gives the 70 kg body about 3 m/s, a shove that would
 fell a standing person; a larger number is a typo."""
@@ -79,6 +112,33 @@ MAX_START_NOISE_RAD_S = 100.0
 
 def _is_number(x: Any) -> bool:
     return not isinstance(x, (bool, np.bool_)) and isinstance(x, (int, float, np.integer, np.floating))
+
+
+def _is_integer(x: Any) -> bool:
+    return not isinstance(x, (bool, np.bool_)) and isinstance(x, (int, np.integer))
+
+
+def _check_rates(physics_hz: Any, control_hz: Any) -> None:
+    """Refuse, in one line naming the keyword, a physics or control rate outside its range."""
+    if not (_is_integer(physics_hz) and MIN_PHYSICS_HZ <= physics_hz <= MAX_PHYSICS_HZ):
+        raise ValueError(f"physics_hz must be an integer in [{MIN_PHYSICS_HZ}, {MAX_PHYSICS_HZ}] (physics steps "
+                         f"per second; below {MIN_PHYSICS_HZ} the results depend on the integrator); got {physics_hz!r}")
+    if not (_is_integer(control_hz) and MIN_CONTROL_HZ <= control_hz <= physics_hz and physics_hz % control_hz == 0):
+        divisors = [d for d in range(MIN_CONTROL_HZ, int(physics_hz) + 1) if physics_hz % d == 0]
+        raise ValueError(f"control_hz must divide physics_hz ({physics_hz}) and be in [{MIN_CONTROL_HZ}, {physics_hz}]: "
+                         f"one of {', '.join(map(str, divisors))} (Hz); got {control_hz!r}")
+
+
+def _check_render_size(width: Any, height: Any) -> None:
+    """Refuse, before any renderer sees them, frame sizes outside their range (PyBullet aborts the
+    process on a negative or huge one, with no Python error)."""
+    for name, value in (("render_width", width), ("render_height", height)):
+        if not (_is_integer(value) and MIN_RENDER_SIDE <= value <= MAX_RENDER_SIDE):
+            raise ValueError(f"{name} must be an integer in [{MIN_RENDER_SIDE}, {MAX_RENDER_SIDE}] (pixels); "
+                             f"got {value!r}")
+    if width * height > MAX_RENDER_PIXELS:
+        raise ValueError(f"render_width x render_height must be at most {MAX_RENDER_PIXELS} pixels (2048 x 2048: "
+                         f"a frame's memory); got {width} x {height} = {width * height}")
 
 
 class _Pushes:
@@ -211,7 +271,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     | ``rough_amplitude`` | 0.03 | 0 < m <= 0.3 | rough ground: heights span 0 to 2x this (a foot is 7 cm high) |
     | ``rough_wavelength`` | 1.0 | 0.2 <= m <= 10 | rough ground: typical distance between bumps (about a stride); a new patch per seed |
     | ``slope_degrees`` | 5.0 | -30 .. 30 | slope: degrees, positive uphill along +x; distance is measured in the slope's plane |
-    | ``friction_range`` | None | [low, high], 0 <= low <= high <= 10 | friction drawn uniformly per episode, instead of ``friction`` |
+    | ``friction_range`` | None | None, or [low, high], 0 <= low <= high <= 10 | friction drawn uniformly per episode, instead of ``friction`` |
     | ``pushes`` | 0.0 | 0 <= N·s <= 200 | horizontal impulses of this size on the pelvis, in random directions, after ``start_time`` |
     | ``push_interval`` | 4.0 | 0.05 <= s | mean time between pushes (each gap 0.5 to 1.5 x it) |
     | ``injury`` | False | True, False | tally injury into ``info`` (costs contact queries every physics step) |
@@ -225,23 +285,27 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     ``info["termination_reason"]``.
 
     ## Arguments
-    | keyword | default | meaning |
-    |---|---|---|
-    | ``render_mode`` | None | ``"rgb_array"`` (ER_TINY_RENDERER, no display or GPU needed) or ``"human"`` (PyBullet GUI) |
-    | ``physics_hz`` | 240 | physics steps per second |
-    | ``control_hz`` | 60 | actions per second; must divide ``physics_hz`` |
-    | ``friction`` | 0.8 | coefficient of friction of body-plane contacts |
-    | ``joint_strength`` | 50.0 | N·m at every motor; or 20 numbers, or {joint or motor name: N·m} |
-    | ``energy_weight`` | 1e-4 | m per N·m·s charged by the reward |
-    | ``efficiency_k`` | 1000.0 | N·m·s, the k of distance / (energy + k) |
-    | ``start_time`` | 2.0 | s; when the start point is taken (§2.4) |
-    | ``phase_frequency`` | 1.0 | Hz of the observation's phase clock |
-    | ``self_collision`` | True | whether body parts collide with each other (not with neighbours) |
-    | ``contact_sensors`` | False | append the ground contact of head, hands, feet and back to the observation (6 entries of 1 or 0; for closed-loop controllers, §4's "sensor input nodes"); one contact query per control step |
-    | ``reset_noise_scale`` | 0.0 | Gymnasium's name for ``start_noise``'s angles (give one of the two) |
-    | ``start_noise``, ``terrain``, ... | off | the varied environments above |
-    | ``render_width``, ``render_height`` | 320, 240 | pixels of ``rgb_array`` frames |
-    | ``engine`` | ``"pybullet"`` | ``gym.make`` only (:mod:`.engines`): ``"mujoco"`` gives the same body, layout and tally on MuJoCo (:class:`~.mujoco_env.HumanoidCrawlMujocoEnv`; needs the ``mujoco`` package; every keyword but ``render_mode="human"``) |
+    Every keyword is checked when the env is made: a value outside its range is refused with a
+    ``ValueError`` of one line naming the keyword, the value and the accepted range, before any
+    physics engine or renderer sees it.
+
+    | keyword | default | accepted | meaning |
+    |---|---|---|---|
+    | ``render_mode`` | None | None, ``"rgb_array"``, ``"human"`` | ``"rgb_array"`` (ER_TINY_RENDERER, no display or GPU needed) or ``"human"`` (PyBullet GUI) |
+    | ``physics_hz`` | 240 | integer, 240 .. 2400 | physics steps per second; below 240 the results depend on the integrator (:data:`MIN_PHYSICS_HZ`, measured) |
+    | ``control_hz`` | 60 | integer, 10 .. ``physics_hz``, dividing ``physics_hz`` | actions per second |
+    | ``friction`` | 0.8 | 0 .. 10 | coefficient of friction of body-plane contacts |
+    | ``joint_strength`` | 50.0 | 0 .. 1000 N·m each | N·m at every motor; or 20 numbers, or {joint or motor name: N·m} |
+    | ``energy_weight`` | 1e-4 | finite, >= 0 | m per N·m·s charged by the reward |
+    | ``efficiency_k`` | 1000.0 | finite, > 0 | N·m·s, the k of distance / (energy + k) |
+    | ``start_time`` | 2.0 | finite, >= 0 | s; when the start point is taken (§2.4) |
+    | ``phase_frequency`` | 1.0 | finite | Hz of the observation's phase clock |
+    | ``self_collision`` | True | True, False | whether body parts collide with each other (not with neighbours) |
+    | ``contact_sensors`` | False | True, False | append the ground contact of head, hands, feet and back to the observation (6 entries of 1 or 0; for closed-loop controllers, §4's "sensor input nodes"); one contact query per control step |
+    | ``reset_noise_scale`` | 0.0 | 0 .. pi | Gymnasium's name for ``start_noise``'s angles (give one of the two) |
+    | ``start_noise``, ``terrain``, ... | off | the table above | the varied environments above |
+    | ``render_width``, ``render_height`` | 320, 240 | integers, 16 .. 4096 each, at most 2048 x 2048 pixels in all | pixels of ``rgb_array`` frames (:data:`MAX_RENDER_PIXELS`: a frame's memory) |
+    | ``engine`` | ``"pybullet"`` | ``"pybullet"``, ``"mujoco"`` | ``gym.make`` only (:mod:`.engines`): ``"mujoco"`` gives the same body, layout and tally on MuJoCo (:class:`~.mujoco_env.HumanoidCrawlMujocoEnv`; needs the ``mujoco`` package; every keyword but ``render_mode="human"``) |
 
     ## Rendering
     ``render_mode="rgb_array"``: ``render()`` returns a ``render_height x render_width x 3``
@@ -310,21 +374,21 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         )
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None, 'human' or 'rgb_array'; got {render_mode!r}")
-        for name, value in (("physics_hz", physics_hz), ("control_hz", control_hz)):
-            if not isinstance(value, (int, np.integer)) or value <= 0:
-                raise ValueError(f"{name} must be a positive integer (Hz); got {value!r}")
-        if physics_hz % control_hz:
-            raise ValueError(f"control_hz ({control_hz}) must divide physics_hz ({physics_hz})")
-        for name, value, non_negative in (("friction", friction, True), ("energy_weight", energy_weight, True),
+        _check_rates(physics_hz, control_hz)
+        _check_render_size(render_width, render_height)
+        for name, value, non_negative in (("friction", friction, False), ("energy_weight", energy_weight, True),
                                           ("efficiency_k", efficiency_k, True), ("start_time", start_time, True),
                                           ("reset_noise_scale", reset_noise_scale, True),
                                           ("phase_frequency", phase_frequency, False)):
             if not _is_number(value):
                 raise ValueError(f"{name} must be a number; got {value!r}")
-            if non_negative and not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0; got {value!r}")
+            if not math.isfinite(value) or (non_negative and value < 0):
+                raise ValueError(f"{name} must be a finite number{' >= 0' if non_negative else ''}; got {value!r}")
+        if not 0 <= friction <= MAX_FRICTION:
+            raise ValueError(f"friction must be a number in [0, {MAX_FRICTION:g}]; got {friction!r}")
         if efficiency_k == 0:
-            raise ValueError("efficiency_k must be > 0: it keeps distance / (energy + k) finite (§3)")
+            raise ValueError(f"efficiency_k must be a finite number > 0 (N·m·s: it keeps distance / (energy + k) "
+                             f"finite, §3); got {efficiency_k!r}")
         if not isinstance(self_collision, (bool, np.bool_)):
             raise ValueError(f"self_collision must be True or False; got {self_collision!r}")
         if not isinstance(contact_sensors, (bool, np.bool_)):
@@ -395,14 +459,15 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                                               ("slope_degrees", slope_degrees, -30.0, 30.0, False),
                                               ("pushes", pushes, 0.0, MAX_PUSH, False),
                                               ("injury_weight", injury_weight, 0.0, 1e6, False),
-                                              ("push_interval", push_interval, MIN_PUSH_INTERVAL, 1e6, False)):
+                                              ("push_interval", push_interval, MIN_PUSH_INTERVAL, MAX_PUSH_INTERVAL, False)):
             if not (_is_number(value) and lo <= value <= hi and not (low_open and value == lo)):
                 raise ValueError(f"{name} must be a number in {'(' if low_open else '['}{lo:g}, {hi:g}]; got {value!r}")
         if friction_range is not None:
             ok = isinstance(friction_range, (list, tuple, np.ndarray)) and len(friction_range) == 2 and \
-                all(_is_number(x) and 0 <= x <= 10 for x in friction_range) and friction_range[0] <= friction_range[1]
+                all(_is_number(x) and 0 <= x <= MAX_FRICTION for x in friction_range) and \
+                friction_range[0] <= friction_range[1]
             if not ok:
-                raise ValueError(f"friction_range must be [low, high] with 0 <= low <= high <= 10, or None; "
+                raise ValueError(f"friction_range must be [low, high] with 0 <= low <= high <= {MAX_FRICTION:g}, or None; "
                                  f"got {friction_range!r}")
             friction_range = (float(friction_range[0]), float(friction_range[1]))
         if not isinstance(injury, (bool, np.bool_)):
