@@ -48,9 +48,14 @@ DEFAULT_PUSH_INTERVAL = 4.0
 """s, the mean time between pushes (each gap drawn from 0.5 to 1.5 times it): four or five
 pushes in a 20 s trial, the first after ``start_time``, so that every gait meets several
 and none can be tuned to one moment."""
-MIN_PUSH_INTERVAL = 0.05
-"""s, the shortest accepted mean time between pushes (gaps of at least 25 ms, six physics
-steps): a push is one physics step of force, and shorter gaps would be a steady wind."""
+MIN_PUSH_INTERVAL = 0.5
+"""s, the shortest accepted mean time between pushes: gaps of at least 0.25 s, at most about 40
+pushes in a 20 s trial, so each is a shove the body answers (the largest, 3 m/s, is stopped by
+friction 0.8 in about 0.4 s), not a steady wind. Measured (``experiments/push-bounds/``, five
+seeds, 20 s): 200 N·s every 0.5 s moves the limp body 2.1 m (median; at most 4.4 m) against 0.01 m
+without pushes, and the committed best ga-integral-seed0 4.1 m (at most 8.3 m) against its
+10.4 m, so no push lets a gait score more than it walks; every 0.05 s (the earlier bound) the
+same pushes carried the limp body 26 m (at most 49 m) and the gait 28 m (at most 60 m)."""
 MAX_PUSH_INTERVAL = 1e6
 """s, the longest accepted mean time between pushes (any gap beyond the episode means no push after the first)."""
 MIN_PHYSICS_HZ = 240
@@ -85,8 +90,9 @@ MAX_FRICTION = 10.0
 """The largest accepted coefficient of friction (``friction`` and ``friction_range``): rubber on
 concrete is about 0.6 to 0.9 and 10 already holds like glue; a larger number is a typo."""
 MAX_PUSH = 200.0
-"""N·s, the largest accepted push: it gives the 70 kg body about 3 m/s, a shove that would
-fell a standing person; a larger number is a typo."""
+"""N·s, the largest accepted push: it gives the 70 kg body about 3 m/s (the pelvis, struck,
+up to 9 m/s for a moment: ``experiments/push-bounds/``), a shove that would fell a standing
+person; a larger number is a typo. The robust problem's pushes are 20 N·s every 4 s."""
 
 
 def _has_display() -> bool:
@@ -273,7 +279,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     | ``slope_degrees`` | 5.0 | -30 .. 30 | slope: degrees, positive uphill along +x; distance is measured in the slope's plane |
     | ``friction_range`` | None | None, or [low, high], 0 <= low <= high <= 10 | friction drawn uniformly per episode, instead of ``friction`` |
     | ``pushes`` | 0.0 | 0 <= N·s <= 200 | horizontal impulses of this size on the pelvis, in random directions, after ``start_time`` |
-    | ``push_interval`` | 4.0 | 0.05 <= s | mean time between pushes (each gap 0.5 to 1.5 x it) |
+    | ``push_interval`` | 4.0 | 0.5 <= s <= 1e6 | mean time between pushes (each gap 0.5 to 1.5 x it); shorter would be a wind, not shoves (:data:`MIN_PUSH_INTERVAL`) |
     | ``injury`` | False | True, False | tally injury into ``info`` (costs contact queries every physics step) |
     | ``injury_weight`` | 1.0 | 0 .. 1e6 | the weight of injury in ``safe_efficiency`` |
 

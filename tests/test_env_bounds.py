@@ -43,6 +43,8 @@ OUT_OF_RANGE = [
     ({"start_time": float("nan")}, "start_time", ">= 0"),
     ({"efficiency_k": 0.0}, "efficiency_k", "> 0"),
     ({"pushes": 300.0}, "pushes", "[0, 200]"),
+    ({"push_interval": 0.05}, "push_interval", "[0.5, 1e+06]"),
+    ({"push_interval": 0.49}, "push_interval", "[0.5, 1e+06]"),
     ({"injury_weight": 2e6}, "injury_weight", "[0, 1e+06]"),
     ({"slope_degrees": 31.0}, "slope_degrees", "[-30, 30]"),
     ({"rough_wavelength": 11.0}, "rough_wavelength", "[0.2, 10]"),
@@ -68,7 +70,7 @@ def test_an_out_of_range_keyword_is_one_line_naming_it_its_value_and_its_range(e
                                     {"physics_hz": 480, "control_hz": 30}, {"render_width": 16, "render_height": 16},
                                     {"render_width": 2048, "render_height": 2048},
                                     {"render_width": 4096, "render_height": 1024}, {"friction": 10.0},
-                                    {"phase_frequency": -2.0}])
+                                    {"phase_frequency": -2.0}, {"pushes": 200.0, "push_interval": 0.5}])
 def test_the_ends_of_the_ranges_are_accepted(engine, kwargs):
     gym.make(ENV_ID, engine=engine, **kwargs).close()
 

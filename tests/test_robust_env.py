@@ -119,7 +119,7 @@ def test_start_noise_with_velocities():
     ({"friction_range": 0.5}, "friction_range must be"),
     ({"pushes": -1}, "pushes must be a number in [0, 200]"),
     ({"pushes": 1e4}, "pushes must be"),
-    ({"push_interval": 0.01}, "push_interval must be a number in [0.05, 1e+06]"),
+    ({"push_interval": 0.01}, "push_interval must be a number in [0.5, 1e+06]"),
     ({"injury": "yes"}, "injury must be True or False"),
     ({"injury_weight": -1}, "injury_weight must be"),
     ({"injury_weight": float("inf")}, "injury_weight must be a number in [0, 1e+06]"),
