@@ -17,6 +17,7 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from .body import DEFAULT_STRENGTH, MOTOR_NAMES, NUM_MOTORS, Humanoid, StrengthSpec, strengths
+from .divergence import divergence_reason
 from .injury import InjuryTally
 from .tally import DEFAULT_EFFICIENCY_K, DEFAULT_START_TIME, EpisodeTally, safe_efficiency, step_energy
 from .terrain import (DEFAULT_ROUGH_AMPLITUDE, DEFAULT_ROUGH_WAVELENGTH, DEFAULT_SLOPE_DEGREES, TERRAINS,
@@ -248,7 +249,9 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     | ``reward_progress``, ``reward_energy`` | the reward's two terms | m |
     | ``com`` | whole-body centre of mass (x, y, z), mass-weighted over all links | m |
     | ``start_point`` | planar (x, y) of the centre of mass at ``start_time`` (on a slope: in the slope's plane), or None before it | m |
-    | ``termination_reason`` | only when ``terminated``: why | - |
+    | ``diverged`` | whether the physics diverged (always present: False from ``reset()`` and every sane step) | - |
+    | ``divergence_reason`` | only when ``diverged``: what was exceeded, one line, e.g. ``"pelvis speed 1.2e+05 m/s above 50 m/s at t = 7.10 s"`` | - |
+    | ``termination_reason`` | only when ``terminated``: why (the ``divergence_reason``) | - |
 
     With ``injury=True`` (§4, "penalizing injury"; :mod:`humanoid_crawl_env.injury`), also:
 
@@ -287,8 +290,19 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     Falling over does not end the episode (crawling is the point). ``truncated`` after 20 s
     (1200 control steps) by the ``TimeLimit`` that registration adds; with another
     ``control_hz`` pass ``max_episode_steps = seconds x control_hz`` to ``gymnasium.make``.
-    ``terminated`` only if the physics blows up (a non-finite state), with
-    ``info["termination_reason"]``.
+    ``terminated`` only if the physics diverges: after every control step the state is checked,
+    and the first step whose state is no body's ends the episode with ``terminated=True``,
+    ``info["diverged"] = True`` and ``info["divergence_reason"]`` (= ``info["termination_reason"]``),
+    one line saying what was exceeded and when. No body's state is (:mod:`.divergence`): a
+    non-finite pelvis position or velocity (or, in :meth:`step`, any non-finite observation), a
+    pelvis faster than ``MAX_PELVIS_SPEED`` (50 m/s, four times a sprinter's top speed), a pelvis
+    farther from where it stood at reset than 50 m/s x the time since; on MuJoCo also its own
+    instability warnings (``mjWARN_BADQPOS``, ``mjWARN_BADQVEL``, ``mjWARN_BADQACC``: NaN or a huge
+    value). That step pays no progress (its reward is only ``reward_energy``, whose energy is
+    tallied), and ``distance``, ``efficiency`` and ``start_point`` keep what the last sane step
+    gave (``com`` and the observation are the diverged state's), so a harness can report the
+    trial as diverged without taking its numbers for a result (:meth:`play` keeps less: see it).
+    A step after it (Gymnasium leaves that undefined) says the same again and tallies only energy.
 
     ## Arguments
     Every keyword is checked when the env is made: a value outside its range is refused with a
@@ -440,6 +454,10 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         self._substeps = 0
         self._com = np.zeros(3)
         self._wall_clock: float | None = None
+        self._pelvis_start = self._pelvis_motion()[0]
+        """Where the pelvis stood at reset (m): the divergence check's start point."""
+        self._divergence: str | None = None
+        """Why this episode diverged (:meth:`_check_divergence`), or None while it has not."""
 
     def _check_variations(self, start_noise: Any, reset_noise_scale: float, terrain: Any, rough_amplitude: Any,
                           rough_wavelength: Any, slope_degrees: Any, friction_range: Any, pushes: Any,
@@ -515,6 +533,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         self._substeps = 0
         self._tally = EpisodeTally(self.start_time, self.efficiency_k, axes=self.humanoid.ground.axes)
         obs = self._observe(forward_kinematics=True)
+        self._pelvis_start, self._divergence = self._pelvis_motion()[0], None
         self._wall_clock = None
         info = self._info(0.0, 0.0, 0.0)
         if self.render_mode == "human":
@@ -544,8 +563,8 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         self._simulate(torques.tolist())
         energy = step_energy(torques, self.physics_dt, self.frame_skip)
         obs = self._observe()
-        terminated = not math.isfinite(self._state_sum)
-        if terminated:  # the state is garbage: pay nothing for it, but count the energy spent
+        terminated = self._check_divergence(math.isfinite(self._state_sum)) is not None
+        if terminated:  # the state is no body's: pay nothing for it, but count the energy spent
             progress = 0.0
             self._tally.energy += energy
         else:
@@ -553,7 +572,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         reward_energy = -self.energy_weight * energy
         info = self._info(progress, reward_energy, energy)
         if terminated:
-            info["termination_reason"] = "physics blew up: non-finite body state"
+            info["termination_reason"] = self._divergence
         if self.render_mode == "human":
             self.render()
         return obs, progress + reward_energy, terminated, False, info
@@ -565,8 +584,18 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         ``efficiency``, ``com``, ``start_point`` (and the injury keys, with ``injury=True``) that ``info`` holds after the same n calls
         of :meth:`step`, bit for bit, without building the n observations and infos that an
         open-loop controller never reads (they cost about a tenth of the physics). Actions
-        are checked and clipped as in :meth:`step`; a blow-up (a non-finite pelvis position)
-        ends it early with ``terminated``. The per-step reward terms are not kept.
+        are checked and clipped as in :meth:`step`. After every control step the pelvis is
+        checked as :meth:`step` checks it (Episode End): the measures hold ``diverged`` and,
+        when True, ``divergence_reason``, bit for bit what :meth:`step` would say, and a
+        divergence ends it early with ``terminated``. Its ``time`` and ``energy`` are then
+        those of the diverged step, as :meth:`step`'s; ``distance``, ``efficiency`` and
+        ``start_point`` are the tally's as this method last recorded it, which, as it records
+        only the start point and the end, is 0 m where one call plays the whole trial,
+        where :meth:`step` holds the last sane step's: reading the centre of mass every step to
+        keep that would cost about 2% of this loop, for trials a harness scores at its floor.
+        Unlike :meth:`step` it reads no joint between, so a non-finite joint alone would go
+        unseen; in both engines a joint's NaN reaches the pelvis within the same physics step.
+        The per-step reward terms are not kept.
         """
         self._check_open("play")
         a = np.asarray(actions)
@@ -580,13 +609,13 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                              f"{sorted(set(np.nonzero(~np.isfinite(a))[0].tolist()))[:10]}")
         torques = np.minimum(np.maximum(a, -1.0), 1.0)  # the very operations of step(), row by row
         torques *= self.strength
-        tally, pelvis_finite, whole_body_com = self._tally, self._pelvis_finite, self._whole_body_com
+        tally, check_divergence, whole_body_com = self._tally, self._check_divergence, self._whole_body_com
         terminated = False
         for i, row in enumerate(torques):
             self._simulate(row.tolist())
             energy = step_energy(row, self.physics_dt, self.frame_skip)
             now = self._substeps / self.physics_hz
-            if not pelvis_finite():
+            if check_divergence() is not None:
                 tally.energy += energy
                 terminated = True
                 break
@@ -599,16 +628,42 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         return terminated, self._measures()
 
     def _measures(self) -> dict[str, Any]:
-        """What :meth:`play` and :meth:`play_policy` return: the tally's keys of ``info``."""
+        """What :meth:`play` and :meth:`play_policy` return: the tally's keys of ``info``, and its
+        ``diverged`` (and ``divergence_reason``)."""
         t = self._tally
         return {"time": self._substeps / self.physics_hz, "distance": t.distance, "energy": t.energy,
                 "efficiency": t.efficiency, "com": self._com,
-                "start_point": None if t.start_point is None else t.start_point.copy(), **self._injury_info()}
+                "start_point": None if t.start_point is None else t.start_point.copy(), **self._injury_info(),
+                **self._divergence_info()}
 
-    def _pelvis_finite(self) -> bool:
-        """Whether the pelvis's position is finite (a blow-up makes it NaN or infinite first)."""
-        pos = p.getBasePositionAndOrientation(self.humanoid.body, physicsClientId=self._client)[0]
-        return math.isfinite(sum(pos))
+    def _divergence_info(self) -> dict[str, Any]:
+        if self._divergence is None:
+            return {"diverged": False}
+        return {"diverged": True, "divergence_reason": self._divergence}
+
+    def _check_divergence(self, observation_finite: bool = True) -> str | None:
+        """Why the state after the last control step is no body's (one line, kept for the rest
+        of the episode), or None while every step's was sane: the pelvis and the engine's own
+        warnings by :func:`~.divergence.divergence_reason`, then (from :meth:`step` and
+        :meth:`play_policy`, which build it) a non-finite observation."""
+        if self._divergence is None:
+            now = self._substeps / self.physics_hz
+            position, velocity = self._pelvis_motion()
+            reason = divergence_reason(position, velocity, self._pelvis_start, now, self._engine_warning())
+            if reason is None and not observation_finite:
+                reason = f"non-finite body state at t = {now:.2f} s"
+            self._divergence = reason
+        return self._divergence
+
+    def _pelvis_motion(self) -> tuple[Sequence[float], Sequence[float]]:
+        """The pelvis's position (m) and linear velocity (m/s), world axes, of its centre of mass."""
+        body, client = self.humanoid.body, self._client
+        return (p.getBasePositionAndOrientation(body, physicsClientId=client)[0],
+                p.getBaseVelocity(body, physicsClientId=client)[0])
+
+    def _engine_warning(self) -> str | None:
+        """The engine's own word that its state is unstable, or None (PyBullet has none)."""
+        return None
 
     def _whole_body_com(self) -> tuple[float, float, float]:
         """The whole-body centre of mass (m) of the current state."""
@@ -623,7 +678,9 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         control_hz``. Returns ``(terminated, measures)`` as :meth:`play`: what ``info`` holds
         after the same :meth:`step` calls, bit for bit (each action is checked, clipped and
         tallied as there, and the tally records every step as there), without the infos and
-        rewards a controller never reads. A blow-up ends it early with ``terminated``.
+        rewards a controller never reads. A divergence is checked as in :meth:`step` and ends it
+        early with ``terminated``, the measures holding ``diverged`` and ``divergence_reason``
+        as :meth:`play`'s.
         """
         self._check_open("play_policy")
         tally, obs, terminated = self._tally, observation, False
@@ -632,7 +689,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
             self._simulate(torques.tolist())
             energy = step_energy(torques, self.physics_dt, self.frame_skip)
             obs = self._observe()
-            if not math.isfinite(self._state_sum):
+            if self._check_divergence(math.isfinite(self._state_sum)) is not None:
                 tally.energy += energy
                 terminated = True
                 break
@@ -767,6 +824,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
             "com": self._com,  # a new array every step
             "start_point": None if t.start_point is None else t.start_point.copy(),
             **self._injury_info(),
+            **self._divergence_info(),
         }
 
     def _injury_info(self) -> dict[str, float]:

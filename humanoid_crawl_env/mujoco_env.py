@@ -12,8 +12,15 @@ linear velocity of the pelvis's centre of mass and its angular velocity, both in
 (MuJoCo keeps the free joint's angular velocity in the body's axes and its linear velocity at
 the body's origin: both are converted), the whole-body centre of mass height, the phase, and
 with ``contact_sensors`` the ground contacts of the same six groups (from MuJoCo's contacts).
-``play`` and ``play_policy`` are the PyBullet env's own, through two engine hooks (is the pelvis
-finite, the whole-body centre of mass).
+``play`` and ``play_policy`` are the PyBullet env's own, through three engine hooks (the pelvis's
+position and velocity, MuJoCo's instability warnings, the whole-body centre of mass).
+
+Divergence is the PyBullet env's (its manual's Episode End; :mod:`.divergence`): every ``info``
+has ``diverged``, and the first control step whose pelvis is non-finite, faster than 50 m/s or
+farther from its start than 50 m/s x the time since ends the episode with ``diverged=True``,
+``divergence_reason`` and ``termination_reason``, as do MuJoCo's own instability warnings
+(:data:`INSTABILITY_WARNINGS`), e.g. ``"QACC unstable (mjWARN_BADQACC) at t = 7.10 s"``. Here the
+pelvis is its frame's origin (the free joint's coordinates), in PyBullet its centre of mass.
 
 What this engine has of the varied worlds so far: ``friction`` and ``friction_range``,
 ``start_noise`` (``reset_noise_scale``), ``terrain="slope"`` (the plane tilted, the body lifted
@@ -37,6 +44,15 @@ from .env import CONTACT_GROUPS, ENGINE_LACKS, HumanoidCrawlEnv, _Pushes
 from .mujoco_twin import build_model, mujoco, set_heights, whole_body_com
 from .injury import BACK_PRICE, HEAD_FORCE_THRESHOLD, HEAD_PRICE
 from .terrain import ROUGH_HALF_SIZE, ROUGH_SAMPLES_PER_WAVELENGTH, Ground, rough_heights
+
+
+INSTABILITY_WARNINGS: tuple[tuple[str, str, int], ...] = tuple(
+    (quantity, f"mjWARN_BAD{quantity}", int(getattr(mujoco.mjtWarning, f"mjWARN_BAD{quantity}")))
+    for quantity in ("QACC", "QVEL", "QPOS"))
+"""MuJoCo's warnings that its state is unstable, as (quantity, warning name, index into
+``data.warning``): mj_step raises them on a NaN or a value beyond 1e10 in the accelerations,
+velocities or positions. Autoreset is off (:mod:`.mujoco_twin`), so the state stays as it
+went and the env ends the episode as diverged; ``mj_resetData`` at reset clears the counters."""
 
 
 class _Body:
@@ -92,7 +108,14 @@ class _Injury:
 
 
 class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
-    """HumanoidCrawl-v0 with MuJoCo as the physics engine (see the module docstring)."""
+    """HumanoidCrawl-v0 with MuJoCo as the physics engine (see the module docstring).
+
+    The manual is :class:`~.env.HumanoidCrawlEnv`'s, every table of it: the same keywords and
+    ranges (refused by the same code), spaces, rewards and ``info`` keys, ``diverged`` and
+    ``divergence_reason`` included. Its Episode End holds with one more divergence: MuJoCo's
+    own instability warnings (:data:`INSTABILITY_WARNINGS`), e.g. ``info["divergence_reason"] ==
+    "QACC unstable (mjWARN_BADQACC) at t = 7.10 s"``.
+    """
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         self._model: Any = None
@@ -240,8 +263,20 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
                 touching[group] = 1.0
         return touching
 
-    def _pelvis_finite(self) -> bool:
-        return bool(np.isfinite(self._data.qpos[:3]).all())
+    def _pelvis_motion(self) -> tuple[list[float], list[float]]:
+        """The pelvis's position (m) and linear velocity (m/s), world axes, of its frame's origin
+        (the free joint's own coordinates: no kinematics to run)."""
+        return self._data.qpos[:3].tolist(), self._data.qvel[:3].tolist()
+
+    def _engine_warning(self) -> str | None:
+        """MuJoCo's word that the state is unstable: the :data:`INSTABILITY_WARNINGS` raised since
+        reset (each a NaN, or a value beyond 1e10, in the accelerations, velocities or
+        positions), e.g. ``"QACC unstable (mjWARN_BADQACC)"``, or None."""
+        warning = self._data.warning
+        raised = [(quantity, name) for quantity, name, index in INSTABILITY_WARNINGS if warning[index].number]
+        if not raised:
+            return None
+        return f"{', '.join(q for q, _ in raised)} unstable ({', '.join(n for _, n in raised)})"
 
     def _whole_body_com(self) -> np.ndarray:
         return whole_body_com(self._model, self._data)
