@@ -18,7 +18,8 @@ MAX_PELVIS_SPEED = 50.0
 be from where it started. Four times a human sprinter's top speed (about 12.4 m/s), which a
 body 1.75 m and 70 kg cannot exceed on its own: the gaits here cover under 1 m/s, a fall from
 standing brings the pelvis to the ground at about 4 m/s, and the largest accepted push
-(200 N·s, :data:`~.env.MAX_PUSH`) gives the body about 3 m/s. Free fall would need 127 m to
+(200 N·s, :data:`~.env.MAX_PUSH`) gives the body about 3 m/s and the pelvis it strikes up to
+9 m/s for a moment (``experiments/push-bounds/``). Free fall would need 127 m to
 reach it. What passes it is the integrator's doing; so is a pelvis farther from its start than
 this speed could carry it (a jump of position with no speed, as a solver's penetration
 recovery can make). One motion that obeys the physics does pass it: sliding down a steep slope

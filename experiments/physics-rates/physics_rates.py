@@ -12,7 +12,9 @@ integrator; the median over five nudges says what the rate itself does. ``limp``
 with zero torque, which should fall and lie still. Per cell: the median distance (m) and
 efficiency (m/(N·m·s)) over the five trials, and the fastest pelvis (m/s) and highest centre
 of mass (m) of any of them. The last table is the wall time of one 20 s trial.
-The env's lower bounds are lifted while measuring, so that rates below them can be shown.
+The env's lower bounds and its divergence check are lifted while measuring, so that rates
+below the bounds can be shown as they play (a trial still ends where its observation is no
+longer finite, marked nan).
 """
 
 from __future__ import annotations
@@ -61,9 +63,8 @@ def trial(gait: str, engine: str, physics_hz: int, seed: int) -> tuple[float, fl
 
 
 def main() -> None:
-    for name in ("MIN_PHYSICS_HZ", "MIN_CONTROL_HZ"):  # measure below the floors too
-        if hasattr(env_module, name):
-            setattr(env_module, name, 1)
+    env_module.MIN_PHYSICS_HZ = env_module.MIN_CONTROL_HZ = 1  # measure below the floors too
+    env_module.divergence_reason = lambda *args: None  # and play the blow-ups out
     walls: dict[tuple[str, int], list[float]] = {}
     rows: dict[str, list[str]] = {"distance": [], "efficiency": [], "speed": []}
     for engine in ENGINES:
