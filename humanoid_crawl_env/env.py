@@ -129,11 +129,12 @@ def _check_rates(physics_hz: Any, control_hz: Any) -> None:
     """Refuse, in one line naming the keyword, a physics or control rate outside its range."""
     if not (_is_integer(physics_hz) and MIN_PHYSICS_HZ <= physics_hz <= MAX_PHYSICS_HZ):
         raise ValueError(f"physics_hz must be an integer in [{MIN_PHYSICS_HZ}, {MAX_PHYSICS_HZ}] (physics steps "
-                         f"per second; below {MIN_PHYSICS_HZ} the results depend on the integrator); got {physics_hz!r}")
+                         f"per second; below {MIN_PHYSICS_HZ} the results depend on the integrator); "
+                         f"got {physics_hz!r}")
     if not (_is_integer(control_hz) and MIN_CONTROL_HZ <= control_hz <= physics_hz and physics_hz % control_hz == 0):
         divisors = [d for d in range(MIN_CONTROL_HZ, int(physics_hz) + 1) if physics_hz % d == 0]
-        raise ValueError(f"control_hz must divide physics_hz ({physics_hz}) and be in [{MIN_CONTROL_HZ}, {physics_hz}]: "
-                         f"one of {', '.join(map(str, divisors))} (Hz); got {control_hz!r}")
+        raise ValueError(f"control_hz must divide physics_hz ({physics_hz}) and be in "
+                         f"[{MIN_CONTROL_HZ}, {physics_hz}]: one of {', '.join(map(str, divisors))} (Hz); got {control_hz!r}")
 
 
 def _check_render_size(width: Any, height: Any) -> None:
@@ -483,7 +484,8 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                                               ("slope_degrees", slope_degrees, -30.0, 30.0, False),
                                               ("pushes", pushes, 0.0, MAX_PUSH, False),
                                               ("injury_weight", injury_weight, 0.0, 1e6, False),
-                                              ("push_interval", push_interval, MIN_PUSH_INTERVAL, MAX_PUSH_INTERVAL, False)):
+                                              ("push_interval", push_interval, MIN_PUSH_INTERVAL, MAX_PUSH_INTERVAL,
+                                               False)):
             if not (_is_number(value) and lo <= value <= hi and not (low_open and value == lo)):
                 raise ValueError(f"{name} must be a number in {'(' if low_open else '['}{lo:g}, {hi:g}]; got {value!r}")
         if friction_range is not None:
@@ -491,8 +493,8 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                 all(_is_number(x) and 0 <= x <= MAX_FRICTION for x in friction_range) and \
                 friction_range[0] <= friction_range[1]
             if not ok:
-                raise ValueError(f"friction_range must be [low, high] with 0 <= low <= high <= {MAX_FRICTION:g}, or None; "
-                                 f"got {friction_range!r}")
+                raise ValueError(f"friction_range must be [low, high] with 0 <= low <= high <= {MAX_FRICTION:g}, "
+                                 f"or None; got {friction_range!r}")
             friction_range = (float(friction_range[0]), float(friction_range[1]))
         if not isinstance(injury, (bool, np.bool_)):
             raise ValueError(f"injury must be True or False; got {injury!r}")

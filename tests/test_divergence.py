@@ -51,7 +51,8 @@ def test_the_reason_names_what_was_exceeded_and_when():
         "pelvis speed 1.2e+05 m/s above 50 m/s at t = 7.10 s"
     assert divergence_reason((300.0, 0.0, 1.0), (1.0, 0.0, 0.0), start, 2.0) == \
         "pelvis 300 m from its start, beyond 50 m/s x 2.00 s, at t = 2.00 s"
-    assert divergence_reason((math.nan, 0.0, 1.0), (0.0, 0.0, 0.0), start, 0.5) == "non-finite pelvis state at t = 0.50 s"
+    assert divergence_reason((math.nan, 0.0, 1.0), (0.0, 0.0, 0.0), start, 0.5) == \
+        "non-finite pelvis state at t = 0.50 s"
     assert divergence_reason((1.0, 0.0, 1.0), (0.0, 0.0, 0.0), start, 7.1, "QACC unstable (mjWARN_BADQACC)") == \
         "QACC unstable (mjWARN_BADQACC) at t = 7.10 s"
 

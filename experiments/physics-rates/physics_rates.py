@@ -76,7 +76,8 @@ def main() -> None:
                 cells["distance"].append(f"{np.median(runs[:, 0]):.2f}")
                 cells["efficiency"].append(f"{np.median(runs[:, 1]):.2e}")
                 cells["speed"].append(f"{np.max(runs[:, 2]):.1f} / {np.max(runs[:, 3]):.2f}")
-                print(f"{engine} {gait} {hz} Hz: distances {np.round(runs[:, 0], 2).tolist()}", file=sys.stderr, flush=True)
+                print(f"{engine} {gait} {hz} Hz: distances {np.round(runs[:, 0], 2).tolist()}", file=sys.stderr,
+                      flush=True)
             for key in rows:
                 rows[key].append(f"| {engine} | {gait} | " + " | ".join(cells[key]) + " |")
     head = "| engine | gait | " + " | ".join(f"{hz} Hz" for hz in RATES) + " |\n|---|---|" + "---|" * len(RATES)
