@@ -239,7 +239,7 @@ def test_a_file_over_its_limit_is_refused_by_size(folder):
 
 @pytest.mark.parametrize("kwargs", [{"render_width": -5}, {"render_width": 16000, "render_height": 16000},
                                     {"physics_hz": 1, "control_hz": 1}, {"physics_hz": 10, "control_hz": 10},
-                                    {"pushes": 200, "push_interval": 0.05}])
+                                    {"push_interval": 0.05, "pushes": 200}])
 def test_physics_and_render_keywords_out_of_range_are_refused_in_one_line(folder, tmp_path, kwargs):
     best = run_dir(folder) / "best.json"
     doc = json.loads(best.read_text())

@@ -126,6 +126,10 @@ def load_controller(path: str | Path, allow_env_ids: tuple[str, ...] = ()) -> tu
         problem = Problem.from_dict(doc["problem"])
     except (KeyError, TypeError, ValueError) as e:
         raise ValueError(f"{path}: missing or corrupt problem: {e}") from None
+    try:  # its env keywords within their ranges (physics_hz, render sizes, pushes...) before anything else
+        problem.check()
+    except ValueError as e:
+        raise ValueError(f"{path}: {' '.join(str(e).split())}") from None
     kind = doc.get("kind")
     _check_kind_of_optimizer(path, doc, kind)
     loader = _resolve_kind(path, doc, kind)
