@@ -316,7 +316,7 @@ def load_sb3_ppo(path: Path, doc: Mapping[str, Any]) -> SB3PolicyController:
     return SB3PolicyController(policy, normalization)
 
 
-register_controller_kind(KIND, load_sb3_ppo)
+register_controller_kind(KIND, load_sb3_ppo, files=("policy", "normalization"))
 
 
 def _get_generators() -> dict[str, Any]:

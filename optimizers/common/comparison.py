@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from .controller_files import load_controller
-from .controllers import JsonController
+from .controllers import JsonController, controller_files_read
 from .evaluation import Evaluator, RayEvaluator, SerialEvaluator, make_evaluator
 from .problem import Budget, Problem, check_env_id
 from .provenance import code_sha256, cpu_class, distribution_versions, package_versions, provenance
@@ -81,7 +81,8 @@ def final_protocol(run_dir: Path, problem: Problem, episodes: int, suite_episode
     """What a final evaluation of ``run_dir``'s best depends on, recorded in its ``final.json``
     (``protocol``): the problem; the trials (``episodes`` from ``seed_base``, the robustness
     suite's conditions and ``suite_episodes``); the SHA-256 of ``best.json`` and of every file
-    beside it that it names (a trainer's weights); the code (this tool's files by
+    beside it that its controller is loaded from (the keys its kind registered, e.g. PPO's
+    policy and statistics, not SB3's pickles; else every file it names); the code (this tool's files by
     :func:`~.provenance.code_sha256`, the versions of the packages that decide a result, and
     of a plugin optimiser's distribution); and the kind of machine (its
     :func:`~.provenance.cpu_class` and OpenBLAS kernel choice, since PPO's and CMA-ES's numbers
@@ -95,7 +96,9 @@ def final_protocol(run_dir: Path, problem: Problem, episodes: int, suite_episode
         doc = read_json(run_dir / "best.json")
     except (OSError, ValueError):
         doc = {}
-    for value in _strings(doc):
+    read = controller_files_read(doc.get("kind")) if isinstance(doc, dict) else None
+    named = _strings(doc) if read is None else [doc[k] for k in read if isinstance(doc.get(k), str)]
+    for value in named:  # the files the controller is loaded from (a kind may say which: not SB3's pickles)
         if value == Path(value).name and value not in files and is_regular(run_dir / value):
             files[value] = _sha256(run_dir / value)
     record = doc.get("optimizer") if isinstance(doc, dict) else None

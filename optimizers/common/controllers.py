@@ -41,19 +41,30 @@ FileLoader = Callable[[Path, dict], Controller]
 """Loads a controller kept in files of its own: (path of its best.json, the parsed document)."""
 
 _KINDS: dict[str, Union[type["JsonController"], FileLoader]] = {}
+_FILES: dict[str, tuple[str, ...]] = {}
 
 
-def register_controller_kind(kind: str, loader: Union[type["JsonController"], FileLoader]) -> None:
+def register_controller_kind(kind: str, loader: Union[type["JsonController"], FileLoader],
+                             files: tuple[str, ...] | None = None) -> None:
     """Register how controllers of ``kind`` are loaded: a :class:`JsonController` subclass
     (done for you when the class is defined), or a function ``(path, document) -> Controller``
-    for a controller kept in files beside its ``best.json``. A kind taken by another class or
-    function is an error."""
+    for a controller kept in files beside its ``best.json``. ``files``: the keys of ``best.json``
+    that name the files the loader reads (PPO's ``policy`` and ``normalization``), which a final
+    evaluation's protocol hashes; None: every plain file name the document holds. A kind taken
+    by another class or function is an error."""
     if not isinstance(kind, str) or not kind:
         raise ValueError(f"a controller kind is a non-empty string; got {kind!r}")
     other = _KINDS.get(kind)
     if other is not None and not _same(other, loader):
         raise ValueError(f"controller kind {kind!r} is taken by {_where(other)}")
     _KINDS[kind] = loader
+    if files is not None:
+        _FILES[kind] = tuple(files)
+
+
+def controller_files_read(kind: Any) -> tuple[str, ...] | None:
+    """The ``best.json`` keys naming the files ``kind``'s loader reads, as registered (None: not said)."""
+    return _FILES.get(kind) if isinstance(kind, str) else None
 
 
 def _same(a: Any, b: Any) -> bool:
