@@ -11,7 +11,8 @@ For ``alternating`` and ``held``, seed 0 drives every motor with the same sign (
 starts at +1, ``held`` is all motors at +1); seeds 1 to 19 draw each motor's sign from the
 seed, so that the arms and legs also work against each other.
 
-Diverged, checked after every simulated second: the state is not finite (``terminated``, or a
+Diverged, checked after every simulated second: the env's own flag (``info["diverged"]``,
+:mod:`humanoid_crawl_env.divergence`), or, checked here independently of it, the state is not finite (``terminated``, or a
 NaN or infinity in the observation), or the whole-body centre of mass is more than
 :data:`PLANAR_BOUND` from the start or :data:`HEIGHT_BOUND` high (the body does not crawl 100 m
 in 20 s, nor jump 10 m), or, in MuJoCo, any of MuJoCo's warning counters is non-zero (its
@@ -70,10 +71,12 @@ def divergence(env: gym.Env, actions: np.ndarray, seed: int) -> str | None:
     base = env.unwrapped
     for start in range(0, len(actions), CONTROL_HZ):
         second = actions[start:start + CONTROL_HZ]
-        terminated, _ = base.play(second[:-1])
-        if terminated:
-            return f"non-finite pelvis by t = {(start + CONTROL_HZ - 1) / CONTROL_HZ:.2f} s"
+        terminated, measures = base.play(second[:-1])
+        if terminated or measures["diverged"]:
+            return f"the env flagged {measures.get('divergence_reason', 'a non-finite pelvis')}"
         obs, _, terminated, _, info = env.step(second[-1].astype(np.float32))
+        if info["diverged"]:
+            return f"the env flagged {info['divergence_reason']}"
         t, com = info["time"], np.asarray(info["com"])
         if terminated or not np.isfinite(obs).all() or not np.isfinite(com).all():
             return f"non-finite state at t = {t:.2f} s"
