@@ -1,0 +1,63 @@
+# The documentation site: `make docs` builds
+# it into site/ with `mkdocs build --strict`, so a broken link or reference fails the build.
+site_name: humanoid-crawl
+site_description: Evolved locomotion controllers for an articulated humanoid (Rosen 2008), as a Gymnasium/PyBullet benchmark.
+docs_dir: docs
+site_dir: site
+# no site_url: the built site opens from its folder (file:// links end in index.html)
+use_directory_urls: false
+exclude_docs: |
+  gen_results.py
+  __pycache__/
+
+theme:
+  name: material
+  font: false  # the system's fonts: the site fetches nothing from outside (and opens offline)
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+    - search.suggest
+
+nav:
+  - Home: index.md
+  - Trust and safety: trust.md
+  - API reference:
+      - api/index.md
+      - The environment: api/env.md
+      - The framework: api/optimizers.md
+  - Changelog: changelog.md
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.highlight
+  - pymdownx.superfences
+  - pymdownx.snippets:
+      base_path: ["."]
+      check_paths: true
+
+plugins:
+  - search
+  - autorefs
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: ["."]
+          options:
+            docstring_style: sphinx
+            show_source: false
+            show_root_heading: true
+            show_signature_annotations: true
+            separate_signature: true
+            members_order: source
+            merge_init_into_class: true
+
+validation:
+  links:
+    not_found: warn
+    absolute_links: warn
+    unrecognized_links: warn
