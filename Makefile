@@ -20,8 +20,10 @@ demo: $(STAMP)
 	$(BIN)/python examples/demo.py
 
 # The site (mkdocs.yml, docs/) into site/; --strict: a broken link, a missing page or an API
-# reference that does not resolve fails the build.
+# reference that does not resolve fails the build. The results pages must match the campaigns'
+# files (docs/gen_results.py writes them; --check says which are stale).
 docs: $(STAMP)
+	$(BIN)/python docs/gen_results.py --check
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
 test: $(STAMP) docs

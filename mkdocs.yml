@@ -1,4 +1,4 @@
-# The documentation site: `make docs` builds
+# The documentation site: `make docs` checks the results pages (docs/gen_results.py) and builds
 # it into site/ with `mkdocs build --strict`, so a broken link or reference fails the build.
 site_name: humanoid-crawl
 site_description: Evolved locomotion controllers for an articulated humanoid (Rosen 2008), as a Gymnasium/PyBullet benchmark.
@@ -21,6 +21,18 @@ theme:
 
 nav:
   - Home: index.md
+  - Results:
+      - results/index.md
+      - quick-paper: results/quick-paper.md
+      - quick-robust: results/quick-robust.md
+      - quick-sensory: results/quick-sensory.md
+      - flat-5-generations: results/flat-5-generations.md
+      - paper-figures-small: results/paper-figures-small.md
+      - Sweeps: results/sweeps.md
+      - paper-budget: results/paper-budget.md
+      - paper-figures: results/paper-figures.md
+      - flail-100nm: results/flail-100nm.md
+      - sensor-scales: results/sensor-scales.md
   - Trust and safety: trust.md
   - API reference:
       - api/index.md

@@ -1,0 +1,193 @@
+"""Write the site's Results pages (docs/results/*.md) from the campaigns' committed files.
+
+Every table on a results page is generated here from files under ``experiments/``: a headline
+table from each ``summary.json``, then the campaign's own ``summary.md``, ``verdict.md``,
+``claims.md``, ``paper_table.md``, ``transfer.md``, ``sweep.md`` ... included as they are, after
+the campaign's narrative (``experiments/<campaign>/README.md``). Nothing on those pages is
+typed by hand, so a page cannot drift from its campaign: ``tests/test_docs.py`` regenerates
+every page and compares, and finds every number of a page in that campaign's files.
+
+    python docs/gen_results.py           # write the pages
+    python docs/gen_results.py --check   # exit 1, naming the stale pages, if any differ (make docs)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+EXPERIMENTS = ROOT / "experiments"
+RESULTS = ROOT / "docs" / "results"
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """One results page: a campaign (or a family of them) under ``experiments/``."""
+
+    slug: str
+    """The page's file name, ``docs/results/<slug>.md``."""
+    title: str
+    """The page's heading."""
+    readme: str | None = None
+    """The campaign's narrative, a path under ``experiments/``, included first."""
+    summaries: tuple[str, ...] = ()
+    """``summary.json`` files, paths under ``experiments/``: one headline table each."""
+    files: tuple[str, ...] = ()
+    """Committed tables, paths under ``experiments/``, included as they are, in this order."""
+    code: tuple[str, ...] = field(default=())
+    """Committed plain-text outputs (TOML, logs), included as code blocks."""
+
+    def sources(self) -> list[Path]:
+        """Every committed file the page is made from."""
+        names = ([self.readme] if self.readme else []) + list(self.summaries) + list(self.files) + list(self.code)
+        return [EXPERIMENTS / name for name in names]
+
+
+CAMPAIGNS = (
+    Campaign("quick-paper", "quick-paper: GA versus CMA-ES versus PPO at the quick budget", summaries=("quick-paper/summary.json",),
+             files=("quick-paper/summary.md", "quick-paper/transfer.md")),
+    Campaign("quick-robust", "quick-robust: the robust problem at the quick budget", summaries=("quick-robust/summary.json",),
+             files=("quick-robust/summary.md", "quick-robust/flat_bests_on_robust_worlds.md")),
+    Campaign("quick-sensory", "quick-sensory: sensor nodes on the paper's problem", summaries=("quick-sensory/summary.json",),
+             files=("quick-sensory/summary.md",)),
+    Campaign("flat-5-generations", "flat-5-generations: the flat problem at the robust runs' generations (a control)",
+             summaries=("flat-5-generations/summary.json",), files=("flat-5-generations/summary.md",)),
+    Campaign("paper-figures-small", "paper-figures-small: the paper's figures at small scale",
+             summaries=("paper-figures-small/runs-small/fig4/summary.json",
+                        "paper-figures-small/runs-small/fig7/summary.json"),
+             files=("paper-figures-small/paper_table.md", "paper-figures-small/claims.md",
+                    "paper-figures-small/runs-small/fig4/summary.md", "paper-figures-small/runs-small/fig4/transfer.md",
+                    "paper-figures-small/runs-small/fig7/summary.md", "paper-figures-small/runs-small/fig7/transfer.md")),
+    Campaign("sweeps", "Sweeps: the fairness rule's tuning (sweep-ga, sweep-cma, sweep-ppo)",
+             files=("sweep-ga/sweep.md", "sweep-cma/sweep.md", "sweep-ppo/sweep.md"), code=("tuned.toml",)),
+    Campaign("paper-budget", "paper-budget: GA versus CMA-ES versus PPO at the paper budget", summaries=("paper-budget/summary.json",),
+             files=("paper-budget/verdict.md", "paper-budget/summary.md", "paper-budget/runs.md")),
+    Campaign("paper-figures", "paper-figures: the paper's figures at its scale",
+             summaries=("paper-figures/runs-paper/fig4/summary.json", "paper-figures/runs-paper/fig7/summary.json"),
+             files=("paper-figures/paper_table.md", "paper-figures/claims.md", "paper-figures/direction.md",
+                    "paper-figures/runs-paper/fig4/summary.md", "paper-figures/runs-paper/fig4/transfer.md",
+                    "paper-figures/runs-paper/fig7/summary.md", "paper-figures/runs-paper/fig7/transfer.md",
+                    "paper-figures/runs.md")),
+    Campaign("flail-100nm", "flail-100nm: the 100 N·m gaits that exploit the integrator",
+             summaries=("flail-100nm/summary.json", "flail-100nm-distance/summary.json"),
+             files=("flail-100nm/summary.md", "flail-100nm/transfer.md",
+                    "flail-100nm-distance/summary.md", "flail-100nm-distance/transfer.md"),
+             code=("flail-100nm/physics_rates.txt",)),
+    Campaign("sensor-scales", "sensor-scales: the scales of the sensor channels",
+             files=("sensor-scales/sensor_scales.md",)),
+)
+
+HEADLINE = (  # (column heading, summary.json key prefix); a column shows median [q1, q3]
+    ("final fitness", "fitness"),
+    ("robust fitness", "robust_fitness"),
+    ("retention", "retention"),
+    ("kept in MuJoCo", "transfer_mujoco_kept"),
+)
+
+
+def number(value: float) -> str:
+    """A summary.json value as the headline table shows it: four significant digits."""
+    return f"{value:.4g}"
+
+
+def headline_table(path: Path) -> str:
+    """The headline table of one summary.json: per optimiser, median [IQR] of its measures."""
+    rows = json.loads(path.read_text())
+    columns = [(title, key) for title, key in HEADLINE if any(f"{key}_median" in row for row in rows)]
+    lines = ["| optimizer | runs (failed) | " + " | ".join(title for title, _ in columns) + " |",
+             "|---" * (len(columns) + 2) + "|"]
+    for row in rows:
+        cells = [f"`{row['optimizer']}`", f"{row['runs']} ({row['failed']})"]
+        for _, key in columns:
+            if row.get(f"{key}_median") is None:
+                cells.append("-")
+            else:
+                cells.append(f"{number(row[f'{key}_median'])} "
+                             f"[{number(row[f'{key}_q1'])}, {number(row[f'{key}_q3'])}]")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def demoted(text: str, by: int = 2) -> str:
+    """A committed file's Markdown with its headings pushed below the page's own."""
+    return re.sub(r"^(#+) ", lambda m: "#" * min(6, len(m.group(1)) + by) + " ", text, flags=re.M)
+
+
+def narrative(path: Path) -> str:
+    """A campaign README without its title, its links made relative to docs/results/."""
+    text = path.read_text()
+    text = re.sub(r"\A# .*\n+", "", text)
+    return text.replace("](../../docs/", "](../")
+
+
+def source_link(name: str) -> str:
+    return f"`experiments/{name}`"
+
+
+def render(campaign: Campaign) -> str:
+    """The whole page of one campaign, as Markdown."""
+    parts = [f"# {campaign.title}",
+             "<!-- Generated by docs/gen_results.py from the files named on this page: do not edit. -->"]
+    if campaign.readme:
+        parts.append(narrative(EXPERIMENTS / campaign.readme).rstrip())
+    if campaign.summaries:
+        parts.append("## Headline (generated from summary.json)")
+        parts.append("Median [interquartile range] over the seeds of each run's final evaluation; "
+                     "retention is robust fitness over nominal fitness.")
+        for name in campaign.summaries:
+            parts.append(f"From {source_link(name)}:")
+            parts.append(headline_table(EXPERIMENTS / name))
+    for name in campaign.files:
+        parts.append(f"## {source_link(name)}")
+        parts.append(demoted((EXPERIMENTS / name).read_text()).rstrip())
+    for name in campaign.code:
+        parts.append(f"## {source_link(name)}")
+        parts.append("```text\n" + (EXPERIMENTS / name).read_text().rstrip() + "\n```")
+    return "\n\n".join(parts) + "\n"
+
+
+def render_index() -> str:
+    """The Results section's first page: one line per campaign, then experiments/README.md."""
+    parts = ["# Results",
+             "<!-- Generated by docs/gen_results.py from experiments/: do not edit. -->",
+             "One page per committed campaign under `experiments/`. Every table on these pages is "
+             "generated from the campaign's committed files (`docs/gen_results.py`, checked by "
+             "`tests/test_docs.py`); the prose around them is each campaign's `README.md`."]
+    parts.append("\n".join(f"- [{c.title}]({c.slug}.md)" for c in CAMPAIGNS))
+    parts.append("## How the campaigns are run and committed (`experiments/README.md`)")
+    parts.append(demoted(narrative(EXPERIMENTS / "README.md"), by=1).rstrip())
+    return "\n\n".join(parts) + "\n"
+
+
+def pages() -> dict[Path, str]:
+    """Every results page, by its path."""
+    out = {RESULTS / "index.md": render_index()}
+    out.update({RESULTS / f"{c.slug}.md": render(c) for c in CAMPAIGNS})
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="write nothing; exit 1 if a page is stale")
+    args = parser.parse_args(argv)
+    stale = []
+    for path, text in pages().items():
+        if not path.exists() or path.read_text() != text:
+            stale.append(path)
+            if not args.check:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_text(text)
+    if args.check and stale:
+        names = ", ".join(str(p.relative_to(ROOT)) for p in stale)
+        print(f"stale results pages: {names}; run `python docs/gen_results.py`", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,177 @@
+"""The documentation site: its results pages are generated from the campaigns' committed files
+and every number on them is found there, and the built site's local links resolve in a real
+headless Chromium (Debian's chromium and chromium-driver, through Selenium)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from test_report import _chromium
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _load_generator():
+    spec = importlib.util.spec_from_file_location("gen_results", ROOT / "docs" / "gen_results.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+gen_results = _load_generator()
+
+# A number as the pages and the campaigns' files write it: 0.001563, 1.35e+04, 1,086, -30, 95;
+# not a part of a name or a path (flat-5-generations, fig4, seed0, runs-small/fig7) nor of a date
+NUMBER = re.compile(r"(?<![\w.\-/])-?(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?:e[+-]?\d+)?(?![\w\-/])")
+
+
+def numbers_in(text: str) -> list[str]:
+    """Every number written in a text, as written."""
+    return NUMBER.findall(text)
+
+
+def _json_numbers(value) -> list[float]:
+    if isinstance(value, bool):
+        return []
+    if isinstance(value, (int, float)):
+        return [float(value)]
+    if isinstance(value, dict):
+        return [x for v in value.values() for x in _json_numbers(v)]
+    if isinstance(value, list):
+        return [x for v in value for x in _json_numbers(v)]
+    return []
+
+
+def _significant_digits(token: str) -> int:
+    mantissa = token.replace(",", "").lstrip("-").split("e")[0].replace(".", "").lstrip("0")
+    return max(1, len(mantissa))
+
+
+def numbers_not_in_sources(page: str, sources: list[Path]) -> list[str]:
+    """The numbers of a page found in none of its sources: neither written in a source's text,
+    nor a source's JSON value rounded to as many significant digits as the page shows."""
+    written = set()
+    rounded: dict[int, set[float]] = {}
+    json_values = []
+    for path in sources:
+        text = path.read_text()
+        written.update(numbers_in(text))
+        if path.suffix == ".json":
+            json_values += _json_numbers(json.loads(text))
+    missing = []
+    for token in numbers_in(page):
+        if token in written:
+            continue
+        digits = _significant_digits(token)
+        if digits not in rounded:
+            rounded[digits] = {float(f"{v:.{digits}g}") for v in json_values}
+        if float(token.replace(",", "")) not in rounded[digits]:
+            missing.append(token)
+    return missing
+
+
+@pytest.mark.parametrize("campaign", gen_results.CAMPAIGNS, ids=lambda c: c.slug)
+def test_results_page_is_what_its_generator_writes(campaign):
+    page = ROOT / "docs" / "results" / f"{campaign.slug}.md"
+    assert page.read_text() == gen_results.render(campaign), (
+        f"{page.relative_to(ROOT)} differs from its campaign's files: run `python docs/gen_results.py`")
+
+
+def test_results_index_is_what_its_generator_writes():
+    assert (ROOT / "docs" / "results" / "index.md").read_text() == gen_results.render_index()
+    assert gen_results.main(["--check"]) == 0
+
+
+@pytest.mark.parametrize("campaign", gen_results.CAMPAIGNS, ids=lambda c: c.slug)
+def test_every_number_on_a_results_page_is_in_its_campaign_files(campaign):
+    page = (ROOT / "docs" / "results" / f"{campaign.slug}.md").read_text()
+    sources = campaign.sources()
+    assert all(path.is_file() for path in sources), [str(p) for p in sources if not p.is_file()]
+    assert numbers_in(page), "a results page with no number"
+    assert numbers_not_in_sources(page, sources) == []
+
+
+def test_the_number_check_finds_a_number_its_sources_do_not_hold():
+    """The check can fail: a headline median changed by one in its last digit, a number typed
+    into a table, and a campaign's page checked against another campaign's files."""
+    campaign = next(c for c in gen_results.CAMPAIGNS if c.slug == "quick-paper")
+    page = gen_results.render(campaign)
+    row = json.loads((gen_results.EXPERIMENTS / "quick-paper" / "summary.json").read_text())[0]
+    shown = gen_results.number(row["fitness_median"])
+    assert shown in page
+    digits = _significant_digits(shown)
+    nudged = f"{float(shown) * (1 + 10 ** -(digits - 1) / 3):.{digits}g}"  # off by about one in the last digit
+    assert nudged != shown
+    assert numbers_not_in_sources(page.replace(shown, nudged, 1), campaign.sources()) == [nudged]
+    assert numbers_not_in_sources(page + "\n| typed | 0.0031416 |\n", campaign.sources()) == ["0.0031416"]
+    other = next(c for c in gen_results.CAMPAIGNS if c.slug == "sensor-scales")
+    assert numbers_not_in_sources(page, other.sources()) != []
+
+
+def test_generated_tables_round_summary_json_to_four_digits(tmp_path):
+    summary = tmp_path / "summary.json"
+    summary.write_text(json.dumps([{"optimizer": "ga", "runs": 3, "failed": 0, "fitness_median": 0.00156312,
+                                    "fitness_q1": 0.0013321, "fitness_q3": 0.0017346}]))
+    assert gen_results.headline_table(summary).splitlines() == [
+        "| optimizer | runs (failed) | final fitness |", "|---|---|---|",
+        "| `ga` | 3 (0) | 0.001563 [0.001332, 0.001735] |"]
+
+
+@pytest.fixture(scope="module")
+def built_site(tmp_path_factory):
+    """The site as `make docs` builds it (`mkdocs build --strict`), into a folder of its own."""
+    mkdocs = shutil.which("mkdocs", path=str(Path(sys.executable).parent)) or shutil.which("mkdocs")
+    if mkdocs is None:
+        pytest.skip("mkdocs is not installed (pip install '.[docs]')")
+    out = tmp_path_factory.mktemp("site")
+    done = subprocess.run([mkdocs, "build", "--strict", "--site-dir", str(out)], cwd=ROOT, capture_output=True,
+                          text=True, timeout=300, env={"PYTHONPATH": str(ROOT), "NO_MKDOCS_2_WARNING": "1",
+                                                       "PATH": str(Path(sys.executable).parent) + ":/usr/bin:/bin"})
+    assert done.returncode == 0, done.stderr
+    warnings = [line for line in done.stderr.splitlines() if line.startswith(("WARNING", "ERROR"))]
+    assert warnings == []
+    return out
+
+
+LOCAL_LINKS = """
+return Array.from(document.querySelectorAll('a[href], img[src], link[rel=stylesheet][href], script[src]'))
+  .map(e => e.href || e.src)
+  .filter(u => u.startsWith('file:'));
+"""
+
+
+@pytest.mark.parametrize("page", ["index.html", "api/optimizers.html"])
+def test_site_pages_in_a_real_browser_have_every_local_link_resolved(built_site, page):
+    driver, profile = _chromium()
+    try:
+        driver.get((built_site / page).as_uri())
+        assert "humanoid-crawl" in driver.title
+        links = driver.execute_script(LOCAL_LINKS)
+        assert len(links) > 10
+        unresolved = []
+        for url in sorted(set(links)):
+            path, _, anchor = url.partition("#")
+            target = Path(path.removeprefix("file://"))
+            target = target / "index.html" if target.is_dir() else target
+            if not target.is_file():
+                unresolved.append(url)
+            elif anchor and f'id="{anchor}"' not in target.read_text(errors="replace"):
+                unresolved.append(url)
+        assert unresolved == []
+        images = driver.execute_script("return Array.from(document.images).map(i => [i.src, i.naturalWidth])")
+        assert all(width > 0 for _, width in images), images
+        if page != "index.html":  # the API reference rendered the docstrings
+            assert driver.execute_script("return document.querySelectorAll('.doc-heading').length") > 20
+        errors = [e for e in driver.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
+        assert errors == []
+    finally:
+        driver.quit()
+        shutil.rmtree(profile, ignore_errors=True)
