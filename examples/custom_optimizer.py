@@ -2,8 +2,8 @@
 
     python examples/custom_optimizer.py            # registers "random_search" for this script and runs it
 
-To publish it from your own package, name the class in an entry point (see the README's
-"Writing an optimiser"): ``random_search = "my_package.search:RandomSearch"``. With an entry
+To publish it from your own package, name the class in an entry point (see
+docs/writing-an-optimiser.md): ``random_search = "my_package.search:RandomSearch"``. With an entry
 point no ``register`` is needed, and ``humanoid-crawl replay`` finds the ``sine_gait`` kind
 in a fresh shell by importing the plugin that the ``best.json`` names.
 """

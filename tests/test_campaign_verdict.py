@@ -1,8 +1,8 @@
 """examples/campaign_verdict.py on committed comparisons: a claim stated with its direction is
 judged on the final and the robust fitness by the exact two-sided test with Holm's correction
 over the verdict's rows (docs/fairness.md), runs missing from a measure are named,
-bad claims are refused with the accepted form, and the README states the paper-budget claims
-the script judges."""
+bad claims are refused with the accepted form, and the fairness rule (docs/fairness.md) states
+the paper-budget claims the script judges."""
 
 from __future__ import annotations
 
@@ -112,8 +112,8 @@ def test_bad_claims_are_refused_naming_the_accepted_form(quick, claim, message, 
     assert not (quick / "verdict.md").exists()
 
 
-def test_the_readme_states_the_claims_the_script_judges_by_default():
-    readme = (ROOT / "README.md").read_text()
+def test_the_fairness_rule_states_the_claims_the_script_judges_by_default():
+    readme = (ROOT / "docs" / "fairness.md").read_text()
     stated = readme[readme.index("**The verdict, stated before the baselines' runs**"):]
     stated = stated[stated.index("The claims are"):stated.index(", each on the final fitness")]
     claims = re.findall(r"`([^`]+)`", stated)
@@ -121,17 +121,20 @@ def test_the_readme_states_the_claims_the_script_judges_by_default():
 
 
 def test_the_readme_quotes_the_paper_budget_verdict_as_verdict_md_has_it():
-    """The README's verdict paragraph and its results in brief give verdict.md's ratios, its p and
-    Holm-adjusted p, and say no more than its verdicts do."""
+    """The campaign's verdict paragraph and the results in brief (README, the site's home) give
+    verdict.md's ratios, its p and Holm-adjusted p, and say no more than its verdicts do."""
     rows = [[c.strip() for c in line.strip().strip("|").split("|")]
             for line in (ROOT / "experiments/paper-budget/verdict.md").read_text().splitlines()
             if line.startswith("| ") and not line.startswith("| claim")]
-    readme = (ROOT / "README.md").read_text()
-    paragraph = readme[readme.index("**The verdict** (`experiments/paper-budget/verdict.md`"):]
+    campaign = (ROOT / "experiments/paper-budget/README.md").read_text()
+    paragraph = campaign[campaign.index("**The verdict** (`experiments/paper-budget/verdict.md`"):]
     paragraph = paragraph[:paragraph.index("**What we see.**")]
-    brief = readme[readme.index("- **GA against CMA-ES and PPO at the paper budget**"):]
-    brief = brief[:brief.index("\n- **", 1)]
-    for text in (paragraph, brief):
+    briefs = []
+    for page in (ROOT / "README.md", ROOT / "docs" / "index.md"):  # the front door and the site's home
+        text = page.read_text()
+        brief = text[text.index("- **GA against CMA-ES and PPO at the paper budget**"):]
+        briefs.append(brief[:brief.index("\n- **", 1)])
+    for text in (paragraph, *briefs):
         text = " ".join(text.split())
         for c in rows:
             assert f"{c[4]}x" in text, c[4]

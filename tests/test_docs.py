@@ -168,10 +168,26 @@ def test_site_pages_in_a_real_browser_have_every_local_link_resolved(built_site,
         assert unresolved == []
         images = driver.execute_script("return Array.from(document.images).map(i => [i.src, i.naturalWidth])")
         assert all(width > 0 for _, width in images), images
-        if page != "index.html":  # the API reference rendered the docstrings
+        if page == "index.html":  # the plugin tutorial is one click from the home page
+            assert any(u.endswith("writing-an-optimiser.html") for u in links)
+        else:  # the API reference rendered the docstrings
             assert driver.execute_script("return document.querySelectorAll('.doc-heading').length") > 20
         errors = [e for e in driver.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
         assert errors == []
     finally:
         driver.quit()
         shutil.rmtree(profile, ignore_errors=True)
+
+
+def test_the_tutorials_first_screen_runs_with_its_hill_climber_in_the_loop():
+    """The code of Writing an optimiser runs as printed: its ask / evaluate / tell loop, with the
+    built-in CMA-ES and with the page's own hill climber (on 2 s trials, one generation each)."""
+    page = (ROOT / "docs" / "writing-an-optimiser.md").read_text()
+    loop, hill_climb = re.findall(r"```python\n(.*?)```", page, re.S)[:2]
+    tiny = loop.replace("Problem()", 'Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})')
+    tiny = tiny.replace("range(3)", "range(1)")
+    assert tiny.count("range(1)") == 1 and "episode_seconds=2.0" in tiny
+    namespace: dict = {}
+    exec(compile(tiny, "loop", "exec"), namespace)
+    exec(compile(hill_climb + "\n" + tiny.replace('registry.get("cma")', "HillClimb"), "hill_climb", "exec"), namespace)
+    assert namespace["search"].generation == 1 and len(namespace["fitness"]) == 20

@@ -145,7 +145,7 @@ def test_each_claim_compares_the_variants_the_paper_names_in_the_claimed_directi
 
 
 def test_committed_small_scale_claims_are_what_the_rules_give_for_its_runs(tmp_path):
-    """experiments/paper-figures-small/claims.md, which the README quotes, is regenerated from
+    """experiments/paper-figures-small/claims.md, which its README quotes, is regenerated from
     the committed runs, writing no other file."""
     copy = tmp_path / "small"
     shutil.copytree(SMALL, copy)
@@ -157,10 +157,10 @@ def test_committed_small_scale_claims_are_what_the_rules_give_for_its_runs(tmp_p
 
 
 @pytest.mark.parametrize("folder", ["paper-figures-small", "paper-figures"])
-def test_the_readme_quotes_the_committed_claims_row_for_row(folder):
-    """README's tables of the claims at each scale give each row's ratio, p, Holm-adjusted p and
-    verdict as the committed claims.md has them."""
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+def test_the_campaign_readme_quotes_the_committed_claims_row_for_row(folder):
+    """Each campaign's README gives each claims row's ratio, p, Holm-adjusted p and verdict as
+    its committed claims.md has them."""
+    readme = (SMALL.parent / folder / "README.md").read_text()
     claims = SMALL.parent / folder / "claims.md"
     for line in claims.read_text().splitlines():
         if line.startswith("| ") and not line.startswith("| claim"):
