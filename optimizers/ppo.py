@@ -81,11 +81,9 @@ class PPOConfig(OptimizerConfig):
     an equal share a core, the trainer's own process stepping one share (on 2 cores, 4 here and
     4 in one worker: :func:`optimizers.common.runner.vec_env_layout`; each environment's steps
     bit-identical to SB3's ``SubprocVecEnv`` of a process each: :mod:`optimizers.common.vec_env`), so an
-    update sees 16,384 steps, 273 simulated s at 60 Hz. (Until 2026-12-15 the default was 2
-    environments, one a core, and SB3's Adam loop (``fused_adam``); the PPO runs of
-    ``experiments/quick-paper`` and ``experiments/quick-robust`` use those, as their
-    ``run.json`` says.) ``normalize:
-    true`` is rl-zoo3's ``VecNormalize`` with its defaults, observations *and* rewards, with
+    update sees 16,384 steps, 273 simulated s at 60 Hz. (A run's ``run.json`` records the settings
+    it ran with; the earlier defaults are in CHANGELOG.md.) ``normalize: true`` is rl-zoo3's
+    ``VecNormalize`` with its defaults, observations *and* rewards, with
     the agent's gamma. Fields the entry leaves out are SB3's defaults (vf_coef, max_grad_norm,
     the MLP's 64 x 64 tanh layers).
     """
@@ -125,9 +123,8 @@ class PPOConfig(OptimizerConfig):
     function): the same update, in other kernels, so other numbers; one seed still gives one
     result. It takes Adam's step itself, as SB3's Adam loop does, so it needs ``fused_adam=false``
     (the preset ``ppo:compiled`` sets both), and a C++ compiler (``g++``, or ``$CXX``); its kernels:
-    ``compile_kernels``. Measured (README *Speed*): updates about 2.2x faster than today's
-    defaults'; a simulated second about 2.4x cheaper than with the settings before issue 16
-    (steady; 2.0x to 2.4x on a slower, noisier AVX2 host). Off by default, so that every recorded
+    ``compile_kernels``. How much faster a simulated second trains: docs/benchmarks.md (``make
+    bench`` times it beside the defaults). Off by default, so that every recorded
     PPO run keeps its numbers and its ``run.json`` (which names this option only when it is on),
     and no compiler is needed."""
     compile_kernels: str = field(default="portable", metadata={"unrecorded_when": "portable"})
@@ -135,12 +132,10 @@ class PPOConfig(OptimizerConfig):
     (:func:`optimizers.ppo_update.kernel_options`). ``"portable"``: on an x86-64 CPU with AVX2 or
     AVX-512, AVX2 kernels built for ``x86-64-v3``, so that a seed gives the same numbers on
     AVX2 and AVX-512 machines of one vendor, as eager PPO does; TorchInductor's own choice, the
-    widest vectors and ``-march=native``, gives another result on each (measured on an AVX-512 AMD
-    EPYC). ``"native"``: TorchInductor's own choice, a few per cent faster on that AVX-512
-    machine (1.04x to 1.05x in the bench's ``native kernels / portable``; README *Speed*), its
-    numbers that kind of CPU's. ``x86-64-v3`` needs g++ 11 or clang 12 or newer. (Until this
-    option, commit 44d8442, ``compile_update`` had TorchInductor's own kernels; no run of it was
-    recorded.)"""
+    widest vectors and ``-march=native``, gives another result on each (an AVX-512 AMD EPYC's
+    kernels round otherwise than an AVX2 one's). ``"native"``: TorchInductor's own choice, a few per cent faster on
+    an AVX-512 machine (the bench's ``native kernels / portable``: docs/benchmarks.md), its numbers
+    that kind of CPU's. ``x86-64-v3`` needs g++ 11 or clang 12 or newer."""
     reward_energy_weight: float | None = field(default=None, metadata={"unrecorded_when": None})
     """m per N·m·s: the energy weight of the reward PPO trains on (``distance progress -
     reward_energy_weight x energy``), set in its training environments only

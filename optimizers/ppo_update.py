@@ -23,11 +23,8 @@ update pays the compiling (seconds with TorchInductor's disk cache warm; about h
 cold), later ones reuse it. ``dynamic=False``: each minibatch shape gets its own kernels (a smaller
 last minibatch one more compiling), and each model its own compiled function
 (:func:`compile_gradient_step`), so a run's numbers do not depend on what the process compiled
-before.
-
-(Until the second session of 2026-12-24 only the loss was compiled, option ``compile_loss``, with
-``loss.backward()``, the clipping and Adam left eager: 1.4x to 1.6x faster updates, where the whole
-step compiled is about 2x faster again: README *Speed*.)
+before. (What compiling the loss alone gave, and the history of this option: docs/benchmarks.md
+and CHANGELOG.md.)
 """
 
 from __future__ import annotations
@@ -66,12 +63,12 @@ vectors (256 bits), built for ``x86-64-v3`` (AVX2, FMA), not TorchInductor's own
 widest vectors the CPU has and ``-march=native``. Kernels built for AVX-512 sum in other orders and
 round otherwise: on an AVX-512 AMD EPYC, a seed's compiled run and the same run with AVX2 kernels
 ended at other weights, and these kernels gave the very numbers TorchInductor's own AVX2 kernels
-give there (``ATEN_CPU_CAPABILITY=avx2`` and a fresh TorchInductor cache; measured 2026-12-24).
+give there (``ATEN_CPU_CAPABILITY=avx2`` and a fresh TorchInductor cache).
 With these options both kinds of machine build the same kernels from the same source; what else
 the step calls is PyTorch's own (the matrix products), which gives eager PPO one result on AMD's AVX2
-and AVX-512 machines alike (README *Comparing optimisers*). So a run stopped on one should resume on
+and AVX-512 machines alike (docs/comparing.md). So a run stopped on one should resume on
 the other to the same numbers (not yet run across two machines). What it costs on an AVX-512 machine:
-README *Speed*."""
+docs/benchmarks.md."""
 
 KERNELS = ("portable", "native")
 """The choices of :attr:`~optimizers.ppo.PPOConfig.compile_kernels`: :func:`kernel_options`."""

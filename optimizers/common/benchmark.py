@@ -1,4 +1,4 @@
-"""``humanoid-crawl bench`` (``make bench``): every speed claim of the README, measured side by side in one run.
+"""``humanoid-crawl bench`` (``make bench``): every speed figure of docs/benchmarks.md, measured side by side in one run.
 
 1. The environment: ``env.step`` against raw ``stepSimulation`` of the same model
    (:mod:`humanoid_crawl_env.bench`).
@@ -14,7 +14,7 @@
 5. Closed-loop trials (§4's sensor nodes, ``ga:sensory``) against raw physics stepping the
    very torques they applied, in one process; open-loop trials beside them the same way.
 6. PPO training (rl-zoo3's hyperparameters) through the harness, in simulated seconds per wall
-   second of the whole run and of its training alone: as it ran until 2026-12-15 (2
+   second of the whole run and of its training alone: with PPO's first defaults (2
    environments, SB3's Adam loop), with rl-zoo3's 8 environments (4 in each of 2 workers), with
    fused Adam on top, and with 4 of the 8 stepped in the trainer's own process (today's
    defaults), against the raw physics of two processes from (2).
@@ -264,7 +264,8 @@ training's, not evaluation's)."""
 
 
 def _old_layout(n_envs: int, cores: int) -> tuple[int, int]:
-    """The harness's layout until 2026-12-15 (commit bae6a73): every environment in a worker, one worker a core."""
+    """The harness's first layout, before :func:`~optimizers.common.runner.vec_env_layout`: every environment
+    in a worker, one worker a core."""
     return 0, min(n_envs, cores)
 
 
@@ -278,7 +279,7 @@ PPO_SETTINGS = {"PPO before: 2 envs, Adam loop": ({"n_envs": 2, "fused_adam": Fa
                 "PPO now: 8 envs, 4 in the trainer": ({"n_envs": 8, "fused_adam": True}, None),
                 COMPILED: ({"n_envs": 8, "fused_adam": False, "compile_update": True}, None),
                 NATIVE: ({"n_envs": 8, "fused_adam": False, "compile_update": True, "compile_kernels": "native"}, None)}
-"""The PPO runs timed, each change on the one before: the defaults until 2026-12-15 (2
+"""The PPO runs timed, each change on the one before: PPO's first defaults (2
 environments, SB3's Adam loop), rl-zoo3's 8 environments (4 in each of 2 workers), fused Adam,
 today's layout (:func:`~optimizers.common.runner.vec_env_layout`: 4 stepped in the trainer's
 own process, 4 in one worker), which is today's default, the preset ``ppo:compiled``

@@ -46,8 +46,8 @@ def final_evaluation(run_dir: Path, problem: Problem, episodes: int | None = Non
     (each condition's mean fitness and distance), ``robust_fitness`` and ``retention``.
 
     The trials run on ``evaluator`` when it is given (the comparison's open pool, in
-    parallel), a trainer's policy too (PPO's: the same numbers bit for bit, about 1.6x sooner
-    on 2 workers); a controller that cannot be sent to another process (:func:`_travels`)
+    parallel), a trainer's policy too (PPO's: the same numbers bit for bit as in one process);
+    a controller that cannot be sent to another process (:func:`_travels`)
     runs in this process.
     """
     episodes = _episodes_of(problem, episodes)

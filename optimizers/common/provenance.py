@@ -108,7 +108,7 @@ def cpu_class() -> str:
     kernels use on it, named as ``torch.backends.cpu.get_cpu_capability()`` names them
     (``"GenuineIntel AVX512"``, ``"AuthenticAMD AVX2"``), read from ``/proc/cpuinfo`` without
     importing torch. The GA's results are the same on every kind seen so far; CMA-ES's
-    (OpenBLAS) and PPO's (PyTorch, MKL) differ between kinds (README, *Comparing optimisers*)."""
+    (OpenBLAS) and PPO's (PyTorch, MKL) differ between kinds (docs/comparing.md)."""
     vendor = _cpuinfo().get("vendor_id") or platform.machine() or "unknown"
     flags = set(_cpuinfo().get("flags", "").split())
     if {"avx512f", "avx512bw", "avx512vl", "avx512dq"} <= flags:

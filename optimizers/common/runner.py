@@ -524,7 +524,7 @@ def record_session(run_dir: Path, from_sim_seconds: float) -> None:
     """Add this start of the run to its ``sessions.jsonl``: the simulated seconds it goes on
     from (0 for a fresh run, a checkpoint's for a resumed one), the time, the code's commit and
     the machine. A run's numbers can depend on the kind of CPU that made them (PPO's, CMA-ES's:
-    README, *Comparing optimisers*), and a long run may be resumed on another machine; the file
+    docs/comparing.md), and a long run may be resumed on another machine; the file
     says which machine made which stretch of the budget."""
     path = run_dir / SESSIONS_FILE
     try:
