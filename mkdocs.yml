@@ -64,7 +64,6 @@ plugins:
             show_source: false
             show_root_heading: true
             show_signature_annotations: true
-            separate_signature: true
             members_order: source
             merge_init_into_class: true
 
