@@ -21,6 +21,16 @@ theme:
 
 nav:
   - Home: index.md
+  - Getting started: getting-started.md
+  - Writing an optimiser: writing-an-optimiser.md
+  - The environment: environment.md
+  - Comparing optimisers:
+      - The harness and the report: comparing.md
+      - Fairness rule: fairness.md
+      - Robustness: robustness.md
+  - Sensor nodes: sensors.md
+  - The MuJoCo twin: mujoco.md
+  - Reproducing the paper: reproducing.md
   - Results:
       - results/index.md
       - quick-paper: results/quick-paper.md
@@ -30,9 +40,12 @@ nav:
       - paper-figures-small: results/paper-figures-small.md
       - Sweeps: results/sweeps.md
       - paper-budget: results/paper-budget.md
+      - paper-budget-v2: results/paper-budget-v2.md
       - paper-figures: results/paper-figures.md
       - flail-100nm: results/flail-100nm.md
       - sensor-scales: results/sensor-scales.md
+      - Transfer to MuJoCo: results/transfer.md
+  - Benchmarks: benchmarks.md
   - Trust and safety: trust.md
   - API reference:
       - api/index.md
