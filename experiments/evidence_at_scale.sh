@@ -36,27 +36,8 @@ HC=(.venv/bin/python -m optimizers.common.cli)
 PY=.venv/bin/python
 EXTRA=("$@")
 
-step() {  # stop|go DIR COMMAND...: run COMMAND unless DIR/.step-done; mark DIR done if it exits 0
-    local on_failure=$1 dir=$2
-    shift 2
-    if [ -f "$dir/.step-done" ]; then
-        echo "evidence_at_scale: $dir is done (delete $dir/.step-done to run it again)"
-        return 0
-    fi
-    "$@"
-    local rc=$?
-    if [ "$rc" -eq 130 ] || [ "$rc" -eq 143 ]; then  # interrupted: stop here, resume on the next call
-        exit "$rc"
-    elif [ "$rc" -eq 0 ]; then
-        touch "$dir/.step-done"
-    elif [ "$on_failure" = stop ]; then
-        echo "evidence_at_scale: $dir exited $rc (a failed or refused run, see above); stopping: fix it and" \
-             "rerun, or accept its choice as it stands with: touch $dir/.step-done" >&2
-        exit "$rc"
-    else
-        echo "evidence_at_scale: $dir exited $rc (a failed or refused run, see above); going on" >&2
-    fi
-}
+CAMPAIGN=evidence_at_scale
+source experiments/campaign_steps.sh  # step stop|go DIR COMMAND...
 
 step stop experiments/sweep-ga "${HC[@]}" sweep ga:integral --grid 'weight_sigma=[0.2,0.1,0.4]' --budget quick \
     --seeds 2 --out experiments/sweep-ga --no-progress ${EXTRA[@]+"${EXTRA[@]}"}

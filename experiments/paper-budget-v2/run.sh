@@ -28,27 +28,8 @@ HC=("$PY" -m optimizers.common.cli)
 V2=experiments/paper-budget-v2
 EXTRA=("$@")
 
-step() {  # stop|go DIR COMMAND...: run COMMAND unless DIR/.step-done; mark DIR done if it exits 0
-    local on_failure=$1 dir=$2
-    shift 2
-    if [ -f "$dir/.step-done" ]; then
-        echo "paper-budget-v2: $dir is done (delete $dir/.step-done to run it again)"
-        return 0
-    fi
-    "$@"
-    local rc=$?
-    if [ "$rc" -eq 130 ] || [ "$rc" -eq 143 ]; then  # interrupted: stop here, resume on the next call
-        exit "$rc"
-    elif [ "$rc" -eq 0 ]; then
-        touch "$dir/.step-done"
-    elif [ "$on_failure" = stop ]; then
-        echo "paper-budget-v2: $dir exited $rc (a failed or refused run, see above); stopping: fix it and" \
-             "rerun, or accept its choice as it stands with: touch $dir/.step-done" >&2
-        exit "$rc"
-    else
-        echo "paper-budget-v2: $dir exited $rc (a failed or refused run, see above); going on" >&2
-    fi
-}
+CAMPAIGN=paper-budget-v2
+source experiments/campaign_steps.sh  # step stop|go DIR COMMAND...
 
 for method in ga cma ppo; do
     "$PY" $V2/reuse_runs.py sweep experiments/sweep-$method $V2/sweep-$method || exit 1

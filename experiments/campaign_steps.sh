@@ -1,0 +1,27 @@
+# The steps of a campaign script (experiments/evidence_at_scale.sh, experiments/paper-budget-v2/run.sh),
+# sourced by each: `step stop|go DIR COMMAND...` runs COMMAND unless DIR/.step-done exists, and marks
+# DIR done if it exits 0. Interrupted (exit 130 or 143): the script stops, and its next call resumes
+# there. Failed: `stop` ends the script (a sweep whose choice decides the rest), `go` goes on (a
+# comparison with a failed run, tried again on the next call). Messages start with $CAMPAIGN.
+
+step() {
+    local on_failure=$1 dir=$2
+    shift 2
+    if [ -f "$dir/.step-done" ]; then
+        echo "$CAMPAIGN: $dir is done (delete $dir/.step-done to run it again)"
+        return 0
+    fi
+    "$@"
+    local rc=$?
+    if [ "$rc" -eq 130 ] || [ "$rc" -eq 143 ]; then
+        exit "$rc"
+    elif [ "$rc" -eq 0 ]; then
+        touch "$dir/.step-done"
+    elif [ "$on_failure" = stop ]; then
+        echo "$CAMPAIGN: $dir exited $rc (a failed or refused run, see above); stopping: fix it and" \
+             "rerun, or accept its choice as it stands with: touch $dir/.step-done" >&2
+        exit "$rc"
+    else
+        echo "$CAMPAIGN: $dir exited $rc (a failed or refused run, see above); going on" >&2
+    fi
+}
