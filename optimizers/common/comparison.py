@@ -227,8 +227,9 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
                     if reused is not None:  # a resumed comparison: this run's best was evaluated so already
                         final[run_dir.name] = reused
                     else:
-                        final[run_dir.name] = final_evaluation(run_dir, problem, episodes, evaluator=shared,
-                                                               suite_episodes=suite_episodes, seed_base=final_seed_base)
+                        final[run_dir.name] = final_evaluation(  # its own problem's env id: the caller's
+                            run_dir, problem, episodes, evaluator=shared, allow_env_ids=(problem.env_id,),
+                            suite_episodes=suite_episodes, seed_base=final_seed_base)
                         write_json(run_dir / "final.json", final[run_dir.name])
             except RunFailed as e:
                 result = e.result
@@ -254,7 +255,7 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
         "evaluator": evaluator, "workers": workers, "ray_address": ray_address,
         "final_episodes": final_episodes, "suite_episodes": suite_episodes, "final_seed_base": final_seed_base,
         "provenance": provenance()})
-    _report(comparison, f"{problem.fitness} over simulated time, {len(seeds)} seed(s)")
+    _report(comparison, f"{problem.fitness} over simulated time, {len(seeds)} seed(s)", (problem.env_id,))
     return comparison
 
 

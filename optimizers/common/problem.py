@@ -270,4 +270,8 @@ class EpisodeResult:
     reason: str = ""
 
     def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+        """The measures as a ``best.json`` or curve records them (``reason`` only when there is one)."""
+        d = dataclasses.asdict(self)
+        if not d["reason"]:
+            del d["reason"]
+        return d

@@ -230,14 +230,18 @@ def machine_lines(comparison: Comparison) -> list[str]:
 
 
 def divergences(comparison: Comparison) -> list[tuple[str, str, int, str]]:
-    """Every place a finished run's judged trials diverged: (run, where, trials, first reason),
-    where is ``final`` (the problem's own trials), ``suite: CONDITION`` or ``transfer: ENGINE``."""
+    """Every place a finished run's trials diverged: (run, where, trials, first reason), where is
+    ``training`` (its evaluations during the run, from the curve's ``diverged``), ``final`` (the
+    problem's own trials), ``suite: CONDITION`` or ``transfer: ENGINE``."""
     found = []
     moved = transfers(comparison)
     for r in comparison.runs:
         name = r.run_dir.name
         final = comparison.final.get(name, {})
-        places = [("final", final)] + [(f"suite: {c}", v) for c, v in final.get("suite", {}).items()] \
+        curve = read_curve(r.run_dir) if r.status == "done" and exists(r.run_dir / "curve.jsonl") else []
+        trained = sum(int(line.get("diverged", 0)) for line in curve)
+        places = [("training", {"diverged": trained})] + [("final", final)] \
+            + [(f"suite: {c}", v) for c, v in final.get("suite", {}).items()] \
             + [(f"transfer: {e}", t) for e, t in moved.get(name, {}).items()]
         found += [(name, where, int(d["diverged"]), str(d.get("divergence", ""))) for where, d in places
                   if isinstance(d, dict) and d.get("diverged")]

@@ -115,6 +115,13 @@ class Plan:
         return optimizer
 
 
+def _diverged_count(results: list[EpisodeResult]) -> dict[str, int]:
+    """A generation's curve key ``diverged``: how many of its evaluations' physics diverged (each
+    scored 0 and never the best); left out where none did, so other runs' curves keep their layout."""
+    n = sum(r.terminated for r in results)
+    return {"diverged": n} if n else {}
+
+
 def _takes_budget(cls: type) -> bool:
     """Whether ``cls(config, problem, seed, budget=...)`` is accepted (contract 2); contract 1's
     constructors took three arguments."""
@@ -506,7 +513,8 @@ def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: boo
             curve.append({"generation": optimizer.generation, "sim_seconds": meter.used,
                           "wall_seconds": time.perf_counter() - start,
                           "best": best.result.fitness if best.result else float("nan"),
-                          "batch_best": max(fitness), "median": statistics.median(fitness), **extra})
+                          "batch_best": max(fitness), "median": statistics.median(fitness), **extra,
+                          **_diverged_count(results)})
             write_jsonl(run_dir / "curve.jsonl", curve)
             state = {"run": run_fingerprint(p.doc), "optimizer_class": _class_path(p.cls), "optimizer": optimizer,
                      "curve": curve, "best_result": best.result, "best_doc": best_doc,

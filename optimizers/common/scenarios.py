@@ -47,7 +47,8 @@ def mean_result(results: Sequence[EpisodeResult]) -> EpisodeResult:
     mean = statistics.fmean
     return EpisodeResult(mean(r.fitness for r in results), mean(r.distance for r in results),
                          mean(r.energy for r in results), mean(r.efficiency for r in results),
-                         sum(r.sim_seconds for r in results), any(r.terminated for r in results))
+                         sum(r.sim_seconds for r in results), any(r.terminated for r in results),
+                         next((r.reason for r in results if r.terminated), ""))
 
 
 def evaluate_on_scenarios(evaluate, controllers: Sequence[Controller], problem: Problem,
