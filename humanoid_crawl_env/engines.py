@@ -2,18 +2,19 @@
 
 ``gym.make("humanoid_crawl_env:HumanoidCrawl-v0", engine="mujoco")`` comes here: ``engine``
 picks the class (:class:`~.env.HumanoidCrawlEnv` on PyBullet, the default, or
-:class:`~.mujoco_env.HumanoidCrawlMujocoEnv`), and every other keyword goes to it. MuJoCo is
-imported only when it is asked for.
+:class:`~.mujoco_env.HumanoidCrawlMujocoEnv`), both a :class:`~.body_env.HumanoidCrawlBodyEnv`,
+and every other keyword goes to it. MuJoCo is imported only when it is asked for.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from .env import ENGINES, HumanoidCrawlEnv
+from .body_env import ENGINES, HumanoidCrawlBodyEnv
+from .env import HumanoidCrawlEnv
 
 
-def make_env(engine: str = "pybullet", **kwargs: Any) -> HumanoidCrawlEnv:
+def make_env(engine: str = "pybullet", **kwargs: Any) -> HumanoidCrawlBodyEnv:
     """The env on ``engine`` (``"pybullet"`` or ``"mujoco"``) with ``kwargs``."""
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}; got {engine!r}")

@@ -1,99 +1,30 @@
-"""HumanoidCrawl-v0: the humanoid of Rosen (2008) on a friction plane, in PyBullet."""
+"""HumanoidCrawl-v0 on PyBullet: the humanoid of Rosen (2008) on a friction plane.
+
+:class:`HumanoidCrawlEnv` is the engine-neutral :class:`~.body_env.HumanoidCrawlBodyEnv` with
+PyBullet filling in its engine hooks. The keyword bounds and constants of the body env
+(``OBS_SIZE``, ``CONTACT_GROUPS``, ``MIN_PHYSICS_HZ``, ...) are importable from here too.
+"""
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 import time as _time
 import weakref
-from collections.abc import Callable, Sequence
-from typing import Any
+from collections.abc import Sequence
 
 import gymnasium as gym
 import numpy as np
 import pybullet as p
-from gymnasium import spaces
-from gymnasium.utils import EzPickle
 
-from .body import DEFAULT_STRENGTH, MOTOR_NAMES, NUM_MOTORS, Humanoid, StrengthSpec, strengths
-from .divergence import divergence_reason
+from .body import NUM_MOTORS, Humanoid
+from .body_env import (CONTACT_GROUPS, DEFAULT_ENERGY_WEIGHT, DEFAULT_FRICTION, DEFAULT_PUSH_INTERVAL,  # noqa: F401
+                       ENGINE_LACKS, ENGINES, MAX_FRICTION, MAX_PHYSICS_HZ, MAX_PUSH, MAX_PUSH_INTERVAL,
+                       MAX_RENDER_PIXELS, MAX_RENDER_SIDE, MAX_START_NOISE_RAD, MAX_START_NOISE_RAD_S,
+                       MIN_CONTROL_HZ, MIN_PHYSICS_HZ, MIN_PUSH_INTERVAL, MIN_RENDER_SIDE, OBS_SIZE,
+                       HumanoidCrawlBodyEnv, Pushes)
 from .injury import InjuryTally
-from .tally import DEFAULT_EFFICIENCY_K, DEFAULT_START_TIME, EpisodeTally, safe_efficiency, step_energy
-from .terrain import (DEFAULT_ROUGH_AMPLITUDE, DEFAULT_ROUGH_WAVELENGTH, DEFAULT_SLOPE_DEGREES, TERRAINS,
-                      build_ground)
-
-OBS_SIZE = 2 * NUM_MOTORS + 4 + 3 + 3 + 1 + 2
-"""Entries of the observation (without ``contact_sensors``)."""
-CONTACT_GROUPS: dict[str, tuple[str, ...]] = {
-    "head": ("head",), "left_hand": ("left_hand",), "right_hand": ("right_hand",),
-    "left_foot": ("left_foot",), "right_foot": ("right_foot",), "back": ("pelvis", "chest"),
-}
-"""With ``contact_sensors``, the observation's last entries, in this order: 1.0 where one of
-the group's segments touches the ground after the step (a contact point at zero or negative
-separation: PyBullet also reports points a few millimetres apart, MuJoCo does not), else 0.0 (the back is the trunk,
-pelvis or chest, as in the injury tally)."""
-DEFAULT_ENERGY_WEIGHT = 1e-4
-"""m per N·m·s: the reward's price of energy. A moderate gait spends ~10^4 N·m·s in 20 s,
-so this charges it ~1 m, the same order as the distance it covers: neither term swamps
-the other. The paper has no reward, only the fitness; this weight is ours."""
-ENGINES = ("pybullet", "mujoco")
-"""Physics engines: PyBullet (the default, the paper's problem) or MuJoCo (the twin, :mod:`.mujoco_env`)."""
-ENGINE_LACKS: dict[str, dict[str, tuple[Any, ...]]] = {"pybullet": {},
-                                                      "mujoco": {}}
-"""Per engine, the values of the varied worlds' env keywords it does not have yet (refused by name)."""
-DEFAULT_FRICTION = 0.8
-"""Coefficient of friction of every body-plane contact (rubber on concrete is ~0.6 to 0.9).
-The paper says only "a flat plane with friction" (§2.1)."""
-DEFAULT_PUSH_INTERVAL = 4.0
-"""s, the mean time between pushes (each gap drawn from 0.5 to 1.5 times it): four or five
-pushes in a 20 s trial, the first after ``start_time``, so that every gait meets several
-and none can be tuned to one moment."""
-MIN_PUSH_INTERVAL = 0.5
-"""s, the shortest accepted mean time between pushes: gaps of at least 0.25 s, at most about 40
-pushes in a 20 s trial, so each is a shove the body answers (the largest, 3 m/s, is stopped by
-friction 0.8 in about 0.4 s), not a steady wind. Measured (``experiments/push-bounds/``, five
-seeds, 20 s): 200 N·s every 0.5 s moves the limp body 2.1 m (median; at most 4.4 m) against 0.01 m
-without pushes, and the committed best ga-integral-seed0 4.1 m (at most 8.3 m) against its
-10.4 m, so no push lets a gait score more than it walks; every 0.05 s (the earlier bound) the
-same pushes carried the limp body 26 m (at most 49 m) and the gait 28 m (at most 60 m)."""
-MAX_PUSH_INTERVAL = 1e6
-"""s, the longest accepted mean time between pushes (any gap beyond the episode means no push after the first)."""
-MIN_PHYSICS_HZ = 240
-"""Hz, the slowest accepted physics rate, from a measured table (``experiments/physics-rates/``:
-three committed bests and the limp body at 30 to 960 Hz, five nudged trials each, both
-engines). Below 240 Hz the integrator, not the gait, makes the result: PyBullet at 30 and 60 Hz
-flings the actuated body (pelvis at 150 to 170 m/s, centre of mass up to 79 m high, medians of
-21 to 72 m against 9 to 11 m at 240 Hz), at 120 Hz the medians fall to a third or a tenth;
-MuJoCo blows up at 30 and 60 Hz and, in one trial of five, at 120 Hz (a distance of 5e67 m).
-From 240 Hz up the fastest pelvis (3 to 4 m/s) and the highest centre of mass (1.0 m) no longer
-change with the rate, and the medians stay within the gaits' own chaos (PyBullet's
-ga-integral-seed0 8.85, 7.32, 8.10 m at 240, 480, 960 Hz; a gait evolved at 240 Hz may lose up
-to half at 480). 240 Hz is the default, at which every recorded result was made."""
-MAX_PHYSICS_HZ = 2400
-"""Hz, the fastest accepted physics rate: ten times the default. The cost grows with the rate
-(one 20 s trial with ``env.step``: 0.73 s at 240 Hz, 2.47 s at 960 Hz in PyBullet; 0.40 and
-1.24 s in MuJoCo, ``experiments/physics-rates/``), and from 240 Hz up the table shows no more
-stability to buy; a faster rate would spend an optimiser's time for nothing."""
-MIN_CONTROL_HZ = 10
-"""Hz, the slowest accepted control rate (a control step of at most 0.1 s): a gait's
-oscillators run at about 1 to 3 Hz (the paper's frequencies, §2.2), and 10 actions a second
-still draws a 3 Hz sine with three points a cycle; ``control_hz`` must also divide ``physics_hz``."""
-MIN_RENDER_SIDE, MAX_RENDER_SIDE = 16, 4096
-"""Pixels, the accepted ``render_width`` and ``render_height``: a frame under 16 pixels shows no
-body; 4096 is the widest screen a frame is meant for (and the renderers allocate per pixel)."""
-MAX_RENDER_PIXELS = 2048 * 2048
-"""The largest accepted ``render_width x render_height``: PyBullet's ER_TINY_RENDERER holds
-about 38 bytes a pixel while it draws (measured: 2048 x 2048 took the process from 75 to 228
-MB), so this keeps a frame to about 160 MB; 16000 x 16000 (256 Mpixel) made it abort after 3
-GB, and a negative size killed it with std::bad_alloc, both before any Python error."""
-MAX_FRICTION = 10.0
-"""The largest accepted coefficient of friction (``friction`` and ``friction_range``): rubber on
-concrete is about 0.6 to 0.9 and 10 already holds like glue; a larger number is a typo."""
-MAX_PUSH = 200.0
-"""N·s, the largest accepted push: it gives the 70 kg body about 3 m/s (the pelvis, struck,
-up to 9 m/s for a moment: ``experiments/push-bounds/``), a shove that would fell a standing
-person; a larger number is a typo. The robust problem's pushes are 20 N·s every 4 s."""
+from .terrain import Ground, build_ground
 
 
 def _has_display() -> bool:
@@ -111,239 +42,29 @@ def _window_holder_env() -> HumanoidCrawlEnv | None:
     return env if env is not None and env._client is not None else None
 
 
-MAX_START_NOISE_RAD = math.pi
-"""Largest start noise on a joint angle: half a turn either way already reaches every angle."""
-MAX_START_NOISE_RAD_S = 100.0
-"""Largest start noise on a joint velocity, rad/s: far beyond what the motors reach (a few tens)."""
+class HumanoidCrawlEnv(HumanoidCrawlBodyEnv):
+    """HumanoidCrawl-v0 on PyBullet, the default engine and the paper's problem:
+    ``gym.make("humanoid_crawl_env:HumanoidCrawl-v0")``.
 
+    The manual, every table of it (Description, Action Space, Observation Space, Rewards, Info,
+    Starting State, Varied environments, Episode End, Arguments, Time), is
+    :class:`~.body_env.HumanoidCrawlBodyEnv`'s, which this env derives from; what PyBullet
+    adds to it:
 
-def _is_number(x: Any) -> bool:
-    return not isinstance(x, (bool, np.bool_)) and isinstance(x, (int, float, np.integer, np.floating))
-
-
-def _is_integer(x: Any) -> bool:
-    return not isinstance(x, (bool, np.bool_)) and isinstance(x, (int, np.integer))
-
-
-def _check_rates(physics_hz: Any, control_hz: Any) -> None:
-    """Refuse, in one line naming the keyword, a physics or control rate outside its range."""
-    if not (_is_integer(physics_hz) and MIN_PHYSICS_HZ <= physics_hz <= MAX_PHYSICS_HZ):
-        raise ValueError(f"physics_hz must be an integer in [{MIN_PHYSICS_HZ}, {MAX_PHYSICS_HZ}] (physics steps "
-                         f"per second; below {MIN_PHYSICS_HZ} the results depend on the integrator); "
-                         f"got {physics_hz!r}")
-    if not (_is_integer(control_hz) and MIN_CONTROL_HZ <= control_hz <= physics_hz and physics_hz % control_hz == 0):
-        divisors = [d for d in range(MIN_CONTROL_HZ, int(physics_hz) + 1) if physics_hz % d == 0]
-        raise ValueError(f"control_hz must divide physics_hz ({physics_hz}) and be in "
-                         f"[{MIN_CONTROL_HZ}, {physics_hz}]: one of {', '.join(map(str, divisors))} (Hz); got {control_hz!r}")
-
-
-def _check_render_size(width: Any, height: Any) -> None:
-    """Refuse, before any renderer sees them, frame sizes outside their range (PyBullet aborts the
-    process on a negative or huge one, with no Python error)."""
-    for name, value in (("render_width", width), ("render_height", height)):
-        if not (_is_integer(value) and MIN_RENDER_SIDE <= value <= MAX_RENDER_SIDE):
-            raise ValueError(f"{name} must be an integer in [{MIN_RENDER_SIDE}, {MAX_RENDER_SIDE}] (pixels); "
-                             f"got {value!r}")
-    if width * height > MAX_RENDER_PIXELS:
-        raise ValueError(f"render_width x render_height must be at most {MAX_RENDER_PIXELS} pixels (2048 x 2048: "
-                         f"a frame's memory); got {width} x {height} = {width * height}")
-
-
-class _Pushes:
-    """The pushes of one episode: impulses of ``impulse`` N·s on the pelvis, horizontal, in a
-    direction drawn uniformly, at times after ``start_time`` whose gaps are drawn from 0.5 to
-    1.5 x ``interval``. Each is a force of impulse / dt held for one physics step."""
-
-    def __init__(self, rng: np.random.Generator, impulse: float, interval: float, start_time: float,
-                 physics_hz: int) -> None:
-        self.rng, self.impulse, self.interval, self.hz = rng, impulse, interval, physics_hz
-        self.done: list[dict[str, float]] = []
-        """The pushes so far: time (s), direction (rad from +x), impulse (N·s)."""
-        self._time = start_time
-        self.next_substep = self._draw()
-
-    def _draw(self) -> int:
-        self._time += self.interval * float(self.rng.uniform(0.5, 1.5))
-        return int(math.ceil(self._time * self.hz))
-
-    def force(self) -> list[float]:
-        """The push due now: its horizontal force (N, world axes) for one physics step, recorded;
-        the next one is drawn."""
-        angle = float(self.rng.uniform(0.0, 2.0 * math.pi))
-        force = self.impulse * self.hz
-        self.done.append({"time": self.next_substep / self.hz, "direction": angle, "impulse": self.impulse})
-        self.next_substep = self._draw()
-        return [force * math.cos(angle), force * math.sin(angle), 0.0]
-
-    def apply(self, client: int, body: int) -> None:
-        """The push due now, on the pelvis's centre of mass in PyBullet ``client``."""
-        pos = p.getBasePositionAndOrientation(body, physicsClientId=client)[0]
-        p.applyExternalForce(body, -1, self.force(), pos, p.WORLD_FRAME, physicsClientId=client)
-
-
-class HumanoidCrawlEnv(gym.Env, EzPickle):
-    """
-    ## Description
-    The simulated humanoid of Rosen (2008), "Evolving Motion Controllers for Articulated
-    Robots" (§2.1): 16 capsules in 15 rigid bodies, joined by 6 hinge-2 joints (neck, waist,
-    both shoulders, both hips) and 8 hinge joints (elbows, wrists, knees, ankles), giving 20
-    torque motors of equal strength. It stands on a flat plane with friction under gravity
-    and is free to fall, crawl, roll or walk: the task is to move its centre of mass as far
-    as possible for as little energy as possible. The body is 1.75 m and 70 kg, proportioned
-    after Winter (2009); see :mod:`humanoid_crawl_env.anthropometry`.
-
-    ## Action Space
-    ``Box(-1, 1, (20,), float32)``. Motor ``i`` receives torque ``action[i] x strength[i]``
-    (N·m; 50 N·m at every motor by default), held for every physics substep of the control
-    step. Out-of-range values are clipped to [-1, 1]; an action of the wrong shape or with a
-    NaN or infinity raises ``ValueError``. Positive is flexion / abduction / lateral bend to
-    the right; the same value on a left/right pair is a mirror-symmetric torque.
-
-    | index | motor | joint | kind | limits (deg) |
-    |---|---|---|---|---|
-    | 0 | waist_flexion | waist | hinge-2 | -30 .. 90 |
-    | 1 | waist_lateral | waist | hinge-2 | -35 .. 35 |
-    | 2 | neck_flexion | neck | hinge-2 | -50 .. 60 |
-    | 3 | neck_lateral | neck | hinge-2 | -40 .. 40 |
-    | 4, 8 | left/right_shoulder_flexion | shoulder | hinge-2 | -50 .. 180 |
-    | 5, 9 | left/right_shoulder_abduction | shoulder | hinge-2 | -30 .. 170 |
-    | 6, 10 | left/right_elbow_flexion | elbow | hinge | 0 .. 150 |
-    | 7, 11 | left/right_wrist_flexion | wrist | hinge | -80 .. 80 |
-    | 12, 16 | left/right_hip_flexion | hip | hinge-2 | -30 .. 120 |
-    | 13, 17 | left/right_hip_abduction | hip | hinge-2 | -30 .. 50 |
-    | 14, 18 | left/right_knee_flexion | knee | hinge | 0 .. 150 |
-    | 15, 19 | left/right_ankle_dorsiflexion | ankle | hinge | -50 .. 30 |
-
-    ``humanoid_crawl_env.MOTORS`` holds the full table (axes, limits in rad, mirror partner).
-
-    ## Observation Space
-    ``Box(-inf, inf, (53,), float32)`` (``(59,)`` with ``contact_sensors=True``):
-
-    | index | observation | unit |
-    |---|---|---|
-    | 0 .. 19 | joint angles, motor order | rad |
-    | 20 .. 39 | joint velocities, motor order | rad/s |
-    | 40 .. 43 | pelvis orientation, quaternion (x, y, z, w) | - |
-    | 44 .. 46 | pelvis linear velocity (world x, y, z) | m/s |
-    | 47 .. 49 | pelvis angular velocity (world x, y, z) | rad/s |
-    | 50 | centre-of-mass height | m |
-    | 51, 52 | phase clock sin(2 pi f t), cos(2 pi f t), f = ``phase_frequency`` | - |
-    | 53 .. 58 | only with ``contact_sensors=True``: ground contact of head, left hand, right hand, left foot, right foot, back (pelvis or chest), 1 or 0 | - |
-
-    Without ``contact_sensors`` the shape is (53,), as in every release before it; with it, (59,).
-
-    ## Rewards
-    ``reward = reward_progress + reward_energy`` where ``reward_progress`` is the step's
-    change in ``distance`` (m; zero before ``start_time``) and ``reward_energy =
-    -energy_weight x step_energy``. Summed over an episode it is
-    ``distance - energy_weight x energy``. Open-loop evolution uses the paper's fitness
-    instead, read from ``info``.
-
-    ## Info (every step)
-    | key | meaning | unit |
-    |---|---|---|
-    | ``time`` | simulated time since reset | s |
-    | ``distance`` | planar displacement of the centre of mass from the start point (0 before ``start_time``) | m |
-    | ``energy`` | sum over physics steps and motors of abs(torque) x physics_dt since reset (§3) | N·m·s |
-    | ``efficiency`` | distance / (energy + k) (§3) | m/(N·m·s) |
-    | ``step_energy`` | this step's share of ``energy`` | N·m·s |
-    | ``reward_progress``, ``reward_energy`` | the reward's two terms | m |
-    | ``com`` | whole-body centre of mass (x, y, z), mass-weighted over all links | m |
-    | ``start_point`` | planar (x, y) of the centre of mass at ``start_time`` (on a slope: in the slope's plane), or None before it | m |
-    | ``diverged`` | whether the physics diverged (always present: False from ``reset()`` and every sane step) | - |
-    | ``divergence_reason`` | only when ``diverged``: what was exceeded, one line, e.g. ``"pelvis speed 1.2e+05 m/s above 50 m/s at t = 7.10 s"`` | - |
-    | ``termination_reason`` | only when ``terminated``: why (the ``divergence_reason``) | - |
-
-    With ``injury=True`` (§4, "penalizing injury"; :mod:`humanoid_crawl_env.injury`), also:
-
-    | key | meaning | unit |
-    |---|---|---|
-    | ``injury_head`` | contact impulse on the head and neck above 1000 N (resting or pressing it down gives less; a fall's blow more) | N·s |
-    | ``injury_back`` | friction work on the back and trunk (chest, pelvis): sliding on them, not resting | J |
-    | ``injury`` | 100 x ``injury_head`` + 1 x ``injury_back``, on the energy's scale | N·m·s |
-    | ``safe_efficiency`` | distance / (energy + k + ``injury_weight`` x injury) | m/(N·m·s) |
-
-    ## Starting State
-    Standing upright at the origin facing +x, every joint at 0 rad and at rest, 5 mm above
-    the ground under it; with ``start_noise``, joint angles (and velocities) get uniform noise
-    drawn from ``self.np_random``. The default is none (the paper's trials are deterministic, §2.3).
-
-    ## Varied environments (§4)
-    Every keyword below is off by default, so the default env is the paper's flat,
-    deterministic problem. What they draw comes from ``reset(seed=...)``'s generator, in this
-    order: friction, the rough ground, start angles, start velocities, the pushes; so every
-    episode is bit-identical for a seed. ``env.unwrapped.scenario`` says what was drawn.
-
-    | keyword | default | accepted | meaning |
-    |---|---|---|---|
-    | ``start_noise`` | 0.0 | number in [0, pi], or [rad, rad/s] with rad/s in [0, 100] | uniform noise of up to this many rad on each starting joint angle (and rad/s on each velocity) |
-    | ``terrain`` | ``"flat"`` | ``"flat"``, ``"rough"``, ``"slope"`` | the ground (:mod:`humanoid_crawl_env.terrain`) |
-    | ``rough_amplitude`` | 0.03 | 0 < m <= 0.3 | rough ground: heights span 0 to 2x this (a foot is 7 cm high) |
-    | ``rough_wavelength`` | 1.0 | 0.2 <= m <= 10 | rough ground: typical distance between bumps (about a stride); a new patch per seed |
-    | ``slope_degrees`` | 5.0 | -30 .. 30 | slope: degrees, positive uphill along +x; distance is measured in the slope's plane |
-    | ``friction_range`` | None | None, or [low, high], 0 <= low <= high <= 10 | friction drawn uniformly per episode, instead of ``friction`` |
-    | ``pushes`` | 0.0 | 0 <= N·s <= 200 | horizontal impulses of this size on the pelvis, in random directions, after ``start_time`` |
-    | ``push_interval`` | 4.0 | 0.5 <= s <= 1e6 | mean time between pushes (each gap 0.5 to 1.5 x it); shorter would be a wind, not shoves (:data:`MIN_PUSH_INTERVAL`) |
-    | ``injury`` | False | True, False | tally injury into ``info`` (costs contact queries every physics step) |
-    | ``injury_weight`` | 1.0 | 0 .. 1e6 | the weight of injury in ``safe_efficiency`` |
-
-    ## Episode End
-    Falling over does not end the episode (crawling is the point). ``truncated`` after 20 s
-    (1200 control steps) by the ``TimeLimit`` that registration adds; with another
-    ``control_hz`` pass ``max_episode_steps = seconds x control_hz`` to ``gymnasium.make``.
-    ``terminated`` only if the physics diverges: after every control step the state is checked,
-    and the first step whose state is no body's ends the episode with ``terminated=True``,
-    ``info["diverged"] = True`` and ``info["divergence_reason"]`` (= ``info["termination_reason"]``),
-    one line saying what was exceeded and when. No body's state is (:mod:`.divergence`): a
-    non-finite pelvis position or velocity (or, in :meth:`step`, any non-finite observation), a
-    pelvis faster than ``MAX_PELVIS_SPEED`` (50 m/s, four times a sprinter's top speed), a pelvis
-    farther from where it stood at reset than 50 m/s x the time since; on MuJoCo also its own
-    instability warnings (``mjWARN_BADQPOS``, ``mjWARN_BADQVEL``, ``mjWARN_BADQACC``: NaN or a huge
-    value). That step pays no progress (its reward is only ``reward_energy``, whose energy is
-    tallied), and ``distance``, ``efficiency`` and ``start_point`` keep what the last sane step
-    gave (``com`` and the observation are the diverged state's), so a harness can report the
-    trial as diverged without taking its numbers for a result (:meth:`play` keeps less: see it).
-    A step after it (Gymnasium leaves that undefined) says the same again and tallies only energy.
-
-    ## Arguments
-    Every keyword is checked when the env is made: a value outside its range is refused with a
-    ``ValueError`` of one line naming the keyword, the value and the accepted range, before any
-    physics engine or renderer sees it.
-
-    | keyword | default | accepted | meaning |
-    |---|---|---|---|
-    | ``render_mode`` | None | None, ``"rgb_array"``, ``"human"`` | ``"rgb_array"`` (ER_TINY_RENDERER, no display or GPU needed) or ``"human"`` (PyBullet GUI) |
-    | ``physics_hz`` | 240 | integer, 240 .. 2400 | physics steps per second; below 240 the results depend on the integrator (:data:`MIN_PHYSICS_HZ`, measured) |
-    | ``control_hz`` | 60 | integer, 10 .. ``physics_hz``, dividing ``physics_hz`` | actions per second |
-    | ``friction`` | 0.8 | 0 .. 10 | coefficient of friction of body-plane contacts |
-    | ``joint_strength`` | 50.0 | 0 .. 1000 N·m each | N·m at every motor; or 20 numbers, or {joint or motor name: N·m} |
-    | ``energy_weight`` | 1e-4 | finite, >= 0 | m per N·m·s charged by the reward |
-    | ``efficiency_k`` | 1000.0 | finite, > 0 | N·m·s, the k of distance / (energy + k) |
-    | ``start_time`` | 2.0 | finite, >= 0 | s; when the start point is taken (§2.4) |
-    | ``phase_frequency`` | 1.0 | finite | Hz of the observation's phase clock |
-    | ``self_collision`` | True | True, False | whether body parts collide with each other (not with neighbours) |
-    | ``contact_sensors`` | False | True, False | append the ground contact of head, hands, feet and back to the observation (6 entries of 1 or 0; for closed-loop controllers, §4's "sensor input nodes"); one contact query per control step |
-    | ``reset_noise_scale`` | 0.0 | 0 .. pi | Gymnasium's name for ``start_noise``'s angles (give one of the two) |
-    | ``start_noise``, ``terrain``, ... | off | the table above | the varied environments above |
-    | ``render_width``, ``render_height`` | 320, 240 | integers, 16 .. 4096 each, at most 2048 x 2048 pixels in all | pixels of ``rgb_array`` frames (:data:`MAX_RENDER_PIXELS`: a frame's memory) |
-    | ``engine`` | ``"pybullet"`` | ``"pybullet"``, ``"mujoco"`` | ``gym.make`` only (:mod:`.engines`): ``"mujoco"`` gives the same body, layout and tally on MuJoCo (:class:`~.mujoco_env.HumanoidCrawlMujocoEnv`; needs the ``mujoco`` package; every keyword but ``render_mode="human"``) |
+    ## Engine
+    The body is the URDF of :mod:`humanoid_crawl_env.anthropometry` (:class:`~.body.Humanoid`),
+    its 20 motors in ``TORQUE_CONTROL`` set again at every physics step; the pelvis the divergence
+    check reads is its centre of mass (the base link's). ``env.humanoid`` is this episode's body.
 
     ## Rendering
-    ``render_mode="rgb_array"``: ``render()`` returns a ``render_height x render_width x 3``
-    frame from a camera following the centre of mass (PyBullet's ``ER_TINY_RENDERER``: no
-    display or GPU). ``render_mode="human"``: the PyBullet GUI at real time; it needs a display
+    ``render_mode="rgb_array"``: frames from PyBullet's ``ER_TINY_RENDERER`` (no display or
+    GPU). ``render_mode="human"``: the PyBullet GUI at real time; it needs a display
     (``DISPLAY``; a virtual one such as ``xvfb-run`` will do), else a clear ``RuntimeError``.
     PyBullet allows **one GUI window per process**: a ``human`` env made while another one holds
     the window runs its physics without a window, with a warning naming the limit (this is
     what lets Gymnasium's ``check_env`` pass for a ``human`` env: it makes a second env per
     render mode while the first is open); the window goes to the next ``human`` env made after
-    the holder is closed. ``metadata["render_fps"]`` is ``control_hz`` = ``1 / dt``.
-
-    ## Time
-    ``dt`` is the simulated seconds one ``step()`` advances, ``1 / control_hz`` (1/60 s), as in
-    Gymnasium's MuJoCo envs (``timestep x frame_skip``); ``physics_dt`` is one physics step,
-    ``1 / physics_hz`` (1/240 s), and ``frame_skip = physics_hz / control_hz`` physics steps
-    make one ``step()``. The energy tally integrates over physics steps (``physics_dt``).
+    the holder is closed.
 
     ## Closing
     ``close()`` disconnects the PyBullet client (twice is fine); ``reset()`` after it connects
@@ -353,155 +74,20 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
     PyBullet runs with ``deterministicOverlappingPairs=1`` and each reset rebuilds the world,
     so after ``reset(seed=s)`` the same actions give bit-identical observations,
     rewards and info, in any process. Each env owns its own PyBullet client.
-
-    ## Version History
-    * v0: initial release.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 60}
+    _client: int | None = None
+    """This env's PyBullet client id, or None when closed."""
+    _has_window: bool = False
+    """Whether this env holds the process's one GUI window."""
 
-    def __init__(
-        self,
-        render_mode: str | None = None,
-        physics_hz: int = 240,
-        control_hz: int = 60,
-        friction: float = DEFAULT_FRICTION,
-        joint_strength: StrengthSpec = DEFAULT_STRENGTH,
-        energy_weight: float = DEFAULT_ENERGY_WEIGHT,
-        efficiency_k: float = DEFAULT_EFFICIENCY_K,
-        start_time: float = DEFAULT_START_TIME,
-        phase_frequency: float = 1.0,
-        self_collision: bool = True,
-        reset_noise_scale: float = 0.0,
-        render_width: int = 320,
-        render_height: int = 240,
-        start_noise: float | Sequence[float] = 0.0,
-        terrain: str = "flat",
-        rough_amplitude: float = DEFAULT_ROUGH_AMPLITUDE,
-        rough_wavelength: float = DEFAULT_ROUGH_WAVELENGTH,
-        slope_degrees: float = DEFAULT_SLOPE_DEGREES,
-        friction_range: Sequence[float] | None = None,
-        pushes: float = 0.0,
-        push_interval: float = DEFAULT_PUSH_INTERVAL,
-        injury: bool = False,
-        injury_weight: float = 1.0,
-        contact_sensors: bool = False,
-    ) -> None:
-        EzPickle.__init__(
-            self, render_mode, physics_hz, control_hz, friction, joint_strength, energy_weight,
-            efficiency_k, start_time, phase_frequency, self_collision, reset_noise_scale,
-            render_width, render_height, start_noise, terrain, rough_amplitude, rough_wavelength,
-            slope_degrees, friction_range, pushes, push_interval, injury, injury_weight, contact_sensors,
-        )
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode must be None, 'human' or 'rgb_array'; got {render_mode!r}")
-        _check_rates(physics_hz, control_hz)
-        _check_render_size(render_width, render_height)
-        for name, value, non_negative in (("friction", friction, False), ("energy_weight", energy_weight, True),
-                                          ("efficiency_k", efficiency_k, True), ("start_time", start_time, True),
-                                          ("reset_noise_scale", reset_noise_scale, True),
-                                          ("phase_frequency", phase_frequency, False)):
-            if not _is_number(value):
-                raise ValueError(f"{name} must be a number; got {value!r}")
-            if not math.isfinite(value) or (non_negative and value < 0):
-                raise ValueError(f"{name} must be a finite number{' >= 0' if non_negative else ''}; got {value!r}")
-        if not 0 <= friction <= MAX_FRICTION:
-            raise ValueError(f"friction must be a number in [0, {MAX_FRICTION:g}]; got {friction!r}")
-        if efficiency_k == 0:
-            raise ValueError(f"efficiency_k must be a finite number > 0 (N·m·s: it keeps distance / (energy + k) "
-                             f"finite, §3); got {efficiency_k!r}")
-        if not isinstance(self_collision, (bool, np.bool_)):
-            raise ValueError(f"self_collision must be True or False; got {self_collision!r}")
-        if not isinstance(contact_sensors, (bool, np.bool_)):
-            raise ValueError(f"contact_sensors must be True or False; got {contact_sensors!r}")
-        self.contact_sensors = bool(contact_sensors)
-        """Whether the observation ends with the :data:`CONTACT_GROUPS` ground contacts."""
+    # -- the engine ------------------------------------------------------------------------------
 
-        self.render_mode = render_mode
-        self.physics_hz, self.control_hz = int(physics_hz), int(control_hz)
-        self.frame_skip = self.physics_hz // self.control_hz
-        self.physics_dt = 1.0 / self.physics_hz
-        """Simulated seconds of one physics step."""
-        self.dt = self.frame_skip * self.physics_dt
-        """Simulated seconds of one ``step()`` (Gymnasium's MuJoCo convention: timestep x frame_skip)."""
-        self.metadata = {**self.metadata, "render_fps": self.control_hz}
-        self.strength = strengths(joint_strength)
-        self.energy_weight = float(energy_weight)
-        self.efficiency_k = float(efficiency_k)
-        self.start_time = float(start_time)
-        self.phase_frequency = float(phase_frequency)
-        self.reset_noise_scale = float(reset_noise_scale)
-        self.render_width, self.render_height = int(render_width), int(render_height)
-
-        self.action_space = spaces.Box(-1.0, 1.0, (NUM_MOTORS,), np.float32)
-        obs_size = OBS_SIZE + (len(CONTACT_GROUPS) if self.contact_sensors else 0)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (obs_size,), np.float32)
-
-        self._friction, self._self_collision = float(friction), bool(self_collision)
-        self._check_variations(start_noise, reset_noise_scale, terrain, rough_amplitude, rough_wavelength,
-                               slope_degrees, friction_range, pushes, push_interval, injury, injury_weight)
-        if render_mode == "human" and not _has_display():
+    def _check_engine(self) -> None:
+        if self.render_mode == "human" and not _has_display():
             raise RuntimeError("render_mode='human' opens the PyBullet GUI, which needs a display "
                                "(DISPLAY is not set); use render_mode='rgb_array' for frames without one, "
                                "or run under a virtual display (xvfb-run)")
-        self._client: int | None = None
-        self._connect()
-        self.scenario: dict[str, Any] = {}
-        """What this episode drew or stands on: friction, terrain (and slope), the pushes so far."""
-        self._pushes: _Pushes | None = None
-        self._injury: InjuryTally | None = None
-        self.humanoid = self._build_world()
-        self._tally = EpisodeTally(self.start_time, self.efficiency_k, axes=self.humanoid.ground.axes)
-        self._substeps = 0
-        self._com = np.zeros(3)
-        self._wall_clock: float | None = None
-        self._pelvis_start = self._pelvis_motion()[0]
-        """Where the pelvis stood at reset (m): the divergence check's start point."""
-        self._divergence: str | None = None
-        """Why this episode diverged (:meth:`_check_divergence`), or None while it has not."""
-
-    def _check_variations(self, start_noise: Any, reset_noise_scale: float, terrain: Any, rough_amplitude: Any,
-                          rough_wavelength: Any, slope_degrees: Any, friction_range: Any, pushes: Any,
-                          push_interval: Any, injury: Any, injury_weight: Any) -> None:
-        """Check the varied-environment keywords, one clear error each; keep them on ``self``."""
-        noise = start_noise if isinstance(start_noise, (list, tuple, np.ndarray)) else [start_noise]
-        limits = (MAX_START_NOISE_RAD, MAX_START_NOISE_RAD_S)
-        if not 1 <= len(noise) <= 2 or not all(_is_number(x) and math.isfinite(x) and 0 <= x <= limit
-                                               for x, limit in zip(noise, limits)):
-            raise ValueError(f"start_noise must be a number in [0, pi] (rad on the starting joint angles) or "
-                             f"[rad, rad/s] with rad in [0, pi] and rad/s in [0, {MAX_START_NOISE_RAD_S:g}] "
-                             f"(angles and velocities); got {start_noise!r}")
-        if reset_noise_scale > MAX_START_NOISE_RAD:
-            raise ValueError(f"reset_noise_scale must be in [0, pi] (rad on the starting joint angles); "
-                             f"got {reset_noise_scale!r}")
-        if reset_noise_scale > 0 and noise[0] > 0:
-            raise ValueError("give start_noise or reset_noise_scale (its Gymnasium name), not both")
-        self.start_noise = (float(noise[0]) or float(reset_noise_scale), float(noise[1]) if len(noise) == 2 else 0.0)
-        if terrain not in TERRAINS:
-            raise ValueError(f"terrain must be one of {', '.join(map(repr, TERRAINS))}; got {terrain!r}")
-        for name, value, lo, hi, low_open in (("rough_amplitude", rough_amplitude, 0.0, 0.3, True),
-                                              ("rough_wavelength", rough_wavelength, 0.2, 10.0, False),
-                                              ("slope_degrees", slope_degrees, -30.0, 30.0, False),
-                                              ("pushes", pushes, 0.0, MAX_PUSH, False),
-                                              ("injury_weight", injury_weight, 0.0, 1e6, False),
-                                              ("push_interval", push_interval, MIN_PUSH_INTERVAL, MAX_PUSH_INTERVAL,
-                                               False)):
-            if not (_is_number(value) and lo <= value <= hi and not (low_open and value == lo)):
-                raise ValueError(f"{name} must be a number in {'(' if low_open else '['}{lo:g}, {hi:g}]; got {value!r}")
-        if friction_range is not None:
-            ok = isinstance(friction_range, (list, tuple, np.ndarray)) and len(friction_range) == 2 and \
-                all(_is_number(x) and 0 <= x <= MAX_FRICTION for x in friction_range) and \
-                friction_range[0] <= friction_range[1]
-            if not ok:
-                raise ValueError(f"friction_range must be [low, high] with 0 <= low <= high <= {MAX_FRICTION:g}, "
-                                 f"or None; got {friction_range!r}")
-            friction_range = (float(friction_range[0]), float(friction_range[1]))
-        if not isinstance(injury, (bool, np.bool_)):
-            raise ValueError(f"injury must be True or False; got {injury!r}")
-        self.terrain, self.rough_amplitude, self.rough_wavelength = terrain, float(rough_amplitude), float(rough_wavelength)
-        self.slope_degrees, self.friction_range = float(slope_degrees), friction_range
-        self.pushes, self.push_interval = float(pushes), float(push_interval)
-        self.injury, self.injury_weight = bool(injury), float(injury_weight)
 
     def _connect(self) -> None:
         """A PyBullet client of this env's own: the GUI for ``human`` if this process's one
@@ -521,256 +107,56 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
             _window_holder = weakref.ref(self)
             p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=self._client)
 
-    def _check_open(self, method: str) -> None:
-        if self._client is None:
-            raise RuntimeError(f"{method}() after close(): call reset() first, which reconnects the env")
 
-    # -- Gymnasium API ---------------------------------------------------------------------
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
-        if self._client is None:  # closed: connect again, as a new env would
-            self._connect()
-        self.humanoid = self._build_world()
-        self._substeps = 0
-        self._tally = EpisodeTally(self.start_time, self.efficiency_k, axes=self.humanoid.ground.axes)
-        obs = self._observe(forward_kinematics=True)
-        self._pelvis_start, self._divergence = self._pelvis_motion()[0], None
-        self._wall_clock = None
-        info = self._info(0.0, 0.0, 0.0)
-        if self.render_mode == "human":
-            self.render()
-        return obs, info
-
-    def _torques(self, action: Any) -> np.ndarray:
-        """The torques (N·m) of one action: checked (numbers, one per motor, finite), clipped to
-        [-1, 1] and scaled by the motors' strength."""
-        a = np.asarray(action)
-        if a.dtype.kind not in "fiu":
-            raise ValueError(f"action must be numbers in [-1, 1] (a fraction of each motor's strength); got {a.dtype}")
-        a = np.asarray(a, dtype=np.float64)
-        if a.shape != (NUM_MOTORS,):
-            raise ValueError(f"Action dimension mismatch. Expected ({NUM_MOTORS},), found {a.shape}: the action has "
-                             f"one value per motor, {NUM_MOTORS} motors")
-        if not np.isfinite(a).all():
-            raise ValueError(f"action must be finite; NaN or infinity at motors "
-                             f"{[MOTOR_NAMES[i] for i in np.flatnonzero(~np.isfinite(a))]}")
-        torques = np.minimum(np.maximum(a, -1.0), 1.0)  # clip, without np.clip's overhead
-        torques *= self.strength
-        return torques
-
-    def step(self, action):
-        self._check_open("step")
-        torques = self._torques(action)
-        self._simulate(torques.tolist())
-        energy = step_energy(torques, self.physics_dt, self.frame_skip)
-        obs = self._observe()
-        terminated = self._check_divergence(math.isfinite(self._state_sum)) is not None
-        if terminated:  # the state is no body's: pay nothing for it, but count the energy spent
-            progress = 0.0
-            self._tally.energy += energy
-        else:
-            progress = self._tally.record(self._substeps / self.physics_hz, self._com, energy)
-        reward_energy = -self.energy_weight * energy
-        info = self._info(progress, reward_energy, energy)
-        if terminated:
-            info["termination_reason"] = self._divergence
-        if self.render_mode == "human":
-            self.render()
-        return obs, progress + reward_energy, terminated, False, info
-
-    def play(self, actions: np.ndarray) -> tuple[bool, dict[str, Any]]:
-        """Step a whole open-loop action sequence, shape (n, 20), from the current state.
-
-        Returns ``(terminated, measures)``: the ``time``, ``distance``, ``energy``,
-        ``efficiency``, ``com``, ``start_point`` (and the injury keys, with ``injury=True``) that ``info`` holds after the same n calls
-        of :meth:`step`, bit for bit, without building the n observations and infos that an
-        open-loop controller never reads (they cost about a tenth of the physics). Actions
-        are checked and clipped as in :meth:`step`. After every control step the pelvis is
-        checked as :meth:`step` checks it (Episode End): the measures hold ``diverged`` and,
-        when True, ``divergence_reason``, bit for bit what :meth:`step` would say, and a
-        divergence ends it early with ``terminated``. Its ``time`` and ``energy`` are then
-        those of the diverged step, as :meth:`step`'s; ``distance``, ``efficiency`` and
-        ``start_point`` are the tally's as this method last recorded it, which, as it records
-        only the start point and the end, is 0 m where one call plays the whole trial,
-        where :meth:`step` holds the last sane step's: reading the centre of mass every step to
-        keep that would cost about 2% of this loop, for trials a harness scores at its floor.
-        Unlike :meth:`step` it reads no joint between, so a non-finite joint alone would go
-        unseen; in both engines a joint's NaN reaches the pelvis within the same physics step.
-        The per-step reward terms are not kept.
-        """
-        self._check_open("play")
-        a = np.asarray(actions)
-        if a.dtype.kind not in "fiu":
-            raise ValueError(f"actions must be numbers in [-1, 1]; got {a.dtype}")
-        a = np.asarray(a, dtype=np.float64)
-        if a.ndim != 2 or a.shape[1] != NUM_MOTORS:
-            raise ValueError(f"actions must have shape (n, {NUM_MOTORS}); got {a.shape}")
-        if not np.isfinite(a).all():
-            raise ValueError("actions must be finite; NaN or infinity at steps "
-                             f"{sorted(set(np.nonzero(~np.isfinite(a))[0].tolist()))[:10]}")
-        torques = np.minimum(np.maximum(a, -1.0), 1.0)  # the very operations of step(), row by row
-        torques *= self.strength
-        tally, check_divergence, whole_body_com = self._tally, self._check_divergence, self._whole_body_com
-        terminated = False
-        for i, row in enumerate(torques):
-            self._simulate(row.tolist())
-            energy = step_energy(row, self.physics_dt, self.frame_skip)
-            now = self._substeps / self.physics_hz
-            if check_divergence() is not None:
-                tally.energy += energy
-                terminated = True
-                break
-            if i == len(torques) - 1 or (tally.start_point is None and now >= tally.start_time):
-                tally.record(now, whole_body_com(), energy)  # the start point, and the end
-            else:
-                tally.energy += energy  # what record() adds; distance only needs the start and the end
-        if not terminated:
-            self._observe()
-        return terminated, self._measures()
-
-    def _measures(self) -> dict[str, Any]:
-        """What :meth:`play` and :meth:`play_policy` return: the tally's keys of ``info``, and its
-        ``diverged`` (and ``divergence_reason``)."""
-        t = self._tally
-        return {"time": self._substeps / self.physics_hz, "distance": t.distance, "energy": t.energy,
-                "efficiency": t.efficiency, "com": self._com,
-                "start_point": None if t.start_point is None else t.start_point.copy(), **self._injury_info(),
-                **self._divergence_info()}
-
-    def _divergence_info(self) -> dict[str, Any]:
-        if self._divergence is None:
-            return {"diverged": False}
-        return {"diverged": True, "divergence_reason": self._divergence}
-
-    def _check_divergence(self, observation_finite: bool = True) -> str | None:
-        """Why the state after the last control step is no body's (one line, kept for the rest
-        of the episode), or None while every step's was sane: the pelvis and the engine's own
-        warnings by :func:`~.divergence.divergence_reason`, then (from :meth:`step` and
-        :meth:`play_policy`, which build it) a non-finite observation."""
-        if self._divergence is None:
-            now = self._substeps / self.physics_hz
-            position, velocity = self._pelvis_motion()
-            reason = divergence_reason(position, velocity, self._pelvis_start, now, self._engine_warning())
-            if reason is None and not observation_finite:
-                reason = f"non-finite body state at t = {now:.2f} s"
-            self._divergence = reason
-        return self._divergence
-
-    def _pelvis_motion(self) -> tuple[Sequence[float], Sequence[float]]:
-        """The pelvis's position (m) and linear velocity (m/s), world axes, of its centre of mass."""
-        body, client = self.humanoid.body, self._client
-        return (p.getBasePositionAndOrientation(body, physicsClientId=client)[0],
-                p.getBaseVelocity(body, physicsClientId=client)[0])
-
-    def _engine_warning(self) -> str | None:
-        """The engine's own word that its state is unstable, or None (PyBullet has none)."""
-        return None
-
-    def _whole_body_com(self) -> tuple[float, float, float]:
-        """The whole-body centre of mass (m) of the current state."""
-        return self.humanoid.read_state()[1]
-
-    def play_policy(self, act: Callable[[np.ndarray, float], np.ndarray], steps: int,
-                    observation: np.ndarray) -> tuple[bool, dict[str, Any]]:
-        """Step a closed-loop controller ``act(observation, time)`` for ``steps`` control steps,
-        from the current state and its ``observation`` (the one :meth:`reset` returned).
-
-        Action ``i`` is ``act`` of the observation after step ``i - 1`` at ``time = i /
-        control_hz``. Returns ``(terminated, measures)`` as :meth:`play`: what ``info`` holds
-        after the same :meth:`step` calls, bit for bit (each action is checked, clipped and
-        tallied as there, and the tally records every step as there), without the infos and
-        rewards a controller never reads. A divergence is checked as in :meth:`step` and ends it
-        early with ``terminated``, the measures holding ``diverged`` and ``divergence_reason``
-        as :meth:`play`'s.
-        """
-        self._check_open("play_policy")
-        tally, obs, terminated = self._tally, observation, False
-        for i in range(steps):
-            torques = self._torques(act(obs, i / self.control_hz))
-            self._simulate(torques.tolist())
-            energy = step_energy(torques, self.physics_dt, self.frame_skip)
-            obs = self._observe()
-            if self._check_divergence(math.isfinite(self._state_sum)) is not None:
-                tally.energy += energy
-                terminated = True
-                break
-            tally.record(self._substeps / self.physics_hz, self._com, energy)
-        return terminated, self._measures()
-
-    def render(self):
-        self._check_open("render")
-        if self.render_mode == "rgb_array":
-            return self.rgb_frame()
-        if self.render_mode == "human" and self._has_window:
-            p.resetDebugVisualizerCamera(3.0, 45.0, -20.0, self._com.tolist(), physicsClientId=self._client)
-            now = _time.perf_counter()  # keep the GUI at real time
-            if self._wall_clock is not None:
-                _time.sleep(max(0.0, self._wall_clock + 1.0 / self.control_hz - now))
-            self._wall_clock = _time.perf_counter()
-        return None
-
-    def close(self) -> None:
+    def _disconnect(self) -> None:
         global _window_holder
-        if getattr(self, "_client", None) is not None:
+        if self._client is not None:
             try:
                 p.disconnect(physicsClientId=self._client)
             except p.error:
                 pass
             self._client = None
-            if getattr(self, "_has_window", False):
+            if self._has_window:
                 _window_holder = None
 
-    # -- internals -------------------------------------------------------------------------
-
-    def _build_world(self) -> Humanoid:
-        """A fresh world with the humanoid standing, and this episode's draws (friction, rough
-        ground, start noise, pushes, in that order, from ``self.np_random``). Rebuilt at every
-        reset: PyBullet's restoreState keeps contact caches from before, so a restored episode is
-        not bit-identical to a fresh one; a rebuild (about 10 ms, ~1% of a 20 s trial) is."""
+    def _build_world(self, friction: float) -> Ground:
+        """A fresh world with the humanoid standing (its draws: the rough ground, the start noise).
+        Rebuilt at every reset: PyBullet's restoreState keeps contact caches from before, so a
+        restored episode is not bit-identical to a fresh one; a rebuild (about 10 ms, ~1% of a
+        20 s trial) is."""
         c = {"physicsClientId": self._client}
         if self._has_window:  # the GUI redraws after every body loaded unless told not to: 2.4 s a reset, not 0.1
             p.configureDebugVisualizer(p.COV_ENABLE_RENDERING, 0, **c)
         try:
-            return self._build_bodies(c)
+            self.humanoid = self._build_bodies(friction, c)
         finally:
             if self._has_window:
                 p.configureDebugVisualizer(p.COV_ENABLE_RENDERING, 1, **c)
+        return self.humanoid.ground
 
-    def _build_bodies(self, c: dict[str, int]) -> Humanoid:
+    def _build_bodies(self, friction: float, c: dict[str, int]) -> Humanoid:
         p.resetSimulation(**c)
         p.setPhysicsEngineParameter(fixedTimeStep=self.physics_dt, deterministicOverlappingPairs=1, **c)
         p.setGravity(0, 0, -9.81, **c)
-        rng = self.np_random
-        friction = self._friction if self.friction_range is None else float(rng.uniform(*self.friction_range))
-        ground = build_ground(self._client, self.terrain, rng=rng, amplitude=self.rough_amplitude,
+        ground = build_ground(self._client, self.terrain, rng=self.np_random, amplitude=self.rough_amplitude,
                               wavelength=self.rough_wavelength, slope_degrees=self.slope_degrees,
                               textured=self.render_mode is not None)
         humanoid = Humanoid(self._client, friction=friction, self_collision=self._self_collision, ground=ground)
-        angle_noise, velocity_noise = self.start_noise
-        if angle_noise > 0 or velocity_noise > 0:
-            q = rng.uniform(-angle_noise, angle_noise, NUM_MOTORS) if angle_noise > 0 else np.zeros(NUM_MOTORS)
-            v = rng.uniform(-velocity_noise, velocity_noise, NUM_MOTORS) if velocity_noise > 0 else np.zeros(NUM_MOTORS)
+        angles, velocities = self._draw_start_noise()
+        if angles is not None or velocities is not None:
+            q = angles if angles is not None else np.zeros(NUM_MOTORS)
+            v = velocities if velocities is not None else np.zeros(NUM_MOTORS)
             for i in range(NUM_MOTORS):
                 p.resetJointState(humanoid.body, i, float(q[i]), float(v[i]), **c)
-        self._pushes = None
-        if self.pushes > 0:
-            self._pushes = _Pushes(np.random.default_rng(int(rng.integers(2**63))), self.pushes, self.push_interval,
-                                   self.start_time, self.physics_hz)
-        self._injury = None
-        if self.injury:
-            head = humanoid.link_index("head")
-            self._injury = InjuryTally(self._client, humanoid.body, ground.bodies, head,
-                                       (humanoid.link_index("pelvis"), humanoid.link_index("chest")), self.physics_dt)
         self._contact_groups = {humanoid.link_index(segment): g for g, segments in enumerate(CONTACT_GROUPS.values())
                                 for segment in segments}
         """PyBullet link index -> its group's entry among the contact sensors."""
-        self.scenario = {"friction": friction, "terrain": self.terrain}
-        if self.terrain == "slope":
-            self.scenario["slope_degrees"] = self.slope_degrees
-        if self._pushes is not None:
-            self.scenario["pushes"] = self._pushes.done
         return humanoid
+
+    def _injury_tally(self) -> InjuryTally:
+        humanoid = self.humanoid
+        return InjuryTally(self._client, humanoid.body, humanoid.ground.bodies, humanoid.link_index("head"),
+                           (humanoid.link_index("pelvis"), humanoid.link_index("chest")), self.physics_dt)
 
     def _contacts(self) -> list[float]:
         """1.0 for each of :data:`CONTACT_GROUPS` touching the ground after the last physics step, else 0.0."""
@@ -782,6 +168,7 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
                 if group is not None and point[8] <= 0.0:  # touching: Bullet also lists points a few mm apart
                     touching[group] = 1.0
         return touching
+
 
     def _simulate(self, torques: list[float]) -> None:
         """Hold the torques for one control step: TORQUE_CONTROL lasts one physics step, so set it
@@ -797,45 +184,33 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         for k in range(self._substeps, self._substeps + self.frame_skip):
             p.setJointMotorControlArray(body, joints, p.TORQUE_CONTROL, forces=torques, physicsClientId=client)
             if pushes is not None and k >= pushes.next_substep:
-                pushes.apply(client, body)
+                self._push(pushes)
             p.stepSimulation(physicsClientId=client)
             if injury is not None:
                 injury.after_step()
         self._substeps += self.frame_skip
 
-    def _observe(self, forward_kinematics: bool = False) -> np.ndarray:
-        kinematics, com = self.humanoid.read_state(forward_kinematics)
-        self._com = np.array(com)
-        phase = 2.0 * math.pi * self.phase_frequency * self._substeps / self.physics_hz
-        kinematics += (com[2], math.sin(phase), math.cos(phase))
-        if self.contact_sensors:
-            kinematics += self._contacts()
-        self._state_sum = sum(kinematics) + com[0] + com[1]  # NaN or inf if any entry is
-        return np.array(kinematics, dtype=np.float32)
+    def _push(self, pushes: Pushes) -> None:
+        """The push due now, on the pelvis's centre of mass, for the next physics step."""
+        body, client = self.humanoid.body, self._client
+        pos = p.getBasePositionAndOrientation(body, physicsClientId=client)[0]
+        p.applyExternalForce(body, -1, pushes.force(), pos, p.WORLD_FRAME, physicsClientId=client)
 
-    def _info(self, progress: float, reward_energy: float, energy: float) -> dict[str, Any]:
-        t = self._tally
-        return {
-            "time": self._substeps / self.physics_hz,
-            "distance": t.distance,
-            "energy": t.energy,
-            "efficiency": t.efficiency,
-            "step_energy": energy,
-            "reward_progress": progress,
-            "reward_energy": reward_energy,
-            "com": self._com,  # a new array every step
-            "start_point": None if t.start_point is None else t.start_point.copy(),
-            **self._injury_info(),
-            **self._divergence_info(),
-        }
+    def _read_body(self, forward_kinematics: bool = False) -> tuple[list[float], tuple[float, float, float]]:
+        return self.humanoid.read_state(forward_kinematics)
 
-    def _injury_info(self) -> dict[str, float]:
-        j = self._injury
-        if j is None:
-            return {}
-        t = self._tally
-        return {"injury_head": j.head, "injury_back": j.back, "injury": j.total,
-                "safe_efficiency": safe_efficiency(t.distance, t.energy, j.total, t.k, self.injury_weight)}
+    def _whole_body_com(self) -> tuple[float, float, float]:
+        return self.humanoid.read_state()[1]
+
+    def _pelvis_motion(self) -> tuple[Sequence[float], Sequence[float]]:
+        """The pelvis's position (m) and linear velocity (m/s), world axes, of its centre of mass."""
+        body, client = self.humanoid.body, self._client
+        return (p.getBasePositionAndOrientation(body, physicsClientId=client)[0],
+                p.getBaseVelocity(body, physicsClientId=client)[0])
+
+    def _engine_warning(self) -> str | None:
+        """None: PyBullet has no word of its own that its state is unstable."""
+        return None
 
     def rgb_frame(self) -> np.ndarray:
         """(height, width, 3) uint8 frame from a camera following the centre of mass."""
@@ -845,3 +220,12 @@ class HumanoidCrawlEnv(gym.Env, EzPickle):
         _, _, rgba, _, _ = p.getCameraImage(self.render_width, self.render_height, view, proj,
                                             renderer=p.ER_TINY_RENDERER, **c)
         return np.asarray(rgba, dtype=np.uint8).reshape(self.render_height, self.render_width, 4)[:, :, :3]
+
+    def _draw_window(self) -> None:
+        if not self._has_window:
+            return
+        p.resetDebugVisualizerCamera(3.0, 45.0, -20.0, self._com.tolist(), physicsClientId=self._client)
+        now = _time.perf_counter()  # keep the GUI at real time
+        if self._wall_clock is not None:
+            _time.sleep(max(0.0, self._wall_clock + 1.0 / self.control_hz - now))
+        self._wall_clock = _time.perf_counter()

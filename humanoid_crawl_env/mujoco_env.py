@@ -2,9 +2,10 @@
 
 The same body (``assets/humanoid.xml``, the URDF's twin: :mod:`.mujoco_twin`), the same
 action and observation layout, tally, reward and ``info`` keys, reset and determinism as the
-PyBullet env; only the physics engine differs. It is :class:`~.env.HumanoidCrawlEnv` with its
-engine-facing methods replaced, so every check of the arguments, the action and the reward
-is the very same code.
+PyBullet env; only the physics engine differs. Both are the engine-neutral
+:class:`~.body_env.HumanoidCrawlBodyEnv` with their engine hooks filled in, so every check of
+the arguments, the action and the reward, and the ``play`` and ``play_policy`` loops, are the
+very same code.
 
 The observation, term by term as PyBullet's: the 20 joint angles and velocities (MuJoCo's
 hinge order is the motor table's), the pelvis orientation as a quaternion (x, y, z, w), the
@@ -12,10 +13,8 @@ linear velocity of the pelvis's centre of mass and its angular velocity, both in
 (MuJoCo keeps the free joint's angular velocity in the body's axes and its linear velocity at
 the body's origin: both are converted), the whole-body centre of mass height, the phase, and
 with ``contact_sensors`` the ground contacts of the same six groups (from MuJoCo's contacts).
-``play`` and ``play_policy`` are the PyBullet env's own, through three engine hooks (the pelvis's
-position and velocity, MuJoCo's instability warnings, the whole-body centre of mass).
 
-Divergence is the PyBullet env's (its manual's Episode End; :mod:`.divergence`): every ``info``
+Divergence is the body env's (its manual's Episode End; :mod:`.divergence`): every ``info``
 has ``diverged``, and the first control step whose pelvis is non-finite, faster than 50 m/s or
 farther from its start than 50 m/s x the time since ends the episode with ``diverged=True``,
 ``divergence_reason`` and ``termination_reason``, as do MuJoCo's own instability warnings
@@ -40,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from .body import NUM_MOTORS
-from .env import CONTACT_GROUPS, ENGINE_LACKS, HumanoidCrawlEnv, _Pushes
+from .body_env import CONTACT_GROUPS, ENGINE_LACKS, HumanoidCrawlBodyEnv
 from .mujoco_twin import build_model, mujoco, set_heights, whole_body_com
 from .injury import BACK_PRICE, HEAD_FORCE_THRESHOLD, HEAD_PRICE
 from .terrain import ROUGH_HALF_SIZE, ROUGH_SAMPLES_PER_WAVELENGTH, Ground, rough_heights
@@ -53,13 +52,6 @@ INSTABILITY_WARNINGS: tuple[tuple[str, str, int], ...] = tuple(
 ``data.warning``): mj_step raises them on a NaN or a value beyond 1e10 in the accelerations,
 velocities or positions. Autoreset is off (:mod:`.mujoco_twin`), so the state stays as it
 went and the env ends the episode as diverged; ``mj_resetData`` at reset clears the counters."""
-
-
-class _Body:
-    """What the env asks of its humanoid: the ground (its axes measure the distance)."""
-
-    def __init__(self, ground: Ground) -> None:
-        self.ground = ground
 
 
 class _Injury:
@@ -107,23 +99,41 @@ class _Injury:
             self.head += (head_force - HEAD_FORCE_THRESHOLD) * self.dt
 
 
-class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
+class HumanoidCrawlMujocoEnv(HumanoidCrawlBodyEnv):
     """HumanoidCrawl-v0 with MuJoCo as the physics engine (see the module docstring).
 
-    The manual is :class:`~.env.HumanoidCrawlEnv`'s, every table of it: the same keywords and
-    ranges (refused by the same code), spaces, rewards and ``info`` keys, ``diverged`` and
-    ``divergence_reason`` included. Its Episode End holds with one more divergence: MuJoCo's
-    own instability warnings (:data:`INSTABILITY_WARNINGS`), e.g. ``info["divergence_reason"] ==
-    "QACC unstable (mjWARN_BADQACC) at t = 7.10 s"``.
+    The manual is :class:`~.body_env.HumanoidCrawlBodyEnv`'s, every table of it: the same
+    keywords and ranges (refused by the same code), spaces, rewards and ``info`` keys,
+    ``diverged`` and ``divergence_reason`` included. Its Episode End holds with one more
+    divergence: MuJoCo's own instability warnings (:data:`INSTABILITY_WARNINGS`), e.g.
+    ``info["divergence_reason"] == "QACC unstable (mjWARN_BADQACC) at t = 7.10 s"``. What
+    MuJoCo adds to it:
+
+    ## Rendering
+    ``render_mode="rgb_array"``: frames from MuJoCo's own renderer, headless through EGL or
+    OSMesa (``MUJOCO_GL``; ``import humanoid_crawl_env`` sets ``egl`` without a display), else a
+    ``RuntimeError`` saying what to install. ``render_mode="human"`` is refused by name.
+
+    ## Closing
+    ``close()`` frees the renderer; ``reset()`` after it builds the model again and works as
+    on a new env; ``step()`` after it says to reset first.
+
+    ## Determinism
+    Each env owns its own model and data; each reset starts them from ``mj_resetData`` and
+    this episode's draws, so after ``reset(seed=s)`` the same actions give bit-identical
+    observations, rewards and info, in any process.
     """
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        self._model: Any = None
-        self._renderer: Any = None
-        super().__init__(*args, **kwargs)
+    _model: Any = None
+    """This env's ``mujoco.MjModel`` (built by :meth:`_connect`)."""
+    _renderer: Any = None
+    """The ``mujoco.Renderer`` of ``rgb_array`` frames, made at the first frame; None when closed."""
+    _heights_changed: bool = False
+    """Whether this episode's rough patch is yet to reach the renderer."""
 
-    def _check_variations(self, *args: Any) -> None:
-        super()._check_variations(*args)
+    # -- the engine ------------------------------------------------------------------------------
+
+    def _check_engine(self) -> None:
         values = {"terrain": self.terrain, "injury": self.injury, "pushes": self.pushes}
         unsupported = [f"{k}={values.get(k)!r}" for k, lacking in ENGINE_LACKS["mujoco"].items()
                        if values.get(k) in lacking]
@@ -132,10 +142,7 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
             raise ValueError(f"engine='mujoco' does not have {', '.join(unsupported)} yet; it has every varied "
                              "world and render_mode='rgb_array' (or use engine='pybullet')")
 
-    # -- the engine ------------------------------------------------------------------------------
-
     def _connect(self) -> None:
-        self._has_window = False
         slope = self.slope_degrees if self.terrain == "slope" else 0.0
         rough = None
         if self.terrain == "rough":  # the patch's grid is rough_heights' (the heights are drawn at reset)
@@ -156,14 +163,17 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
         self._contact_bodies = {mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_BODY, segment): g
                                 for g, segments in enumerate(CONTACT_GROUPS.values()) for segment in segments}
         """MuJoCo body id -> its group's entry among the contact sensors."""
-        self._client = 0  # open (the PyBullet env's client id; None when closed)
 
-    def _build_world(self) -> _Body:
-        """The standing body, and this episode's draws from ``self.np_random`` in the PyBullet
-        env's order (friction, start angles, start velocities)."""
+    def _disconnect(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def _build_world(self, friction: float) -> Ground:
+        """The standing body (its draws: the rough ground, the start noise, in the PyBullet env's
+        order)."""
         model, data, rng = self._model, self._data, self.np_random
         mujoco.mj_resetData(model, data)
-        friction = self._friction if self.friction_range is None else float(rng.uniform(*self.friction_range))
         model.geom_friction[self._grounds, 0] = friction
         if self.terrain == "rough":
             heights, xs = rough_heights(rng, self.rough_amplitude, self.rough_wavelength)
@@ -172,24 +182,16 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
             self._heights_changed = True
         if self.terrain != "flat":
             self._stand_on_ground()
-        angle_noise, velocity_noise = self.start_noise
-        if angle_noise > 0:
-            data.qpos[7:7 + NUM_MOTORS] = rng.uniform(-angle_noise, angle_noise, NUM_MOTORS)
-        if velocity_noise > 0:
-            data.qvel[6:6 + NUM_MOTORS] = rng.uniform(-velocity_noise, velocity_noise, NUM_MOTORS)
+        angles, velocities = self._draw_start_noise()
+        if angles is not None:
+            data.qpos[7:7 + NUM_MOTORS] = angles
+        if velocities is not None:
+            data.qvel[6:6 + NUM_MOTORS] = velocities
         mujoco.mj_forward(model, data)
-        self._pushes, self._injury = None, None
-        if self.injury:
-            self._injury = _Injury(model, data, self._grounds, self.physics_dt)
-        if self.pushes > 0:
-            self._pushes = _Pushes(np.random.default_rng(int(rng.integers(2**63))), self.pushes, self.push_interval,
-                                   self.start_time, self.physics_hz)
-        self.scenario = {"friction": friction, "terrain": self.terrain}
-        if self.terrain == "slope":
-            self.scenario["slope_degrees"] = self.slope_degrees
-        if self._pushes is not None:
-            self.scenario["pushes"] = self._pushes.done
-        return _Body(self._ground)
+        return self._ground
+
+    def _injury_tally(self) -> _Injury:
+        return _Injury(self._model, self._data, self._grounds, self.physics_dt)
 
     def _stand_on_ground(self) -> None:
         """Lift the standing body by the most the ground rises under any capsule above the flat
@@ -226,7 +228,8 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
                     injury.after_step()
         self._substeps += self.frame_skip
 
-    def _read_state(self) -> tuple[list[float], np.ndarray]:
+    def _read_body(self, forward_kinematics: bool = False) -> tuple[list[float], np.ndarray]:
+        """As the hook says; ``forward_kinematics`` is moot (the centre of mass runs the kinematics)."""
         model, data, pelvis = self._model, self._data, self._pelvis
         com = whole_body_com(model, data)  # runs the kinematics of the current positions
         w, x, y, z = data.qpos[3:7]
@@ -235,16 +238,6 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
         linear = data.qvel[0:3] + np.cross(angular, data.xipos[pelvis] - data.xpos[pelvis])
         kinematics = [*data.qpos[7:7 + NUM_MOTORS], *data.qvel[6:6 + NUM_MOTORS], x, y, z, w, *linear, *angular]
         return [float(v) for v in kinematics], com
-
-    def _observe(self, forward_kinematics: bool = False) -> np.ndarray:
-        kinematics, com = self._read_state()
-        self._com = com
-        phase = 2.0 * math.pi * self.phase_frequency * self._substeps / self.physics_hz
-        kinematics += [float(com[2]), math.sin(phase), math.cos(phase)]
-        if self.contact_sensors:
-            kinematics += self._contacts()
-        self._state_sum = sum(kinematics) + float(com[0]) + float(com[1])
-        return np.array(kinematics, dtype=np.float32)
 
     def _contacts(self) -> list[float]:
         """As the PyBullet env's: 1.0 for each contact group touching the ground, from MuJoCo's contacts."""
@@ -301,13 +294,3 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlEnv):
         camera.distance, camera.azimuth, camera.elevation = 3.0, 45.0 + 90.0, -20.0
         self._renderer.update_scene(self._data, camera)
         return self._renderer.render().copy()
-
-    def render(self):
-        self._check_open("render")
-        return self.rgb_frame() if self.render_mode == "rgb_array" else None
-
-    def close(self) -> None:
-        if getattr(self, "_renderer", None) is not None:
-            self._renderer.close()
-            self._renderer = None
-        self._client = None
