@@ -80,8 +80,8 @@ def test_an_absurd_pelvis_speed_ends_the_episode_flagged_and_pays_no_progress(en
     env = sane_start(engine)
     _, _, _, _, before = env.step(GAIT[SANE_STEPS])
     assert before["distance"] > 0 and before["diverged"] is False
-    kick(env, 1e3)
-    _, reward, terminated, truncated, info = env.step(GAIT[SANE_STEPS + 1])
+    kick(env, 1e2)  # 100 m/s: past the bound, within what either integrator takes (1,000 m/s sets off
+    _, reward, terminated, truncated, info = env.step(GAIT[SANE_STEPS + 1])  # MuJoCo's own warning first)
     assert terminated and not truncated and info["diverged"] is True
     assert re.fullmatch(r"pelvis speed \S+ m/s above 50 m/s at t = 2\.53 s", info["divergence_reason"])
     assert info["termination_reason"] == info["divergence_reason"]
