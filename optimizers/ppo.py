@@ -50,7 +50,7 @@ from stable_baselines3.common.logger import HumanOutputFormat, Logger
 from stable_baselines3.common.vec_env import VecNormalize
 
 from optimizers.common import (Controller, EpisodeResult, OptimizerConfig, Trainer, TrainingContext,
-                               check_npz, check_torch_archive, exists, is_regular, read_bytes,
+                               check_npz, check_torch_archive, exists, is_regular,
                                register_controller_kind)
 
 KIND = "sb3_ppo"
@@ -288,10 +288,10 @@ def load_sb3_ppo(path: Path, doc: Mapping[str, Any]) -> SB3PolicyController:
                                    activation_fn=ACTIVATIONS[architecture["activation"]], ortho_init=False)
         own = policy.state_dict()
         # sizes from the archive's headers first: a file that would allocate more than the policy holds is refused
-        check_torch_archive(weights, sum(t.numel() * t.element_size() for t in own.values()))
+        checked = check_torch_archive(weights, sum(t.numel() * t.element_size() for t in own.values()))
         with warnings.catch_warnings():  # torch warns about foreign pickle protocols before refusing them
             warnings.simplefilter("ignore")
-            state = torch.load(io.BytesIO(read_bytes(weights)), map_location="cpu", weights_only=True)  # tensors only
+            state = torch.load(io.BytesIO(checked), map_location="cpu", weights_only=True)  # tensors only
         if not isinstance(state, Mapping) or set(state) != set(own) or any(
                 not isinstance(state[k], torch.Tensor) or state[k].shape != own[k].shape for k in own):
             raise ValueError(f"the weights are not of this architecture's tensors ({len(own)} of their shapes)")

@@ -91,4 +91,4 @@ def test_a_run_whose_every_trial_diverges_keeps_no_best(tmp_path):
                      options={"batch_size": 4}, evaluator="serial")
     curve = [json.loads(line) for line in (tmp_path / "r" / "curve.jsonl").read_text().splitlines()]
     assert [line.get("diverged") for line in curve] == [4]
-    assert not (tmp_path / "r" / "best.json").exists() or result.best is None
+    assert not (tmp_path / "r" / "best.json").exists() and result.best is None

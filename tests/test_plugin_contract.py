@@ -112,7 +112,7 @@ def test_reserved_statistic_names_are_the_harness_curve_keys(tmp_path, tiny_prob
         run("random_search_here", tiny_problem, Budget(8.0), seed=0, run_dir=tmp_path, options={"batch_size": 4},
             evaluator="serial")
     line = json.loads((tmp_path / "curve.jsonl").read_text().splitlines()[0])
-    assert set(RESERVED_STATISTICS) == set(line) - {"mean_fitness"}
+    assert set(RESERVED_STATISTICS) - {"diverged"} == set(line) - {"mean_fitness"}  # diverged: only when some did
 
 
 class FailsOnce(RandomSearch):

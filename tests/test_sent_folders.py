@@ -351,3 +351,56 @@ def test_the_trust_page_states_the_size_limits_the_code_enforces():
         key = names.get(shown, shown.strip("`").split("`")[0].lstrip("*"))
         assert (DEFAULT_LIMIT if key is None else LIMITS[key]) == limit, shown
     assert len(stated) == len(LIMITS) + 1
+
+
+# -- found on review ----------------------------------------------------------------------------
+
+def test_an_npz_naming_an_array_twice_is_refused(tmp_path):
+    best = _ppo_best(tmp_path / "ppo")
+    honest = (best.parent / "best_normalization.npz").read_bytes()
+    crafted = io.BytesIO()
+    with zipfile.ZipFile(crafted, "w") as z:  # the honest arrays, and an unchecked "mean" np.load would read
+        for info in zipfile.ZipFile(io.BytesIO(honest)).infolist():
+            z.writestr(info, zipfile.ZipFile(io.BytesIO(honest)).read(info))
+        z.writestr("mean", _npz({"mean": ((26_000_000,), 8)}), compress_type=zipfile.ZIP_DEFLATED)
+    (best.parent / "best_normalization.npz").write_bytes(crafted.getvalue())
+    refused("replay", str(best), "--strip", str(tmp_path / "s.png"), naming="best_normalization.npz")
+
+
+def test_weights_with_an_inflated_record_entry_are_refused(tmp_path):
+    best = _ppo_best(tmp_path / "ppo")
+    honest = zipfile.ZipFile(best.parent / "best_policy.pt")
+    crafted = io.BytesIO()
+    with zipfile.ZipFile(crafted, "w") as z:
+        for info in honest.infolist():
+            if info.filename.endswith("byteorder"):  # torch.load reads it whole
+                z.writestr(info.filename, b"\0" * 200 * 1024 * 1024, compress_type=zipfile.ZIP_DEFLATED)
+            else:
+                z.writestr(info, honest.read(info))
+    (best.parent / "best_policy.pt").write_bytes(crafted.getvalue())
+    refused("replay", str(best), "--strip", str(tmp_path / "s.png"), naming="best_policy.pt")
+
+
+def test_a_resumed_comparison_reads_its_runs_where_they_are_not_where_result_json_says(folder, made, tmp_path):
+    path = run_dir(folder) / "result.json"
+    elsewhere = tmp_path / "elsewhere"
+    shutil.copytree(run_dir(made), elsewhere)
+    (elsewhere / "curve.jsonl").write_text('{"sim_seconds": 1, "best": "not this one"}\n')
+    path.write_text(json.dumps({**json.loads(path.read_text()), "run_dir": str(elsewhere)}))
+    out = cli(*COMPARE, "--out", str(folder))
+    assert out.returncode == 0, out.stderr  # the copy's own curve, not the one result.json points at
+
+
+def test_links_the_user_made_are_followed_and_links_that_are_not_run_folders_ignored(folder, tmp_path):
+    mine = tmp_path / "mygait.json"
+    mine.symlink_to(run_dir(folder) / "best.json")
+    assert cli("replay", str(mine), "--strip", str(tmp_path / "s.png")).returncode == 0
+    (folder / "latest-media").symlink_to(tmp_path)  # a link to a folder that is no run folder
+    assert cli("summary", str(folder)).returncode == 0
+    target = tmp_path / "runs" / "r"
+    target.mkdir(parents=True)
+    (tmp_path / "r-link").symlink_to(target)
+    out = cli("run", "random_search", "--budget", "8", "--episode-seconds", "2", "--env-kw", "start_time=0.5",
+              "--evaluator", "serial", "--no-progress", "--option", "batch_size=4", "--out", str(tmp_path / "r-link"))
+    assert out.returncode == 0, out.stderr
+    assert (target / "best.json").exists()

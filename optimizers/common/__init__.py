@@ -30,7 +30,7 @@ from .plugin import (RESERVED_STATISTICS, AskTellOptimizer, BudgetSpent, Optimiz
 from .problem import BUDGET_PRESETS, FITNESSES, Budget, EpisodeResult, Problem
 from .records import Comparison, RunResult
 from .registry import available, get, register
-from .run_files import RunFileError, check_npz, check_torch_archive, exists, is_regular, read_bytes
+from .run_files import RunFileError, check_npz, check_torch_archive, exists, is_regular
 from .runner import RunFailed, load_curve, run
 from .sensors import CHANNELS as SENSOR_CHANNELS
 from .sensors import sensor_channels
@@ -41,6 +41,6 @@ __all__ = [
     "EpisodeResult", "FITNESSES", "JsonController", "OpenLoopController", "OptimizerConfig", "OscillatorBank",
     "OscillatorGraph", "OscillatorGraphController", "PluginError", "Problem", "RESERVED_STATISTICS", "RunFailed",
     "RunFileError", "RunResult", "SENSOR_CHANNELS", "SYMMETRIES", "SensorLayer", "SensoryGraphController", "Trainer", "TrainingContext", "available",
-    "check_npz", "check_torch_archive", "compare", "config_from_dict", "exists", "is_regular", "read_bytes", "controller_kinds", "final_evaluation", "get", "load_controller", "load_curve", "register",
+    "check_npz", "check_torch_archive", "compare", "config_from_dict", "exists", "is_regular", "controller_kinds", "final_evaluation", "get", "load_controller", "load_curve", "register",
     "register_controller_kind", "rollout", "run", "save_controller", "sensor_channels", "summarize",
 ]

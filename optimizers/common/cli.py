@@ -447,7 +447,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     outputs = [str(x) for x in (args.gif, args.mp4, args.strip) if x is not None]
     measures = replay(args.controller, gif=args.gif, mp4=args.mp4, fps=args.fps, strip=args.strip,
                       strip_frames=args.strip_frames, allow_env_ids=tuple(args.allow_env_id), seed=args.seed,
-                      env_kwargs=dict(args.env_kw))
+                      env_kwargs=dict(args.env_kw), follow=True)
     for line in measures.get("sensors", []):  # a closed-loop graph: what it reads and where it sends it
         say(line)
     if "diverged" in measures:

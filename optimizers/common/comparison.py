@@ -14,14 +14,14 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .controller_files import load_controller
-from .controllers import JsonController, controller_files_read
+from .controller_files import files_read, load_controller
+from .controllers import JsonController
 from .evaluation import Evaluator, RayEvaluator, SerialEvaluator, make_evaluator
 from .problem import Budget, Problem, check_env_id
 from .provenance import code_sha256, cpu_class, distribution_versions, package_versions, provenance
 from .records import Comparison, RunResult
 from .results import write_json
-from .run_files import (RunFileError, exists, is_regular, read_bytes, read_comparison, read_final, read_json, read_result,
+from .run_files import (RunFileError, exists, printable, is_regular, read_bytes, read_comparison, read_final, read_json, read_result,
                         read_run_spec, run_dirs as listed_run_dirs)
 from .robustness import (DEFAULT_SUITE_EPISODES, FINAL_SEED_BASE, SUITE, SUITE_SEED_BASE, diverged_of, run_suite,
                          suite_trials)
@@ -96,8 +96,11 @@ def final_protocol(run_dir: Path, problem: Problem, episodes: int, suite_episode
         doc = read_json(run_dir / "best.json")
     except (OSError, ValueError):
         doc = {}
-    read = controller_files_read(doc.get("kind")) if isinstance(doc, dict) else None
-    named = _strings(doc) if read is None else [doc[k] for k in read if isinstance(doc.get(k), str)]
+    read = files_read(run_dir / "best.json", doc) if isinstance(doc, dict) else None
+    try:
+        named = _strings(doc) if read is None else [doc[k] for k in read if isinstance(doc.get(k), str)]
+    except RecursionError:  # a crafted best.json nested too deep: its load refuses it by name
+        named = []
     for value in named:  # the files the controller is loaded from (a kind may say which: not SB3's pickles)
         if value == Path(value).name and value not in files and is_regular(run_dir / value):
             files[value] = _sha256(run_dir / value)
@@ -235,7 +238,7 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
                 result = e.result
             except RunRefused as e:  # a folder in use, a checkpoint refused: its files are left as they are
                 result = RunResult(p.spec.label, p.spec.seed, run_dir, "failed", error=str(e))
-                print(f"run {run_dir.name} refused: {e}", file=sys.stderr)
+                print(printable(f"run {run_dir.name} refused: {e}"), file=sys.stderr)
             except Exception as e:  # the harness's own side of the run (e.g. its final evaluation)
                 result = mark_failed(p.spec, run_dir, e)
             if result.status != "done":
@@ -268,7 +271,7 @@ def summarize(out_dir: str | Path, allow_env_ids: tuple[str, ...] = (),
     ``summary``: the table as text, for printing) and the names of the unfinished run folders,
     which are left out."""
     comparison, unfinished = load_finished(out_dir, allow_env_ids, evaluate_missing)
-    fitness = Problem.from_dict(read_run_spec(comparison.runs[0].run_dir)["problem"]).fitness \
+    fitness = _problem_of(comparison.runs[0].run_dir, allow_env_ids).fitness \
         if comparison.runs else "fitness"  # load_finished checked that every run has the same problem
     _report(comparison, f"{fitness} over simulated time, finished runs", allow_env_ids)
     return comparison, unfinished

@@ -23,7 +23,7 @@ from typing import Any
 
 from . import oscillator_graph, sensory_graph  # noqa: F401  (register the built-in controller families)
 from . import registry
-from .controllers import Controller, JsonController, controller_kind, controller_kinds
+from .controllers import Controller, JsonController, controller_files_read, controller_kind, controller_kinds
 from .plugin import PluginError
 from .problem import Problem, check_env_id
 from .results import write_json
@@ -74,10 +74,10 @@ def _resolve_kind(path: Path, doc: Mapping[str, Any], kind: Any) -> Any:
     try:
         here = registry.source(name)
     except ValueError:
-        raise ValueError(f"{path} was made by optimizer {name!r} ({recorded}), which is not installed here; "
+        raise ValueError(f"{path} was made by optimizer {name!r} ({recorded!r}), which is not installed here; "
                          f"install the package that provides it") from None
     if recorded is not None and recorded != here:
-        raise ValueError(f"{path} was made by optimizer {name!r} from {recorded}, but {name!r} here is {here}")
+        raise ValueError(f"{path} was made by optimizer {name!r} from {recorded!r}, but {name!r} here is {here}")
     try:
         registry.get(name)  # its module registers its controller kinds on import
     except PluginError as e:
@@ -87,6 +87,18 @@ def _resolve_kind(path: Path, doc: Mapping[str, Any], kind: Any) -> Any:
         raise ValueError(f"{path}: unknown controller kind {kind!r}: optimizer {name!r} ({here}) does not "
                          f"register it; known: {controller_kinds()}")
     return loader
+
+
+def files_read(path: Path, doc: Mapping[str, Any]) -> tuple[str, ...] | None:
+    """The keys of the ``best.json`` document ``doc`` naming the files its controller is loaded
+    from, as its kind registered them (importing the optimiser that made it, by name, if need be:
+    the answer must not depend on what this process imported before); None where the kind says
+    nothing or cannot be resolved here."""
+    try:
+        _resolve_kind(Path(path), doc, doc.get("kind"))
+    except ValueError:
+        return None
+    return controller_files_read(doc.get("kind"))
 
 
 def _check_kind_of_optimizer(path: Path, doc: Mapping[str, Any], kind: Any) -> None:
@@ -103,16 +115,19 @@ def _check_kind_of_optimizer(path: Path, doc: Mapping[str, Any], kind: Any) -> N
                          f"{', '.join(declared)}, not {kind!r}; it is not loaded")
 
 
-def load_controller(path: str | Path, allow_env_ids: tuple[str, ...] = ()) -> tuple[Controller, Problem]:
+def load_controller(path: str | Path, allow_env_ids: tuple[str, ...] = (),
+                    follow: bool = False) -> tuple[Controller, Problem]:
     """Read a controller file written by :func:`save_controller` (or a trainer's ``best.json``).
 
-    Nothing in the file runs code, and it is read only as a regular file (never through a
-    link, a FIFO or a device) of at most :data:`~.run_files.LIMITS`' bytes: its env id must be this package's (or in ``allow_env_ids``),
+    Nothing in the file runs code, and it is read only as a regular file (never a FIFO or a
+    device; through a link only with ``follow``, for the path a user named) of at most
+    :data:`~.run_files.LIMITS`' bytes: its env id must be this package's (or in ``allow_env_ids``),
     its controller kind one the optimiser that made it declares, and a kind kept in files
     loads them as plain data (see each loader)."""
     path = Path(path)
     try:
-        doc = read_json(path)  # a regular file, not a link, within its size limit (:mod:`.run_files`)
+        doc = read_json(path, follow=follow)  # a regular file within its limit (:mod:`.run_files`); a link
+        # only where ``follow`` (a path the user named on the command line)
     except FileNotFoundError:
         raise ValueError(f"controller file not found: {path}") from None
     except RunFileError as e:

@@ -60,10 +60,11 @@ class PluginContractWarning(FutureWarning):
     so that it is shown by default, in the CLI too."""
 
 
-def contract_warning(owner: str, change: str, fix: str) -> None:
-    """Warn, once per place, that ``owner`` uses contract 1's ``change``, and how to move on."""
+def contract_warning(owner: str, change: str, fix: str, stacklevel: int = 3) -> None:
+    """Warn, once per place, that ``owner`` uses contract 1's ``change``, and how to move on
+    (``stacklevel``: the frame to name, as in :func:`warnings.warn`, counted from the caller)."""
     warnings.warn(f"{owner}: {change} is plugin contract 1 (humanoid-crawl 0.1.0), deprecated in 0.2.0 and refused "
-                  f"from {DEPRECATED_REMOVED_IN}; {fix}", PluginContractWarning, stacklevel=3)
+                  f"from {DEPRECATED_REMOVED_IN}; {fix}", PluginContractWarning, stacklevel=stacklevel)
 
 
 class PluginError(Exception):
@@ -74,7 +75,7 @@ class BudgetSpent(RuntimeError):
     """Raised by a charged environment (or evaluation) that the budget cannot pay for."""
 
 
-RESERVED_STATISTICS = ("generation", "sim_seconds", "wall_seconds", "best", "batch_best", "median")
+RESERVED_STATISTICS = ("generation", "sim_seconds", "wall_seconds", "best", "batch_best", "median", "diverged")
 """Curve-line keys the harness writes itself; a plugin's statistics may not use them."""
 
 
@@ -289,7 +290,8 @@ class AskTellOptimizer(Optimizer):
         abc.update_abstractmethods(cls)
         contract_warning(cls.__name__, "overriding ask() and tell()",
                          "rename them _ask() and _tell(): the base class's ask() and tell() call them, check the "
-                         "batch and the fitnesses, and keep the generation count")
+                         "batch and the fitnesses, and keep the generation count",
+                         stacklevel=4)  # the class statement: __init_subclass__ is called from ABCMeta.__new__
 
     def __init__(self, config: OptimizerConfig, problem: Problem, seed: int, budget: Budget | None = None) -> None:
         super().__init__(config, problem, seed, budget)

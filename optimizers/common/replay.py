@@ -17,7 +17,7 @@ from .sensory_graph import SensoryGraphController
 
 def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, fps: int = 15,
            strip: Path | None = None, strip_frames: int = 6, allow_env_ids: tuple[str, ...] = (),
-           seed: int = 0, env_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]:
+           seed: int = 0, env_kwargs: Mapping[str, Any] | None = None, follow: bool = False) -> dict[str, Any]:
     """Run one trial of the controller in ``path`` on the problem it was made for; return its
     measures (and, for a sensory graph, ``sensors``: a line per sensor node, what it reads and
     where its edges go, which the command prints).
@@ -33,7 +33,7 @@ def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, f
     with a GIF or an MP4, both from the one trial. Without any, the PyBullet GUI shows the
     trial in real time (needs a display). A trial whose physics diverged ends there; its
     measures then hold ``diverged``, the env's reason (and no number of it is a result)."""
-    controller, problem = load_controller(path, allow_env_ids)
+    controller, problem = load_controller(path, allow_env_ids, follow)  # follow: a path the user named
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0; got {seed!r}")
     if env_kwargs:

@@ -253,7 +253,8 @@ def diverged_lines(comparison: Comparison) -> list[str]:
     found = divergences(comparison)
     if not found:
         return []
-    return ["", f"Diverged trials (the physics blew up; each scored {DIVERGED_FITNESS:g}, never ranked as a gait):", "",
+    return ["", f"Diverged trials (the physics blew up; each trial scored {DIVERGED_FITNESS:g}, never ranked as a "
+            "gait; training counts evaluations, of K trials each on a varied problem):", "",
             "| run | where | trials | first reason |", "|---|---|---|---|"] + \
         [f"| {cell_text(n)} | {cell_text(w)} | {k} | {cell_text(why)} |" for n, w, k, why in found]
 

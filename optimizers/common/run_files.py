@@ -143,14 +143,17 @@ def read_text(path: Path, limit: int | None = None, *, follow: bool = False) -> 
         raise RunFileError(f"{path} is not UTF-8 text (byte {e.start})") from None
 
 
-def read_json(path: Path, limit: int | None = None) -> Any:
-    """The JSON document in ``path`` (:func:`read_bytes`'s rules); invalid JSON is refused by name."""
+def read_json(path: Path, limit: int | None = None, *, follow: bool = False) -> Any:
+    """The JSON document in ``path`` (:func:`read_bytes`'s rules; ``follow`` for a path the user
+    named); invalid JSON is refused by name."""
     try:
-        return json.loads(read_text(path, limit))
+        return json.loads(read_text(path, limit, follow=follow))
     except json.JSONDecodeError as e:
         raise RunFileError(f"{path} is not valid JSON ({e.msg} at line {e.lineno} column {e.colno})") from None
     except RecursionError:
         raise RunFileError(f"{path} nests too deep to be a file of this tool") from None
+    except ValueError as e:  # an integer of thousands of digits
+        raise RunFileError(f"{path} is not a file of this tool ({printable(e)})") from None
 
 
 def read_json_if_any(path: Path, limit: int | None = None) -> Any:
@@ -171,6 +174,8 @@ def read_jsonl(path: Path, limit: int | None = None) -> list[dict[str, Any]]:
             raise RunFileError(f"{path}: line {n} is not valid JSON ({e.msg})") from None
         except RecursionError:
             raise RunFileError(f"{path}: line {n} nests too deep") from None
+        except ValueError as e:  # an integer of thousands of digits
+            raise RunFileError(f"{path}: line {n} is not a line of this tool ({printable(e)})") from None
         if not isinstance(row, dict):
             raise RunFileError(f"{path}: line {n} must be a JSON object; got {_short(row)}")
         rows.append(row)
@@ -186,9 +191,9 @@ def run_dirs(folder: Path) -> list[Path]:
     found = []
     for child in sorted(folder.iterdir()):
         if child.is_symlink():
-            if child.is_dir():
-                raise RunFileError(f"{child} is a symbolic link to a folder; a run folder must be a real folder "
-                                   f"inside {folder}, so nothing outside it is read or written")
+            if exists(child / "run.json"):  # a link to a run folder; other links are not run folders
+                raise RunFileError(f"{child} is a symbolic link to a run folder; a run folder must be a real "
+                                   f"folder inside {folder}, so nothing outside it is read or written")
             continue
         if is_real_dir(child) and exists(child / "run.json"):
             found.append(child)
@@ -250,12 +255,28 @@ def measure(doc: Mapping[str, Any], key: str, path: Path, required: bool = True,
     """A measure field: a finite number of magnitude below :data:`ABSURD` (NaN where ``allow_nan``:
     no value), refused by name otherwise."""
     value = field(doc, key, float, path, required, math.nan)
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:
+        value = math.inf
     if math.isnan(value) and allow_nan:
         return value
     if not math.isfinite(value) or abs(value) >= ABSURD:
         raise RunFileError(f"{path}: field {key!r} must be a finite number of magnitude below {ABSURD:g}; "
                            f"got {_short(doc.get(key))}")
+    return value
+
+
+def ratio(doc: Mapping[str, Any], key: str, path: Path) -> float:
+    """A ratio field (``retention``, ``kept``): a number, finite or NaN (no value); missing is NaN.
+    Ratios of small fitnesses may be large, so only infinity is refused."""
+    value = field(doc, key, float, path, required=False, default=math.nan)
+    try:
+        value = float(value)
+    except OverflowError:
+        value = math.inf
+    if math.isinf(value):
+        raise RunFileError(f"{path}: field {key!r} must be a finite number or NaN; got {_short(doc.get(key))}")
     return value
 
 
@@ -310,8 +331,8 @@ def read_final(run_dir: Path) -> dict[str, Any]:
     doc = read_json(path)
     for key in FINAL_MEASURES:
         measure(doc, key, path)
-    for key in ("robust_fitness", "retention"):
-        measure(doc, key, path, required=False, allow_nan=True)
+    measure(doc, "robust_fitness", path, required=False, allow_nan=True)
+    ratio(doc, "retention", path)
     suite = field(doc, "suite", dict, path, required=False, default={})
     for name, condition in suite.items():
         if not isinstance(condition, dict):
@@ -337,21 +358,24 @@ def read_transfer(run_dir: Path) -> dict[str, dict[str, Any]]:
         if not isinstance(t, dict):
             raise RunFileError(f"{where} must be an object; got {_short(t)}")
         measure(t, "fitness", where)
-        measure(t, "kept", where, allow_nan=True)
+        ratio(t, "kept", where)
         field(t, "diverged", int, where, required=False)
     return doc
 
 
 def read_curve(run_dir: Path) -> list[dict[str, Any]]:
-    """``curve.jsonl``: a line per generation or update, each with numeric ``sim_seconds``."""
+    """``curve.jsonl``: a line per generation or update, each with numeric ``sim_seconds`` and
+    ``best`` (NaN before a best), and ``diverged`` an integer where present."""
     path = Path(run_dir) / "curve.jsonl"
     rows = read_jsonl(path)
     for n, row in enumerate(rows, 1):
         where = Path(f"{path}: line {n}")
         measure(row, "sim_seconds", where)
-        for key in ("best", "mean"):
-            if key in row:
-                measure(row, key, where, allow_nan=True)
+        measure(row, "best", where, allow_nan=True)
+        if "mean" in row:
+            measure(row, "mean", where, allow_nan=True)
+        if "diverged" in row and (field(row, "diverged", int, where) < 0):
+            raise RunFileError(f"{where}: field 'diverged' must be >= 0")
     return rows
 
 
@@ -373,13 +397,18 @@ def read_comparison(folder: Path) -> dict[str, Any] | None:
 # -- array files, checked from their headers before any allocation ------------------------------
 
 def _zip_entries(path: Path, data: bytes) -> dict[str, zipfile.ZipInfo]:
+    """The entries of the zip archive ``data`` by name; an archive naming an entry twice (a reader
+    would see only one of them checked) is refused."""
     import io
 
     try:
-        archive = zipfile.ZipFile(io.BytesIO(data))
-        return {i.filename: i for i in archive.infolist()}
+        infos = zipfile.ZipFile(io.BytesIO(data)).infolist()
     except (zipfile.BadZipFile, ValueError, OSError) as e:
         raise RunFileError(f"{path} is not a zip archive ({printable(e)})") from None
+    entries = {i.filename: i for i in infos}
+    if len(entries) != len(infos):
+        raise RunFileError(f"{path} names an entry twice; it is not a file this tool wrote")
+    return entries
 
 
 def check_npz(path: Path, expected: Mapping[str, tuple[tuple[int, ...], Sequence[str]]]) -> bytes:
@@ -391,12 +420,12 @@ def check_npz(path: Path, expected: Mapping[str, tuple[tuple[int, ...], Sequence
 
     data = read_bytes(path)
     entries = _zip_entries(path, data)
-    names = {n.removesuffix(".npy") for n in entries}
-    if names != set(expected):
-        raise RunFileError(f"{path} must hold the arrays {sorted(expected)}; holds {_short(sorted(names))}")
+    if set(entries) != {f"{name}.npy" for name in expected}:
+        raise RunFileError(f"{path} must hold exactly the arrays {sorted(expected)} (as .npy entries); holds "
+                           f"{_short(sorted(entries))}")
     archive = zipfile.ZipFile(io.BytesIO(data))
     for name, (shape, dtypes) in expected.items():
-        info = entries.get(f"{name}.npy") or entries[name]
+        info = entries[f"{name}.npy"]
         itemsize = max(np.dtype(d).itemsize for d in dtypes)
         if info.file_size > 4 * KiB + itemsize * math.prod(shape):
             raise RunFileError(f"{path}: array {name!r} declares {info.file_size:,} bytes, more than shape {shape} holds")
@@ -416,13 +445,18 @@ def check_npz(path: Path, expected: Mapping[str, tuple[tuple[int, ...], Sequence
     return data
 
 
-def check_torch_archive(path: Path, tensor_bytes: int) -> None:
-    """Refuse the ``torch.save`` file ``path`` unless its zip entries declare at most
-    ``tensor_bytes`` of tensor data (the policy's own state, plus a little) and a small pickle
-    of tensor records: a file that would allocate more is refused before ``torch.load``."""
-    entries = _zip_entries(path, read_bytes(path))
-    data = sum(i.file_size for n, i in entries.items() if "/data/" in n and not n.endswith(".pkl"))
-    records = sum(i.file_size for n, i in entries.items() if n.endswith(".pkl"))
-    if data > tensor_bytes + 64 * KiB or records > 1 * MiB:
-        raise RunFileError(f"{path} declares {data:,} bytes of tensors and {records:,} of records; the policy "
-                           f"holds {tensor_bytes:,}: it is not this policy's weights")
+def check_torch_archive(path: Path, tensor_bytes: int) -> bytes:
+    """The bytes of the ``torch.save`` file ``path`` once its zip entries, stored uncompressed as
+    ``torch.save`` writes them, declare at most ``tensor_bytes`` (the policy's own state) plus
+    1 MiB for the records: a file that would make ``torch.load`` allocate more is refused before
+    it is loaded. Load the bytes returned (the file is read once)."""
+    data = read_bytes(path)
+    entries = _zip_entries(path, data)
+    if any(i.compress_type != zipfile.ZIP_STORED for i in entries.values()):
+        raise RunFileError(f"{path} holds compressed entries; torch.save stores them as they are, so it is not "
+                           f"this policy's weights")
+    declared = sum(i.file_size for i in entries.values())
+    if declared > tensor_bytes + 1 * MiB:
+        raise RunFileError(f"{path} declares {declared:,} bytes; the policy holds {tensor_bytes:,}: it is not this "
+                           f"policy's weights")
+    return data

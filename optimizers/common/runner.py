@@ -37,7 +37,7 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -55,7 +55,8 @@ from .problem import Budget, EpisodeResult, Problem
 from .provenance import code_commit, machine
 from .records import SESSIONS_FILE, RunResult, read_sessions
 from .results import write_bytes, write_json, write_jsonl
-from .run_files import RunFileError, exists, read_bytes, read_json, read_jsonl, read_result, run_dirs as listed_run_dirs
+from .run_files import (RunFileError, exists, printable, read_bytes, read_curve, read_json, read_result,
+                        run_dirs as listed_run_dirs)
 from .scenarios import MAX_RUN_SEED, TRAINING_SEED_LIMIT, evaluate_on_scenarios, scenario_seeds
 from .signing import UntrustedFile, check_key, sign, verify
 
@@ -289,13 +290,15 @@ def run(optimizer: str | RunSpec, problem: Problem | None = None, budget: Budget
                        preset or entry_preset, dict(options or {}))
     p = plan(spec)
     spec.problem.check()
-    return _run_planned(p, Path(run_dir), evaluator, workers, ray_address, progress, trust_checkpoint)
+    return _run_planned(p, Path(run_dir), evaluator, workers, ray_address, progress, trust_checkpoint,
+                        allow_link=True)  # the folder the user named may be a link of theirs
 
 
 def _run_planned(p: Plan, run_dir: Path, evaluator: str | Evaluator, workers: int | None,
-                 ray_address: str | None, progress: bool, trust: bool = False) -> RunResult:
+                 ray_address: str | None, progress: bool, trust: bool = False, allow_link: bool = False) -> RunResult:
+    _check_run_dir(run_dir, p.doc, allow_link)  # before the lock, which is made inside the folder
     with RunLock(run_dir):
-        return _run_locked(p, run_dir, evaluator, workers, ray_address, progress, trust)
+        return _run_locked(p, run_dir, evaluator, workers, ray_address, progress, trust, allow_link)
 
 
 class RunLock:
@@ -347,17 +350,18 @@ class RunLock:
 
 
 def _run_locked(p: Plan, run_dir: Path, evaluator: str | Evaluator, workers: int | None,
-                ray_address: str | None, progress: bool, trust: bool) -> RunResult:
+                ray_address: str | None, progress: bool, trust: bool, allow_link: bool = False) -> RunResult:
     spec = p.spec
     try:
         check_key()  # a broken key refuses the run before any work, not at its first checkpoint
     except (ValueError, OSError) as e:
         raise RunRefused(str(e)) from None
-    created = _claim_run_dir(run_dir, p.doc)
+    created = _claim_run_dir(run_dir, p.doc, allow_link)
     finished = run_dir / "result.json"
     if exists(finished):
         try:
-            done = RunResult.from_dict(read_result(run_dir))
+            done = replace(RunResult.from_dict(read_result(run_dir)), run_dir=run_dir)  # here, not
+            # wherever a sent result.json says
         except (ValueError, TypeError) as e:
             raise ValueError(f"{finished} is corrupt ({' '.join(str(e).split())}); delete it to finish the run "
                              f"again") from None
@@ -398,14 +402,17 @@ def mark_failed(spec: RunSpec, run_dir: Path, e: BaseException) -> RunResult:
     write_bytes(run_dir / "failed.txt", "".join(traceback.format_exception(e)).encode())
     result = RunResult(spec.label, spec.seed, run_dir, "failed", error=one_line(e))
     write_json(run_dir / "result.json", result.to_dict())
-    print(f"run {run_dir.name} failed: {result.error} (traceback in {run_dir / 'failed.txt'})", file=sys.stderr)
+    print(printable(f"run {run_dir.name} failed: {result.error} (traceback in {run_dir / 'failed.txt'})"),
+          file=sys.stderr)
     return result
 
 
-def _check_run_dir(run_dir: Path, spec_doc: dict[str, Any]) -> bool:
-    """Whether ``run_dir`` already holds this very run; an error if it holds another one."""
+def _check_run_dir(run_dir: Path, spec_doc: dict[str, Any], allow_link: bool = False) -> bool:
+    """Whether ``run_dir`` already holds this very run; an error if it holds another one, is a
+    comparison folder, or is a link (unless ``allow_link``: a folder the user named, not one
+    found inside a comparison folder)."""
     path = run_dir / "run.json"
-    if run_dir.is_symlink():
+    if run_dir.is_symlink() and not allow_link:
         raise ValueError(f"run folder {run_dir} is a symbolic link; name a real folder, so that every file is "
                          f"written where it says")
     if exists(run_dir / "comparison.json") or listed_run_dirs(run_dir):
@@ -422,9 +429,9 @@ def _check_run_dir(run_dir: Path, spec_doc: dict[str, Any]) -> bool:
     return True
 
 
-def _claim_run_dir(run_dir: Path, spec_doc: dict[str, Any]) -> bool:
+def _claim_run_dir(run_dir: Path, spec_doc: dict[str, Any], allow_link: bool = False) -> bool:
     """Write run.json, or check that the folder already holds this very run; True if written now."""
-    if _check_run_dir(run_dir, spec_doc):
+    if _check_run_dir(run_dir, spec_doc, allow_link):
         return False
     run_dir.mkdir(parents=True, exist_ok=True)
     write_json(run_dir / "run.json", spec_doc)
@@ -804,4 +811,5 @@ def _run_trainer(p: Plan, run_dir: Path, *, progress: bool, trust: bool = False)
 
 
 def load_curve(run_dir: Path) -> list[dict[str, Any]]:
-    return read_jsonl(Path(run_dir) / "curve.jsonl")
+    """A run's ``curve.jsonl``, checked (:func:`~.run_files.read_curve`)."""
+    return read_curve(Path(run_dir))

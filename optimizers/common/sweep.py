@@ -52,7 +52,7 @@ import numpy as np
 from .intervals import iqm_intervals
 from .problem import Budget, Problem
 from .records import Comparison
-from .run_files import read_json
+from .run_files import check_real_dir, read_json
 from .results import write_json, write_text
 from .robustness import VALIDATION_SEED_BASE
 from .runner import RunSpec, parse_entry, plan
@@ -188,6 +188,7 @@ class _Runs:
         self.check(setting)
         i = len(self.settings)
         folder = self.out_dir / setting_folder(i, setting)
+        check_real_dir(folder)  # a setting's folder is found inside the sweep's: never through a link
         comparison: Comparison = compare([self.entry], self.problem, self.budget, self.seeds, folder,
                                          options={self.entry: {**self.base, **setting}},
                                          final_seed_base=VALIDATION_SEED_BASE, **self.compare_kwargs)

@@ -25,7 +25,8 @@ from .evaluation import make_evaluator
 from .problem import Problem
 from .results import write_json, write_text
 from .robustness import diverged_of
-from .run_files import exists, printable, read_final, read_result, read_transfer
+from .report import cell_text
+from .run_files import exists, read_final, read_result, read_transfer
 
 TRANSFER_FILE = "transfer.json"
 ENGINES = ("pybullet", "mujoco")
@@ -84,10 +85,10 @@ def transfer_folder(folder: str | Path, engine: str, evaluator: str = "serial", 
         lines = [f"Transfer to {engine}: each best replayed in it (fitness; kept = {engine} / trained-in engine).",
                  "", "| run | trained in | fitness there | fitness in " + engine + " | kept |", "|---|---|---|---|---|"]
         for name, t in done.items():
-            lines.append(f"| {printable(name)} | {t['trained_in']} | {t['source_fitness']:.4g} | {t['fitness']:.4g} "
+            lines.append(f"| {cell_text(name)} | {t['trained_in']} | {t['source_fitness']:.4g} | {t['fitness']:.4g} "
                          f"| {t['kept']:.2f} |")
         for name, error in errors.items():
-            lines.append(f"| {printable(name)} | - | - | - | {printable(error)} |")
+            lines.append(f"| {cell_text(name)} | - | - | - | {cell_text(error)} |")
         write_text(folder / "transfer.md", "\n".join(lines) + "\n")
         try:
             summarize(folder, allow_env_ids, evaluate_missing=False)
