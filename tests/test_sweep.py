@@ -220,7 +220,8 @@ def test_the_rule_in_the_docs_the_campaign_and_the_code_agree():
 
     root = Path(__file__).resolve().parents[1]
     rows = [[c.strip() for c in line.strip().strip("|").split("|")]
-            for line in (root / "docs/fairness.md").read_text().splitlines() if line.startswith("| `")]
+            for line in (root / "docs/fairness.md").read_text().split("\n## The first edition")[0].splitlines()
+            if line.startswith("| `")]  # the second edition's table, not the first edition's below it
     documented = [(m.strip("`"), k.strip("`"), [float(v) for v in grid.split(",")],
                    tuple(float(b) for b in bounds.split(" to "))) for m, k, grid, bounds, *_ in rows]
     assert documented == [(t.entry, k.name, [float(v) for v in k.grid], tuple(float(b) for b in k.bounds))
