@@ -213,6 +213,21 @@ def _imports(path: Path, module: str, known: set[str]) -> set[str]:
     return out - {module}
 
 
+PLUGINS = {"optimizers.oscillator_ga": "optimizers.oscillator_ga", "optimizers.cma_es": "optimizers.cma_es",
+           "optimizers.ppo": "optimizers.ppo", "optimizers.ppo_update": "optimizers.ppo"}
+"""The built-in plugins' modules and packages, each with the plugin it is part of (``optimizers.ppo_update``:
+the former name of ``optimizers.ppo.compiled_update``)."""
+
+
+def _within(module: str, package: str) -> bool:
+    return module == package or module.startswith(package + ".")
+
+
+def _plugin_of(module: str) -> str | None:
+    """The built-in plugin ``module`` is part of, or None (the framework, the top package, the env)."""
+    return next((plugin for root, plugin in PLUGINS.items() if _within(module, root)), None)
+
+
 def test_the_import_graph_has_no_cycles_and_the_plugins_use_only_the_public_api():
     files = [p for top in ("optimizers", "humanoid_crawl_env") for p in (ROOT / top).rglob("*.py")]
     known = {_module_name(p) for p in files}
@@ -234,11 +249,13 @@ def test_the_import_graph_has_no_cycles_and_the_plugins_use_only_the_public_api(
     for m in sorted(graph):
         if m not in state:
             visit(m)
-    plugins = [m for m in graph if m.startswith(("optimizers.oscillator_ga", "optimizers.cma_es", "optimizers.ppo"))]
-    for m in plugins:
-        framework = {n for n in graph[m] if n.startswith("optimizers.common")}
+    for m in graph:
+        own = _plugin_of(m)
+        if own is None:
+            continue
+        framework = {n for n in graph[m] if _within(n, "optimizers.common")}
         private = framework - {"optimizers.common"}
         assert not private, f"{m} reaches into the framework's modules {sorted(private)}"
-        own = ".".join(m.split(".")[:2])  # optimizers.oscillator_ga, optimizers.cma_es, optimizers.ppo
-        others = {n for n in graph[m] if n.startswith("optimizers") and not n.startswith(("optimizers.common", own))}
+        others = {n for n in graph[m] if _within(n, "optimizers") and not _within(n, "optimizers.common")
+                  and _plugin_of(n) != own}
         assert not others, f"{m} imports another plugin or the top package: {sorted(others)}"

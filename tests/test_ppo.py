@@ -27,7 +27,7 @@ from optimizers.common import Budget, PluginError, Problem, load_controller, rol
 from optimizers.common.controllers import controller_kind
 from optimizers.common.charging import ChargedVecEnv
 from optimizers.ppo import KIND, PPOConfig, PPOTrainer, SB3PolicyController
-from optimizers.ppo_update import SB3_VERSION, CompiledUpdatePPO, cpp_compiler, gradient_step
+from optimizers.ppo.compiled_update import SB3_VERSION, CompiledUpdatePPO, cpp_compiler, gradient_step
 
 ROOT = Path(__file__).resolve().parents[1]
 NEEDS_COMPILER = pytest.mark.skipif(cpp_compiler() is None, reason="compile_update needs a C++ compiler: apt-get install g++")
@@ -167,7 +167,7 @@ def test_reward_energy_weight_changes_the_training_reward_and_nothing_else(tmp_p
 
 
 def test_loader_is_registered_and_refuses_missing_files(tmp_path):
-    assert controller_kind(KIND).__module__ == "optimizers.ppo"
+    assert controller_kind(KIND).__module__ == "optimizers.ppo.policy"
     doc = {"schema_version": 2, "kind": KIND, "problem": PROBLEM.to_dict(), "policy": "best_policy.pt",
            "architecture": {"net_arch": [64, 64], "activation": "tanh"}, "normalization": None}
     (tmp_path / "best.json").write_text(json.dumps(doc))
@@ -423,3 +423,18 @@ def test_save_best_keeps_the_files_of_the_best_result_and_puts_them_in_the_check
                                              harness.BudgetMeter(BUDGET),
                                              harness._load_checkpoint(tmp_path / "checkpoint.pkl"))
     assert (tmp_path / "m.bin").read_bytes() == b"first" and resumed.load_checkpoint() == {"anything": 1}
+
+
+def test_the_modules_former_paths_still_import():
+    """``optimizers.ppo:PPOTrainer`` is the entry point every PPO best.json and run records, and the
+    class path its checkpoints must match to resume; ``optimizers.ppo_update`` is the former name
+    of the compiled update, the very module (so that a name patched on one is patched on both)."""
+    import importlib
+
+    import optimizers.ppo_update
+    from optimizers import registry
+    from optimizers.ppo import compiled_update
+
+    assert f"{PPOTrainer.__module__}:{PPOTrainer.__qualname__}" == "optimizers.ppo:PPOTrainer" == registry.source("ppo")
+    assert optimizers.ppo_update is compiled_update is importlib.import_module("optimizers.ppo_update")
+    assert optimizers.ppo_update.CompiledUpdatePPO is CompiledUpdatePPO

@@ -20,7 +20,7 @@ from optimizers.common import runner
 from optimizers.common.benchmark import timed_calls
 from optimizers.common.problem import Budget, Problem
 from optimizers.ppo import PPOTrainer
-from optimizers.ppo_update import CompiledUpdatePPO
+from optimizers.ppo.compiled_update import CompiledUpdatePPO
 
 
 def main(sim_seconds: float, pairs: int) -> None:

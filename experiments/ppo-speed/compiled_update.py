@@ -14,7 +14,7 @@ compiled runs of a seed give the same result bit for bit.
 
 The same loop was the package's option ``compile_loss`` for a session on 2026-12-24 (commit
 e6a32dd), compiling in one process; since then the package compiles the whole gradient step
-(``compile_update``, ``ppo:compiled``, ``optimizers/ppo_update.py``). This script is kept as the
+(``compile_update``, ``ppo:compiled``, ``optimizers/ppo/compiled_update.py``). This script is kept as the
 record of the runs the README quotes.
 
 Training alone is ``model.learn``; "steady" leaves out the compiling, taken as the first

@@ -283,7 +283,7 @@ PPO_SETTINGS = {"PPO before: 2 envs, Adam loop": ({"n_envs": 2, "fused_adam": Fa
 environments, SB3's Adam loop), rl-zoo3's 8 environments (4 in each of 2 workers), fused Adam,
 today's layout (:func:`~optimizers.common.runner.vec_env_layout`: 4 stepped in the trainer's
 own process, 4 in one worker), which is today's default, the preset ``ppo:compiled``
-(``compile_update``, :mod:`optimizers.ppo_update`), and the same with TorchInductor's own kernels
+(``compile_update``, :mod:`optimizers.ppo.compiled_update`), and the same with TorchInductor's own kernels
 (``compile_kernels="native"``; the last two left out where no C++ compiler is installed). ``None``:
 the harness's own layout. No setting changes a result but the first two and the last two
 (tests/test_recorded_results.py)."""
@@ -310,7 +310,7 @@ def timed_ppo_run(name: str, run_dir: Any, budget_seconds: float = PPO_BUDGET) -
     cost. Raises :class:`~optimizers.common.runner.RunFailed` if the run fails."""
     from stable_baselines3 import PPO
 
-    from optimizers.ppo_update import CompiledUpdatePPO
+    from optimizers.ppo.compiled_update import CompiledUpdatePPO
 
     from . import runner
     from .problem import Budget
@@ -343,7 +343,7 @@ def ppo_rates(budget_seconds: float = PPO_BUDGET, repeats: int = 2) -> dict[str,
     import tempfile
     from pathlib import Path
 
-    from optimizers.ppo_update import cpp_compiler
+    from optimizers.ppo.compiled_update import cpp_compiler
 
     from . import runner
 

@@ -1,0 +1,272 @@
+"""PPO (stable-baselines3) on vector environments of the same Problem: the reinforcement-learning baseline.
+
+Unlike the open-loop GA and CMA-ES, PPO learns a closed-loop policy: an MLP from the 53
+observations (joint angles and velocities, pelvis state, centre-of-mass height and the
+env's 1 Hz phase clock; 59 with ``contact_sensors``, the ground contacts too) to the 20 motor
+actions. It is trained on the env's own reward, ``distance progress - energy_weight x energy``
+(``energy_weight``: the problem's, or :attr:`PPOConfig.reward_energy_weight` in its training
+environments only; the energy-penalised reward, see :class:`humanoid_crawl_env.HumanoidCrawlEnv`; it has no
+injury term, also under the fitness ``safe_efficiency``), and judged like every other optimiser: its
+current deterministic policy is evaluated by the harness's protocol (the problem's
+fitness, §2.4) at regular points of the budget, which gives it a curve on the same axes.
+
+The environments come from the harness (``ctx.make_vec_env``), which charges every step
+to the budget and refuses (with ``BudgetSpent``) a step the budget cannot pay for;
+training stops on its own before that, at the last step that fits, so the refusal is only
+a guard. The best policy so far is kept as plain data: its weights
+(``best_policy.pt``, a tensor state dict read back with ``torch.load(weights_only=True)``, which
+loads tensors and nothing else), its architecture in ``best.json``, and the ``VecNormalize``
+statistics as arrays (``best_normalization.npz``, read with ``allow_pickle=False``), so that
+``load_controller("best.json")`` (and ``humanoid-crawl replay``) replays it like any controller
+and unpickles nothing.
+
+.. warning:: SB3's own files are kept beside them for ``PPO.load`` users: ``best_model.zip``
+   and ``best_vecnormalize.pkl`` hold **pickled Python objects**, and unpickling can run
+   arbitrary code. The tool never loads them; load them yourself only if you made them.
+
+Reference: J. Schulman et al., "Proximal Policy Optimization Algorithms", arXiv:1707.06347
+(2017); A. Raffin et al., "Stable-Baselines3: Reliable Reinforcement Learning
+Implementations", JMLR 22(268), 2021; hyperparameters from rl-zoo3 (see :class:`PPOConfig`).
+
+The package:
+
+config            PPOConfig: every option, rl-zoo3's ``HumanoidBulletEnv-v0`` entry by default
+policy            a trained policy as a controller (SB3PolicyController), and its ``best.json``
+                  loader (kind ``sb3_ppo``, :func:`load_sb3_ppo`)
+compiled_update   the update's gradient step compiled (``compile_update``; CompiledUpdatePPO)
+bench             what ``humanoid-crawl bench`` times of PPO (:meth:`PPOTrainer.bench`)
+
+and here PPOTrainer, the plugin (``optimizers.ppo:PPOTrainer``, the class path that runs,
+``best.json`` files and checkpoints record). ``optimizers.ppo_update`` is the former name of
+:mod:`optimizers.ppo.compiled_update`, the very module.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import pickle
+import random
+import sys
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
+import numpy as np
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import HumanOutputFormat, Logger
+from stable_baselines3.common.vec_env import VecNormalize
+
+from optimizers.common import EpisodeResult, Trainer, TrainingContext
+
+from .config import PPOConfig
+from .policy import (ACTIVATIONS, KIND, MODEL_FILE, NORMALIZATION_FILE, POLICY_FILE, VECNORMALIZE_FILE,
+                     ObservationNormalizer, SB3PolicyController, load_sb3_ppo)
+
+__all__ = ["PPOTrainer", "PPOConfig", "SB3PolicyController", "ObservationNormalizer", "load_sb3_ppo", "KIND",
+           "POLICY_FILE", "NORMALIZATION_FILE", "MODEL_FILE", "VECNORMALIZE_FILE", "ACTIVATIONS"]
+
+
+def _get_generators() -> dict[str, Any]:
+    """The global generators SB3 draws from: minibatch order (NumPy), action sampling (torch)."""
+    return {"python": random.getstate(), "numpy": np.random.get_state(), "torch": torch.get_rng_state()}
+
+
+def _set_generators(state: Mapping[str, Any]) -> None:
+    random.setstate(state["python"])
+    np.random.set_state(state["numpy"])
+    torch.set_rng_state(state["torch"])
+
+
+def _fits(ctx: TrainingContext, step_cost: float) -> bool:
+    """Whether one more vector step, and then the evaluation of the policy training ends with
+    (charged like any evaluation: ``problem.evaluation_seconds``, K trials), keep the charged simulated seconds
+    within the budget.
+
+    Exact, with no tolerance: stricter than the harness's own check, so the harness never has
+    to refuse a step (``BudgetSpent``), and the run never charges more than its budget."""
+    return ctx.sim_seconds_used + step_cost + ctx.problem.evaluation_seconds <= ctx.budget.sim_seconds
+
+
+class _BudgetCallback(BaseCallback):
+    """Stops training after the last step that fits in the budget, evaluates the policy at
+    every ``interval`` simulated seconds of it, and saves a checkpoint before every rollout
+    (so after every update)."""
+
+    def __init__(self, trainer: PPOTrainer, ctx: TrainingContext, vec_normalize: VecNormalize,
+                 step_cost: float, interval: float, total_timesteps: int) -> None:
+        super().__init__()
+        self.trainer, self.ctx, self.vec_normalize = trainer, ctx, vec_normalize
+        self.step_cost, self.interval, self.total_timesteps = step_cost, interval, total_timesteps
+        self.next_evaluation = interval
+        self.last_evaluated_at: float | None = None
+
+    def _on_rollout_start(self) -> None:
+        self.ctx.save_checkpoint(self.trainer._state(self))
+
+    def _on_step(self) -> bool:
+        used = self.ctx.sim_seconds_used
+        if used + 1e-9 >= self.next_evaluation:
+            self.evaluate()
+            while self.next_evaluation <= used + 1e-9:
+                self.next_evaluation += self.interval
+        return _fits(self.ctx, self.step_cost)  # False ends model.learn before the next step
+
+    def evaluate(self) -> None:
+        self.trainer._evaluate(self.ctx, self.model, self.vec_normalize)
+        self.last_evaluated_at = self.ctx.sim_seconds_used  # after the evaluation's own charge
+
+
+class PPOTrainer(Trainer):
+    """stable-baselines3 PPO, MLP policy, on ``n_envs`` charged environments of the problem.
+
+    One seed gives one result: SB3 is seeded with the run's seed (Python, NumPy and torch
+    generators, and the environments' resets), torch runs on one thread, and the environment
+    is deterministic. The curve has one point per evaluation (``n_evaluations`` over the
+    budget, plus one at the end); a new best writes ``best_model.zip``,
+    ``best_vecnormalize.pkl`` and ``best.json`` into the run folder.
+
+    Before every rollout (so after every update, and once before the first) it saves a
+    checkpoint: the model with its Adam state (SB3's zip), the ``VecNormalize`` statistics
+    and running returns, the Python, NumPy and torch generators, and each environment's
+    episode so far (replayed on resume, and checked against the saved last observation; see
+    :class:`~optimizers.common.charging.EpisodeJournal`). A killed run resumes from it to the very
+    result an uninterrupted run gives. (SB3's own iteration count restarts, so its verbose
+    and TensorBoard logs of a resumed run number iterations from the resume.)
+    """
+
+    description = "PPO (stable-baselines3), MLP policy, rl-zoo3's HumanoidBulletEnv-v0 hyperparameters."
+    Config = PPOConfig
+    PRESETS: ClassVar[dict[str, dict[str, Any]]] = {"compiled": {"compile_update": True, "fused_adam": False}}
+    """``ppo:compiled``: the update's gradient step compiled (:attr:`PPOConfig.compile_update`)."""
+    CONTROLLER_KINDS: ClassVar[tuple[str, ...]] = (KIND,)
+    SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {"n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 2,
+                                               "n_evaluations": 2}
+    """An update every 64 steps (about 1 simulated s) and two evaluations, so a budget of a
+    minute or two trains (every evaluation is charged: 20 s on the paper's problem)."""
+
+    def min_budget_seconds(self) -> float:
+        """One rollout of ``n_envs x n_steps`` steps and the evaluation of the policy it trains."""
+        cfg: PPOConfig = self.config
+        return cfg.n_envs * cfg.n_steps / self.problem.control_hz + self.problem.evaluation_seconds
+
+    def train(self, ctx: TrainingContext) -> None:
+        cfg: PPOConfig = self.config
+        torch.set_num_threads(1)  # determinism, and no oversubscription of the env processes' cores
+        if cfg.compile_update:  # checked here, not in the config: a finished run is reused without compiling
+            from .compiled_update import cpp_compiler
+
+            if cpp_compiler() is None:
+                raise ValueError("compile_update=true needs a C++ compiler for torch.compile (g++, or the one $CXX "
+                                 "names), and none is installed: install one (Debian: apt-get install g++) or "
+                                 "leave compile_update false")
+        # Simulated s of one vector step, computed as the harness charges it (n_envs x one control step).
+        step_cost = cfg.n_envs * (1.0 / ctx.problem.control_hz)
+        if not _fits(ctx, step_cost):
+            raise ValueError(f"budget {ctx.budget.sim_seconds:g} sim s leaves no room for one step and the "
+                             f"evaluation of its policy ({step_cost + ctx.problem.evaluation_seconds:g} sim s)")
+        if cfg.tensorboard_log is not None:
+            try:
+                from torch.utils.tensorboard import SummaryWriter  # noqa: F401
+            except ImportError:
+                raise ImportError("tensorboard_log needs the tensorboard package (pip install tensorboard)") from None
+        saved = ctx.load_checkpoint()
+        reward = None if cfg.reward_energy_weight is None else {"energy_weight": cfg.reward_energy_weight}
+        vec = ctx.make_vec_env(cfg.n_envs, reward)  # charged by the harness; worker processes unless n_envs is 1
+        try:
+            if saved is None:
+                vec_normalize = VecNormalize(vec, norm_obs=cfg.normalize_observations,
+                                             norm_reward=cfg.normalize_rewards, clip_obs=cfg.clip_obs,
+                                             gamma=cfg.gamma)
+                model = self._new_model(vec_normalize)
+                # At least every step the budget has left (so learn never ends early); the callback stops it.
+                total_timesteps = math.ceil(ctx.sim_seconds_left * ctx.problem.control_hz)
+            else:
+                vec_normalize, model, total_timesteps = self._restore(saved, vec)
+            if cfg.tensorboard_log is None:  # SB3's own logger would make an empty temporary folder
+                model.set_logger(Logger(None, [HumanOutputFormat(sys.stdout)] if cfg.verbose >= 1 else []))
+            callback = _BudgetCallback(self, ctx, vec_normalize, step_cost,
+                                       ctx.budget.sim_seconds / cfg.n_evaluations, total_timesteps)
+            if saved is not None:
+                callback.next_evaluation = saved["next_evaluation"]
+                callback.last_evaluated_at = saved["last_evaluated_at"]
+                _set_generators(saved["generators"])  # last: loading the model reseeds them
+            model.learn(total_timesteps=total_timesteps - model.num_timesteps, callback=callback,
+                        reset_num_timesteps=saved is None, progress_bar=False)
+            if callback.last_evaluated_at != ctx.sim_seconds_used:
+                callback.evaluate()  # the policy training ended with
+        finally:
+            vec.close()
+
+    def _new_model(self, vec_normalize: VecNormalize) -> PPO:
+        cfg: PPOConfig = self.config
+        return self._model_class()(
+            "MlpPolicy", vec_normalize, learning_rate=cfg.learning_rate, n_steps=cfg.n_steps,
+            batch_size=cfg.batch_size, n_epochs=cfg.n_epochs, gamma=cfg.gamma,
+            gae_lambda=cfg.gae_lambda, clip_range=cfg.clip_range, ent_coef=cfg.ent_coef,
+            vf_coef=cfg.vf_coef, max_grad_norm=cfg.max_grad_norm,
+            policy_kwargs={"net_arch": {"pi": list(cfg.net_arch), "vf": list(cfg.net_arch)},
+                           # SB3's own Adam eps, which it sets only when no optimizer_kwargs are given
+                           "optimizer_kwargs": {"eps": 1e-5, **({"fused": True} if cfg.fused_adam else {})}},
+            tensorboard_log=cfg.tensorboard_log, verbose=cfg.verbose, seed=int(self.seed), device="cpu",
+        )
+
+    def _model_class(self) -> type[PPO]:
+        if self.config.compile_update:
+            from .compiled_update import CompiledUpdatePPO, NativeKernelsPPO
+
+            return NativeKernelsPPO if self.config.compile_kernels == "native" else CompiledUpdatePPO
+        return PPO
+
+    def _state(self, callback: _BudgetCallback) -> dict[str, Any]:
+        """Everything training continues from, at the start of a rollout."""
+        buffer = io.BytesIO()
+        callback.model.save(buffer)
+        return {"model": buffer.getvalue(),
+                "vecnormalize": pickle.dumps(callback.vec_normalize, protocol=pickle.HIGHEST_PROTOCOL),
+                "returns": callback.vec_normalize.returns.copy(),  # VecNormalize's pickle leaves them out
+                "episodes": callback.vec_normalize.venv.episode_journals(),  # the ChargedVecEnv
+                "generators": _get_generators(),
+                "total_timesteps": callback.total_timesteps,
+                "next_evaluation": callback.next_evaluation,
+                "last_evaluated_at": callback.last_evaluated_at}
+
+    def _restore(self, saved: Mapping[str, Any], vec: Any) -> tuple[VecNormalize, PPO, int]:
+        observations = vec.restore_episodes(saved["episodes"])
+        vec_normalize: VecNormalize = pickle.loads(saved["vecnormalize"])  # noqa: S301 (our own checkpoint)
+        if not np.array_equal(observations, vec_normalize.old_obs):
+            raise RuntimeError("the environments did not replay to their checkpointed state (another PyBullet "
+                               "build or platform?); delete checkpoint.pkl to restart the run")
+        vec_normalize.set_venv(vec)
+        vec_normalize.returns = saved["returns"].copy()
+        # force_reset=False keeps the saved last observation: the environments are mid-episode.
+        # (PPO.load also queues reset seeds in the VecEnv; unused, since training never resets it.)
+        model = self._model_class().load(io.BytesIO(saved["model"]), env=vec_normalize, device="cpu", force_reset=False)
+        return vec_normalize, model, saved["total_timesteps"]
+
+    def _evaluate(self, ctx: TrainingContext, model: PPO, vec_normalize: VecNormalize) -> EpisodeResult:
+        """Evaluate the current deterministic policy by the harness's protocol; the harness keeps it if best."""
+        # The controller evaluated here normalises with the statistics alone, exactly as the one
+        # replayed from the saved arrays does.
+        cfg: PPOConfig = self.config
+        normalization = ObservationNormalizer.of(vec_normalize) if cfg.normalize_observations else None
+        controller = SB3PolicyController(model.policy, normalization)
+        result = ctx.evaluate(controller)
+        ctx.log(result, timesteps=float(model.num_timesteps))
+        weights, zipped = io.BytesIO(), io.BytesIO()
+        torch.save(model.policy.state_dict(), weights)
+        model.save(zipped)
+        files = {POLICY_FILE: weights.getvalue(), MODEL_FILE: zipped.getvalue()}
+        manifest: dict[str, Any] = {
+            "policy": POLICY_FILE, "architecture": {"net_arch": list(cfg.net_arch), "activation": "tanh"},
+            "normalization": None, "sb3_model": MODEL_FILE, "sb3_vecnormalize": None}
+        if normalization is not None:
+            stats = io.BytesIO()
+            np.savez(stats, mean=normalization.mean, var=normalization.var)
+            files[NORMALIZATION_FILE] = stats.getvalue()
+            files[VECNORMALIZE_FILE] = pickle.dumps(vec_normalize, protocol=pickle.HIGHEST_PROTOCOL)
+            manifest |= {"normalization": NORMALIZATION_FILE, "epsilon": normalization.epsilon,
+                         "clip_obs": normalization.clip_obs, "sb3_vecnormalize": VECNORMALIZE_FILE}
+        ctx.save_best(kind=KIND, manifest=manifest, result=result, files=files)
+        return result

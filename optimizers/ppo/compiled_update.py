@@ -1,0 +1,320 @@
+"""PPO's update compiled: ``PPOConfig.compile_update``, off by default.
+
+An update of rl-zoo3's settings is 2,560 gradient steps of 64 samples (10 epochs of 16,384),
+each a few hundred small tensor operations: PyTorch's per-operation overhead, not arithmetic,
+is most of its time, and it runs on one core while the environments wait for the new policy.
+:class:`CompiledUpdatePPO` is SB3's ``PPO`` with ``train`` replaced by the same loop (a copy of
+stable-baselines3 2.9.2's ``PPO.train``, for the settings :class:`PPOConfig` allows: no value
+clipping, no target KL, continuous actions) whose whole gradient step is one ``torch.compile``'d
+function (:func:`gradient_step`): the minibatch loss from the policy's action distribution to the
+clipped surrogate, value and entropy terms and the approximate KL; its gradient
+(``torch.func.grad``); ``clip_grad_norm_``'s clipping; and Adam's step, on the optimizer's own
+state. TorchInductor fuses that into a few C++ kernels called once a step. The formulas are SB3's
+and torch's (``Adam``'s single-tensor loop, which SB3's Adam is on a CPU without ``fused``); only
+how they are computed changes, so compiled kernels round differently from eager PyTorch: a run's
+numbers are not the eager run's, but one seed still gives one result (and a resumed run the
+uninterrupted one's: the kernels are compiled again, from the same graph). Run eagerly, the step
+ends where SB3's own loop does, bit for bit (``tests/test_ppo.py``). On x86-64 the kernels are
+AVX2's, built for ``x86-64-v3``, whatever vectors the host has (:data:`PORTABLE_KERNELS`), so
+that a seed's numbers should not change between AVX2 and AVX-512 machines of one vendor.
+
+It needs a C++ compiler (``g++``, or ``$CXX``) and the Python headers at run time; a model's first
+update pays the compiling (seconds with TorchInductor's disk cache warm; about half a minute
+cold), later ones reuse it. ``dynamic=False``: each minibatch shape gets its own kernels (a smaller
+last minibatch one more compiling), and each model its own compiled function
+(:func:`compile_gradient_step`), so a run's numbers do not depend on what the process compiled
+before. (What compiling the loss alone gave, and the history of this option: docs/benchmarks.md
+and CHANGELOG.md.)
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import shutil
+import types
+import warnings
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+import stable_baselines3
+import torch
+from gymnasium import spaces
+from stable_baselines3 import PPO
+from stable_baselines3.common.distributions import DiagGaussianDistribution
+from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.utils import explained_variance
+from torch.distributions import Distribution, Normal
+from torch.optim.optimizer import _get_scalar_dtype
+from torch.nn import functional as F
+
+SB3_VERSION = "2.9.2"
+"""The stable-baselines3 whose ``PPO.train`` loop :meth:`CompiledUpdatePPO.train` copies (pinned in
+constraints.txt; ``tests/test_ppo.py`` checks the copy, run eagerly, against SB3's own, bit for bit)."""
+
+TORCH_VERSION = "2.13.0"
+"""The torch whose ``Adam`` (single-tensor loop) and ``clip_grad_norm_`` :func:`gradient_step`
+writes out (pinned in constraints.txt; the same test compares them)."""
+
+PORTABLE_KERNELS = {"cpp.simdlen": 256, "cpp.march": "x86-64-v3"}
+"""TorchInductor's code generation for the compiled step on an x86-64 CPU with AVX2 or AVX-512: AVX2
+vectors (256 bits), built for ``x86-64-v3`` (AVX2, FMA), not TorchInductor's own choice of the
+widest vectors the CPU has and ``-march=native``. Kernels built for AVX-512 sum in other orders and
+round otherwise: on an AVX-512 AMD EPYC, a seed's compiled run and the same run with AVX2 kernels
+ended at other weights, and these kernels gave the very numbers TorchInductor's own AVX2 kernels
+give there (``ATEN_CPU_CAPABILITY=avx2`` and a fresh TorchInductor cache).
+With these options both kinds of machine build the same kernels from the same source; what else
+the step calls is PyTorch's own (the matrix products), which gives eager PPO one result on AMD's AVX2
+and AVX-512 machines alike (docs/comparing.md). So a run stopped on one should resume on
+the other to the same numbers (not yet run across two machines). What it costs on an AVX-512 machine:
+docs/benchmarks.md."""
+
+KERNELS = ("portable", "native")
+"""The choices of :attr:`~optimizers.ppo.PPOConfig.compile_kernels`: :func:`kernel_options`."""
+
+STATISTICS = ("policy_gradient_loss", "clip_fraction", "value_loss", "entropy_loss", "approx_kl", "loss")
+"""What a gradient step returns, in this order, as one detached tensor: SB3's logged values."""
+
+
+def cpp_compiler() -> str | None:
+    """The C++ compiler TorchInductor would call (``$CXX``, else ``g++``), if it is installed."""
+    return shutil.which(os.environ.get("CXX") or "g++")
+
+
+def evaluate_actions(policy: Any, observations: torch.Tensor,
+                     actions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """SB3 2.9.2 ``ActorCriticPolicy.evaluate_actions`` for a ``Box`` action space (its diagonal
+    Gaussian), operation for operation, without storing the distribution on the policy: that
+    side effect is what ``torch.func.grad`` cannot trace through ``torch.compile``."""
+    latent_pi, latent_vf = policy.mlp_extractor(policy.extract_features(observations))
+    mean_actions = policy.action_net(latent_pi)
+    # validate_args=False: what torch.compile sets for every distribution, stated here so the trace
+    # does not depend on it (the values are the same: validation only checks them)
+    distribution = Normal(mean_actions, torch.ones_like(mean_actions) * policy.log_std.exp(), validate_args=False)
+    return policy.value_net(latent_vf), distribution.log_prob(actions).sum(dim=1), distribution.entropy().sum(dim=1)
+
+
+def minibatch_loss(policy: Any, observations: torch.Tensor, actions: torch.Tensor, advantages: torch.Tensor,
+                   old_log_prob: torch.Tensor, returns: torch.Tensor, clip_range: float | torch.Tensor, ent_coef: float,
+                   vf_coef: float, normalize_advantage: bool) -> tuple[torch.Tensor, torch.Tensor]:
+    """SB3 2.9.2 ``PPO.train``'s loss of one minibatch, operation for operation: the loss, and
+    :data:`STATISTICS`, the values SB3 logs, as one detached tensor (read once an update instead of
+    six times a step). ``clip_range`` may be a 0-d float64 tensor (an input of the compiled step,
+    so that a schedule does not recompile it): it is rounded to float32 where it meets the
+    float32 ratio, as SB3's Python float is."""
+    values, log_prob, entropy = evaluate_actions(policy, observations, actions)
+    values = values.flatten()
+    if normalize_advantage:
+        advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+    ratio = torch.exp(log_prob - old_log_prob)
+    policy_loss_1 = advantages * ratio
+    policy_loss_2 = advantages * torch.clamp(ratio, 1 - clip_range, 1 + clip_range)
+    policy_loss = -torch.min(policy_loss_1, policy_loss_2).mean()
+    clip_fraction = torch.mean((torch.abs(ratio - 1) > clip_range).float())
+    value_loss = F.mse_loss(returns, values)
+    entropy_loss = -torch.mean(entropy)
+    loss = policy_loss + ent_coef * entropy_loss + vf_coef * value_loss
+    with torch.no_grad():
+        log_ratio = log_prob - old_log_prob
+        approx_kl = torch.mean((torch.exp(log_ratio) - 1) - log_ratio)
+    statistics = torch.stack([policy_loss, clip_fraction, value_loss, entropy_loss, approx_kl, loss]).detach()
+    return loss, statistics
+
+
+class _MinibatchLoss(torch.nn.Module):
+    """:func:`minibatch_loss` as a module's ``forward``, so that ``torch.func.functional_call`` runs it
+    on parameters passed in (``policy.<name>``) instead of the policy's own."""
+
+    def __init__(self, policy: torch.nn.Module) -> None:
+        super().__init__()
+        self.policy = policy
+
+    def forward(self, *batch: Any) -> tuple[torch.Tensor, torch.Tensor]:
+        return minibatch_loss(self.policy, *batch)
+
+
+def gradient_step(loss: _MinibatchLoss, names: Sequence[str], parameters: list[torch.Tensor],
+                  exp_avgs: list[torch.Tensor], exp_avg_sqs: list[torch.Tensor], steps: list[torch.Tensor],
+                  lr: torch.Tensor, batch: tuple[torch.Tensor, ...], settings: tuple[Any, ...],
+                  max_grad_norm: float, betas: tuple[float, float], eps: float) -> torch.Tensor:
+    """One of SB3's gradient steps, in place on the parameters and Adam's state: the loss's
+    gradient (``torch.func.grad`` of :func:`minibatch_loss`; SB3: ``loss.backward()``), clipped as
+    ``torch.nn.utils.clip_grad_norm_`` clips (its foreach path), and Adam's step as
+    ``torch.optim.Adam``'s single-tensor loop takes it (no weight decay, amsgrad or maximize), its
+    scalars as float64 tensors where Adam uses Python floats, so that ``lr`` and the step count are
+    inputs, not constants compiled in. Returns :data:`STATISTICS`."""
+
+    def loss_of(weights: list[torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor]:
+        return torch.func.functional_call(loss, dict(zip(names, weights)), (*batch, *settings))
+
+    grads, statistics = torch.func.grad(loss_of, has_aux=True)(parameters)
+    total_norm = torch.linalg.vector_norm(torch.stack(torch._foreach_norm(grads, 2)), 2)
+    clip_coef_clamped = torch.clamp(max_grad_norm / (total_norm + 1e-6), max=1.0)
+    grads = torch._foreach_mul(grads, clip_coef_clamped)
+    beta1, beta2 = betas
+    for param, grad, exp_avg, exp_avg_sq, step_t in zip(parameters, grads, exp_avgs, exp_avg_sqs, steps):
+        step_t += 1
+        exp_avg.lerp_(grad, 1 - beta1)
+        exp_avg_sq.mul_(beta2).addcmul_(grad, grad, value=1 - beta2)
+        step = step_t.to(torch.float64)
+        step_size = lr / (1 - beta1**step)
+        bias_correction2_sqrt = (1 - beta2**step) ** 0.5
+        denom = (exp_avg_sq.sqrt() / bias_correction2_sqrt).add_(eps)
+        param.add_(exp_avg * -step_size / denom)  # addcdiv_(exp_avg, denom, value=-step_size), value a tensor
+    return statistics
+
+
+def compile_gradient_step(kernels: str = "portable") -> Callable[..., torch.Tensor]:
+    """:func:`gradient_step` through ``torch.compile``, for one model, as one graph, its kernels
+    as :func:`kernel_options` builds them for ``kernels`` (one of :data:`KERNELS`).
+
+    ``fullgraph=True``: a step that could not be traced whole fails, instead of running its
+    gradient eagerly between compiled pieces. Each call compiles a copy with its own code object.
+    Dynamo keeps its compiled versions per code object, up to ``recompile_limit`` (8); one model
+    needs one version a minibatch shape, while a process that trains many models (a sweep, a
+    comparison's runs one after another) would pass the limit with one shared function (an error
+    with ``fullgraph``, eager numbers without it). With a copy each, no run depends on what the
+    process compiled before. (TorchInductor's disk cache still spares the compiling itself when
+    the same graph was compiled before.) One compile process, this one, unless
+    ``TORCHINDUCTOR_COMPILE_THREADS`` says otherwise: TorchInductor's default, one compile process
+    a core, left the rollouts slower beside it. ``torch.compile`` turns off ``torch.distributions``'
+    argument checks for the whole process; they are turned back to what they were, so that the
+    process's other SB3 runs keep theirs (the compiled step states its own, :func:`evaluate_actions`)."""
+    function = types.FunctionType(gradient_step.__code__.replace(), gradient_step.__globals__, gradient_step.__name__)
+    options = kernel_options(kernels)
+    if "TORCHINDUCTOR_COMPILE_THREADS" not in os.environ:
+        options["compile_threads"] = 1
+    validate_args = Distribution._validate_args
+    try:
+        return torch.compile(function, fullgraph=True, dynamic=False, options=options)
+    finally:
+        Distribution.set_default_validate_args(validate_args)
+
+
+def kernel_options(kernels: str = "portable") -> dict[str, Any]:
+    """TorchInductor's options for the compiled step's kernels. ``"portable"``:
+    :data:`PORTABLE_KERNELS` on an x86-64 CPU with AVX2 or AVX-512, and elsewhere (another
+    architecture, an x86-64 CPU without AVX2) TorchInductor's own choice, whose numbers are then
+    that kind of CPU's. ``"native"``: TorchInductor's own choice everywhere (the widest vectors,
+    ``-march=native``)."""
+    if kernels not in KERNELS:
+        raise ValueError(f"kernels must be one of {', '.join(map(repr, KERNELS))}; got {kernels!r}")
+    if (kernels == "portable" and platform.machine().lower() in ("x86_64", "amd64")
+            and torch.backends.cpu.get_cpu_capability() in ("AVX2", "AVX512")):
+        return dict(PORTABLE_KERNELS)
+    return {}
+
+
+class CompiledUpdatePPO(PPO):
+    """SB3's ``PPO``, its update's gradient step compiled (see the module's docstring).
+
+    Everything but ``train`` is SB3's: rollouts, the buffer, saving and loading (a model saved
+    by it loads with ``PPO.load``; the compiled function is not saved). Adam's state is the
+    optimizer's own (``optimizer.state``), so a saved model resumes with it. The kernels use the
+    torch thread count in force at the first update (``PPOTrainer`` sets 1). What the copy does
+    not compute is refused (:meth:`_check_copied`), when the model is set up and at every update
+    (loading a model replaces its optimizer's settings after it is set up)."""
+
+    kernels = "portable"
+    """How its kernels are built (:func:`kernel_options`); :class:`NativeKernelsPPO`: ``"native"``."""
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        self._check_copied()
+        for package, version, copied in ((stable_baselines3, SB3_VERSION, "SB3's PPO.train"),
+                                         (torch, TORCH_VERSION, "torch's Adam and clip_grad_norm_")):
+            if package.__version__.split("+")[0] != version:
+                warnings.warn(f"CompiledUpdatePPO's gradient step copies {copied} of {package.__name__} {version}; "
+                              f"this is {package.__version__}, whose may differ (tests/test_ppo.py compares them)",
+                              stacklevel=2)
+        self.step_function = self.gradient_step()
+
+    def _check_copied(self) -> None:
+        """Refuses what :func:`gradient_step` does not compute as SB3 and torch would."""
+        policy = self.policy
+        if (self.clip_range_vf is not None or self.target_kl is not None or self.use_sde
+                or not isinstance(self.action_space, spaces.Box) or not isinstance(policy, ActorCriticPolicy)
+                or not isinstance(policy.action_dist, DiagGaussianDistribution) or policy.share_features_extractor is not True
+                or any(getattr(type(policy), name) is not getattr(ActorCriticPolicy, name)
+                       for name in ("evaluate_actions", "extract_features", "_get_action_dist_from_latent"))):
+            raise ValueError("CompiledUpdatePPO copies PPO.train without value clipping, target KL or gSDE, for Box "
+                             "actions and SB3's ActorCriticPolicy as it is (a diagonal Gaussian, one shared features "
+                             "extractor); use SB3's PPO for those")
+        optimizer = policy.optimizer
+        group = optimizer.param_groups[0]
+        if (not isinstance(optimizer, torch.optim.Adam) or len(optimizer.param_groups) != 1 or group["weight_decay"]
+                or group["amsgrad"] or group["maximize"] or group["fused"] or group["foreach"] or group["capturable"]
+                or group["differentiable"]
+                or {id(p) for p in group["params"]} != {id(p) for p in policy.parameters()}
+                or not all(p.requires_grad for p in group["params"])):
+            raise ValueError("CompiledUpdatePPO takes Adam's step itself, as torch's single-tensor Adam does: one "
+                             "parameter group holding every parameter of the policy, each trained, and no weight "
+                             "decay, amsgrad, maximize, fused, foreach, capturable or differentiable")
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "step_function"]
+
+    def gradient_step(self) -> Callable[..., torch.Tensor]:
+        """The gradient step ``train`` calls, made once a model: compiled."""
+        return compile_gradient_step(self.kernels)
+
+    def _adam_state(self) -> tuple[list[torch.Tensor], ...]:
+        """The parameters (detached: updated in place) and Adam's moments and step counts, from
+        ``optimizer.state``, made as ``torch.optim.Adam`` makes them at its first step."""
+        optimizer = self.policy.optimizer
+        parameters = optimizer.param_groups[0]["params"]
+        for p in parameters:
+            if not optimizer.state[p]:
+                optimizer.state[p] = {"step": torch.tensor(0.0, dtype=_get_scalar_dtype()),
+                                      "exp_avg": torch.zeros_like(p, memory_format=torch.preserve_format),
+                                      "exp_avg_sq": torch.zeros_like(p, memory_format=torch.preserve_format)}
+        states = [optimizer.state[p] for p in parameters]
+        return ([p.detach() for p in parameters], [s["exp_avg"] for s in states], [s["exp_avg_sq"] for s in states],
+                [s["step"] for s in states])
+
+    def train(self) -> None:
+        """stable-baselines3 2.9.2's ``PPO.train``, each gradient step one call of :meth:`gradient_step`."""
+        self._check_copied()
+        step_of = self.step_function
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        clip_range = self.clip_range(self._current_progress_remaining)  # type: ignore[operator]
+        group = self.policy.optimizer.param_groups[0]
+        name_of = {id(p): f"policy.{name}" for name, p in self.policy.named_parameters()}
+        names = [name_of[id(p)] for p in group["params"]]  # in Adam's order, as _adam_state gives them
+        loss = _MinibatchLoss(self.policy)
+        state = self._adam_state()
+        # inputs, not constants compiled in: a schedule would otherwise recompile the step every update
+        lr, clip = (torch.tensor(value, dtype=torch.float64) for value in (group["lr"], clip_range))
+        steps: list[torch.Tensor] = []
+        for _ in range(self.n_epochs):
+            epoch: list[torch.Tensor] = []
+            for data in self.rollout_buffer.get(self.batch_size):
+                normalize = self.normalize_advantage and len(data.advantages) > 1
+                batch = (data.observations, data.actions, data.advantages, data.old_log_prob, data.returns)
+                settings = (clip, self.ent_coef, self.vf_coef, normalize)
+                epoch.append(step_of(loss, names, *state, lr, batch, settings, self.max_grad_norm, group["betas"],
+                                     group["eps"]))
+            self._n_updates += 1
+            steps += epoch
+        # the same records as SB3's, from the same float32 values (approx_kl: the last epoch's)
+        policy_loss, clip_fraction, value_loss, entropy_loss, _, last_loss = torch.stack(steps).numpy().T
+        explained_var = explained_variance(self.rollout_buffer.values.flatten(), self.rollout_buffer.returns.flatten())
+        self.logger.record("train/entropy_loss", np.mean(entropy_loss.tolist()))
+        self.logger.record("train/policy_gradient_loss", np.mean(policy_loss.tolist()))
+        self.logger.record("train/value_loss", np.mean(value_loss.tolist()))
+        self.logger.record("train/approx_kl", np.mean(list(torch.stack(epoch)[:, 4].numpy())))
+        self.logger.record("train/clip_fraction", np.mean(clip_fraction.tolist()))
+        self.logger.record("train/loss", last_loss[-1].item())
+        self.logger.record("train/explained_variance", explained_var)
+        if hasattr(self.policy, "log_std"):
+            self.logger.record("train/std", torch.exp(self.policy.log_std).mean().item())
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/clip_range", clip_range)
+
+
+class NativeKernelsPPO(CompiledUpdatePPO):
+    """:class:`CompiledUpdatePPO` with TorchInductor's own kernels (``compile_kernels="native"``)."""
+
+    kernels = "native"
