@@ -252,6 +252,11 @@ def test_the_import_graph_has_no_cycles_and_the_plugins_use_only_the_public_api(
     for m in graph:
         own = _plugin_of(m)
         if own is None:
+            # the framework (and the top package, the env) names a built-in plugin only by string
+            # (the registry's BUILTIN), never by an import: it times, runs and loads them through
+            # the plugin contract (e.g. the bench through Trainer.bench)
+            plugins = sorted(n for n in graph[m] if _plugin_of(n) is not None)
+            assert not plugins, f"{m} imports the plugins {plugins}"
             continue
         framework = {n for n in graph[m] if _within(n, "optimizers.common")}
         private = framework - {"optimizers.common"}

@@ -17,9 +17,9 @@ from pathlib import Path
 from stable_baselines3 import PPO
 
 from optimizers.common import runner
-from optimizers.common.benchmark import timed_calls
 from optimizers.common.problem import Budget, Problem
 from optimizers.ppo import PPOTrainer
+from optimizers.ppo.bench import timed_calls
 from optimizers.ppo.compiled_update import CompiledUpdatePPO
 
 
@@ -35,8 +35,9 @@ def main(sim_seconds: float, pairs: int) -> None:
         else:
             collecting["total"] += time.perf_counter() - collecting["start"]
 
-    PPO.learn, PPO.train = timed_calls(originals["learn"], learning), timed_calls(originals["train"], updates)
-    CompiledUpdatePPO.train = timed_calls(originals["compiled"], updates)
+    PPO.learn = timed_calls(originals["learn"], learning.append)
+    PPO.train = timed_calls(originals["train"], updates.append)
+    CompiledUpdatePPO.train = timed_calls(originals["compiled"], updates.append)
     gc.callbacks.append(on_gc)
     try:
         with tempfile.TemporaryDirectory(prefix="compiled-phases-") as tmp:

@@ -34,7 +34,7 @@ from stable_baselines3.common.utils import explained_variance
 from torch.nn import functional as F
 
 from optimizers.common import runner
-from optimizers.common.benchmark import _old_layout
+from optimizers.common.benchmark import every_env_in_a_worker
 from optimizers.common.problem import Budget, Problem
 
 
@@ -97,7 +97,7 @@ def compiled_train(self: PPO) -> None:
     self.logger.record("train/clip_range", clip_range)
 
 
-SETTINGS = {"before: 2 envs, Adam loop, workers": ({"n_envs": 2, "fused_adam": False}, _old_layout, False),
+SETTINGS = {"before: 2 envs, Adam loop, workers": ({"n_envs": 2, "fused_adam": False}, every_env_in_a_worker, False),
             "now: SB3's PPO.train": ({}, None, False),
             "now, loss compiled": ({}, None, True)}
 

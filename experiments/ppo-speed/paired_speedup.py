@@ -16,9 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from optimizers.common.benchmark import COMPILED, PPO_BUDGET, PPO_SETTINGS, timed_ppo_run
+from optimizers.common.benchmark import timed_run
+from optimizers.ppo import PPOTrainer
+from optimizers.ppo.bench import BEFORE, BUDGET_SECONDS, COMPILED
 
-BEFORE = next(iter(PPO_SETTINGS))
+PLAN = PPOTrainer.bench()
 
 
 def main(pairs: int, sim_seconds: float) -> None:
@@ -27,7 +29,8 @@ def main(pairs: int, sim_seconds: float) -> None:
     with tempfile.TemporaryDirectory(prefix="paired-speedup-") as tmp:
         for pair in range(pairs):
             order = [BEFORE, COMPILED] if pair % 2 == 0 else [COMPILED, BEFORE]
-            rates = {name: timed_ppo_run(name, Path(tmp) / f"{pair}-{i}", sim_seconds) for i, name in enumerate(order)}
+            rates = {name: timed_run("ppo", PLAN, name, Path(tmp) / f"{pair}-{i}", sim_seconds)
+                     for i, name in enumerate(order)}
             ratios.append([c / b for c, b in zip(rates[COMPILED], rates[BEFORE])])
             print(f"pair {pair + 1} ({' then '.join('before' if n == BEFORE else 'compiled' for n in order)}): "
                   f"before {' '.join(f'{r:5.1f}' for r in rates[BEFORE])}, "
@@ -39,4 +42,4 @@ def main(pairs: int, sim_seconds: float) -> None:
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 4, float(sys.argv[2]) if len(sys.argv) > 2 else PPO_BUDGET)
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 4, float(sys.argv[2]) if len(sys.argv) > 2 else BUDGET_SECONDS)

@@ -8,7 +8,7 @@
   :mod:`.sensory_graph`, reading the channels of :mod:`.sensors`) and :mod:`.oscillator_bank` (a dense bank of harmonics as
   such a graph); ``best.json`` files: :mod:`.controller_files`
 * the plugin contract: :mod:`.plugin` (AskTellOptimizer, Trainer, TrainingContext, configs,
-  PluginError); optimisers by name: :mod:`.registry`
+  PluginError), and what a trainer offers the bench: :mod:`.bench_plan`; optimisers by name: :mod:`.registry`
 * where trials run: :mod:`.evaluation` (serial, process pool, Ray); a trainer's charged
   environments: :mod:`.charging`
 * runs: :mod:`.runner`; comparisons and the final evaluation: :mod:`.comparison`; what they
@@ -18,6 +18,7 @@
 * the command line: :mod:`.cli`; speed: :mod:`.benchmark`
 """
 
+from .bench_plan import TRAINING_PHASE, UPDATE_PHASE, BenchPlan, BenchRatio, BenchSetting, PhaseTimer
 from .comparison import compare, final_evaluation, summarize
 from .controller_files import load_controller, save_controller
 from .controllers import (Controller, JsonController, OpenLoopController, controller_kinds,
@@ -37,7 +38,8 @@ from .sensors import sensor_channels
 from .sensory_graph import SensorLayer, SensoryGraphController
 
 __all__ = [
-    "AskTellOptimizer", "BUDGET_PRESETS", "Budget", "BudgetSpent", "Comparison", "Constraints", "Controller",
+    "AskTellOptimizer", "BUDGET_PRESETS", "BenchPlan", "BenchRatio", "BenchSetting", "Budget", "BudgetSpent",
+    "Comparison", "Constraints", "Controller", "PhaseTimer", "TRAINING_PHASE", "UPDATE_PHASE",
     "EpisodeResult", "FITNESSES", "JsonController", "OpenLoopController", "OptimizerConfig", "OscillatorBank",
     "OscillatorGraph", "OscillatorGraphController", "PluginError", "Problem", "RESERVED_STATISTICS", "RunFailed",
     "RunFileError", "RunResult", "SENSOR_CHANNELS", "SYMMETRIES", "SensorLayer", "SensoryGraphController", "Trainer", "TrainingContext", "available",

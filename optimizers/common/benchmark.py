@@ -13,11 +13,12 @@
    same 3 trials run one by one; the robustness suite on the process pool against serial.
 5. Closed-loop trials (§4's sensor nodes, ``ga:sensory``) against raw physics stepping the
    very torques they applied, in one process; open-loop trials beside them the same way.
-6. PPO training (rl-zoo3's hyperparameters) through the harness, in simulated seconds per wall
-   second of the whole run and of its training alone: with PPO's first defaults (2
-   environments, SB3's Adam loop), with rl-zoo3's 8 environments (4 in each of 2 workers), with
-   fused Adam on top, and with 4 of the 8 stepped in the trainer's own process (today's
-   defaults), against the raw physics of two processes from (2).
+6. Training, for every registered trainer that offers a plan (:meth:`~.plugin.Trainer.bench`):
+   its settings through the harness, in simulated seconds per wall second of the whole run and
+   of its training alone, against the raw physics of two processes from (2). PPO's: with its
+   first defaults (2 environments, SB3's Adam loop), with rl-zoo3's 8 environments (4 in each
+   of 2 workers), with fused Adam on top, with 4 of the 8 stepped in the trainer's own process
+   (today's defaults), and with its update compiled.
 """
 
 from __future__ import annotations
@@ -32,9 +33,11 @@ from typing import Any
 import numpy as np
 
 from . import registry
+from .bench_plan import TRAINING_PHASE, UPDATE_PHASE, BenchPlan
 from .controllers import OpenLoopController
 from .problem import Problem
 from .evaluation import _start_method, make_evaluator
+from .plugin import PluginError, Trainer
 from .robustness import run_suite
 from .scenarios import evaluate_on_scenarios, scenario_seeds
 
@@ -256,158 +259,138 @@ def loop_rates(trials: int = 12, repeats: int = 2) -> dict[str, float]:
     return {name: seconds / (trials * problem.episode_seconds) for name, seconds in best.items()}
 
 
-PPO_BUDGET = 1200.0
-"""Simulated s of each timed PPO run, start-up included: 17 rollouts and updates with 2
-environments, 4 with 8 (2,048 steps an environment each; at least 3, for the *steady* rate),
-and one charged evaluation (20 s) at the end (``n_evaluations=1``, so that the rate is
-training's, not evaluation's)."""
-
-
-def _old_layout(n_envs: int, cores: int) -> tuple[int, int]:
-    """The harness's first layout, before :func:`~optimizers.common.runner.vec_env_layout`: every environment
-    in a worker, one worker a core."""
+def every_env_in_a_worker(n_envs: int, cores: int) -> tuple[int, int]:
+    """The harness's layout before :func:`~optimizers.common.runner.vec_env_layout`: every environment
+    in a worker, one worker a core (:attr:`~optimizers.common.bench_plan.BenchSetting.every_env_in_a_worker`)."""
     return 0, min(n_envs, cores)
 
 
-COMPILED = "PPO, update compiled (compile_update)"
-NATIVE = "PPO, compiled, native kernels"
-COMPILED_SETTINGS = (COMPILED, NATIVE)
-"""The settings that need a C++ compiler: left out where none is installed, or where it cannot build."""
-PPO_SETTINGS = {"PPO before: 2 envs, Adam loop": ({"n_envs": 2, "fused_adam": False}, _old_layout),
-                "PPO: 8 envs in 2 workers, Adam loop": ({"n_envs": 8, "fused_adam": False}, _old_layout),
-                "PPO: 8 envs in 2 workers, fused Adam": ({"n_envs": 8, "fused_adam": True}, _old_layout),
-                "PPO now: 8 envs, 4 in the trainer": ({"n_envs": 8, "fused_adam": True}, None),
-                COMPILED: ({"n_envs": 8, "fused_adam": False, "compile_update": True}, None),
-                NATIVE: ({"n_envs": 8, "fused_adam": False, "compile_update": True, "compile_kernels": "native"}, None)}
-"""The PPO runs timed, each change on the one before: PPO's first defaults (2
-environments, SB3's Adam loop), rl-zoo3's 8 environments (4 in each of 2 workers), fused Adam,
-today's layout (:func:`~optimizers.common.runner.vec_env_layout`: 4 stepped in the trainer's
-own process, 4 in one worker), which is today's default, the preset ``ppo:compiled``
-(``compile_update``, :mod:`optimizers.ppo.compiled_update`), and the same with TorchInductor's own kernels
-(``compile_kernels="native"``; the last two left out where no C++ compiler is installed). ``None``:
-the harness's own layout. No setting changes a result but the first two and the last two
-(tests/test_recorded_results.py)."""
-
-
-def timed_calls(method: Callable[..., Any], log: list[float]) -> Callable[..., Any]:
-    """``method``, appending the wall seconds of each call to ``log`` (to time SB3's ``learn`` and ``train``)."""
-    def timed_method(*args: Any, **kwargs: Any) -> Any:
-        start = time.perf_counter()
+def trainer_plans() -> dict[str, tuple[type[Trainer], BenchPlan]]:
+    """Every registered trainer that offers the bench a plan (:meth:`Trainer.bench`), by name, with
+    it. A name that cannot be imported (a broken plugin) is left out: ``humanoid-crawl list`` says why."""
+    plans = {}
+    for name in registry.available():
         try:
-            return method(*args, **kwargs)
-        finally:
-            log.append(time.perf_counter() - start)
-    return timed_method
+            cls = registry.get(name)
+        except PluginError:
+            continue
+        if issubclass(cls, Trainer):
+            plan = cls.bench()
+            if plan is not None:
+                plans[name] = (cls, plan)
+    return plans
 
 
-def timed_ppo_run(name: str, run_dir: Any, budget_seconds: float = PPO_BUDGET) -> tuple[float, float, float]:
-    """One PPO run of the setting ``name`` of :data:`PPO_SETTINGS` on the paper's problem, in
-    ``run_dir``: ``(simulated s per wall s of the whole run, of its training alone, of its training
-    steady)``. The whole run includes start-up (imports, worker processes, the model) and the final
-    evaluation, about 4 s whatever the setting; training alone is ``model.learn``, its rollouts
-    and updates; *steady* leaves out what the first update took more than the median of the
-    others (the compiling, with ``compile_update``), which is what a long run's simulated seconds
-    cost. Raises :class:`~optimizers.common.runner.RunFailed` if the run fails."""
-    from stable_baselines3 import PPO
-
-    from optimizers.ppo.compiled_update import CompiledUpdatePPO
-
+def timed_run(name: str, plan: BenchPlan, setting: str, run_dir: Any,
+              budget_seconds: float | None = None) -> tuple[float, float, float]:
+    """One run of the trainer ``name`` in the setting ``setting`` of its ``plan`` on the paper's
+    problem, seed 0, in ``run_dir``, inside ``plan.timed_phases``: ``(simulated s per wall s of the
+    whole run, of its training alone, of its training steady)``. The whole run includes start-up
+    (imports, worker processes, the model) and the final evaluation; training alone is the
+    trainer's :data:`~.bench_plan.TRAINING_PHASE`; *steady* leaves out what the first
+    :data:`~.bench_plan.UPDATE_PHASE` took more than the median of the others (compiling, warming
+    up), which is what a long run's simulated seconds cost. ``budget_seconds``: the plan's, unless
+    given. Raises :class:`~optimizers.common.runner.RunFailed` if the run fails."""
     from . import runner
     from .problem import Budget
 
-    options, rule = PPO_SETTINGS[name]
-    learning: list[float] = []
-    updates: list[float] = []
-    originals = {"learn": PPO.learn, "train": PPO.train, "compiled": CompiledUpdatePPO.train,
-                 "layout": runner.vec_env_layout}
-    PPO.learn, runner.vec_env_layout = timed_calls(originals["learn"], learning), rule or originals["layout"]
-    PPO.train = timed_calls(originals["train"], updates)
-    CompiledUpdatePPO.train = timed_calls(originals["compiled"], updates)
+    chosen = plan.settings[setting]
+    phases: dict[str, list[float]] = {TRAINING_PHASE: [], UPDATE_PHASE: []}
+
+    def timer(phase: str, seconds: float) -> None:
+        phases.setdefault(phase, []).append(seconds)
+
+    layout = runner.vec_env_layout
+    if chosen.every_env_in_a_worker:
+        runner.vec_env_layout = every_env_in_a_worker
     try:
-        start = time.perf_counter()
-        result = runner.run("ppo", Problem(), Budget(budget_seconds), seed=0, run_dir=run_dir,
-                            options={**options, "n_evaluations": 1}, progress=False)
-        whole = time.perf_counter() - start
+        with plan.timed_phases(timer):
+            start = time.perf_counter()
+            result = runner.run(name, Problem(), Budget(budget_seconds or plan.budget_seconds), seed=0,
+                                run_dir=run_dir, options=dict(chosen.options), progress=False)
+            whole = time.perf_counter() - start
     finally:
-        PPO.learn, PPO.train, runner.vec_env_layout = originals["learn"], originals["train"], originals["layout"]
-        CompiledUpdatePPO.train = originals["compiled"]
+        runner.vec_env_layout = layout
+    learning, updates = phases[TRAINING_PHASE], phases[UPDATE_PHASE]
+    if not learning:
+        raise PluginError(f"{name}: the bench's run of {setting!r} reported no {TRAINING_PHASE!r} phase")
     trained = result.sim_seconds_used - Problem().evaluation_seconds  # the steps, not the evaluation
     first_extra = max(0.0, updates[0] - float(np.median(updates[1:]))) if len(updates) > 2 else 0.0
     return result.sim_seconds_used / whole, trained / sum(learning), trained / (sum(learning) - first_extra)
 
 
-def ppo_rates(budget_seconds: float = PPO_BUDGET, repeats: int = 2) -> dict[str, tuple[float, float, float]]:
-    """For each setting of :data:`PPO_SETTINGS`, :func:`timed_ppo_run`'s three rates, the fastest
-    of ``repeats`` runs each (interleaved: the fastest is the least disturbed; the runs of a
-    setting give the same result)."""
+def trainer_rates(name: str, plan: BenchPlan, repeats: int = 2) -> dict[str, tuple[float, float, float]]:
+    """For each available setting of ``plan``, :func:`timed_run`'s three rates, the fastest of
+    ``repeats`` runs each (interleaved: the fastest is the least disturbed; the runs of a setting
+    give the same result). An optional setting whose run fails is left out, with its error."""
     import tempfile
     from pathlib import Path
 
-    from optimizers.ppo.compiled_update import cpp_compiler
-
     from . import runner
 
-    settings = [name for name in PPO_SETTINGS if name not in COMPILED_SETTINGS or cpp_compiler()]
-    rates = {name: (0.0, 0.0, 0.0) for name in settings}
-    with tempfile.TemporaryDirectory(prefix="humanoid-crawl-bench-ppo-") as tmp:
+    settings = [setting for setting, s in plan.settings.items() if s.available]
+    rates = {setting: (0.0, 0.0, 0.0) for setting in settings}
+    with tempfile.TemporaryDirectory(prefix=f"humanoid-crawl-bench-{name}-") as tmp:
         for repeat in range(repeats):
             order = list(enumerate(settings))  # every other repeat backwards: no setting always last
-            for k, name in order[::-1] if repeat % 2 else order:
-                if name not in rates:
+            for k, setting in order[::-1] if repeat % 2 else order:
+                if setting not in rates:
                     continue
                 try:
-                    new = timed_ppo_run(name, Path(tmp) / f"{k}-{repeat}", budget_seconds)
+                    new = timed_run(name, plan, setting, Path(tmp) / f"{k}-{repeat}")
                 except runner.RunFailed as e:
-                    if name not in COMPILED_SETTINGS:
+                    if not plan.settings[setting].optional:
                         raise
-                    print(f"{name} left out: {e}")  # the compiler is there but cannot build (no Python headers?)
-                    del rates[name]
+                    print(f"{setting} left out: {e}")  # e.g. a compiler that is there but cannot build
+                    del rates[setting]
                     continue
-                rates[name] = tuple(max(a, b) for a, b in zip(rates[name], new))  # type: ignore[assignment]
+                rates[setting] = tuple(max(a, b) for a, b in zip(rates[setting], new))  # type: ignore[assignment]
     return rates
 
 
-def print_ppo(raw2: float, workers: int) -> None:
-    """The PPO section of the bench (section 6), beside ``raw2``, the raw physics rate of
-    ``workers`` processes."""
-    ppo = ppo_rates()
-    print(f"\nPPO training (rl-zoo3's hyperparameters; {PPO_BUDGET:g} sim s a run), simulated s per wall s: "
-          "of the whole run (start-up and one evaluation included), of its training alone (model.learn), "
-          "and of its training less the first update's excess (steady: the compiling)")
+def print_trainer(plan: BenchPlan, rates: dict[str, tuple[float, float, float]], raw2: float, workers: int) -> None:
+    """A trainer's section of the bench: ``rates`` (:func:`trainer_rates`) as ``plan`` says, beside
+    ``raw2``, the raw physics rate of ``workers`` processes."""
+    print(f"\n{plan.title}, simulated s per wall s: of the whole run (start-up and one evaluation included), "
+          f"of its training alone ({plan.training}), and of its training less the first update's excess "
+          f"(steady: {plan.steady})")
     print(f"{'setting':38s} {'whole run':>10s} {'training':>10s} {'steady':>10s}")
-    for name, rate in ppo.items():
-        print(f"{name:38s} " + " ".join(f"{r:10.1f}" for r in rate))
+    for setting, rate in rates.items():
+        print(f"{setting:38s} " + " ".join(f"{r:10.1f}" for r in rate))
     print(f"{f'raw, {workers} processes (GA trials)':38s} {raw2:10.1f}")
-    names = list(PPO_SETTINGS)
-
-    def ratio(label: str, a: str, b: str, goal: str = "") -> None:
-        if a in ppo and b in ppo:
-            print(f"  {label:36s}" + "".join(f" {x / y:10.3f}" for x, y in zip(ppo[a], ppo[b])) + goal)
-
     print(f"ratios{'':34s}{'whole run':>10s} {'training':>10s} {'steady':>10s}")
-    ratio("PPO now / before", names[3], names[0], "   (goal >= 2)")
-    ratio("8 envs / 2 envs, Adam loop", names[1], names[0])
-    ratio("fused Adam / loop, 8 envs", names[2], names[1])
-    ratio("4 in the trainer / 2 workers", names[3], names[2])
-    ratio("update compiled / now", COMPILED, names[3])
-    ratio("update compiled / before", COMPILED, names[0], "   (goal >= 2)")
-    ratio("native kernels / portable", NATIVE, COMPILED)
-    if COMPILED not in ppo:
-        print("  (compile_update left out: no C++ compiler, or it failed; see above)")
-    now = ppo[names[3]]
-    print(f"  {f'PPO now / raw {workers} processes':36s} {now[0] / raw2:10.3f} {now[1] / raw2:10.3f} "
-          f"{now[2] / raw2:10.3f}")
+    for ratio in plan.ratios:
+        if ratio.numerator in rates and ratio.denominator in rates:
+            print(f"  {ratio.label:36s}" + "".join(f" {x / y:10.3f}" for x, y in
+                                                  zip(rates[ratio.numerator], rates[ratio.denominator])) + ratio.goal)
+    for note in dict.fromkeys(s.missing_note for setting, s in plan.settings.items()
+                              if setting not in rates and s.missing_note):
+        print(f"  ({note})")
+    if plan.reference in rates:
+        now = rates[plan.reference]
+        print(f"  {f'{plan.reference_label} / raw {workers} processes':36s} {now[0] / raw2:10.3f} "
+              f"{now[1] / raw2:10.3f} {now[2] / raw2:10.3f}")
+
+
+def print_trainers(raw2: float, workers: int, only: str | None = None) -> None:
+    """The section of every trainer that offers a plan (section 6), or of ``only`` (a name)."""
+    plans = trainer_plans()
+    if only is not None and only not in plans:
+        raise ValueError(f"{only!r} offers the bench no plan; trainers that do: {', '.join(plans) or 'none'}")
+    for name, (_, plan) in plans.items():
+        if only is None or name == only:
+            print_trainer(plan, trainer_rates(name, plan), raw2, workers)
 
 
 def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int = 2, only: str | None = None) -> None:
     from humanoid_crawl_env import bench as env_bench
 
-    if only == "ppo":  # section 6 alone, beside the raw physics it is compared with
+    if only is not None:  # one trainer's section alone, beside the raw physics it is compared with
         problem = Problem()
         ga = registry.get("ga")
         controllers = ga(ga.Config(), problem, seed=0).ask()[:trials]
         seconds_raw = min(_raw_in_processes(controllers, problem, workers) for _ in range(2))
-        print_ppo(trials * problem.episode_seconds / seconds_raw, workers)
+        print_trainers(trials * problem.episode_seconds / seconds_raw, workers, only)
         return
 
     env_bench.main(["--seconds", str(seconds), "--repeats", str(repeats)])
@@ -452,7 +435,7 @@ def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int
     closed = next(n for n in c if n.startswith("closed loop"))
     print("ratios")
     print(f"  closed-loop trial / raw physics {c[closed] / c['raw physics of closed loop']:6.3f}   (goal <= 1.15)")
-    print_ppo(raw2, workers)
+    print_trainers(raw2, workers)
     e = engine_rates(trials, workers)
     if e is None:
         print("\nMuJoCo twin: not measured (the mujoco package is not installed)")

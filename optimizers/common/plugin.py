@@ -40,6 +40,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .bench_plan import BenchPlan
 from .controllers import Controller, JsonController
 from .problem import FITNESSES, Budget, EpisodeResult, Problem
 
@@ -428,6 +429,16 @@ class Trainer(Optimizer):
         """Simulated seconds the smallest useful run needs (``compare`` refuses a budget below
         it before any run starts). Default: one control step."""
         return 1.0 / self.problem.control_hz
+
+    @classmethod
+    def bench(cls) -> BenchPlan | None:
+        """What ``humanoid-crawl bench`` times of this trainer: the settings it runs through the
+        harness, the ratios it prints between them, and ``timed_phases``, a context manager inside
+        which the trainer reports the wall seconds of its own phases (training, each update) to
+        the bench's timer (:class:`~optimizers.common.bench_plan.BenchPlan`). The bench calls it
+        for every registered trainer when it starts, and never imports or patches a plugin.
+        None (the default): the bench leaves the trainer out."""
+        return None
 
 
 def class_problems(cls: Any) -> list[str]:

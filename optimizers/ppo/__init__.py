@@ -58,7 +58,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import HumanOutputFormat, Logger
 from stable_baselines3.common.vec_env import VecNormalize
 
-from optimizers.common import EpisodeResult, Trainer, TrainingContext
+from optimizers.common import BenchPlan, EpisodeResult, Trainer, TrainingContext
 
 from .config import PPOConfig
 from .policy import (ACTIVATIONS, KIND, MODEL_FILE, NORMALIZATION_FILE, POLICY_FILE, VECNORMALIZE_FILE,
@@ -150,6 +150,14 @@ class PPOTrainer(Trainer):
         """One rollout of ``n_envs x n_steps`` steps and the evaluation of the policy it trains."""
         cfg: PPOConfig = self.config
         return cfg.n_envs * cfg.n_steps / self.problem.control_hz + self.problem.evaluation_seconds
+
+    @classmethod
+    def bench(cls) -> BenchPlan:
+        """PPO's section of ``humanoid-crawl bench`` (:func:`optimizers.ppo.bench.plan`): six settings,
+        from PPO's first defaults to the compiled update, and a timer of ``model.learn`` and its updates."""
+        from .bench import plan
+
+        return plan()
 
     def train(self, ctx: TrainingContext) -> None:
         cfg: PPOConfig = self.config
