@@ -264,3 +264,47 @@ def test_the_import_graph_has_no_cycles_and_the_plugins_use_only_the_public_api(
         others = {n for n in graph[m] if _within(n, "optimizers") and not _within(n, "optimizers.common")
                   and _plugin_of(n) != own}
         assert not others, f"{m} imports another plugin or the top package: {sorted(others)}"
+
+
+def _private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__")
+
+
+def _private_uses(path: Path, module: str, known: set[str]) -> list[str]:
+    """Where ``module`` imports a private name (``_x``) of another project module, or reads one as
+    an attribute of a project module it imported (``runner._x``)."""
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    tree = ast.parse(path.read_text())
+    modules: dict[str, str] = {}  # a local name bound to a project module -> that module
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join(anchor + ([base] if base else []))
+            if not any(_within(k, base) for k in known):
+                continue  # a third-party module
+            for alias in node.names:
+                if f"{base}.{alias.name}" in known:
+                    modules[alias.asname or alias.name] = f"{base}.{alias.name}"
+                elif _private(alias.name):
+                    out.append(f"{module}, line {node.lineno}: from {base} import {alias.name}")
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name in known and alias.asname:
+                    modules[alias.asname] = alias.name
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and _private(node.attr)
+                and modules.get(node.value.id, module) != module):
+            out.append(f"{module}, line {node.lineno}: {node.value.id}.{node.attr} ({modules[node.value.id]})")
+    return out
+
+
+def test_no_module_uses_another_modules_private_names():
+    """A name that starts with an underscore is its module's own: what another module needs is
+    public, with a docstring saying its contract. (Third-party private names are not checked.)"""
+    files = [p for top in ("optimizers", "humanoid_crawl_env") for p in (ROOT / top).rglob("*.py")]
+    known = {_module_name(p) for p in files}
+    found = [use for p in files for use in _private_uses(p, _module_name(p), known)]
+    assert not found, "private names used across modules:\n" + "\n".join(found)

@@ -14,7 +14,7 @@ from optimizers.common import load_controller, load_curve
 from optimizers.common.evaluation import ProcessEvaluator, SerialEvaluator
 from optimizers.common.problem import PROBLEM_PRESETS, ROBUST_ENV_KWARGS
 from optimizers.common.robustness import CONDITIONS, FINAL_SEED_BASE, SUITE_SEED_BASE, run_suite, suite_trials
-from optimizers.common.comparison import _final_seed_base
+from optimizers.common.comparison import recorded_final_seed_base
 from optimizers.common.provenance import cpu_class
 from optimizers.common.runner import RunSpec, plan
 from optimizers.common.scenarios import MAX_RUN_SEED, TRAINING_SEED_LIMIT, mean_result, scenario_seeds
@@ -96,9 +96,9 @@ def test_no_run_and_no_comparison_file_can_reach_the_held_out_seeds(tmp_path):
     (tmp_path / "c").mkdir()
     (tmp_path / "c" / "comparison.json").write_text(json.dumps({"final_seed_base": 7}))  # a file someone sent
     with pytest.raises(ValueError, match=r"comparison.json: final_seed_base must be .* got 7"):
-        _final_seed_base(tmp_path / "c" / "random_search-seed0")
+        recorded_final_seed_base(tmp_path / "c" / "random_search-seed0")
     (tmp_path / "c" / "comparison.json").write_text(json.dumps({}))  # made before the key existed
-    assert _final_seed_base(tmp_path / "c" / "random_search-seed0") == TRAINING_SEED_LIMIT
+    assert recorded_final_seed_base(tmp_path / "c" / "random_search-seed0") == TRAINING_SEED_LIMIT
 
 
 def test_k_scenarios_charge_k_trials_and_the_fitness_is_their_mean(tmp_path, varied_problem):

@@ -14,7 +14,7 @@ from stable_baselines3.common.vec_env import SubprocVecEnv
 
 from optimizers.common import Budget, Problem
 from optimizers.common import runner as harness
-from optimizers.common.evaluation import _start_method
+from optimizers.common.evaluation import process_start_method
 from optimizers.common.vec_env import GroupedSubprocVecEnv, split
 from optimizers.ppo import PPOTrainer
 
@@ -64,8 +64,8 @@ def _same(a, b, where: str = "out") -> None:
 
 
 def test_three_envs_in_two_processes_step_as_three_processes():
-    grouped = _play(GroupedSubprocVecEnv(_fns(3), processes=2, start_method=_start_method()))
-    own = _play(SubprocVecEnv(_fns(3), start_method=_start_method()))
+    grouped = _play(GroupedSubprocVecEnv(_fns(3), processes=2, start_method=process_start_method()))
+    own = _play(SubprocVecEnv(_fns(3), start_method=process_start_method()))
     _same(grouped, own)
     steps = grouped[2:202:2]
     dones = np.array([step[2] for step in steps])
@@ -77,9 +77,10 @@ def test_three_envs_in_two_processes_step_as_three_processes():
 def test_envs_stepped_in_this_process_step_as_in_processes_of_their_own():
     """The trainer's process steps some environments itself while a worker steps the rest
     (the layout PPO trains on with more environments than cores): nothing they return changes."""
-    own = _play(SubprocVecEnv(_fns(3), start_method=_start_method()))
+    own = _play(SubprocVecEnv(_fns(3), start_method=process_start_method()))
     for in_process, processes in ((2, 1), (1, 1), (3, 0)):
-        vec = GroupedSubprocVecEnv(_fns(3), processes=processes, start_method=_start_method(), in_process=in_process)
+        vec = GroupedSubprocVecEnv(_fns(3), processes=processes, start_method=process_start_method(),
+                                   in_process=in_process)
         assert len(vec.processes) == processes and [g is None for g, _ in vec.where].count(True) == in_process
         _same(_play(vec), own, f"{in_process} in this process, {processes} worker(s): out")
 
@@ -106,7 +107,7 @@ def test_layout_gives_each_core_at_most_an_equal_share_and_the_trainer_one_of_th
 def test_a_worker_runs_without_torch_or_stable_baselines3():
     """A worker loads only what its environments need (a PPO run's start-up waits for it): its
     memory maps, after it has built and stepped the harness's environments, hold no libtorch."""
-    vec = GroupedSubprocVecEnv(_fns(2), processes=1, start_method=_start_method(), in_process=1)
+    vec = GroupedSubprocVecEnv(_fns(2), processes=1, start_method=process_start_method(), in_process=1)
     try:
         vec.reset()
         vec.step(np.zeros((2, 20), dtype=np.float32))
@@ -130,7 +131,7 @@ def test_an_env_failing_here_leaves_no_answer_in_the_workers_pipes():
     """The workers were sent their step before this process's environment raised: their
     answers are read then, so the next command gets its own answers, and close returns."""
     fns = [lambda: _Fails(harness._make_env(PROBLEM.to_dict())), *_fns(2)]
-    vec = GroupedSubprocVecEnv(fns, processes=1, start_method=_start_method(), in_process=1)
+    vec = GroupedSubprocVecEnv(fns, processes=1, start_method=process_start_method(), in_process=1)
     vec.reset()
     vec.set_attr("fail", True, indices=[0])
     with pytest.raises(RuntimeError, match="this environment fails"):
@@ -146,8 +147,8 @@ def test_images_come_back_in_env_order_as_from_one_process_each():
     noisy = PROBLEM.with_env_kwargs(start_noise=0.3)  # each env's seed its own start, so each its own picture
     fns = [functools.partial(noisy.make_env, render_mode="rgb_array") for _ in range(3)]
     images = []
-    for vec in (GroupedSubprocVecEnv(fns, processes=2, start_method=_start_method()),
-                SubprocVecEnv(fns, start_method=_start_method())):
+    for vec in (GroupedSubprocVecEnv(fns, processes=2, start_method=process_start_method()),
+                SubprocVecEnv(fns, start_method=process_start_method())):
         vec.seed(7)
         vec.reset()
         vec.step(np.full((3, 20), 0.5, dtype=np.float32))

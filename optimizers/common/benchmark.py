@@ -36,7 +36,7 @@ from . import registry
 from .bench_plan import TRAINING_PHASE, UPDATE_PHASE, BenchPlan
 from .controllers import OpenLoopController
 from .problem import Problem
-from .evaluation import _start_method, make_evaluator
+from .evaluation import make_evaluator, process_start_method
 from .plugin import PluginError, Trainer
 from .robustness import run_suite
 from .scenarios import evaluate_on_scenarios, scenario_seeds
@@ -68,7 +68,7 @@ def _raw_in_processes(controllers: list, problem: Problem, processes: int) -> fl
     """Wall seconds for ``processes`` processes to step their share of the trials at once:
     the slowest process's own stepping time (world building and start-up excluded)."""
     share = [controllers[i::processes] for i in range(processes)]
-    with ProcessPoolExecutor(processes, mp_context=multiprocessing.get_context(_start_method())) as pool:
+    with ProcessPoolExecutor(processes, mp_context=multiprocessing.get_context(process_start_method())) as pool:
         return max(pool.map(_raw_trials, share, [problem] * processes))
 
 

@@ -25,8 +25,8 @@ from .run_files import (RunFileError, exists, printable, is_regular, read_bytes,
                         read_run_spec, run_dirs as listed_run_dirs)
 from .robustness import (DEFAULT_SUITE_EPISODES, FINAL_SEED_BASE, SUITE, SUITE_SEED_BASE, diverged_of, run_suite,
                          suite_trials)
-from .runner import (Plan, RunFailed, RunRefused, RunSpec, _check_run_dir, _jsonable, _run_planned, _too_small, mark_failed,
-                     parse_entry, plan, smallest_budget)
+from .runner import (Plan, RunFailed, RunRefused, RunSpec, budget_too_small, check_run_dir, jsonable, mark_failed,
+                     parse_entry, plan, run_planned, smallest_budget)
 from .scenarios import TRAINING_SEED_LIMIT
 
 FINAL_EPISODES_STOCHASTIC = 10
@@ -54,7 +54,7 @@ def final_evaluation(run_dir: Path, problem: Problem, episodes: int | None = Non
     protocol = final_protocol(run_dir, problem, episodes, suite_episodes, seed_base,  # before the files are read
                               on_ray=isinstance(evaluator, RayEvaluator))
     controller, made_for = load_controller(run_dir / "best.json", allow_env_ids)
-    if _jsonable(made_for.to_dict()) != _jsonable(problem.to_dict()):
+    if jsonable(made_for.to_dict()) != jsonable(problem.to_dict()):
         raise ValueError(f"{run_dir}/best.json was made for another problem: {made_for} != {problem}")
     use = evaluator if evaluator is not None and _travels(controller) else None
     if use is None:
@@ -108,7 +108,7 @@ def final_protocol(run_dir: Path, problem: Problem, episodes: int, suite_episode
     entry_point = record.get("entry_point") if isinstance(record, dict) else None
     plugin = distribution_versions(entry_point.partition(":")[0]) \
         if isinstance(entry_point, str) and not entry_point.startswith("optimizers.") else {}
-    return _jsonable({"problem": problem.to_dict(), "episodes": episodes, "seed_base": seed_base,
+    return jsonable({"problem": problem.to_dict(), "episodes": episodes, "seed_base": seed_base,
                       "suite_episodes": suite_episodes,
                       "suite": [{"name": c.name, "env_kwargs": dict(c.env_kwargs), "draws": c.draws} for c in SUITE],
                       "files": dict(sorted(files.items())),
@@ -207,11 +207,12 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
             plans.append(plan(RunSpec(name, problem, budget, s, preset, dict((options or {}).get(entry, {})))))
     problem.check()
     for p in plans:  # a folder holding another run is refused before anything is overwritten
-        _check_run_dir(out_dir / run_folder_name(p.spec), p.doc)
+        check_run_dir(out_dir / run_folder_name(p.spec), p.doc)
     for p in plans:  # a plugin's first generation may depend on its seed: each is asked
         needed = smallest_budget(p)
         if needed is not None and needed > budget.sim_seconds + 1e-9:
-            raise ValueError(f"run {run_folder_name(p.spec)}: {_too_small(p.spec, needed, 'its first generation')}")
+            too_small = budget_too_small(p.spec, needed, "its first generation")
+            raise ValueError(f"run {run_folder_name(p.spec)}: {too_small}")
     # one evaluator for the ask/tell runs and every final evaluation (a trainer's too), opened
     # before the first run: an evaluator that cannot start stops the comparison before any run
     shared: Evaluator | None = None
@@ -222,7 +223,7 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
             if shared is None:
                 shared = make_evaluator(evaluator, problem, workers, ray_address)
             try:
-                result = _run_planned(p, run_dir, shared, workers, ray_address, progress, trust_checkpoint)
+                result = run_planned(p, run_dir, shared, workers, ray_address, progress, trust_checkpoint)
                 if (run_dir / "best.json").exists():
                     episodes = _episodes_of(problem, final_episodes)
                     reused = None if evaluator == "ray" else _reusable_final(  # a cluster's machines: not known here
@@ -254,7 +255,7 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
     write_json(out_dir / "comparison.json", {
         "entries": list(entries), "seeds": list(seeds),
         "budget": {"sim_seconds": budget.sim_seconds, "preset": budget.preset},
-        "problem": problem.to_dict(), "options": _jsonable(dict(options or {})),
+        "problem": problem.to_dict(), "options": jsonable(dict(options or {})),
         "evaluator": evaluator, "workers": workers, "ray_address": ray_address,
         "final_episodes": final_episodes, "suite_episodes": suite_episodes, "final_seed_base": final_seed_base,
         "provenance": provenance()})
@@ -340,7 +341,7 @@ def run_folders(folder: Path) -> tuple[bool, list[Path]]:
     return single, run_dirs
 
 
-def _final_seed_base(run_dir: Path) -> int:
+def recorded_final_seed_base(run_dir: Path) -> int:
     """The final evaluation's first seed for a run: what its comparison recorded (a sweep's
     setting records its own), else the held-out default."""
     made = read_comparison(run_dir.parent)
@@ -363,7 +364,7 @@ def _recorded_protocol(run_dir: Path) -> dict[str, Any]:
     """The final evaluation's ``episodes``, ``suite_episodes`` and ``seed_base`` its comparison
     recorded (``comparison.json``), each where recorded, else the defaults."""
     made = read_comparison(run_dir.parent) or {}
-    protocol: dict[str, Any] = {"seed_base": _final_seed_base(run_dir)}
+    protocol: dict[str, Any] = {"seed_base": recorded_final_seed_base(run_dir)}
     for key, name in (("final_episodes", "episodes"), ("suite_episodes", "suite_episodes")):
         value = made.get(key)
         if isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= 100:
@@ -415,7 +416,7 @@ def evaluate_runs(folder: str | Path, *, evaluator: str = "process", workers: in
                     evaluators[key] = make_evaluator(evaluator, problem, workers, ray_address)
                 final = final_evaluation(run_dir, problem, final_episodes, evaluator=evaluators[key],
                                          allow_env_ids=allow_env_ids, suite_episodes=suite_episodes,
-                                         seed_base=_final_seed_base(run_dir))
+                                         seed_base=recorded_final_seed_base(run_dir))
                 write_json(run_dir / "final.json", final)
                 done.append(run_dir)
             except Exception as e:  # one run's bad files must not stop the others

@@ -171,8 +171,9 @@ def _evaluate_in_worker(trials: Sequence[Trial]) -> list[EpisodeResult]:
     return _worker["envs"].run(trials)
 
 
-def _start_method() -> str:
-    """forkserver where available, else spawn: never fork a process that holds PyBullet clients."""
+def process_start_method() -> str:
+    """How the harness starts its worker processes (evaluators, a trainer's environments):
+    forkserver where available, else spawn; never fork a process that holds PyBullet clients."""
     return "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
 
 
@@ -187,7 +188,7 @@ class ProcessEvaluator(Evaluator):
         self._pool = self._new_pool()
 
     def _new_pool(self) -> ProcessPoolExecutor:
-        context = multiprocessing.get_context(_start_method())
+        context = multiprocessing.get_context(process_start_method())
         return ProcessPoolExecutor(self.workers, mp_context=context,
                                    initializer=_start_worker, initargs=(self.problem.to_dict(), os.getpid()))
 

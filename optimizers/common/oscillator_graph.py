@@ -50,7 +50,8 @@ nodes and 10,000 edges (evolved graphs have tens; replaying the limit holds 12 M
 frequencies, offsets and weights of magnitude up to 1,000 (evolved ones are below 10)."""
 
 
-def _frozen(values: Any, dtype: type) -> np.ndarray:
+def frozen_array(values: Any, dtype: type) -> np.ndarray:
+    """``values`` as a flat, read-only array of ``dtype``: a field of a frozen controller family."""
     array = np.array(values, dtype=dtype).reshape(-1)
     array.flags.writeable = False
     return array
@@ -74,7 +75,7 @@ class OscillatorGraph:
     def __post_init__(self) -> None:
         for name, dtype in (("frequencies_hz", np.float64), ("offsets_rad", np.float64),
                             ("sources", np.int64), ("targets", np.int64), ("weights", np.float64)):
-            object.__setattr__(self, name, _frozen(getattr(self, name), dtype))
+            object.__setattr__(self, name, frozen_array(getattr(self, name), dtype))
         if len(self.offsets_rad) != len(self.frequencies_hz):
             raise ValueError(f"{len(self.frequencies_hz)} frequencies but {len(self.offsets_rad)} offsets")
         if not len(self.sources) == len(self.targets) == len(self.weights):

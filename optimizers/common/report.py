@@ -109,7 +109,8 @@ def summary_rows(comparison: Comparison) -> list[dict[str, Any]]:
     return rows
 
 
-def _fmt(x: float) -> str:
+def format_number(x: float) -> str:
+    """A report's number: 4 significant digits; ``-`` for NaN (no value)."""
     return "-" if x != x else f"{x:.4g}"
 
 
@@ -126,11 +127,16 @@ def _nulls(x: Any) -> Any:
 
 def median_cell(row: dict[str, Any], key: str) -> str:
     """``median [q1, q3]`` of a summary row's ``key``."""
-    return f"{_fmt(row[f'{key}_median'])} [{_fmt(row[f'{key}_q1'])}, {_fmt(row[f'{key}_q3'])}]"
+    median, q1, q3 = (format_number(row[f"{key}_{q}"]) for q in ("median", "q1", "q3"))
+    return f"{median} [{q1}, {q3}]"
 
 
-def _interval(value: float, low: float, high: float) -> str:
-    return _fmt(value) if low != low else f"{_fmt(value)} [{_fmt(low)}, {_fmt(high)}]"
+def interval_cell(value: float, low: float, high: float) -> str:
+    """``value [low, high]``, a value and its confidence interval; the value alone when the
+    interval is NaN (one run)."""
+    if low != low:
+        return format_number(value)
+    return f"{format_number(value)} [{format_number(low)}, {format_number(high)}]"
 
 
 def improvement_table(rows: Sequence[dict[str, Any]]) -> list[list[str]]:
@@ -141,7 +147,7 @@ def improvement_table(rows: Sequence[dict[str, Any]]) -> list[list[str]]:
         cells = [r["optimizer"]]
         for other in labels:
             key = f"p_improvement_over_{other}"
-            cells.append(_interval(r[key], r[f"{key}_low"], r[f"{key}_high"]) if key in r else "-")
+            cells.append(interval_cell(r[key], r[f"{key}_low"], r[f"{key}_high"]) if key in r else "-")
         table.append(cells)
     return table
 
@@ -173,7 +179,7 @@ def separation_table(comparison: Comparison) -> list[list[str]]:
         else:
             word = "no"
         p = f.p_improvement
-        table.append([f.higher, f.lower, _interval(p.value, p.low, p.high), f"{f.p_value:.3g}",
+        table.append([f.higher, f.lower, interval_cell(p.value, p.low, p.high), f"{f.p_value:.3g}",
                       f"{f.p_adjusted:.3g}", word])
     return table
 
@@ -294,9 +300,9 @@ def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
              "| energy N·m·s | budget used, sim s | wall s |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         cells = [median_cell(r, k) for k in COLUMNS]
-        cells.insert(1, _interval(r["fitness_iqm"], r["fitness_iqm_low"], r["fitness_iqm_high"]))
+        cells.insert(1, interval_cell(r["fitness_iqm"], r["fitness_iqm_low"], r["fitness_iqm_high"]))
         lines.append(f"| {cell_text(r['optimizer'])} | {r['runs']} ({r['failed']}) | " + " | ".join(cells)
-                     + f" | {_fmt(r['sim_seconds_median'])} | {_fmt(r['wall_seconds_median'])} |")
+                     + f" | {format_number(r['sim_seconds_median'])} | {format_number(r['wall_seconds_median'])} |")
     if len(rows) > 1:
         lines += ["", f"Probability of improvement, P(row's final fitness > column's) [{ci}], over pairs of runs "
                   "(ties count half):", "",
@@ -309,7 +315,7 @@ def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
               "| optimizer | " + " | ".join(CONDITIONS) + " | robust fitness [IQR] | retention [IQR] |",
               "|---|" + "---|" * (len(CONDITIONS) + 2)]
     for r in rows:
-        cells = [_fmt(r[f"suite_{n}_median"]) for n in CONDITIONS]
+        cells = [format_number(r[f"suite_{n}_median"]) for n in CONDITIONS]
         cells += [median_cell(r, k) for k in ("robust_fitness", "retention")]
         lines.append(f"| {cell_text(r['optimizer'])} | " + " | ".join(cells) + " |")
     for engine in transfer_engines(comparison):

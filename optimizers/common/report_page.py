@@ -30,8 +30,8 @@ from typing import Any
 from .provenance import provenance
 from .records import Comparison
 from .problem import DIVERGED_FITNESS
-from .report import (COLUMNS, _fmt, _interval, divergences, improvement_table, median_cell, separation_note,
-                     separation_table, transfer_engines)
+from .report import (COLUMNS, divergences, format_number, improvement_table, interval_cell, median_cell,
+                     separation_note, separation_table, transfer_engines)
 from .results import write_text
 from .robustness import CONDITIONS
 from .run_files import check_real_dir, exists, read_bytes, read_comparison, read_run_spec
@@ -128,18 +128,20 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
         if not done:
             continue
         top = max(done, key=lambda r: comparison.final[r.run_dir.name]["fitness"])
-        entry = {"label": label, "run": top.run_dir.name, "fitness": _fmt(comparison.final[top.run_dir.name]["fitness"])}
+        entry = {"label": label, "run": top.run_dir.name,
+                 "fitness": format_number(comparison.final[top.run_dir.name]["fitness"])}
         shown = _gait_media(top.run_dir, media, allow_env_ids) if gaits else {"error": "not rendered"}
         if gaits and shown["error"]:
             comparison.notes.append(f"{top.run_dir / 'best.json'}: its gait is not shown in the report: {shown['error']}")
         best_gaits.append({**entry, **shown})
     summary = [{"optimizer": r["optimizer"], "runs": r["runs"], "failed": r["failed"],
-                "iqm": _interval(r["fitness_iqm"], r["fitness_iqm_low"], r["fitness_iqm_high"]),
+                "iqm": interval_cell(r["fitness_iqm"], r["fitness_iqm_low"], r["fitness_iqm_high"]),
                 **{k: median_cell(r, k) for k in COLUMNS},
-                "sim_seconds": _fmt(r["sim_seconds_median"]), "wall_seconds": _fmt(r["wall_seconds_median"])}
+                "sim_seconds": format_number(r["sim_seconds_median"]),
+                "wall_seconds": format_number(r["wall_seconds_median"])}
                for r in rows]
     has_suite = any("suite" in f for f in comparison.final.values())
-    robustness = [{"optimizer": r["optimizer"], "cells": [_fmt(r[f"suite_{c}_median"]) for c in CONDITIONS],
+    robustness = [{"optimizer": r["optimizer"], "cells": [format_number(r[f"suite_{c}_median"]) for c in CONDITIONS],
                    **{k: median_cell(r, k) for k in ("robust_fitness", "retention")}} for r in rows] if has_suite else []
     runs = []
     for r in comparison.runs:
@@ -147,8 +149,8 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
         options = specs[r.run_dir.name].get("options") or {}
         runs.append({"name": r.run_dir.name, "label": r.label, "seed": r.seed, "status": r.status,
                      "options": ", ".join(f"{k}={v}" for k, v in options.items()) or "-",
-                     "error": r.error or "", "fitness": _fmt(final["fitness"]) if final else "-",
-                     "retention": _fmt(final["retention"]) if final and "retention" in final else "-",
+                     "error": r.error or "", "fitness": format_number(final["fitness"]) if final else "-",
+                     "retention": format_number(final["retention"]) if final and "retention" in final else "-",
                      "spec": json.dumps(specs[r.run_dir.name], indent=2, sort_keys=False)})
     engines = transfer_engines(comparison)
     transfer = [{"optimizer": r["optimizer"],

@@ -48,7 +48,7 @@ import hashlib
 from . import registry
 from .controller_files import SCHEMA_VERSION, controller_document, optimizer_record
 from .controllers import Controller, controller_kind
-from .evaluation import Evaluator, SerialEvaluator, _start_method, default_workers, make_evaluator
+from .evaluation import Evaluator, SerialEvaluator, default_workers, make_evaluator, process_start_method
 from .plugin import (AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError, Trainer, TrainingContext,
                      check_statistics, config_from_dict, contract_warning, recorded_config)
 from .problem import Budget, EpisodeResult, Problem
@@ -152,16 +152,16 @@ def plan(spec: RunSpec) -> Plan:
     smoke = dict(cls.SMOKE_OPTIONS) if spec.budget.smoke else None
     values = {**presets.get(spec.preset, {}), **(smoke or {}), **dict(spec.options)}
     config = config_from_dict(cls.Config, values)
-    doc = {"optimizer": spec.optimizer, "preset": spec.preset, "options": _jsonable(dict(spec.options)),
-           "config": _jsonable(recorded_config(config)), "problem": _jsonable(spec.problem.to_dict()),
+    doc = {"optimizer": spec.optimizer, "preset": spec.preset, "options": jsonable(dict(spec.options)),
+           "config": jsonable(recorded_config(config)), "problem": jsonable(spec.problem.to_dict()),
            "budget_sim_seconds": spec.budget.sim_seconds, "seed": spec.seed}
     if smoke is not None:
-        doc["smoke_options"] = _jsonable(smoke)
+        doc["smoke_options"] = jsonable(smoke)
     info = _plugin(spec.label, "run_info()", cls.run_info, config, spec.problem, spec.budget)
     if info is not None:
         if not isinstance(info, Mapping):
             raise PluginError(f"{spec.label}: run_info() must return a dict or None; got {type(info).__name__}")
-        doc["run_info"] = _jsonable(dict(info))
+        doc["run_info"] = jsonable(dict(info))
     return Plan(spec, cls, config, smoke, doc)
 
 
@@ -171,7 +171,9 @@ def parse_entry(entry: str) -> tuple[str, str | None]:
     return name, preset or None
 
 
-def _jsonable(x: Any) -> Any:
+def jsonable(x: Any) -> Any:
+    """``x`` as JSON reads it back (what ``run.json`` and ``comparison.json`` record): arrays and
+    NumPy numbers through ``tolist()``, anything else JSON cannot hold as its ``str``."""
     return json.loads(json.dumps(x, default=lambda o: o.tolist() if hasattr(o, "tolist") else str(o)))
 
 
@@ -218,7 +220,9 @@ def smallest_budget(p: Plan) -> float | None:
         return None
 
 
-def _too_small(spec: RunSpec, needed: float, what: str) -> BudgetTooSmall:
+def budget_too_small(spec: RunSpec, needed: float, what: str) -> BudgetTooSmall:
+    """The error for a budget below ``needed`` simulated seconds, the least ``what`` (e.g. "its first
+    update") takes: it names the smallest budget that fits."""
     return BudgetTooSmall(f"budget {spec.budget.sim_seconds:g} sim s is too small for {what} ({needed:g} sim s); "
                           f"the smallest budget that fits is {needed:g} sim s", needed)
 
@@ -290,13 +294,16 @@ def run(optimizer: str | RunSpec, problem: Problem | None = None, budget: Budget
                        preset or entry_preset, dict(options or {}))
     p = plan(spec)
     spec.problem.check()
-    return _run_planned(p, Path(run_dir), evaluator, workers, ray_address, progress, trust_checkpoint,
-                        allow_link=True)  # the folder the user named may be a link of theirs
+    return run_planned(p, Path(run_dir), evaluator, workers, ray_address, progress, trust_checkpoint,
+                       allow_link=True)  # the folder the user named may be a link of theirs
 
 
-def _run_planned(p: Plan, run_dir: Path, evaluator: str | Evaluator, workers: int | None,
-                 ray_address: str | None, progress: bool, trust: bool = False, allow_link: bool = False) -> RunResult:
-    _check_run_dir(run_dir, p.doc, allow_link)  # before the lock, which is made inside the folder
+def run_planned(p: Plan, run_dir: Path, evaluator: str | Evaluator, workers: int | None,
+                ray_address: str | None, progress: bool, trust: bool = False, allow_link: bool = False) -> RunResult:
+    """:func:`run` of a plan already made (and its problem checked), in ``run_dir``, under its
+    :class:`RunLock`: what a comparison calls for each of its runs, on its shared evaluator.
+    ``allow_link``: ``run_dir`` is a folder the user named, which may be a link of theirs."""
+    check_run_dir(run_dir, p.doc, allow_link)  # before the lock, which is made inside the folder
     with RunLock(run_dir):
         return _run_locked(p, run_dir, evaluator, workers, ray_address, progress, trust, allow_link)
 
@@ -407,7 +414,7 @@ def mark_failed(spec: RunSpec, run_dir: Path, e: BaseException) -> RunResult:
     return result
 
 
-def _check_run_dir(run_dir: Path, spec_doc: dict[str, Any], allow_link: bool = False) -> bool:
+def check_run_dir(run_dir: Path, spec_doc: dict[str, Any], allow_link: bool = False) -> bool:
     """Whether ``run_dir`` already holds this very run; an error if it holds another one, is a
     comparison folder, or is a link (unless ``allow_link``: a folder the user named, not one
     found inside a comparison folder)."""
@@ -431,7 +438,7 @@ def _check_run_dir(run_dir: Path, spec_doc: dict[str, Any], allow_link: bool = F
 
 def _claim_run_dir(run_dir: Path, spec_doc: dict[str, Any], allow_link: bool = False) -> bool:
     """Write run.json, or check that the folder already holds this very run; True if written now."""
-    if _check_run_dir(run_dir, spec_doc, allow_link):
+    if check_run_dir(run_dir, spec_doc, allow_link):
         return False
     run_dir.mkdir(parents=True, exist_ok=True)
     write_json(run_dir / "run.json", spec_doc)
@@ -496,7 +503,7 @@ def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: boo
         if not meter.fits(first * trial):
             k = spec.problem.scenarios
             what = f"{first} trials of {trial:g} s" if k == 1 else f"{first} evaluations of {k} x {trial / k:g} s"
-            raise _too_small(spec, first * trial, f"one generation of {what}")
+            raise budget_too_small(spec, first * trial, f"one generation of {what}")
     record_session(run_dir, used)
     bar = _progress_bar(spec, progress)
     bar.update(used)
@@ -698,7 +705,8 @@ class HarnessTrainingContext(TrainingContext):
             vec = DummyVecEnv(fns)
         else:  # each environment's steps bit-identical to SubprocVecEnv's process of its own
             in_process, processes = vec_env_layout(n_envs, default_workers())
-            vec = GroupedSubprocVecEnv(fns, processes=processes, start_method=_start_method(), in_process=in_process)
+            vec = GroupedSubprocVecEnv(fns, processes=processes, start_method=process_start_method(),
+                                       in_process=in_process)
         return ChargedVecEnv(vec, self.meter, 1.0 / self.problem.control_hz)
 
     def evaluate(self, controller: Controller) -> EpisodeResult:
@@ -790,7 +798,7 @@ def _run_trainer(p: Plan, run_dir: Path, *, progress: bool, trust: bool = False)
     if state is None:
         needed = _min_budget(spec.label, trainer)
         if needed > spec.budget.sim_seconds + 1e-9:
-            raise _too_small(spec, needed, "its first update")
+            raise budget_too_small(spec, needed, "its first update")
     used = state["sim_seconds_used"] if state else 0.0
     record_session(run_dir, used)
     bar = _progress_bar(spec, progress)

@@ -48,7 +48,7 @@ from humanoid_crawl_env.env import OBS_SIZE
 
 from .controllers import JsonController
 from .oscillator_constraints import RIGHT_MOTORS, RIGHT_PARTNERS, Constraints
-from .oscillator_graph import FILE_LIMITS, TWO_PI, OscillatorGraph, OscillatorGraphController, _frozen
+from .oscillator_graph import FILE_LIMITS, TWO_PI, OscillatorGraph, OscillatorGraphController, frozen_array
 from .sensors import CHANNELS, NUM_PROPRIOCEPTIVE, SensorReader
 
 DEFAULT_MAX_GAIN = 2.0
@@ -76,7 +76,7 @@ class SensorLayer:
     def __post_init__(self) -> None:
         for name, dtype in (("channels", np.int64), ("sources", np.int64), ("targets", np.int64),
                             ("to_motor", np.bool_), ("weights", np.float64)):
-            object.__setattr__(self, name, _frozen(getattr(self, name), dtype))
+            object.__setattr__(self, name, frozen_array(getattr(self, name), dtype))
         object.__setattr__(self, "max_gain", float(self.max_gain))
         if not len(self.sources) == len(self.targets) == len(self.to_motor) == len(self.weights):
             raise ValueError("sources, targets, to_motor and weights must have one entry per sensor edge")

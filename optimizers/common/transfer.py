@@ -19,7 +19,7 @@ import statistics
 from pathlib import Path
 from typing import Any
 
-from .comparison import FINAL_EPISODES_STOCHASTIC, _final_seed_base, run_folders, summarize
+from .comparison import FINAL_EPISODES_STOCHASTIC, recorded_final_seed_base, run_folders, summarize
 from .controller_files import load_controller
 from .evaluation import make_evaluator
 from .problem import Problem
@@ -44,7 +44,7 @@ def transfer_run(run_dir: Path, engine: str, evaluator: str = "serial", workers:
     final = read_final(run_dir) if exists(run_dir / "final.json") else {}
     # the final evaluation's very trials: its episodes, from its comparison's first seed
     episodes = int(final.get("episodes", FINAL_EPISODES_STOCHASTIC if made_for.stochastic else 1))
-    seed_base = _final_seed_base(run_dir)
+    seed_base = recorded_final_seed_base(run_dir)
     ev = make_evaluator(evaluator, twin, workers)
     try:
         results = ev.evaluate([controller] * episodes, seeds=[seed_base + j for j in range(episodes)])
