@@ -42,12 +42,20 @@ def test_gymnasium_human_rendering_shows_rgb_frames_through_pygame():
 
 
 def test_sb3_progress_bar(capsys):
+    """``learn(progress_bar=True)`` on the env draws SB3's rich progress bar, which counts the
+    steps taken and ends full."""
     pytest.importorskip("rich", reason="the progress extra (rich) is not installed")
+    pytest.importorskip("tqdm", reason="the progress extra (tqdm) is not installed")
     from stable_baselines3 import PPO
 
     env = gym.make(ENV_ID, max_episode_steps=32)
-    PPO("MlpPolicy", env, n_steps=32, batch_size=32, n_epochs=1, seed=0, device="cpu").learn(32, progress_bar=True)
+    model = PPO("MlpPolicy", env, n_steps=32, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    model.learn(32, progress_bar=True)
     env.close()
+    drawn = capsys.readouterr().out
+    assert model.num_timesteps == 32
+    assert "100%" in drawn and "32/32" in drawn  # the bar ran over every step, and finished
+    assert "━" in drawn  # rich's bar (tqdm.rich), not tqdm's own
 
 
 def rl_zoo3_folder() -> Path:
