@@ -4,7 +4,7 @@ An update of rl-zoo3's settings is 2,560 gradient steps of 64 samples (10 epochs
 each a few hundred small tensor operations: PyTorch's per-operation overhead, not arithmetic,
 is most of its time, and it runs on one core while the environments wait for the new policy.
 :class:`CompiledUpdatePPO` is SB3's ``PPO`` with ``train`` replaced by the same loop (a copy of
-stable-baselines3 2.9.2's ``PPO.train``, for the settings :class:`PPOConfig` allows: no value
+stable-baselines3 2.9.2's ``PPO.train``, for the settings :class:`~optimizers.ppo.PPOConfig` allows: no value
 clipping, no target KL, continuous actions) whose whole gradient step is one ``torch.compile``'d
 function (:func:`gradient_step`): the minibatch loss from the policy's action distribution to the
 clipped surrogate, value and entropy terms and the approximate KL; its gradient

@@ -10,7 +10,7 @@ from optimizers.common import OptimizerConfig
 
 @dataclass
 class PPOConfig(OptimizerConfig):
-    """Options of :class:`PPOTrainer`.
+    """Options of :class:`~optimizers.ppo.PPOTrainer`.
 
     The defaults are rl-zoo3's ``HumanoidBulletEnv-v0`` entry in ``hyperparams/ppo.yml``
     (DLR-RM/rl-baselines3-zoo, commit 208b6fdf; the entry is marked "To be tuned" there)::
