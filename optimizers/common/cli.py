@@ -41,6 +41,7 @@ EPILOG = """examples:
   humanoid-crawl compare ga cma ppo --budget quick --seeds 3 --out results/compare
   humanoid-crawl replay results/compare/ga-seed0/best.json --gif gait.gif
   humanoid-crawl replay results/compare/ga-seed0/best.json --env-kw terrain=rough --strip rough.png
+  humanoid-crawl export results/compare/ga-seed0/best.json --format glb --out gait.glb   (a looping clip)
   humanoid-crawl plot results/compare/*-seed* --out curves.png
   humanoid-crawl compare ga:integral cma ppo --problem robust --budget quick --seeds 3
   humanoid-crawl summary results/compare      (the table of the runs finished so far)
@@ -173,6 +174,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--env-kw", action="append", type=_key_value, default=[], metavar="KEY=VALUE",
                    help="environment keyword over the file's own, e.g. terrain=rough: the gait on another world "
                         "(repeatable)")
+    _add_allow_env_id(p)
+
+    p = sub.add_parser("export", help="a saved controller's gait as a looping clip for animation tools: BVH, "
+                                      "glTF or GLB (docs/export.md)")
+    p.add_argument("controller", type=Path, help="a best.json")
+    p.add_argument("--format", required=True, choices=("bvh", "gltf", "glb"), help="the file's format")
+    p.add_argument("--out", type=Path, required=True, help="the file to write; its suffix must be the format's")
+    p.add_argument("--fps", type=float, default=60.0, help="frames per second of the clip (default 60)")
+    p.add_argument("--in-place", action="store_true",
+                   help="take the root's horizontal travel out: the body crawls on the spot (default: kept)")
+    p.add_argument("--seed", type=int, default=0, help="the trial's reset seed (default 0)")
+    p.add_argument("--env-kw", action="append", type=_key_value, default=[], metavar="KEY=VALUE",
+                   help="environment keyword over the file's own, e.g. engine=mujoco (repeatable)")
     _add_allow_env_id(p)
 
     p = sub.add_parser("plot", help="fitness curves of run folders")
@@ -460,6 +474,16 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    from .export import export_gait
+
+    done = export_gait(args.controller, args.format, args.out, fps=args.fps, in_place=args.in_place, seed=args.seed,
+                       env_kwargs=dict(args.env_kw), allow_env_ids=tuple(args.allow_env_id))
+    say(f"{done.loop.note}; {'in place' if args.in_place else 'root motion kept'}; {done.motion.frames} frames "
+        f"at {done.motion.fps:g} fps ({done.provenance['engine']}); wrote {done.path}")
+    return 0
+
+
 def cmd_plot(args: argparse.Namespace) -> int:
     from .report import plot_curves
 
@@ -540,7 +564,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 COMMANDS = {"list": cmd_list, "describe": cmd_describe, "run": cmd_run, "compare": cmd_compare, "replay": cmd_replay,
-            "plot": cmd_plot, "summary": cmd_summary, "report": cmd_report, "sweep": cmd_sweep, "transfer": cmd_transfer, "evaluate": cmd_evaluate, "bench": cmd_bench}
+            "export": cmd_export, "plot": cmd_plot, "summary": cmd_summary, "report": cmd_report, "sweep": cmd_sweep, "transfer": cmd_transfer, "evaluate": cmd_evaluate, "bench": cmd_bench}
 
 
 class _Stopped(KeyboardInterrupt):
