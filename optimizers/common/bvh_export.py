@@ -12,8 +12,11 @@ Conventions of the file written by :func:`bvh_text`:
 * **Channels**: the root has ``Xposition Yposition Zposition Yrotation Zrotation Xrotation``
   (its pelvis link frame in the world: turn about the vertical, then about the forward axis,
   then about the lateral axis, each about the axes the one before turned, as BVH composes
-  channels in their listed order); a hinge has one rotation channel, a hinge-2 two, in the
-  motors' order (the second about the axis the first turned, as in the URDF). Every hinge
+  channels in their listed order); a hinge drives one rotation channel, a hinge-2 two, in the
+  motors' order (the second about the axis the first turned, as in the URDF). Blender's BVH
+  importer (4.2) refuses a joint with fewer than three rotation channels, so by default each
+  joint lists the remaining axes after its motors' as channels that are always 0 (they turn
+  nothing: they come last); ``exact_channels`` writes only the motors' channels. Every hinge
   axis of the body is a coordinate axis (``Xrotation`` for the lateral pitch axes,
   ``Zrotation`` for the forward roll axes), and a channel's value is the motor's angle about
   the positive axis: a motor whose axis points along -Y or -X of the simulation (most of the
@@ -35,10 +38,11 @@ ROOT_CHANNELS = ("Xposition", "Yposition", "Zposition", "Yrotation", "Zrotation"
 _JOINT_OF = {j.child: j for j in JOINTS}
 
 
-def joint_channels() -> dict[str, list[tuple[str, str, float]]]:
+def joint_channels(exact_channels: bool = False) -> dict[str, list[tuple[str, str | None, float]]]:
     """Per non-root segment, its channels: (channel name, motor name, sign) in file order;
-    the channel's value in degrees is ``sign * degrees(motor angle)``."""
-    out: dict[str, list[tuple[str, str, float]]] = {}
+    the channel's value in degrees is ``sign * degrees(motor angle)``; a padding channel (not
+    ``exact_channels``) has motor None and is always 0."""
+    out: dict[str, list[tuple[str, str | None, float]]] = {}
     for segment in SEGMENT_ORDER[1:]:
         channels = []
         for ax in _JOINT_OF[segment].axes:
@@ -47,13 +51,16 @@ def joint_channels() -> dict[str, list[tuple[str, str, float]]]:
             if not np.isclose(abs(v[k]), 1.0):
                 raise ValueError(f"{ax.name}: axis {ax.axis} is not a coordinate axis; BVH has no channel for it")
             channels.append((f"{_AXIS_NAMES[k]}rotation", ax.name, float(np.sign(v[k]))))
+        if not exact_channels:
+            used = {name for name, _, _ in channels}
+            channels += [(f"{a}rotation", None, 0.0) for a in _AXIS_NAMES if f"{a}rotation" not in used]
         out[segment] = channels
     return out
 
 
 def channel_signs() -> dict[str, float]:
     """Motor name -> the sign its angle is written with (see the module docstring)."""
-    return {motor: sign for chans in joint_channels().values() for _, motor, sign in chans}
+    return {motor: sign for chans in joint_channels(True).values() for _, motor, sign in chans if motor}
 
 
 def _end_site(segment: str) -> np.ndarray:
@@ -70,12 +77,12 @@ def _f(values: np.ndarray) -> str:
     return " ".join(f"{x:.6f}" for x in values)
 
 
-def bvh_text(motion: Motion) -> str:
+def bvh_text(motion: Motion, exact_channels: bool = False) -> str:
     """``motion`` as a BVH file (the module docstring's conventions), one frame per clip frame."""
     children: dict[str, list[str]] = {}
     for segment in SEGMENT_ORDER[1:]:
         children.setdefault(PARENT[segment], []).append(segment)
-    channels = joint_channels()
+    channels = joint_channels(exact_channels)
     lines = ["HIERARCHY"]
 
     def emit(segment: str, depth: int) -> None:
@@ -107,7 +114,8 @@ def bvh_text(motion: Motion) -> str:
     order = _depth_first(children)
     for segment in order[1:]:
         for _, name, sign in channels[segment]:
-            columns.append(sign * motion.joint_angles[:, motor[name]][:, None])
+            columns.append(sign * motion.joint_angles[:, motor[name]][:, None] if name else
+                           np.zeros((motion.frames, 1)))
     data = np.concatenate(columns, axis=1)
     data[:, 3:] = np.degrees(data[:, 3:])
     lines += ["MOTION", f"Frames: {motion.frames}", f"Frame Time: {1.0 / motion.fps:.8f}"]

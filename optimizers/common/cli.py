@@ -184,6 +184,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=float, default=60.0, help="frames per second of the clip (default 60)")
     p.add_argument("--in-place", action="store_true",
                    help="take the root's horizontal travel out: the body crawls on the spot (default: kept)")
+    p.add_argument("--bvh-exact-channels", action="store_true",
+                   help="BVH: a hinge has one rotation channel and a hinge-2 two, nothing more (default: each joint "
+                        "also lists its other axes, always 0, as Blender's importer needs three)")
     p.add_argument("--seed", type=int, default=0, help="the trial's reset seed (default 0)")
     p.add_argument("--env-kw", action="append", type=_key_value, default=[], metavar="KEY=VALUE",
                    help="environment keyword over the file's own, e.g. engine=mujoco (repeatable)")
@@ -478,7 +481,8 @@ def cmd_export(args: argparse.Namespace) -> int:
     from .export import export_gait
 
     done = export_gait(args.controller, args.format, args.out, fps=args.fps, in_place=args.in_place, seed=args.seed,
-                       env_kwargs=dict(args.env_kw), allow_env_ids=tuple(args.allow_env_id))
+                       env_kwargs=dict(args.env_kw), allow_env_ids=tuple(args.allow_env_id),
+                       bvh_exact_channels=args.bvh_exact_channels)
     say(f"{done.loop.note}; {'in place' if args.in_place else 'root motion kept'}; {done.motion.frames} frames "
         f"at {done.motion.fps:g} fps ({done.provenance['engine']}); wrote {done.path}")
     return 0

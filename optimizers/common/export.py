@@ -78,10 +78,11 @@ def gait_clip(motion: Motion, loop: Loop, in_place: bool, fps: float) -> Motion:
 
 def export_gait(controller_path: str | Path, fmt: str, out: str | Path, fps: float = DEFAULT_FPS,
                 in_place: bool = False, seed: int = 0, env_kwargs: Mapping[str, Any] | None = None,
-                allow_env_ids: tuple[str, ...] = ()) -> Export:
+                allow_env_ids: tuple[str, ...] = (), bvh_exact_channels: bool = False) -> Export:
     """Export the gait of the controller file ``controller_path`` as ``fmt`` (bvh, gltf, glb)
     to ``out`` at ``fps`` frames per second; ``env_kwargs`` over the file's own (e.g.
-    ``{"engine": "mujoco"}``), ``seed`` the trial's reset seed. Bad input (format, suffix,
+    ``{"engine": "mujoco"}``), ``seed`` the trial's reset seed; ``bvh_exact_channels``: a BVH
+    joint has only its motors' rotation channels (:mod:`.bvh_export`). Bad input (format, suffix,
     missing folder, fps, a controller that does not fit the body, a trial that diverged) is a
     ``ValueError`` before anything is written."""
     out = Path(out)
@@ -112,6 +113,8 @@ def export_gait(controller_path: str | Path, fmt: str, out: str | Path, fps: flo
                   "engine": engine_of(problem), "seed": seed, "env_kwargs": dict(problem.env_kwargs),
                   "fps": fps, "in_place": in_place, "loop": loop.to_dict(motion.fps),
                   "units": "metres, seconds, radians (BVH: degrees)"}
+    if fmt == "bvh":
+        provenance["bvh_exact_channels"] = bvh_exact_channels
     write_bytes(out, encode(clip, fmt, provenance))
     return Export(out, fmt, clip, loop, provenance)
 
@@ -121,7 +124,7 @@ def encode(clip: Motion, fmt: str, provenance: Mapping[str, Any]) -> bytes:
     if fmt == "bvh":
         from .bvh_export import bvh_text
 
-        return bvh_text(clip).encode("ascii")
+        return bvh_text(clip, bool(provenance.get("bvh_exact_channels"))).encode("ascii")
     from .gltf_export import glb_bytes, gltf_document, gltf_json_bytes
 
     document = gltf_document(clip, {"humanoid_crawl_gait": dict(provenance)})
