@@ -255,3 +255,11 @@ def test_a_failed_write_leaves_no_half_file(tmp_path: Path, monkeypatch: pytest.
     with pytest.raises(RuntimeError):
         export_gait(BESTS["cma bank"], "glb", tmp_path / "a.glb")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_bench_times_an_export_of_a_20_s_gait_in_every_format() -> None:
+    from optimizers.common.benchmark import export_rates
+
+    rates = export_rates(repeats=1)
+    assert {"export --format bvh", "export --format gltf", "export --format glb", "the trial alone"} <= set(rates)
+    assert all(0 < seconds < 60 for seconds in rates.values())

@@ -19,6 +19,8 @@
    first defaults (2 environments, SB3's Adam loop), with rl-zoo3's 8 environments (4 in each
    of 2 workers), with fused Adam on top, with 4 of the 8 stepped in the trainer's own process
    (today's defaults), and with its update compiled.
+7. Exporting a 20 s gait (``humanoid-crawl export``): the whole command's work for each format
+   (the trial, the loop cut, the file), and the trial and the encoding apart, in one process.
 """
 
 from __future__ import annotations
@@ -382,8 +384,58 @@ def print_trainers(raw2: float, workers: int, only: str | None = None) -> None:
             print_trainer(plan, trainer_rates(name, plan), raw2, workers)
 
 
+EXPORT_TARGET_S = 2.0
+"""Wall seconds an export of a 20 s gait should take at most, in any format."""
+
+
+def export_rates(repeats: int = 3) -> dict[str, float]:
+    """Wall seconds (the best of ``repeats``) of exporting a 20 s gait: a first-generation GA
+    graph saved as a best.json, exported whole by :func:`~.export.export_gait` to each format,
+    and the trial (:func:`~.motion.record`) and each format's encoding alone."""
+    import tempfile
+    from pathlib import Path
+
+    from .controller_files import save_controller
+    from .export import FORMATS, encode, export_gait
+    from .gait_loop import base_frequency_hz, cut_loop
+    from .motion import record
+
+    problem = Problem()
+    ga = registry.get("ga")
+    controller = ga(ga.Config(), problem, seed=0).ask()[0]
+    out: dict[str, float] = {}
+    with tempfile.TemporaryDirectory() as folder:
+        best = Path(folder) / "best.json"
+        save_controller(best, controller, problem)
+        for fmt, suffix in FORMATS.items():
+            out[f"export --format {fmt}"] = min(
+                _timed(export_gait, best, fmt, Path(folder) / f"gait{suffix}") for _ in range(repeats))
+        out["the trial alone"] = min(_timed(record, controller, problem) for _ in range(repeats))
+        motion = record(controller, problem)
+        loop = cut_loop(motion, *base_frequency_hz(controller), 2.0)
+        out["the loop cut alone"] = min(_timed(cut_loop, motion, *base_frequency_hz(controller), 2.0)
+                                        for _ in range(repeats))
+        clip = motion.window(loop.first, loop.first + loop.frames)
+        for fmt in FORMATS:
+            out[f"encoding {fmt} alone ({clip.frames} frames)"] = min(_timed(encode, clip, fmt, {})
+                                                                      for _ in range(repeats))
+    return out
+
+
+def print_export(repeats: int = 3) -> None:
+    x = export_rates(repeats)
+    print(f"\nexporting a 20 s gait (humanoid-crawl export, one process), wall s, best of {repeats}")
+    for name, seconds in x.items():
+        goal = f"   (goal <= {EXPORT_TARGET_S:g})" if name.startswith("export") else ""
+        print(f"{name:40s} {seconds:8.3f}{goal}")
+
+
 def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int = 2, only: str | None = None) -> None:
     from humanoid_crawl_env import bench as env_bench
+
+    if only == "export":  # section 7 alone
+        print_export()
+        return
 
     if only is not None:  # one trainer's section alone, beside the raw physics it is compared with
         problem = Problem()
@@ -436,6 +488,7 @@ def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int
     print("ratios")
     print(f"  closed-loop trial / raw physics {c[closed] / c['raw physics of closed loop']:6.3f}   (goal <= 1.15)")
     print_trainers(raw2, workers)
+    print_export()
     e = engine_rates(trials, workers)
     if e is None:
         print("\nMuJoCo twin: not measured (the mujoco package is not installed)")

@@ -209,8 +209,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per env timing")
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--trials", type=int, default=24, help="trials of 20 s per evaluator timing")
-    p.add_argument("--only", choices=["ppo"], default=None,
-                   help="one section alone: ppo, PPO training beside the raw physics of 2 processes (about 6 min)")
+    p.add_argument("--only", choices=["ppo", "export"], default=None,
+                   help="one section alone: ppo, PPO training beside the raw physics of 2 processes (about 6 min); "
+                        "export, exporting a 20 s gait in each format")
     return parser
 
 
