@@ -137,6 +137,17 @@ def test_report_is_one_file_with_every_image_embedded_and_every_string_escaped(c
     assert '<table id="separations">' in page and "<td>no: 3 and 3 runs cannot (smallest p 0.1)</td>" in page
 
 
+def test_report_links_each_best_gait_exported_for_animation_tools(comparison):
+    import re
+
+    page = (comparison.out_dir / "report.html").read_text()
+    for suffix, magic in (("glb", b"glTF"), ("bvh", b"HIERARCHY")):
+        links = re.findall(rf'href="(report_media/[^"]+\.{suffix})"', page)
+        assert len(links) == 2, page  # one per optimiser, beside its animation
+        assert all((comparison.out_dir / link).read_bytes().startswith(magic) for link in links)
+    assert page.count("for animation tools:") == 2 and "gait not exported" not in page
+
+
 def _chromium():
     webdriver = pytest.importorskip("selenium.webdriver", reason="selenium is not installed (pip install '.[browser]')")
     from selenium.webdriver.chrome.service import Service

@@ -5,7 +5,8 @@ seeds and provenance (commit, package versions, machine, evaluator: the ``compar
 that ``compare`` writes, and the same of the code that wrote the report); the summary table
 with the interquartile mean and its interval (:mod:`.intervals`); the probability of
 improvement of each optimiser over each other; the curves and the performance profile; each
-optimiser's best gait (the run with the highest final fitness) as an animation and a strip;
+optimiser's best gait (the run with the highest final fitness) as an animation and a strip,
+with the gait exported beside them as a looping .glb and .bvh (links to ``report_media/``);
 the robustness suite where the final evaluations hold it; each run's ``run.json`` and a link
 to its folder.
 
@@ -103,7 +104,37 @@ def _gait_media(run_dir: Path, media: Path, allow_env_ids: tuple[str, ...] = ())
                    strip=None if have_strip else strip, strip_frames=STRIP_FRAMES)
     except Exception as e:  # a best that cannot be replayed is said so in the page; the rest is shown
         return {"error": " ".join(f"{type(e).__name__}: {e}".split())}
-    return {"gif": _data_uri(gif, "image/gif"), "strip": _data_uri(strip, "image/png"), "error": None}
+    return {"gif": _data_uri(gif, "image/gif"), "strip": _data_uri(strip, "image/png"), "error": None,
+            **_gait_exports(run_dir, media, key, allow_env_ids)}
+
+
+EXPORT_SIGNATURES = {".glb": b"glTF", ".bvh": b"HIERARCHY"}
+"""The first bytes of each exported format, by which a cached export is known."""
+
+
+def _gait_exports(run_dir: Path, media: Path, key: str, allow_env_ids: tuple[str, ...] = ()) -> dict[str, Any]:
+    """The best's gait exported as a looping .glb and .bvh (:mod:`.export`, at its defaults)
+    into ``media``, once per best.json: the files' names relative to the report, and the loop's
+    note (read back from the .glb's ``asset.extras``). A failed export is said, not raised."""
+    from .export import export_gait
+
+    files = {suffix: media / f"{run_dir.name}-{key}{suffix}" for suffix in EXPORT_SIGNATURES}
+    try:
+        for suffix, path in files.items():
+            if not (exists(path) and read_bytes(path)[:len(EXPORT_SIGNATURES[suffix])] == EXPORT_SIGNATURES[suffix]):
+                export_gait(run_dir / "best.json", suffix[1:], path, allow_env_ids=allow_env_ids)
+        note = _glb_loop_note(read_bytes(files[".glb"]))
+    except Exception as e:  # a gait that cannot be exported is said so beside its animation
+        return {"exports": None, "export_error": " ".join(f"{type(e).__name__}: {e}".split())}
+    return {"exports": {suffix[1:]: f"{MEDIA_DIR}/{path.name}" for suffix, path in files.items()},
+            "export_note": note, "export_error": None}
+
+
+def _glb_loop_note(data: bytes) -> str:
+    """The loop's note that :func:`~.export.export_gait` put in a .glb's ``asset.extras``."""
+    length = int.from_bytes(data[12:16], "little")
+    doc = json.loads(data[20:20 + length])
+    return str(doc["asset"]["extras"]["humanoid_crawl_gait"]["loop"]["note"])
 
 
 def _environment():
@@ -130,7 +161,7 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
         top = max(done, key=lambda r: comparison.final[r.run_dir.name]["fitness"])
         entry = {"label": label, "run": top.run_dir.name,
                  "fitness": format_number(comparison.final[top.run_dir.name]["fitness"])}
-        shown = _gait_media(top.run_dir, media, allow_env_ids) if gaits else {"error": "not rendered"}
+        shown = _gait_media(top.run_dir, media, allow_env_ids) if gaits else {"error": "not rendered", "exports": None}
         if gaits and shown["error"]:
             comparison.notes.append(f"{top.run_dir / 'best.json'}: its gait is not shown in the report: {shown['error']}")
         best_gaits.append({**entry, **shown})
