@@ -43,6 +43,8 @@ def main(argv: list[str] | None = None) -> None:
     print(f"best gait: {best}, distance {measures['distance']:.2f} m, energy {measures['energy']:.0f} N·m·s, "
           f"efficiency {measures['efficiency']:.3g} m/(N·m·s)")
     print(f"wrote {args.out / 'report.html'}, {args.out / 'summary.md'}, {args.out / 'curves.png'}, {gif}")
+    print(f"for animation tools (docs/export.md): humanoid-crawl export {args.out / best / 'best.json'} "
+          f"--out {args.out / 'best_gait.glb'} --out {args.out / 'best_gait.bvh'}")
     if comparison.failed:
         raise SystemExit(f"{len(comparison.failed)} run(s) failed; see failed.txt in their folders")
 

@@ -263,3 +263,11 @@ def test_the_bench_times_an_export_of_a_20_s_gait_in_every_format() -> None:
     rates = export_rates(repeats=1)
     assert {"export --format bvh", "export --format gltf", "export --format glb", "the trial alone"} <= set(rates)
     assert all(0 < seconds < 60 for seconds in rates.values())
+
+
+def test_one_command_writes_a_glb_and_a_bvh_from_one_trial(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    glb, bvh = tmp_path / "best_gait.glb", tmp_path / "best_gait.bvh"
+    assert main(["export", str(BESTS["cma bank"]), "--out", str(glb), "--out", str(bvh)]) == 0
+    assert f"wrote {glb} and {bvh}" in capsys.readouterr().out
+    assert glb.read_bytes()[:4] == b"glTF" and bvh.read_text().startswith("HIERARCHY")
+    assert "--format" in _one_line_error(capsys, ["export", str(BESTS["cma bank"]), "--out", str(tmp_path / "a.fbx")])

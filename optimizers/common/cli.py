@@ -41,7 +41,7 @@ EPILOG = """examples:
   humanoid-crawl compare ga cma ppo --budget quick --seeds 3 --out results/compare
   humanoid-crawl replay results/compare/ga-seed0/best.json --gif gait.gif
   humanoid-crawl replay results/compare/ga-seed0/best.json --env-kw terrain=rough --strip rough.png
-  humanoid-crawl export results/compare/ga-seed0/best.json --format glb --out gait.glb   (a looping clip)
+  humanoid-crawl export results/compare/ga-seed0/best.json --out gait.glb --out gait.bvh   (a looping clip)
   humanoid-crawl plot results/compare/*-seed* --out curves.png
   humanoid-crawl compare ga:integral cma ppo --problem robust --budget quick --seeds 3
   humanoid-crawl summary results/compare      (the table of the runs finished so far)
@@ -179,8 +179,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("export", help="a saved controller's gait as a looping clip for animation tools: BVH, "
                                       "glTF or GLB (docs/export.md)")
     p.add_argument("controller", type=Path, help="a best.json")
-    p.add_argument("--format", required=True, choices=("bvh", "gltf", "glb"), help="the file's format")
-    p.add_argument("--out", type=Path, required=True, help="the file to write; its suffix must be the format's")
+    p.add_argument("--format", choices=("bvh", "gltf", "glb"),
+                   help="the files' format (default: each file's own, by its suffix .bvh, .gltf or .glb)")
+    p.add_argument("--out", type=Path, action="append", required=True,
+                   help="a file to write; its suffix must be its format's (repeatable: one trial, several files)")
     p.add_argument("--fps", type=float, default=60.0, help="frames per second of the clip (default 60)")
     p.add_argument("--in-place", action="store_true",
                    help="take the root's horizontal travel out: the body crawls on the spot (default: kept)")
@@ -479,13 +481,15 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    from .export import export_gait
+    from .export import export_gaits, format_of
 
-    done = export_gait(args.controller, args.format, args.out, fps=args.fps, in_place=args.in_place, seed=args.seed,
-                       env_kwargs=dict(args.env_kw), allow_env_ids=tuple(args.allow_env_id),
-                       bvh_exact_channels=args.bvh_exact_channels)
-    say(f"{done.loop.note}; {'in place' if args.in_place else 'root motion kept'}; {done.motion.frames} frames "
-        f"at {done.motion.fps:g} fps ({done.provenance['engine']}); wrote {done.path}")
+    outputs = [(format_of(out, args.format), out) for out in args.out]
+    done = export_gaits(args.controller, outputs, fps=args.fps, in_place=args.in_place, seed=args.seed,
+                        env_kwargs=dict(args.env_kw), allow_env_ids=tuple(args.allow_env_id),
+                        bvh_exact_channels=args.bvh_exact_channels)
+    first = done[0]
+    say(f"{first.loop.note}; {'in place' if args.in_place else 'root motion kept'}; {first.motion.frames} frames "
+        f"at {first.motion.fps:g} fps ({first.provenance['engine']}); wrote {' and '.join(str(e.path) for e in done)}")
     return 0
 
 

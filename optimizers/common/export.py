@@ -12,14 +12,16 @@ from __future__ import annotations
 
 import hashlib
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from .controller_files import load_controller
 from .gait_loop import Loop, at_origin, base_frequency_hz, cut_loop, remove_root_motion
-from .motion import Motion, engine_of, record
+from humanoid_crawl_env.tally import DEFAULT_START_TIME
+
+from .motion import Motion, TrialDiverged, engine_of, record
 from .results import write_bytes
 from .run_files import read_bytes
 
@@ -80,13 +82,35 @@ def export_gait(controller_path: str | Path, fmt: str, out: str | Path, fps: flo
                 in_place: bool = False, seed: int = 0, env_kwargs: Mapping[str, Any] | None = None,
                 allow_env_ids: tuple[str, ...] = (), bvh_exact_channels: bool = False) -> Export:
     """Export the gait of the controller file ``controller_path`` as ``fmt`` (bvh, gltf, glb)
-    to ``out`` at ``fps`` frames per second; ``env_kwargs`` over the file's own (e.g.
-    ``{"engine": "mujoco"}``), ``seed`` the trial's reset seed; ``bvh_exact_channels``: a BVH
-    joint has only its motors' rotation channels (:mod:`.bvh_export`). Bad input (format, suffix,
-    missing folder, fps, a controller that does not fit the body, a trial that diverged) is a
-    ``ValueError`` before anything is written."""
-    out = Path(out)
-    check_output(out, fmt)
+    to ``out``; the rest as :func:`export_gaits`, of which this is the one-file case."""
+    return export_gaits(controller_path, [(fmt, Path(out))], fps, in_place, seed, env_kwargs, allow_env_ids,
+                        bvh_exact_channels)[0]
+
+
+def format_of(out: Path, fmt: str | None = None) -> str:
+    """``fmt``, or the format whose suffix ``out`` has (``ValueError`` if none has)."""
+    if fmt is not None:
+        return fmt
+    for name, suffix in FORMATS.items():
+        if out.suffix.lower() == suffix:
+            return name
+    raise ValueError(f"{out}: say --format, or end the file in one of {', '.join(FORMATS.values())}")
+
+
+def export_gaits(controller_path: str | Path, outputs: Sequence[tuple[str, Path]], fps: float = DEFAULT_FPS,
+                 in_place: bool = False, seed: int = 0, env_kwargs: Mapping[str, Any] | None = None,
+                 allow_env_ids: tuple[str, ...] = (), bvh_exact_channels: bool = False) -> list[Export]:
+    """Export the gait of the controller file ``controller_path`` to each (format, file) of
+    ``outputs`` (format: bvh, gltf or glb), all from one trial, at ``fps`` frames per second;
+    ``env_kwargs`` over the file's own (e.g. ``{"engine": "mujoco"}``), ``seed`` the trial's
+    reset seed; ``bvh_exact_channels``: a BVH joint has only its motors' rotation channels
+    (:mod:`.bvh_export`). Bad input (a format, a suffix, a missing folder, the fps, a
+    controller that does not fit the body, a trial that diverged) is a ``ValueError`` before
+    any file is written; each file is written whole or not at all."""
+    if not outputs:
+        raise ValueError("name at least one file to write (--out FILE)")
+    for fmt, out in outputs:
+        check_output(Path(out), fmt)
     fps = check_fps(fps)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0; got {seed!r}")
@@ -98,13 +122,11 @@ def export_gait(controller_path: str | Path, fmt: str, out: str | Path, fps: flo
     digest = hashlib.sha256(read_bytes(Path(controller_path))).hexdigest()
     try:
         motion = record(controller, problem, seed)
-    except (IndexError, TypeError) as e:  # a controller whose actions do not fit the body's 20 motors
+    except TrialDiverged:
+        raise
+    except (ValueError, IndexError, TypeError) as e:  # e.g. actions or observations of another body's size
         raise ValueError(f"{controller_path}: its controller does not match the body: {type(e).__name__}: {e}") from None
-    except ValueError as e:
-        if "diverged" in str(e):
-            raise
-        raise ValueError(f"{controller_path}: its controller does not match the body: {e}") from None
-    start_time = float(problem.env_kwargs.get("start_time", 2.0))
+    start_time = float(problem.env_kwargs.get("start_time", DEFAULT_START_TIME))
     f0, source = base_frequency_hz(controller)
     loop = cut_loop(motion, f0, source, start_time)
     clip = gait_clip(motion, loop, in_place, fps)
@@ -113,10 +135,15 @@ def export_gait(controller_path: str | Path, fmt: str, out: str | Path, fps: flo
                   "engine": engine_of(problem), "seed": seed, "env_kwargs": dict(problem.env_kwargs),
                   "fps": fps, "in_place": in_place, "loop": loop.to_dict(motion.fps),
                   "units": "metres, seconds, radians (BVH: degrees)"}
-    if fmt == "bvh":
-        provenance["bvh_exact_channels"] = bvh_exact_channels
-    write_bytes(out, encode(clip, fmt, provenance))
-    return Export(out, fmt, clip, loop, provenance)
+    encoded = []
+    for fmt, out in outputs:
+        mine = {**provenance, "bvh_exact_channels": bvh_exact_channels} if fmt == "bvh" else provenance
+        encoded.append((fmt, Path(out), mine, encode(clip, fmt, mine)))
+    done = []
+    for fmt, out, mine, data in encoded:
+        write_bytes(out, data)
+        done.append(Export(out, fmt, clip, loop, mine))
+    return done
 
 
 def encode(clip: Motion, fmt: str, provenance: Mapping[str, Any]) -> bytes:
