@@ -30,6 +30,7 @@ nav:
       - Robustness: robustness.md
   - Sensor nodes: sensors.md
   - The MuJoCo twin: mujoco.md
+  - Exporting gaits: export.md
   - Reproducing the paper: reproducing.md
   - Results:
       - results/index.md

@@ -1,7 +1,10 @@
-"""Blender, headless, imports an exported gait: ``python tests/blender_import.py FILE FPS [RENDER.png]``
-sets the scene to FPS frames a second (so that a frame is a clip frame) and prints one JSON line: the frames, the joints (BVH: armature bones) or nodes (glTF: objects) and
-the root's path (m, Blender's Z-up world) at each frame; with RENDER.png, also renders the first
-frame there (Cycles on the CPU, small). Run in a subprocess by tests/test_export.py: bpy is heavy
+"""Blender, headless, imports an exported gait:
+``python tests/blender_import.py FILE FPS [RENDER.png EYE TARGET]`` sets the scene to FPS frames a
+second (so that a frame is a clip frame) and prints one JSON line: the frames, the joints (BVH:
+armature bones) or nodes (glTF: objects) and the root's path (m, Blender's Z-up world) at each
+frame; with RENDER.png, also renders the first frame there (Cycles on the CPU, 320 x 240, a 60
+degree vertical field of view as the env's camera has) from the camera at EYE looking at TARGET
+(each "x,y,z" in Blender's world, m). Run in a subprocess by tests/test_export.py: bpy is heavy
 and owns its process."""
 
 import json
@@ -12,6 +15,7 @@ import bpy
 path = sys.argv[1]
 fps = int(sys.argv[2])
 render = sys.argv[3] if len(sys.argv) > 3 else None
+eye, target = ([float(v) for v in a.split(",")] for a in sys.argv[4:6]) if render else (None, None)
 bpy.ops.wm.read_factory_settings(use_empty=True)
 scene = bpy.context.scene
 scene.render.fps, scene.render.fps_base = fps, 1.0
@@ -49,8 +53,13 @@ if render:
     scene.cycles.samples = 16
     scene.render.resolution_x, scene.render.resolution_y = 320, 240
     scene.render.filepath = render
-    start = path_xyz[0]
+    import math
+
+    import mathutils
+
     cam = bpy.data.objects.new("camera", bpy.data.cameras.new("camera"))
+    cam.data.sensor_fit = "VERTICAL"
+    cam.data.angle_y = math.radians(60.0)
     scene.collection.objects.link(cam)
     scene.camera = cam
     sun = bpy.data.objects.new("sun", bpy.data.lights.new("sun", "SUN"))
@@ -60,13 +69,8 @@ if render:
     world = bpy.data.worlds.new("world")
     world.color = (0.6, 0.65, 0.7)
     scene.world = world
-    bpy.ops.mesh.primitive_plane_add(size=40, location=(start[0], start[1], 0.0))
-    import mathutils
-
-    target = mathutils.Vector((start[0], start[1], 0.3))
-    # PyBullet's camera in the env's render: 3 m away, yaw 45 deg, pitch -20 deg, looking at the body
-    offset = mathutils.Vector((-2.0, -2.0, 1.0))
-    cam.location = target + offset
-    cam.rotation_euler = (target - cam.location).to_track_quat("-Z", "Y").to_euler()
+    bpy.ops.mesh.primitive_plane_add(size=40, location=(target[0], target[1], 0.0))
+    cam.location = mathutils.Vector(eye)
+    cam.rotation_euler = (mathutils.Vector(target) - cam.location).to_track_quat("-Z", "Y").to_euler()
     bpy.ops.render.render(write_still=True)
 print("BLENDER " + json.dumps(out))
