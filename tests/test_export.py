@@ -183,6 +183,9 @@ def test_fps_resamples_the_clip(tmp_path: Path) -> None:
     e = export_gait(BESTS["cma bank"], "bvh", tmp_path / "g.bvh", fps=30)
     assert e.motion.fps == 30 and e.motion.frames == round(e.loop.frames / 2)
     assert "Frame Time: 0.03333333" in (tmp_path / "g.bvh").read_text()
+    fast = export_gait(BESTS["cma bank"], "glb", tmp_path / "g.glb", fps=120)
+    assert fast.motion.frames == 2 * e.loop.frames  # the loop's whole span, up to where the next begins
+    np.testing.assert_allclose(fast.motion.joint_angles[::4], e.motion.joint_angles, atol=1e-9)
 
 
 def _sine_motion(fps: float, seconds: float, hz: float, noise: float = 0.0) -> Motion:

@@ -73,9 +73,7 @@ def gait_clip(motion: Motion, loop: Loop, in_place: bool, fps: float) -> Motion:
     with_next = stop < motion.frames  # the frame after the loop: where the next loop begins
     clip = motion.window(loop.first, stop + 1 if with_next else stop)
     clip = remove_root_motion(clip) if in_place else at_origin(clip)
-    if with_next:
-        clip = clip.window(0, loop.frames)
-    return clip.resampled(fps)
+    return clip.resampled(fps, include_last=not with_next)
 
 
 def export_gait(controller_path: str | Path, fmt: str, out: str | Path, fps: float = DEFAULT_FPS,

@@ -12,7 +12,7 @@ The engine is read in one small adapter function per engine (:func:`_pybullet_po
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -61,14 +61,16 @@ class Motion:
         return Motion(self.fps, self.root_position[first:stop].copy(), self.root_quaternion[first:stop].copy(),
                       self.joint_angles[first:stop].copy(), self.start_s + first / self.fps)
 
-    def resampled(self, fps: float) -> Motion:
+    def resampled(self, fps: float, include_last: bool = True) -> Motion:
         """The clip at ``fps`` frames per second over the same span: angles and positions
         interpolated linearly, the orientation along the shortest arc (slerp); at the clip's
-        own rate, its frames unchanged."""
+        own rate, its frames unchanged. Without ``include_last`` the span stops short of the
+        last frame (for a loop given with the frame after it, where the next loop begins)."""
         if fps == self.fps:
-            return self
+            return self if include_last else self.window(0, self.frames - 1)
         times = self.times
-        out = np.arange(0.0, times[-1] + 1e-9, 1.0 / fps)
+        end = times[-1] + 1e-9 if include_last else times[-1] - 1e-9
+        out = np.arange(0.0, end, 1.0 / fps)
         lerp = lambda a: np.stack([np.interp(out, times, a[:, k]) for k in range(a.shape[1])], axis=1)  # noqa: E731
         quats = Slerp(times, Rotation.from_quat(self.root_quaternion))(out).as_quat()
         return Motion(fps, lerp(self.root_position), quats, lerp(self.joint_angles), self.start_s)
@@ -126,11 +128,8 @@ def _mujoco_pose(base: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     import mujoco
 
     model, data = base._model, base._data
-    addresses = getattr(base, "_export_qpos_addresses", None)
-    if addresses is None:
-        addresses = [int(model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)])
-                     for name in MOTOR_NAMES]
-        base._export_qpos_addresses = addresses
+    addresses = [int(model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)])
+                 for name in MOTOR_NAMES]
     w, x, y, z = data.qpos[3:7]
     return np.array(data.qpos[:3]), np.array([x, y, z, w]), np.array(data.qpos[addresses])
 
@@ -176,12 +175,6 @@ def record(controller: Controller, problem: Problem, seed: int = 0) -> Motion:
 def engine_of(problem: Problem) -> str:
     """The engine a problem's env runs on (its ``engine`` keyword; PyBullet by default)."""
     return str(problem.env_kwargs.get("engine", "pybullet"))
-
-
-def describe_motion(motion: Motion) -> Mapping[str, float]:
-    """Frames, seconds and the root's planar travel (m) of a clip, for messages."""
-    travel = float(np.linalg.norm(motion.root_position[-1, :2] - motion.root_position[0, :2]))
-    return {"frames": motion.frames, "seconds": motion.frames / motion.fps, "travel_m": travel}
 
 
 Y_UP = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
