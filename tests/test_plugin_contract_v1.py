@@ -1,5 +1,5 @@
-"""A plugin written to the previous plugin contract (1, humanoid-crawl 0.1.0: the README of
-2026-12-13 and its ``examples/custom_optimizer.py``) still runs, for at least one minor version,
+"""A plugin written to the previous plugin contract (1, humanoid-crawl 0.1.0: that release's README
+and its ``examples/custom_optimizer.py``) still runs, for at least one minor version,
 with a warning that names the change and the fix (:data:`optimizers.common.plugin.PLUGIN_CONTRACT`)."""
 
 from __future__ import annotations
