@@ -44,4 +44,4 @@ def test_an_installed_plugin_package_lists_runs_compares_and_replays(tmp_path):
     env["PYTHONPATH"] = ""
     out = cli("replay", "run/best.json", "--strip", "strip.png")
     assert out.returncode == 2 and out.stderr.count("\n") == 1
-    assert "made by optimizer 'sine_es' (sine_plugin:SineES), which is not installed here" in out.stderr
+    assert "made by optimizer 'sine_es' ('sine_plugin:SineES'), which is not installed here" in out.stderr

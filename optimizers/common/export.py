@@ -114,9 +114,9 @@ def export_gaits(controller_path: str | Path, outputs: Sequence[tuple[str, Path]
         raise ValueError(f"seed must be an integer >= 0; got {seed!r}")
     controller, problem = load_controller(controller_path, allow_env_ids)
     if env_kwargs:
-        from .replay import _on_another_world
+        from .replay import on_another_world
 
-        problem = _on_another_world(controller, problem, env_kwargs)
+        problem = on_another_world(controller, problem, env_kwargs)
     digest = hashlib.sha256(read_bytes(Path(controller_path))).hexdigest()
     try:
         motion = record(controller, problem, seed)

@@ -37,7 +37,7 @@ def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, f
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0; got {seed!r}")
     if env_kwargs:
-        problem = _on_another_world(controller, problem, env_kwargs)
+        problem = on_another_world(controller, problem, env_kwargs)
     if gif is not None and mp4 is not None:
         raise ValueError("choose one of gif and mp4 (a strip may go with either)")
     if strip is not None:
@@ -83,7 +83,7 @@ def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, f
     return measures
 
 
-def _on_another_world(controller: Any, problem: Any, env_kwargs: Mapping[str, Any]) -> Any:
+def on_another_world(controller: Any, problem: Any, env_kwargs: Mapping[str, Any]) -> Any:
     """``problem`` with ``env_kwargs`` laid over its own, checked: the keywords build an env, and
     a closed-loop controller gets the observation it was made for."""
     other = problem.with_env_kwargs(**env_kwargs)

@@ -55,7 +55,7 @@ from .problem import Budget, EpisodeResult, Problem
 from .provenance import code_commit, machine
 from .records import SESSIONS_FILE, RunResult, read_sessions
 from .results import write_bytes, write_json, write_jsonl
-from .run_files import (RunFileError, exists, printable, read_bytes, read_curve, read_json, read_result,
+from .run_files import (RunFileError, exists, printable, read_bytes, read_json, read_jsonl, read_result,
                         run_dirs as listed_run_dirs)
 from .scenarios import MAX_RUN_SEED, TRAINING_SEED_LIMIT, evaluate_on_scenarios, scenario_seeds
 from .signing import UntrustedFile, check_key, sign, verify
@@ -819,5 +819,6 @@ def _run_trainer(p: Plan, run_dir: Path, *, progress: bool, trust: bool = False)
 
 
 def load_curve(run_dir: Path) -> list[dict[str, Any]]:
-    """A run's ``curve.jsonl``, checked (:func:`~.run_files.read_curve`)."""
-    return read_curve(Path(run_dir))
+    """A run's ``curve.jsonl``: its lines as objects, within the file's size limit (the report
+    reads a folder someone sent with the stricter :func:`~.run_files.read_curve`)."""
+    return read_jsonl(Path(run_dir) / "curve.jsonl")
