@@ -143,17 +143,22 @@ def read_text(path: Path, limit: int | None = None, *, follow: bool = False) -> 
         raise RunFileError(f"{path} is not UTF-8 text (byte {e.start})") from None
 
 
+def _parsed(text: str, where: str) -> Any:
+    """``text`` as JSON, or a :class:`RunFileError` saying what ``where`` (a file, or a file's line) is not."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as e:
+        raise RunFileError(f"{where} is not valid JSON ({e.msg} at line {e.lineno} column {e.colno})") from None
+    except RecursionError:
+        raise RunFileError(f"{where} nests too deep to be a file of this tool") from None
+    except ValueError as e:  # an integer of thousands of digits
+        raise RunFileError(f"{where} is not a file of this tool ({printable(e)})") from None
+
+
 def read_json(path: Path, limit: int | None = None, *, follow: bool = False) -> Any:
     """The JSON document in ``path`` (:func:`read_bytes`'s rules; ``follow`` for a path the user
     named); invalid JSON is refused by name."""
-    try:
-        return json.loads(read_text(path, limit, follow=follow))
-    except json.JSONDecodeError as e:
-        raise RunFileError(f"{path} is not valid JSON ({e.msg} at line {e.lineno} column {e.colno})") from None
-    except RecursionError:
-        raise RunFileError(f"{path} nests too deep to be a file of this tool") from None
-    except ValueError as e:  # an integer of thousands of digits
-        raise RunFileError(f"{path} is not a file of this tool ({printable(e)})") from None
+    return _parsed(read_text(path, limit, follow=follow), str(path))
 
 
 def read_json_if_any(path: Path, limit: int | None = None) -> Any:
@@ -168,14 +173,7 @@ def read_jsonl(path: Path, limit: int | None = None) -> list[dict[str, Any]]:
     for n, line in enumerate(read_text(path, limit).splitlines(), 1):
         if not line.strip():
             continue
-        try:
-            row = json.loads(line)
-        except json.JSONDecodeError as e:
-            raise RunFileError(f"{path}: line {n} is not valid JSON ({e.msg})") from None
-        except RecursionError:
-            raise RunFileError(f"{path}: line {n} nests too deep") from None
-        except ValueError as e:  # an integer of thousands of digits
-            raise RunFileError(f"{path}: line {n} is not a line of this tool ({printable(e)})") from None
+        row = _parsed(line, f"{path}: line {n}")
         if not isinstance(row, dict):
             raise RunFileError(f"{path}: line {n} must be a JSON object; got {_short(row)}")
         rows.append(row)
