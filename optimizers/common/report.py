@@ -80,6 +80,8 @@ def summary_rows(comparison: Comparison) -> list[dict[str, Any]]:
         by_label[r.label].append(r)
     scores = final_scores(comparison)
     iqms, improvements = iqm_intervals(scores), improvement_intervals(scores)
+    moved = transfers(comparison)  # every run's transfer.json, read once for all rows
+    engines = sorted({engine for t in moved.values() for engine in t})
     rows = []
     for label, runs in by_label.items():
         done = [r for r in runs if r.status == "done" and r.run_dir.name in comparison.final]
@@ -92,8 +94,7 @@ def summary_rows(comparison: Comparison) -> list[dict[str, Any]]:
         row |= {"fitness_iqm": iqm.value, "fitness_iqm_low": iqm.low, "fitness_iqm_high": iqm.high}
         row["sim_seconds_median"] = _median_iqr([r.sim_seconds_used for r in done])[0]
         row["wall_seconds_median"] = _median_iqr([r.wall_seconds for r in done])[0]
-        moved = transfers(comparison)
-        for engine in transfer_engines(comparison):
+        for engine in engines:
             for key in ("fitness", "kept"):
                 values = [float(moved[r.run_dir.name][engine][key]) for r in done
                           if engine in moved.get(r.run_dir.name, {})]
