@@ -134,6 +134,15 @@ def test_the_final_evaluation_runs_the_suite_in_both_engines_and_the_transfer_bo
     assert final["suite"]["rough"]["fitness"] == statistics.fmean(engines[e]["suite"]["rough"]["fitness"]
                                                                   for e in CROSS_ENGINES)
     assert "Robustness suite" in (out / "summary.md").read_text()
+    # the summary's table of both engines: each engine's measures and the retentions both ways, as in final.json
+    row = json.loads((out / "summary.json").read_text())[0]
+    assert row["engine_mujoco_robust_fitness_median"] == engines["mujoco"]["robust_fitness"]
+    assert row["engine_pybullet_fitness_median"] == engines["pybullet"]["fitness"]
+    assert row["both_ways_final_median"] == final["transfer"]["both_ways"]
+    assert row["both_ways_robust_median"] == final["robust_transfer"]["both_ways"]
+    table = (out / "summary.md").read_text().split("Both engines", 1)[1]
+    assert "| final fitness in pybullet | final fitness in mujoco |" in table
+    assert 'id="both-engines"' in (out / "report.html").read_text()
 
 
 def test_retention_both_ways_is_the_least_ratio():

@@ -94,6 +94,10 @@ def summary_rows(comparison: Comparison) -> list[dict[str, Any]]:
         row |= {"fitness_iqm": iqm.value, "fitness_iqm_low": iqm.low, "fitness_iqm_high": iqm.high}
         row["sim_seconds_median"] = _median_iqr([r.sim_seconds_used for r in done])[0]
         row["wall_seconds_median"] = _median_iqr([r.wall_seconds for r in done])[0]
+        for key in cross_engine_keys(comparison):
+            values = [_cross_value(comparison.final[r.run_dir.name], key) for r in done]
+            med, q1, q3 = _median_iqr([v for v in values if v is not None and v == v])
+            row |= {f"{key}_median": med, f"{key}_q1": q1, f"{key}_q3": q3}
         for engine in engines:
             for key in ("fitness", "kept"):
                 values = [float(moved[r.run_dir.name][engine][key]) for r in done
@@ -108,6 +112,68 @@ def summary_rows(comparison: Comparison) -> list[dict[str, Any]]:
                         f"p_improvement_over_{other}_high": p.high}
         rows.append(row)
     return rows
+
+
+CROSS_ENGINE_MEASURES = (("fitness", "final fitness"), ("robust_fitness", "robust fitness"))
+"""A cross-engine run's per-engine measures in the summary (``final.json``'s ``engines``): the
+final trials' fitness and the suite's robust fitness, in each engine."""
+CROSS_ENGINE_RETENTIONS = (("transfer", "final"), ("robust_transfer", "robust"))
+"""Its retentions both ways (``final.json``'s ``transfer`` and ``robust_transfer``,
+:func:`~optimizers.common.trials.cross_engine_final.retention_both_ways`): the lower engine's
+measure over the higher's, for the final fitness and the robust fitness."""
+
+
+def cross_engine_keys(comparison: Comparison) -> list[str]:
+    """The summary row keys of the cross-engine runs' per-engine measures and retentions both
+    ways, ``engine_ENGINE_MEASURE`` and ``both_ways_KIND`` (none when no run trained across engines)."""
+    engines = list(dict.fromkeys(e for final in comparison.final.values() if isinstance(final.get("engines"), dict)
+                                 for e in final["engines"]))  # in the problem's order: PyBullet first
+    if not engines:
+        return []
+    return [f"engine_{e}_{m}" for m, _ in CROSS_ENGINE_MEASURES for e in engines] \
+        + [f"both_ways_{kind}" for _, kind in CROSS_ENGINE_RETENTIONS]
+
+
+def _cross_value(final: dict[str, Any], key: str) -> float | None:
+    """A cross-engine summary key's value in one run's ``final.json`` (None where it has none:
+    a one-engine run beside cross-engine ones)."""
+    if key.startswith("both_ways_"):
+        field = {kind: f for f, kind in CROSS_ENGINE_RETENTIONS}[key.removeprefix("both_ways_")]
+        value = final.get(field, {}).get("both_ways") if isinstance(final.get(field), dict) else None
+    else:
+        engines = final.get("engines")
+        engine, _, measure = key.removeprefix("engine_").partition("_")
+        value = engines.get(engine, {}).get(measure) if isinstance(engines, dict) else None
+    return None if value is None else float(value)
+
+
+def cross_engine_columns(comparison: Comparison) -> list[tuple[str, str]]:
+    """(summary row key, column heading) of :func:`cross_engine_keys`, for the Markdown and HTML tables."""
+    names, columns = dict(CROSS_ENGINE_MEASURES), []
+    for key in cross_engine_keys(comparison):
+        if key.startswith("engine_"):
+            engine, _, measure = key.removeprefix("engine_").partition("_")
+            columns.append((key, f"{names[measure]} in {engine}"))
+        else:
+            columns.append((key, f"retention both ways, {key.removeprefix('both_ways_')}"))
+    return columns
+
+
+CROSS_ENGINE_NOTE = ("runs trained across engines: their final trials and suite in each; retention both ways = "
+                     "the lower engine's over the higher's, 1 = as good in each; median [IQR] over seeds")
+
+
+def cross_engine_lines(comparison: Comparison, rows: Sequence[dict[str, Any]]) -> list[str]:
+    """The table of a comparison's cross-engine runs, each measure in each engine and the
+    retentions both ways (none: no lines)."""
+    columns = cross_engine_columns(comparison)
+    if not columns:
+        return []
+    lines = ["", f"Both engines ({CROSS_ENGINE_NOTE}):", "",
+             "| optimizer | " + " | ".join(head for _, head in columns) + " |", "|---|" + "---|" * len(columns)]
+    for r in rows:
+        lines.append(f"| {cell_text(r['optimizer'])} | " + " | ".join(median_cell(r, k) for k, _ in columns) + " |")
+    return lines
 
 
 def format_number(x: float) -> str:
@@ -319,6 +385,7 @@ def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
         cells = [format_number(r[f"suite_{n}_median"]) for n in CONDITIONS]
         cells += [median_cell(r, k) for k in ("robust_fitness", "retention")]
         lines.append(f"| {cell_text(r['optimizer'])} | " + " | ".join(cells) + " |")
+    lines += cross_engine_lines(comparison, rows)
     for engine in transfer_engines(comparison):
         lines += ["", f"Transfer to {engine} (each best replayed there; kept = fitness there / fitness in the "
                   "engine it was trained in; median [IQR] over seeds):", "",

@@ -34,8 +34,8 @@ from ..storage.records import Comparison
 from ..storage.results import write_text
 from ..storage.run_files import check_real_dir, exists, read_bytes, read_comparison, read_run_spec
 from ..trials.robustness import CONDITIONS
-from .report import (COLUMNS, divergences, format_number, improvement_table, interval_cell, median_cell,
-                     separation_note, separation_table, transfer_engines)
+from .report import (COLUMNS, CROSS_ENGINE_NOTE, cross_engine_columns, divergences, format_number, improvement_table,
+                     interval_cell, median_cell, separation_note, separation_table, transfer_engines)
 
 REPORT_FILE = "report.html"
 MEDIA_DIR = "report_media"
@@ -183,6 +183,8 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
                      "error": r.error or "", "fitness": format_number(final["fitness"]) if final else "-",
                      "retention": format_number(final["retention"]) if final and "retention" in final else "-",
                      "spec": json.dumps(specs[r.run_dir.name], indent=2, sort_keys=False)})
+    both = cross_engine_columns(comparison)
+    both_engines = [{"optimizer": r["optimizer"], "cells": [median_cell(r, k) for k, _ in both]} for r in rows]
     engines = transfer_engines(comparison)
     transfer = [{"optimizer": r["optimizer"],
                  "cells": [median_cell(r, f"transfer_{e}_{k}") for e in engines for k in ("fitness", "kept")]}
@@ -207,6 +209,9 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
         "profile": _data_uri(out / "profile.png", "image/png"),
         "conditions": CONDITIONS,
         "robustness": robustness,
+        "both_engines_head": [head for _, head in both],
+        "both_engines": both_engines if both else [],
+        "both_engines_note": CROSS_ENGINE_NOTE[0].upper() + CROSS_ENGINE_NOTE[1:],
         "transfer_engines": engines,
         "transfer": transfer,
         "diverged": [{"run": n, "where": w, "trials": k, "reason": why} for n, w, k, why in divergences(comparison)],
