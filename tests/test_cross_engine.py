@@ -2,11 +2,13 @@
 the fitness their aggregate, every trial charged, bit-identical serial and on the pool; its
 final evaluation in both engines with the transfer both ways; and its bad input, one line."""
 
+import importlib.util
 import json
 import math
 import statistics
 import subprocess
 import sys
+from pathlib import Path
 
 import gymnasium as gym
 import pytest
@@ -20,6 +22,8 @@ from optimizers.common.trials.robustness import CONDITIONS, run_suite
 from optimizers.common.trials.scenarios import evaluate_on_scenarios, scenario_seeds
 
 pytest.importorskip("mujoco")
+
+ROOT = Path(__file__).resolve().parents[1]
 
 TINY_WORLD = {"start_time": 0.5, "start_noise": [0.02, 0.1], "terrain": "rough", "friction_range": [0.5, 1.1],
               "pushes": 20.0, "push_interval": 0.5}
@@ -143,6 +147,20 @@ def test_the_final_evaluation_runs_the_suite_in_both_engines_and_the_transfer_bo
     table = (out / "summary.md").read_text().split("Both engines", 1)[1]
     assert "| final fitness in pybullet | final fitness in mujoco |" in table
     assert 'id="both-engines"' in (out / "report.html").read_text()
+    # the campaign's survivor page (experiments/robust-paper-scale/survivor.py): replay --nominal in each
+    # engine is the suite's nominal trial (else it refuses), the strips stacked, the suite tabled
+    spec = importlib.util.spec_from_file_location("survivor", ROOT / "experiments/robust-paper-scale/survivor.py")
+    survivor = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(survivor)
+    none = tmp_path / "none"
+    assert survivor.main(["--flat", str(none), "--robust", str(none), "--cross", str(out), "--out", str(tmp_path)]) == 0
+    page = (tmp_path / "survivor.md").read_text()
+    assert "cross-engine `cma`, cma-seed0" in page
+    assert f"| rough | {engines['pybullet']['suite']['rough']['fitness']:.4g} | " in page
+    import imageio.v3 as iio
+
+    strips = iio.imread(tmp_path / "survivor.png")
+    assert strips.shape[0] == 2 * 240 and strips.shape[1] == survivor.STRIP_FRAMES * 320
 
 
 def test_retention_both_ways_is_the_least_ratio():

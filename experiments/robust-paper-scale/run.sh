@@ -17,7 +17,9 @@
 #   4. the cross-engine problem: ga:integral, ga:sensory, 3 seeds, the paper budget
 #      (cross-engine.toml); its final evaluations hold both engines' suites already;
 #   5. verdict.md (verdict.py: the six rows stated in the README, exact two-sided permutation
-#      tests, Holm's correction over them), written anew each time from the runs' files.
+#      tests, Holm's correction over them), written anew each time from the runs' files;
+#   6. survivor.md and survivor.png (survivor.py): the gait of the highest lower engine's robust
+#      fitness, its strip in each engine and its suite table (two trials, seconds).
 # Arguments go to both compares (flags win over the TOML files): e.g. `--workers 2`. For a dry run
 # of the whole pipeline at a toy size into another folder (not the campaign):
 #     OUT=/tmp/rps FLAT=/tmp/flat bash experiments/robust-paper-scale/run.sh --budget 200 --seeds 1 ...
@@ -73,3 +75,6 @@ step go "$OUT/cross-engine" "${HC[@]}" compare --config $HERE/cross-engine.toml 
 # 5. Written anew each time from the runs' files (instant); a run not yet measured is named in it.
 "$PY" $HERE/verdict.py --flat "$FLAT" --flat-mujoco "$OUT/flat-mujoco" --robust "$OUT/robust" \
     --cross "$OUT/cross-engine" --out "$OUT/verdict.md" || exit 1
+# 6. The surviving gait's strips and suite table, anew each time (two 20 s trials).
+"$PY" $HERE/survivor.py --flat "$FLAT" --flat-mujoco "$OUT/flat-mujoco" --robust "$OUT/robust" \
+    --cross "$OUT/cross-engine" --out "$OUT" || exit 1

@@ -27,7 +27,7 @@ import math
 import statistics
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -63,6 +63,10 @@ class Gait:
     """The suite's nominal condition (the paper's exact trial) per engine."""
     trained: float
     """The robust fitness of the problem it was trained on: its engine's, or the engines' aggregate."""
+    run_dir: Path | None = None
+    """Its run folder (its ``best.json``)."""
+    suites: dict[str, dict] = field(default_factory=dict)
+    """The robustness suite per engine, as in ``final.json``: {condition: {fitness, distance, ...}}."""
 
     @property
     def both_ways(self) -> float:
@@ -89,7 +93,7 @@ def _one_engine(run_dir: Path, final: dict, transfer_dir: Path) -> Gait | None:
         return None
     return Gait(run_dir.name, {"pybullet": final["robust_fitness"], "mujoco": mujoco["robust_fitness"]},
                 {"pybullet": final["suite"]["nominal"]["fitness"], "mujoco": mujoco["suite"]["nominal"]["fitness"]},
-                final["robust_fitness"])
+                final["robust_fitness"], run_dir, {"pybullet": final["suite"], "mujoco": mujoco["suite"]})
 
 
 def _cross(run_dir: Path, final: dict) -> Gait | None:
@@ -98,20 +102,24 @@ def _cross(run_dir: Path, final: dict) -> Gait | None:
             or any("fitness" not in e.get("suite", {}).get("nominal", {}) for e in engines.values()):
         return None
     return Gait(run_dir.name, {e: float(engines[e]["robust_fitness"]) for e in engines},
-                {e: float(engines[e]["suite"]["nominal"]["fitness"]) for e in engines}, final["robust_fitness"])
+                {e: float(engines[e]["suite"]["nominal"]["fitness"]) for e in engines}, final["robust_fitness"],
+                run_dir, {e: engines[e]["suite"] for e in engines})
 
 
-def gaits(folder: Path, kind: str, labels: Sequence[str],
+def gaits(folder: Path, kind: str, labels: Sequence[str] | None,
           flat_mujoco: Path = FLAT_MUJOCO) -> tuple[dict[str, list[Gait]], list[str]]:
     """Each label's measured gaits in ``folder`` (``kind``: flat, robust or cross; a flat run's
-    MuJoCo suite is in ``flat_mujoco``), and the runs left out (and why)."""
-    out: dict[str, list[Gait]] = {label: [] for label in labels}
+    MuJoCo suite is in ``flat_mujoco``; ``labels`` None: every method there), and the runs left
+    out (and why)."""
+    out: dict[str, list[Gait]] = {label: [] for label in labels or ()}
     left: list[str] = []
     if not folder.is_dir():
         return out, [f"{folder} (not made yet)"]
     comparison, unfinished = load_finished(folder, evaluate_missing=False)
     left += [f"{folder.name}/{name} (unfinished)" for name in unfinished]
     for r in comparison.runs:
+        if labels is None:
+            out.setdefault(r.label, [])
         if r.label not in out:
             continue
         final = comparison.final.get(r.run_dir.name)
@@ -198,6 +206,23 @@ def verdict_markdown(groups: dict[str, dict[str, list[Gait]]], left: Sequence[st
     return "\n".join(lines) + "\n"
 
 
+GROUPS = (("flat", "flat", ("ga:integral", "cma")),
+          ("robust", "robust", ("ga:integral", "ga:sensory", "cma")),
+          ("cross-engine", "cross", ("ga:integral", "ga:sensory")))
+"""The campaign's groups: (name, kind, methods)."""
+
+
+def campaign_gaits(flat: Path = FLAT, flat_mujoco: Path = FLAT_MUJOCO, robust: Path = ROBUST,
+                   cross: Path = CROSS, every_method: bool = False) -> tuple[dict[str, dict[str, list[Gait]]], list[str]]:
+    """Every measured gait of the campaign, {group: {method: gaits}}, and the runs left out (and
+    why): of the methods of :data:`GROUPS`, or with ``every_method`` of whatever the folders hold."""
+    groups, left = {}, []
+    for (group, kind, labels), folder in zip(GROUPS, (flat, robust, cross)):
+        groups[group], missing = gaits(folder, kind, None if every_method else labels, flat_mujoco)
+        left += missing
+    return groups, left
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--flat", type=Path, default=FLAT, help="the flat runs (default experiments/paper-budget)")
@@ -206,13 +231,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--cross", type=Path, default=CROSS)
     parser.add_argument("--out", type=Path, default=HERE / "verdict.md")
     args = parser.parse_args(argv)
-    groups, left = {}, []
     try:
-        for group, folder, kind, labels in (("flat", args.flat, "flat", ("ga:integral", "cma")),
-                                            ("robust", args.robust, "robust", ("ga:integral", "ga:sensory", "cma")),
-                                            ("cross-engine", args.cross, "cross", ("ga:integral", "ga:sensory"))):
-            groups[group], missing = gaits(folder, kind, labels, args.flat_mujoco)
-            left += missing
+        groups, left = campaign_gaits(args.flat, args.flat_mujoco, args.robust, args.cross)
     except ValueError as e:  # a malformed file: one line naming it
         parser.error(str(e))
     write_text(args.out, verdict_markdown(groups, left))

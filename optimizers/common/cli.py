@@ -183,6 +183,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--env-kw", action="append", type=_key_value, default=[], metavar="KEY=VALUE",
                    help="environment keyword over the file's own, e.g. terrain=rough: the gait on another world "
                         "(repeatable)")
+    p.add_argument("--nominal", action="store_true",
+                   help="on the problem's nominal world (the suite's: no start noise, rough ground, friction range "
+                        "or pushes), before any --env-kw")
     _add_allow_env_id(p)
 
     p = sub.add_parser("export", help="a saved controller's gait as a looping clip for animation tools: BVH, "
@@ -484,7 +487,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     outputs = [str(x) for x in (args.gif, args.mp4, args.strip) if x is not None]
     measures = replay(args.controller, gif=args.gif, mp4=args.mp4, fps=args.fps, strip=args.strip,
                       strip_frames=args.strip_frames, allow_env_ids=tuple(args.allow_env_id), seed=args.seed,
-                      env_kwargs=dict(args.env_kw), follow=True)
+                      env_kwargs=dict(args.env_kw), follow=True, nominal=args.nominal)
     for line in measures.get("sensors", []):  # a closed-loop graph: what it reads and where it sends it
         say(line)
     if "diverged" in measures:

@@ -25,7 +25,8 @@ start time, which its never-negative fitness does not tell."""
 
 def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, fps: int = 15,
            strip: Path | None = None, strip_frames: int = 6, allow_env_ids: tuple[str, ...] = (),
-           seed: int = 0, env_kwargs: Mapping[str, Any] | None = None, follow: bool = False) -> dict[str, Any]:
+           seed: int = 0, env_kwargs: Mapping[str, Any] | None = None, follow: bool = False,
+           nominal: bool = False) -> dict[str, Any]:
     """Run one trial of the controller in ``path`` on the problem it was made for; return its
     measures (and, for a sensory graph, ``sensors``: a line per sensor node, what it reads and
     where its edges go, which the command prints).
@@ -33,7 +34,12 @@ def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, f
     ``seed`` is the trial's reset seed: on a varied world (``--problem robust``) it draws the
     start, the ground, the friction and the pushes. ``env_kwargs`` are laid over the file's
     own, to watch a gait on another world, e.g. ``{"terrain": "rough"}`` for one evolved on
-    the flat (a closed-loop controller only on a world with the same observation).
+    the flat (a closed-loop controller only on a world with the same observation). ``nominal``
+    first takes the problem's nominal world, the robustness suite's ``nominal`` condition
+    (:func:`~optimizers.common.trials.robustness.nominal_problem`: no start noise, rough ground,
+    friction range or pushes; a cross-engine problem's first engine, PyBullet), so that a gait
+    trained on varied worlds is seen on the paper's exact trial; ``env_kwargs`` then go over it
+    (``{"engine": "mujoco"}``: the same in the twin).
 
     With ``gif`` or ``mp4``, frames from the following camera are written there; with
     ``strip``, a PNG of ``strip_frames`` frames side by side, from the start to the end of
@@ -49,6 +55,10 @@ def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, f
     controller, problem = load_controller(path, allow_env_ids, follow)  # follow: a path the user named
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0; got {seed!r}")
+    if nominal:
+        from ..trials.robustness import nominal_problem
+
+        problem = nominal_problem(problem)
     if env_kwargs:
         problem = on_another_world(controller, problem, env_kwargs)
     if gif is not None and mp4 is not None:

@@ -1,0 +1,137 @@
+"""What a surviving gait looks like (issue 51, item 4): the campaign's best gait by robust
+fitness, a strip of it in each engine side by side, and its suite table.
+
+    python experiments/robust-paper-scale/survivor.py            # from the repository's root
+    python experiments/robust-paper-scale/survivor.py --flat F --flat-mujoco M --robust R --cross C --out DIR
+
+It reads the gaits ``verdict.py`` reads (every measured run of the three folders, each with the
+robustness suite in both engines; of any method there, not only the verdict's) and writes ``survivor.md`` and ``survivor.png`` into ``--out`` (default:
+this folder). Unlike ``verdict.py`` it simulates: two trials, one in each engine, to draw them.
+
+**Which gait.** The highest *lower engine's* robust fitness: for each gait the lesser of its
+robust fitness in PyBullet and in MuJoCo (the suite's median over its eight varied conditions),
+so the gait chosen is the one that walks best in whichever engine treats it worse. The issue
+asks what a gait that survives looks like; a gait robust in one engine only does not survive the
+change of engine, and ranking by PyBullet's number alone would pick it. Ties keep the first in
+the groups' order (flat, robust, cross-engine; seeds ascending).
+
+**The strips.** Its best.json replayed on its problem's nominal world (``replay --nominal``: the
+suite's ``nominal`` condition, the paper's exact start on the flat plane, where the robust
+fitness's conditions each change one thing), once in PyBullet (top) and once in the MuJoCo twin
+(bottom), :data:`STRIP_FRAMES` frames from start to end of the 20 s trial at equal steps; each
+trial's efficiency is checked against the suite's own ``nominal`` entry, so the picture is the
+trial the table scores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from optimizers.common.gaits.replay import replay, write_png  # noqa: E402
+from optimizers.common.storage.results import write_text  # noqa: E402
+from optimizers.common.trials.robustness import CONDITIONS  # noqa: E402
+from verdict import CROSS, FLAT, FLAT_MUJOCO, HERE, ROBUST, Gait, campaign_gaits  # noqa: E402
+
+ENGINES = ("pybullet", "mujoco")
+STRIP_FRAMES = 6
+"""Frames a strip, start to end (the report's and ``replay --strip``'s default)."""
+
+
+def survivor(groups: dict[str, dict[str, list[Gait]]]) -> tuple[str, str, Gait] | None:
+    """(group, method, gait) of the highest lower engine's robust fitness; None without a gait."""
+    best: tuple[str, str, Gait] | None = None
+    for group, methods in groups.items():
+        for method, found in methods.items():
+            for g in found:
+                score = min(g.robust[e] for e in ENGINES)
+                if math.isfinite(score) and (best is None or score > min(best[2].robust[e] for e in ENGINES)):
+                    best = (group, method, g)
+    return best
+
+
+def _cell(condition: dict) -> str:
+    if "fitness" not in condition:
+        return f"skipped ({condition.get('skipped', 'not run')})"
+    text = f"{condition['fitness']:.4g}"
+    return text + (f" ({condition['diverged']} diverged)" if condition.get("diverged") else "")
+
+
+def survivor_markdown(group: str, method: str, g: Gait, png: str, seen: dict[str, dict]) -> str:
+    """The page: which gait and why, the strips, its suite table in both engines."""
+    lower = min(g.robust[e] for e in ENGINES)
+    lines = [f"# The surviving gait: {group} `{method}`, {g.run}", "",
+             "Written by `python experiments/robust-paper-scale/survivor.py` from the runs' files (README, "
+             "*Files*): the campaign's gait of the highest lower engine's robust fitness, "
+             f"{lower:.4g} (PyBullet {g.robust['pybullet']:.4g}, MuJoCo {g.robust['mujoco']:.4g}; transfer "
+             f"retention both ways {g.both_ways:.3f}; the moonshot's measure, the lower engine's robust fitness "
+             f"over the PyBullet nominal one, {g.survival:.3f}, against its 0.9).", "",
+             f"![{g.run} in PyBullet (top) and MuJoCo (bottom)]({png})", "",
+             f"Top: PyBullet; bottom: the MuJoCo twin. Each the nominal trial (the paper's exact start on the flat "
+             f"plane, {seen[ENGINES[0]]['time']:.0f} s), {STRIP_FRAMES} frames from start to end: efficiency "
+             + ", ".join(f"{seen[e]['efficiency']:.4g} in {e}" for e in ENGINES)
+             + ", each the suite's `nominal` entry below.", "",
+             "Its robustness suite (fitness, the mean over the condition's episodes; robust = median over the "
+             "conditions but nominal):", "",
+             "| condition | PyBullet | MuJoCo |", "|---|---|---|"]
+    for c in CONDITIONS:
+        lines.append(f"| {c} | " + " | ".join(_cell(g.suites[e].get(c, {})) for e in ENGINES) + " |")
+    lines.append("| **robust fitness** | " + " | ".join(f"**{g.robust[e]:.4g}**" for e in ENGINES) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def draw(g: Gait, png: Path) -> dict[str, dict]:
+    """The strips of ``g`` in both engines, stacked into ``png``; the two trials' measures.
+    ValueError when a trial is not the suite's nominal one (the picture would not be the scored trial)."""
+    import imageio.v3 as iio
+    import numpy as np
+
+    seen, images = {}, []
+    with tempfile.TemporaryDirectory() as tmp:
+        for e in ENGINES:
+            strip = Path(tmp) / f"{e}.png"
+            seen[e] = replay(g.run_dir / "best.json", strip=strip, strip_frames=STRIP_FRAMES, nominal=True,
+                             env_kwargs={"engine": e})
+            images.append(iio.imread(strip))
+            scored = g.suites[e]["nominal"]["fitness"]
+            if seen[e]["efficiency"] != scored:
+                raise ValueError(f"{g.run_dir}: its nominal trial in {e} scores {seen[e]['efficiency']!r}, its suite "
+                                 f"{scored!r}: the run's files are not of this code")
+    write_png(png, np.concatenate(images, axis=0))
+    return seen
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--flat", type=Path, default=FLAT, help="the flat runs (default experiments/paper-budget)")
+    parser.add_argument("--flat-mujoco", type=Path, default=FLAT_MUJOCO, help="their copies with the MuJoCo suite")
+    parser.add_argument("--robust", type=Path, default=ROBUST)
+    parser.add_argument("--cross", type=Path, default=CROSS)
+    parser.add_argument("--out", type=Path, default=HERE, help="where survivor.md and survivor.png go")
+    args = parser.parse_args(argv)
+    try:
+        groups, _ = campaign_gaits(args.flat, args.flat_mujoco, args.robust, args.cross, every_method=True)
+        found = survivor(groups)
+        if found is None:
+            print("survivor: no gait is measured in both engines yet; nothing written")
+            return 0
+        group, method, g = found
+        args.out.mkdir(parents=True, exist_ok=True)
+        seen = draw(g, args.out / "survivor.png")
+    except ValueError as e:  # a malformed file, or runs of other code: one line naming it
+        parser.error(str(e))
+    write_text(args.out / "survivor.md", survivor_markdown(group, method, g, "survivor.png", seen))
+    print(f"wrote {args.out / 'survivor.md'} and survivor.png: {group} {method} {g.run}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
