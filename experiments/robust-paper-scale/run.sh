@@ -21,8 +21,11 @@
 #   6. survivor.md and survivor.png (survivor.py): the gait of the highest lower engine's robust
 #      fitness, its strip in each engine and its suite table (two trials, seconds).
 # Arguments go to both compares (flags win over the TOML files): e.g. `--workers 2`. For a dry run
-# of the whole pipeline at a toy size into another folder (not the campaign):
-#     OUT=/tmp/rps FLAT=/tmp/flat bash experiments/robust-paper-scale/run.sh --budget 200 --seeds 1 ...
+# of the whole pipeline at a toy size into another folder (not the campaign; about 6 minutes):
+#     OUT=/tmp/rps SUITE_EPISODES=1 bash experiments/robust-paper-scale/run.sh --budget 480 --seeds 1 \
+#         --episode-seconds 4 --option ga:integral.population_size=4 --option ga:integral.survivors=2 \
+#         --option ga:integral.offspring_per_survivor=1 --option ga:sensory.population_size=4 \
+#         --option ga:sensory.survivors=2 --option ga:sensory.offspring_per_survivor=1
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 if [ "$(uname -m)" = x86_64 ] && grep -qw avx2 /proc/cpuinfo 2>/dev/null; then
