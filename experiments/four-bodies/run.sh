@@ -7,11 +7,17 @@
 #
 #     bash experiments/four-bodies/run.sh                     # on this machine
 #     bash experiments/four-bodies/run.sh --trust-checkpoint  # on another (see experiments/README.md)
+#
+# Arguments go to every compare (flags win). A dry run of the whole pipeline at a toy size into
+# another folder (not the campaign):
+#     OUT=/tmp/fb bash experiments/four-bodies/run.sh --budget 480 --seeds 1 --episode-seconds 4 \
+#         --option ga:integral.population_size=4 --option ga:integral.survivors=2 \
+#         --option ga:integral.offspring_per_survivor=1
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 PY=${PYTHON:-.venv/bin/python}
 HC=("$PY" -m optimizers.common.cli)
-FB=experiments/four-bodies
+FB=${OUT:-experiments/four-bodies}
 EXTRA=("$@")
 
 CAMPAIGN=four-bodies
@@ -37,4 +43,4 @@ for best in $FB/*/ga-integral-seed*/best.json; do
     run=$(dirname "$best")
     "${HC[@]}" replay "$best" --strip "$run/strip.png" || echo "$CAMPAIGN: no strip of $run" >&2
 done
-"$PY" $FB/analyse.py $FB || exit 1
+"$PY" experiments/four-bodies/analyse.py $FB || exit 1
