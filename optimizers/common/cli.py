@@ -206,9 +206,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="environment keyword over the file's own, e.g. engine=mujoco (repeatable)")
     _add_allow_env_id(p)
 
-    p = sub.add_parser("plot", help="fitness curves of run folders")
+    p = sub.add_parser("plot", help="fitness curves of run folders (median and IQR band an optimiser)")
     p.add_argument("runs", nargs="+", type=Path, help="run folders")
     p.add_argument("--out", type=Path, default=Path("curves.png"))
+    p.add_argument("--log-x", action="store_true", help="simulated seconds on a log axis (default: linear)")
+    p.add_argument("--log-y", action="store_true", help="fitness on a log axis (default: linear)")
+    p.add_argument("--table", type=Path, metavar="MD",
+                   help="also write who leads at which sample budget: each optimiser's median best so far "
+                        "[IQR] at the --at budgets, as Markdown (docs/comparing.md)")
+    p.add_argument("--at", type=float, nargs="+", metavar="SIM_S",
+                   help="the table's sample budgets, simulated s (default: 0.1, 0.25, 0.5, 0.75 and 1 times the "
+                        "runs' budget); drawn as dotted lines with --table")
 
     p = sub.add_parser("summary", help="table and plot of a compare folder's finished runs, running nothing")
     p.add_argument("folder", type=Path, help="a compare --out folder")
@@ -527,8 +535,21 @@ def cmd_plot(args: argparse.Namespace) -> int:
     missing = [str(r) for r in args.runs if not (r / "curve.jsonl").exists()]
     if missing:
         raise ValueError(f"not run folders (no curve.jsonl): {', '.join(missing)}")
-    plot_curves(args.runs, args.out)
+    marks: list[float] = []
+    if args.table:
+        from .reporting.sample_budgets import default_budgets, leaders_markdown
+
+        marks = list(args.at) if args.at else default_budgets(args.runs)
+        table = leaders_markdown(args.runs, marks)
+    elif args.at:
+        raise ValueError("--at gives the budgets of --table's table; give --table MD too")
+    plot_curves(args.runs, args.out, log_x=args.log_x, marks=marks, log_y=args.log_y)
     print(f"wrote {args.out}")
+    if args.table:
+        from .storage.results import write_text
+
+        write_text(args.table, table)
+        print(f"wrote {args.table}")
     return 0
 
 

@@ -431,9 +431,15 @@ def _best_so_far_on(grid: np.ndarray, curve: list[dict[str, Any]], key: str) -> 
     return np.where(inside, y[np.clip(idx, 0, None)], np.nan)
 
 
-def plot_curves(run_dirs: Sequence[Path], path: Path, key: str = "best", title: str = "") -> None:
+def plot_curves(run_dirs: Sequence[Path], path: Path, key: str = "best", title: str = "", log_x: bool = False,
+                marks: Sequence[float] = (), log_y: bool = False) -> None:
     """Fitness against simulated seconds: per optimiser, the median over its runs and the
-    interquartile band. Runs are grouped by the ``label`` in their ``result.json``/``run.json``."""
+    interquartile band. Runs are grouped by the ``label`` in their ``result.json``/``run.json``.
+    ``log_x``: simulated seconds on a log axis, from the earliest point of any run (a sample-
+    efficiency comparison's early budgets, where a GA's first generation and an RL agent's first
+    evaluation lie, take a decade of their own); ``marks``: dotted vertical lines at these
+    simulated seconds (the sample budgets of :func:`.sample_budgets.leaders_markdown`'s table);
+    ``log_y``: fitness on a log axis (methods a decade apart stay readable; a zero is not drawn)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -449,7 +455,9 @@ def plot_curves(run_dirs: Sequence[Path], path: Path, key: str = "best", title: 
     fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
     end = max((c[-1]["sim_seconds"] for curves in groups.values() for c in curves), default=1.0)
     points = [c["sim_seconds"] for curves in groups.values() for curve in curves for c in curve]
-    grid = np.union1d(np.linspace(0, end, 300), points)  # every run's own points, its last one included
+    start = min((p for p in points if p > 0), default=min(1.0, end))
+    even = np.geomspace(start, max(end, start), 300) if log_x else np.linspace(0, end, 300)
+    grid = np.union1d(even, points)  # every run's own points, its last one included
     for label, curves in sorted(groups.items()):
         ys = np.array([_best_so_far_on(grid, c, key) for c in curves])
         with warnings.catch_warnings():  # before a run's first point its curve is NaN: "all-NaN slice"
@@ -457,8 +465,17 @@ def plot_curves(run_dirs: Sequence[Path], path: Path, key: str = "best", title: 
             q1, med, q3 = np.nanpercentile(ys, [25, 50, 75], axis=0)
         line, = ax.plot(grid, med, label=f"{label} (n={len(curves)})")
         ax.fill_between(grid, q1, q3, color=line.get_color(), alpha=0.2, linewidth=0)
-    ax.set_xlabel("simulated seconds of budget spent")
-    ax.set_ylabel(f"{key} fitness so far")
+    for s in marks:
+        ax.axvline(s, color="0.5", linestyle=":", linewidth=0.8)
+    if log_x:
+        from matplotlib.ticker import FuncFormatter
+
+        ax.set_xscale("log")
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:,.0f}"))
+    if log_y:
+        ax.set_yscale("log")
+    ax.set_xlabel("simulated seconds of budget spent" + (" (log scale)" if log_x else ""))
+    ax.set_ylabel(f"{key} fitness so far" + (" (log scale)" if log_y else ""))
     ax.set_title(title or "fitness over simulated time")
     _finish(fig, ax, bool(groups), path)
 
