@@ -193,45 +193,84 @@ def test_a_coordinate_sweep_tunes_one_knob_at_a_time_from_the_last_choice(tmp_pa
 
 def test_the_fairness_rules_sweeps_are_valid_and_name_their_reasons():
     """Each method's two knobs (docs/fairness.md): grids with the default first inside their bounds,
-    every setting a valid run of the quick budget; PPO's second knob is its reward's energy weight."""
-    from optimizers.common.running.fairness import RULE
+    every setting a valid run of each campaign's sweep budget; every RL agent's second knob is its
+    reward's energy weight; paper-budget-v2 tunes exactly its three methods."""
+    from optimizers.common.running.fairness import CAMPAIGNS, RULE
     from optimizers.common.running.runner import RunSpec, parse_entry, plan
     from optimizers.common.running.sweep import check_extension
 
-    assert set(RULE) == {"ga:integral", "cma", "ppo"}
-    assert RULE["ppo"].knobs[1].name == "reward_energy_weight"
-    for entry, tuning in RULE.items():
-        grid = {k.name: list(k.grid) for k in tuning.knobs}
-        check_extension(grid, {k.name: k.bounds for k in tuning.knobs})
-        name, preset = parse_entry(entry)
-        for k in tuning.knobs:
-            assert k.why and k.bounds_why
-            for v in (*k.grid, *k.bounds):
-                plan(RunSpec(name, Problem(), Budget.parse("quick"), SWEEP_SEED_BASE, preset, {k.name: v}))
+    assert set(RULE) == {"ga:integral", "cma", "ppo", "sac"}
+    assert CAMPAIGNS["paper-budget-v2"].methods == ("ga:integral", "cma", "ppo")
+    for rl in ("ppo", "sac"):
+        assert RULE[rl].knobs[1].name == "reward_energy_weight"
+    for campaign in CAMPAIGNS.values():
+        for entry in campaign.methods:
+            tuning = RULE[entry]
+            grid = {k.name: list(k.grid) for k in tuning.knobs}
+            check_extension(grid, {k.name: k.bounds for k in tuning.knobs})
+            name, preset = parse_entry(entry)
+            for k in tuning.knobs:
+                assert k.why and k.bounds_why
+                for v in (*k.grid, *k.bounds):
+                    plan(RunSpec(name, Problem(), Budget.parse(campaign.sweep_budget), SWEEP_SEED_BASE, preset,
+                                 {k.name: v}))
+
+
+def test_a_campaign_refuses_a_method_the_rule_does_not_tune():
+    from optimizers.common.running.fairness import CAMPAIGNS, Campaign
+
+    with pytest.raises(ValueError, match="no rule for ga:annealed; methods with one: ga:integral, cma, ppo, sac"):
+        Campaign("experiments/x", ("ga:annealed", "cma"), "quick", "quick", "why")
+    with pytest.raises(ValueError, match="tunes ga:integral, cma, ppo; got 'sac'"):
+        CAMPAIGNS["paper-budget-v2"].sweep_args("sac")
+
+
+def _markdown_rows(text: str, first_cell: str) -> list[list[str]]:
+    """The rows of the table whose header's first cell is ``first_cell``, as stripped cells."""
+    lines = text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(f"| {first_cell} |"))
+    rows = []
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        rows.append([c.strip() for c in line.strip().strip("|").split("|")])
+    return rows
 
 
 def test_the_rule_in_the_docs_the_campaign_and_the_code_agree():
-    """docs/fairness.md's table, the campaign's runner and README commands are the rule the code
-    holds (optimizers/common/running/fairness.py): the same knobs in the same order, grids and bounds."""
+    """docs/fairness.md's tables, each campaign's runner and README commands are the rule the code
+    holds (optimizers/common/running/fairness.py): the same knobs in the same order, grids and
+    bounds; the same methods a campaign, at the same budgets; and no campaign sweeps a method it
+    does not name."""
     import shlex
     from pathlib import Path
 
-    from optimizers.common.running.fairness import RULE, SWEEP_SEEDS, VERDICT_SEEDS
+    from optimizers.common.running.fairness import CAMPAIGNS, RULE, SWEEP_SEEDS
 
     root = Path(__file__).resolve().parents[1]
-    rows = [[c.strip() for c in line.strip().strip("|").split("|")]
-            for line in (root / "docs/fairness.md").read_text().split("\n## The first edition")[0].splitlines()
-            if line.startswith("| `")]  # the second edition's table, not the first edition's below it
+    doc = (root / "docs/fairness.md").read_text().split("\n## The first edition")[0]  # not the first edition's
     documented = [(m.strip("`"), k.strip("`"), [float(v) for v in grid.split(",")],
-                   tuple(float(b) for b in bounds.split(" to "))) for m, k, grid, bounds, *_ in rows]
+                   tuple(float(b) for b in bounds.split(" to ")))
+                  for m, k, grid, bounds, *_ in _markdown_rows(doc, "method")]
     assert documented == [(t.entry, k.name, [float(v) for v in k.grid], tuple(float(b) for b in k.bounds))
                           for t in RULE.values() for k in t.knobs]
-    runner = (root / "experiments/paper-budget-v2/run.sh").read_text()
-    readme = (root / "experiments/paper-budget-v2/README.md").read_text().replace(" \\\n      ", " ")
-    for entry, tuning in RULE.items():
-        args = shlex.join(tuning.sweep_args(f"experiments/paper-budget-v2/sweep-{entry.split(':')[0]}"))
-        assert f'"${{HC[@]}}" {args} ' in runner
-        assert f"humanoid-crawl {args}\n" in readme
-    compare = f"compare ga:integral cma ppo --budget paper --seeds {VERDICT_SEEDS} --config " \
-              "experiments/paper-budget-v2/tuned.toml --out experiments/paper-budget-v2"
-    assert compare in runner and compare in readme and f"--seeds {SWEEP_SEEDS} " in runner
+
+    def seconds(cell: str) -> float:
+        return Budget.parse(cell.split(" (")[0].replace(",", "")).sim_seconds
+
+    campaigns = {name.strip("`"): (tuple(m.strip("`") for m in methods.split(", ")), seconds(sweep), seconds(budget),
+                                   why.replace("`", ""))
+                 for name, methods, sweep, budget, why in _markdown_rows(doc, "campaign")}
+    assert campaigns == {name: (c.methods, Budget.parse(c.sweep_budget).sim_seconds, Budget.parse(c.budget).sim_seconds,
+                                c.sweep_budget_why) for name, c in CAMPAIGNS.items()}
+    for campaign in CAMPAIGNS.values():
+        runner = (root / campaign.folder / "run.sh").read_text()
+        readme = (root / campaign.folder / "README.md").read_text().replace(" \\\n      ", " ")
+        for entry in campaign.methods:
+            args = shlex.join(campaign.sweep_args(entry))
+            assert f'"${{HC[@]}}" {args} ' in runner
+            assert f"humanoid-crawl {args}\n" in readme
+        for entry in set(RULE) - set(campaign.methods):
+            assert f" sweep {entry} " not in runner and f"sweep-{entry.split(':')[0]}" not in runner
+        compare = shlex.join(campaign.compare_args())
+        assert compare in runner and compare in readme and f"--seeds {SWEEP_SEEDS} " in runner

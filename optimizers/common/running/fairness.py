@@ -1,5 +1,5 @@
-"""The fairness rule, second edition (docs/fairness.md): which knobs each method of the
-paper-budget comparison tunes, their grids and bounds, and the sweep that tunes them.
+"""The fairness rule, second edition (docs/fairness.md): which knobs each method tunes, their
+grids and bounds, the sweep that tunes them, and which methods each campaign tunes at which budget.
 
 Every method tunes the two knobs its own practice tunes first; for a reinforcement-learning
 agent one of them is its reward's energy weight (:attr:`optimizers.ppo.PPOConfig.reward_energy_weight`),
@@ -8,9 +8,12 @@ its fitness (efficiency = distance / (energy + k), §3) are the same for every m
 change. Each knob's grid starts with its default and is extended by doubling or halving past a
 chosen edge value until the choice is interior or the knob's bound is reached
 (:mod:`optimizers.common.running.sweep`); the knobs are tuned one at a time (``--coordinate``), the one
-the first edition swept first, so its runs are reused. Sweeps run at :data:`SWEEP_BUDGET` on
-:data:`SWEEP_SEEDS` seeds from :data:`~optimizers.common.running.sweep.SWEEP_SEED_BASE`; the choice is the
-sweep's rule (highest median final fitness; ties keep the default).
+the first edition swept first, so its runs are reused. Sweeps run at their campaign's
+:attr:`Campaign.sweep_budget` (:data:`SWEEP_BUDGET`, ``quick``, unless the campaign says
+otherwise, and why) on :data:`SWEEP_SEEDS` seeds from
+:data:`~optimizers.common.running.sweep.SWEEP_SEED_BASE`; the choice is the sweep's rule (highest
+median final fitness; ties keep the default). :data:`RULE` holds every method's knobs;
+:data:`CAMPAIGNS` names the methods each campaign tunes.
 """
 
 from __future__ import annotations
@@ -18,7 +21,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 SWEEP_BUDGET = "quick"
-"""The budget preset of every tuning run (30,000 simulated s)."""
+"""The default budget of a tuning run (30,000 simulated s; the second edition's, issue 46); a
+campaign may name its own (:attr:`Campaign.sweep_budget`)."""
 SWEEP_SEEDS = 2
 """Seeds a setting (100 and 101: never a comparison's)."""
 VERDICT_SEEDS = 5
@@ -47,14 +51,15 @@ class Tuning:
     knobs: tuple[Knob, Knob]
     practice: str
 
-    def sweep_args(self, out: str) -> list[str]:
-        """The ``humanoid-crawl sweep`` arguments of this method's tuning into ``out``."""
+    def sweep_args(self, out: str, budget: str = SWEEP_BUDGET) -> list[str]:
+        """The ``humanoid-crawl sweep`` arguments of this method's tuning into ``out``, at
+        ``budget`` (a preset name or simulated seconds, as ``--budget`` takes it)."""
         args = ["sweep", self.entry]
         for k in self.knobs:
             args += ["--grid", f"{k.name}=[{','.join(f'{v:g}' for v in k.grid)}]"]
         for k in self.knobs:
             args += ["--extend", f"{k.name}=[{k.bounds[0]:g},{k.bounds[1]:g}]"]
-        return args + ["--coordinate", "--budget", SWEEP_BUDGET, "--seeds", str(SWEEP_SEEDS), "--out", out]
+        return args + ["--coordinate", "--budget", budget, "--seeds", str(SWEEP_SEEDS), "--out", out]
 
 
 RULE: dict[str, Tuning] = {
@@ -92,5 +97,70 @@ RULE: dict[str, Tuning] = {
              "trades energy for distance as distance / (energy + k) does at a gait of efficiency w, and 6.4e-3 "
              "is the first doubling past the best efficiency any run here has reached (0.0042)"),
     ), "PPO's: the learning rate and the reward"),
+    "sac": Tuning("sac", (
+        Knob("learning_rate", (3e-4, 1.5e-4, 6e-4), (1.875e-5, 1.2e-3),
+             "Adam's step size for the actor, the critics and the entropy coefficient (rl-zoo3's lin_3e-4, "
+             "decaying to 0 over the budget), searched by rl-zoo3's SAC sampler (sample_sac_params) as by its "
+             "PPO one: the optimiser's step size, which the other searched settings (batch, train_freq, tau) "
+             "leave in place",
+             "the farthest halving and doubling of rl-zoo3's 3e-4 inside rl-zoo3's own search range for SAC's "
+             "learning rate, 1e-5 to 2e-3 log-uniform (rl_zoo3/hyperparams_opt.py, 2.9.2): 1.875e-5, a "
+             "sixteenth; 1.2e-3, four times"),
+        Knob("reward_energy_weight", (1e-4, 5e-5, 2e-4), (1.25e-5, 6.4e-3),
+             "the reward's price of energy, SAC's surrogate of the efficiency it is judged on, as PPO's; the "
+             "reward is the setting SAC's own authors found it most sensitive to (Haarnoja et al. 2018, Soft "
+             "Actor-Critic, §5.2: the reward's scale), and the env's 1e-4 was never tuned for that fitness",
+             "as PPO's: 1.25e-5, an eighth of the default; 6.4e-3, the first doubling past the best efficiency "
+             "any run here has reached (0.0042)"),
+    ), "SAC's: the learning rate and the reward"),
 }
-"""The tuned knobs of the paper-budget comparison's methods, each method's in tuning order."""
+"""Every method's tuned knobs, each method's in tuning order; a campaign tunes those it names
+(:data:`CAMPAIGNS`)."""
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """A comparison tuned by the rule: the methods it tunes (keys of :data:`RULE`), where its
+    sweeps and its comparison go, and at which budgets (preset names or simulated seconds, as
+    ``--budget`` takes them)."""
+
+    folder: str
+    """The campaign's folder, relative to the repository's root; each method's sweep goes to
+    ``FOLDER/sweep-<optimiser>``."""
+    methods: tuple[str, ...]
+    budget: str
+    """The comparison's budget."""
+    sweep_budget: str
+    sweep_budget_why: str
+    """Why the sweeps run at :attr:`sweep_budget`."""
+
+    def __post_init__(self) -> None:
+        unknown = [m for m in self.methods if m not in RULE]
+        if unknown:
+            raise ValueError(f"campaign {self.folder}: no rule for {', '.join(unknown)}; methods with one: "
+                             f"{', '.join(RULE)}")
+
+    def sweep_folder(self, entry: str) -> str:
+        """Where ``entry``'s sweep goes: ``FOLDER/sweep-<optimiser>`` (the preset left out)."""
+        return f"{self.folder}/sweep-{entry.split(':')[0]}"
+
+    def sweep_args(self, entry: str) -> list[str]:
+        """The ``humanoid-crawl sweep`` arguments of ``entry``'s tuning for this campaign."""
+        if entry not in self.methods:
+            raise ValueError(f"campaign {self.folder} tunes {', '.join(self.methods)}; got {entry!r}")
+        return RULE[entry].sweep_args(self.sweep_folder(entry), self.sweep_budget)
+
+    def compare_args(self) -> list[str]:
+        """The ``humanoid-crawl compare`` arguments of the campaign's comparison, at the tuned settings."""
+        return ["compare", *self.methods, "--budget", self.budget, "--seeds", str(VERDICT_SEEDS),
+                "--config", f"{self.folder}/tuned.toml", "--out", self.folder]
+
+
+CAMPAIGNS: dict[str, Campaign] = {
+    "paper-budget-v2": Campaign(
+        "experiments/paper-budget-v2", ("ga:integral", "cma", "ppo"), "paper", SWEEP_BUDGET,
+        "the second edition's rule (issue 46): quick, a seventh of the comparison's budget, what a sweep of 18 "
+        "to 46 runs can afford"),
+}
+"""The campaigns tuned by the rule, by name: paper-budget-v2 tunes exactly its three methods at
+``quick``."""
