@@ -43,6 +43,7 @@ nav:
       - Sweeps: results/sweeps.md
       - paper-budget: results/paper-budget.md
       - paper-budget-v2: results/paper-budget-v2.md
+      - sample-efficiency: results/sample-efficiency.md
       - robust-paper-scale: results/robust-paper-scale.md
       - paper-figures: results/paper-figures.md
       - flail-100nm: results/flail-100nm.md

@@ -74,6 +74,8 @@ CAMPAIGNS = (
              files=("paper-budget/verdict.md", "paper-budget/summary.md", "paper-budget/runs.md")),
     Campaign("paper-budget-v2", "paper-budget-v2: the paper-budget verdict by the fairness rule's second edition",
              readme="paper-budget-v2/README.md"),
+    Campaign("sample-efficiency", "sample-efficiency: GA, CMA-ES, PPO and SAC where RL's sample efficiency should show",
+             readme="sample-efficiency/README.md"),
     Campaign("robust-paper-scale", "robust-paper-scale: robust and cross-engine training at the paper budget",
              readme="robust-paper-scale/README.md"),
     Campaign("paper-figures", "paper-figures: the paper's figures at its scale",

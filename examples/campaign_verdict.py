@@ -1,6 +1,7 @@
 """A comparison's verdict on claims stated before its runs, each with its direction: ``verdict.md``.
 
     python examples/campaign_verdict.py experiments/paper-budget                    # the claims below
+    python examples/campaign_verdict.py experiments/sample-efficiency --claims sample-efficiency
     python examples/campaign_verdict.py experiments/quick-paper --claim "ga > ppo" --claim "ga > cma"
 
 A claim ``"X > Y"`` says that X's runs end above Y's. It reads the finished runs and their
@@ -19,7 +20,9 @@ against 3 it is 0.1, and no row can hold.
 
 ``PAPER_BUDGET_CLAIMS`` are the paper-budget campaign's, stated on 2026-12-20 while its first
 run was under way (from the ``quick`` comparison, where the GA's runs beat every CMA-ES and PPO
-run): the paper's GA, at its best variant, ends above both baselines.
+run): the paper's GA, at its best variant, ends above both baselines. ``SAMPLE_EFFICIENCY_CLAIMS``
+are the sample-efficiency campaign's (issue 47; ``experiments/sample-efficiency/README.md``),
+stated on 2026-12-24 before any of its runs: ``--claims sample-efficiency``.
 """
 
 from __future__ import annotations
@@ -37,6 +40,20 @@ from paper_claims import ALPHA, RULE_TEXT, TABLE_HEAD, Finding, between, finding
 
 PAPER_BUDGET_CLAIMS = ("ga:integral > ppo", "ga:integral > cma")
 """The claims the paper-budget campaign (``experiments/paper-budget``) is judged on."""
+SAMPLE_EFFICIENCY_CLAIMS = ("ga:integral > sac", "ga:integral > ppo", "sac > ppo")
+"""The claims the sample-efficiency campaign (``experiments/sample-efficiency``, issue 47) is
+judged on, stated before its runs: the GA ends above both RL agents at 12,000 simulated s, and
+SAC, off-policy, above PPO (Haarnoja et al. 2018, *Soft Actor-Critic*, Fig. 1: SAC above PPO
+on both humanoid tasks). Three claims, six rows: 6 x 0.0079 = 0.048 <= 0.05, so six clean separations
+of 5 runs against 5 all hold after Holm; a fourth claim (eight rows) could not hold even clean,
+0.0079 > 0.05 / 8, which is why ``cma`` is in the comparison and its curves but not in the family."""
+CLAIM_SETS = {"paper-budget": PAPER_BUDGET_CLAIMS, "sample-efficiency": SAMPLE_EFFICIENCY_CLAIMS}
+"""The claim sets stated before their campaigns' runs, by name (``--claims``)."""
+STATED = {PAPER_BUDGET_CLAIMS: "The claims stated before the baselines' paper-budget runs (`PAPER_BUDGET_CLAIMS`; "
+                               "README, *Tuning*)",
+          SAMPLE_EFFICIENCY_CLAIMS: "The claims stated before the sample-efficiency campaign's runs "
+                                    "(`SAMPLE_EFFICIENCY_CLAIMS`; its README, *The verdict, stated before any run*)"}
+"""How ``verdict.md`` names each claim set's origin."""
 MEASURES = {"fitness": "final fitness (training world, replayed)",
             "robust_fitness": "robust fitness (out-of-sample worlds)"}
 """``final.json`` keys judged, and their names in ``verdict.md``."""
@@ -88,9 +105,12 @@ def verdicts(comparison: Comparison, claims: Sequence[str]) -> tuple[list[Findin
     return judge(out), list(dict.fromkeys(lacking))
 
 
-def verdict_markdown(found: Sequence[Finding], omitted: Sequence[str], stated_before: bool) -> str:
-    origin = ("The claims stated before the baselines' paper-budget runs (`PAPER_BUDGET_CLAIMS`; README, *Tuning*)"
-              if stated_before else "Claims given on the command line (not known to have been stated before the runs)")
+def verdict_markdown(found: Sequence[Finding], omitted: Sequence[str], stated_before: bool | str) -> str:
+    """``verdict.md``'s text; ``stated_before``: True for ``PAPER_BUDGET_CLAIMS``, a claim set's
+    origin sentence (:data:`STATED`), or False for claims of the command line."""
+    if stated_before is True:
+        stated_before = STATED[PAPER_BUDGET_CLAIMS]
+    origin = stated_before or "Claims given on the command line (not known to have been stated before the runs)"
     lines = [f"{origin}, judged by the rule of `examples/campaign_verdict.py` and docs/fairness.md. "
              "Values: median [IQR] (n runs).", "", *TABLE_HEAD]
     lines += [finding_row(f) for f in found]
@@ -114,8 +134,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("folder", type=Path, help="a comparison folder (compare's --out)")
     parser.add_argument("--claim", action="append", metavar="'X > Y'",
                         help=f"a claim, repeatable (default: {'; '.join(PAPER_BUDGET_CLAIMS)})")
+    parser.add_argument("--claims", choices=sorted(CLAIM_SETS),
+                        help="a claim set stated before its campaign's runs, instead of --claim "
+                             "(default: paper-budget)")
     args = parser.parse_args(argv)
-    claims = tuple(args.claim or PAPER_BUDGET_CLAIMS)
+    if args.claim and args.claims:
+        parser.error("give either --claim or --claims, not both")
+    claims = tuple(args.claim or CLAIM_SETS[args.claims or "paper-budget"])
     try:
         # evaluate_missing=False: a campaign under way may be evaluating a run that just finished
         comparison, unfinished = load_finished(args.folder, evaluate_missing=False)
@@ -123,7 +148,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as e:
         parser.error(str(e))
     omitted = left_out(comparison, unfinished=unfinished) + lacking
-    write_text(args.folder / "verdict.md", verdict_markdown(found, omitted, stated_before=claims == PAPER_BUDGET_CLAIMS))
+    write_text(args.folder / "verdict.md", verdict_markdown(found, omitted, stated_before=STATED.get(claims, False)))
     print(f"wrote {args.folder / 'verdict.md'}")
     return 0
 

@@ -142,3 +142,33 @@ def test_the_readme_quotes_the_paper_budget_verdict_as_verdict_md_has_it():
         assert f"p = {p}" in text and f"{adjusted} after Holm" in text
         if not any(c[8].startswith("holds") for c in rows):
             assert re.search(r"not separated|no row is separated", text) and "holds" not in text
+
+
+def test_the_sample_efficiency_claims_are_judged_by_name_and_name_their_origin(quick, capsys):
+    """``--claims sample-efficiency`` judges the claims its README states (six rows; the folder's
+    missing ``ga:integral`` and ``sac`` runs give rows not judged), and refuses mixing with --claim."""
+    assert campaign_verdict.main([str(quick), "--claims", "sample-efficiency"]) == 0
+    text = (quick / "verdict.md").read_text()
+    assert text.startswith("The claims stated before the sample-efficiency campaign's runs")
+    assert [(c, m) for c, m, _ in _verdicts(quick)] == [
+        (c, m) for c in campaign_verdict.SAMPLE_EFFICIENCY_CLAIMS for m in (FINAL, ROBUST_FITNESS)]
+    assert "not yet: 6 of 6 rows not judged" in text
+    with pytest.raises(SystemExit):
+        campaign_verdict.main([str(quick), "--claims", "sample-efficiency", "--claim", "ga > ppo"])
+    assert "give either --claim or --claims, not both" in capsys.readouterr().err
+    readme = (ROOT / "experiments/sample-efficiency/README.md").read_text()
+    stated = readme[readme.index("## The verdict, stated before any run"):]
+    stated = stated[:stated.index("\n## ", 1)]
+    assert tuple(re.findall(r"^\d\. `([^`]+)`", stated, re.M)) == campaign_verdict.SAMPLE_EFFICIENCY_CLAIMS
+
+
+def test_six_clean_rows_of_five_runs_all_hold_and_eight_cannot():
+    """Why the sample-efficiency family has three claims (two measures each): with 5 runs
+    against 5, six clean separations all hold after Holm (6 x 0.0079 <= 0.05), eight cannot."""
+    from paper_claims import between, judge
+
+    above, below = [2.0, 2.1, 2.2, 2.3, 2.4], [1.0, 1.1, 1.2, 1.3, 1.4]
+    for rows, holds in ((6, True), (8, False)):
+        found = judge([between(f"a{i} > b{i}", "fitness", ("a", above), ("b", below), higher=True)
+                       for i in range(rows)])
+        assert all(f.verdict.startswith("holds") == holds for f in found), [f.verdict for f in found]

@@ -201,6 +201,7 @@ def test_the_fairness_rules_sweeps_are_valid_and_name_their_reasons():
 
     assert set(RULE) == {"ga:integral", "cma", "ppo", "sac"}
     assert CAMPAIGNS["paper-budget-v2"].methods == ("ga:integral", "cma", "ppo")
+    assert CAMPAIGNS["sample-efficiency"].methods == ("ga:integral", "cma", "ppo", "sac")
     for rl in ("ppo", "sac"):
         assert RULE[rl].knobs[1].name == "reward_energy_weight"
     for campaign in CAMPAIGNS.values():

@@ -161,6 +161,12 @@ CAMPAIGNS: dict[str, Campaign] = {
         "experiments/paper-budget-v2", ("ga:integral", "cma", "ppo"), "paper", SWEEP_BUDGET,
         "the second edition's rule (issue 46): quick, a seventh of the comparison's budget, what a sweep of 18 "
         "to 46 runs can afford"),
+    "sample-efficiency": Campaign(
+        "experiments/sample-efficiency", ("ga:integral", "cma", "ppo", "sac"), "12000", "12000",
+        "the comparison's own budget: a setting's worth depends on the budget it is given (SAC's learning rate "
+        "decays to 0 over it; CMA-ES's step size and the GA's mutation trade exploration for generations), and the "
+        "comparison asks what each method reaches at 12,000 s, so it is tuned for 12,000 s; quick (30,000 s) "
+        "would also cost SAC 3.3 hours a sweep run instead of 1.3"),
 }
 """The campaigns tuned by the rule, by name: paper-budget-v2 tunes exactly its three methods at
-``quick``."""
+``quick``; sample-efficiency (issue 47) its four at its own 12,000 simulated s."""
