@@ -55,8 +55,8 @@ if [ -f $SE/.step-done ]; then
 fi
 # Written anew each time from the runs' files (instant); a run left out is named in verdict.md.
 "$PY" examples/campaign_verdict.py $SE --claims sample-efficiency || exit 1
-RUNS=()
-for run in $SE/*-seed*; do [ -f "$run/curve.jsonl" ] && RUNS+=("$run"); done
+RUNS=()  # the finished runs only (result.json and no failed.txt): a run under way would pull its medians back
+for run in $SE/*-seed*; do [ -f "$run/result.json" ] && [ ! -f "$run/failed.txt" ] && RUNS+=("$run"); done
 if [ ${#RUNS[@]} -gt 0 ]; then
     "${HC[@]}" plot "${RUNS[@]}" --out $SE/curves.png --log-x --log-y --table $SE/curves.md || exit 1
 fi
