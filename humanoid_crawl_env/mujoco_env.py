@@ -41,7 +41,7 @@ import numpy as np
 from .body import NUM_MOTORS
 from .body_env import CONTACT_GROUPS, ENGINE_LACKS, HumanoidCrawlBodyEnv
 from .mujoco_twin import build_model, mujoco, set_heights, whole_body_com
-from .muscles import MAX_SHORTENING_VELOCITY, NUM_MUSCLES, metabolic_power, muscle_mjcf, optimal_lengths
+from .muscles import MAX_SHORTENING_VELOCITY, NUM_MUSCLES, metabolic_powers, muscle_mjcf, optimal_lengths
 from .injury import BACK_PRICE, HEAD_FORCE_THRESHOLD, HEAD_PRICE
 from .terrain import ROUGH_HALF_SIZE, ROUGH_SAMPLES_PER_WAVELENGTH, Ground, rough_heights
 
@@ -155,6 +155,10 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlBodyEnv):
         if self.actuation == "muscle":
             self._max_speed = MAX_SHORTENING_VELOCITY * optimal_lengths()
             """m/s, each muscle's maximal shortening speed (Minetti & Alexander's v_max)."""
+            self._muscle_rows = (np.empty((self.frame_skip, self._model.na)), np.empty((self.frame_skip, self._model.nu)),
+                           np.empty((self.frame_skip, NUM_MOTORS)))
+            """A control step's activations, tendon velocities and joint torques, one row a physics
+            step: kept as ``mj_step`` leaves them and tallied once the control step is done."""
         self._ground = Ground((), self.terrain, slope)
         self._grounds = [g for g in (mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_GEOM, name)
                                      for name in ("floor", "rough")) if g >= 0]
@@ -240,13 +244,15 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlBodyEnv):
     def _simulate_body(self, pushes: Any, injury: Any) -> None:
         """:meth:`_simulate` with the passive joint torques (:mod:`.joint_springs`, of the state
         before each physics step, in ``qfrc_applied``) and, under muscles, the tally of both
-        energies after each physics step: metabolic (J, :func:`~.muscles.metabolic_power` of the
+        energies after each physics step: metabolic (J, :func:`~.muscles.metabolic_powers` of the
         activations and tendon velocities ``mj_step`` leaves) and mechanical (N·m·s, abs of the
         muscles' joint torques, ``qfrc_actuator``)."""
         model, data, springs, dt = self._model, self._data, self.springs, self.physics_dt
         muscle = self.actuation == "muscle"
-        metabolic = mechanical = 0.0
-        for k in range(self._substeps, self._substeps + self.frame_skip):
+        if muscle:
+            acts, speeds, torques = self._muscle_rows
+            joint_torques = data.qfrc_actuator[6:6 + NUM_MOTORS]  # a view: it reads what each mj_step leaves
+        for i, k in enumerate(range(self._substeps, self._substeps + self.frame_skip)):
             if springs is not None:
                 data.qfrc_applied[6:6 + NUM_MOTORS] = springs.torques(data.qpos[7:7 + NUM_MOTORS],
                                                                       data.qvel[6:6 + NUM_MOTORS])
@@ -257,13 +263,18 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlBodyEnv):
             if pushed:
                 data.xfrc_applied[self._pelvis, :3] = 0.0
             if muscle:
-                metabolic += metabolic_power(data.act, data.actuator_velocity, self.muscle_forces, self._max_speed) * dt
-                mechanical += float(np.abs(data.qfrc_actuator[6:6 + NUM_MOTORS]).sum()) * dt
+                acts[i], speeds[i], torques[i] = data.act, data.actuator_velocity, joint_torques
             if injury is not None:
                 injury.after_step()
         self._substeps += self.frame_skip
-        self._step_metabolic = metabolic
-        self._mechanical_energy += mechanical
+        if muscle:  # summed step by step in the order of the steps, as a running tally would
+            metabolic = mechanical = 0.0
+            for power, work in zip(metabolic_powers(acts, speeds, self.muscle_forces, self._max_speed).tolist(),
+                                   np.abs(torques).sum(axis=1).tolist()):
+                metabolic += power * dt
+                mechanical += work * dt
+            self._step_metabolic = metabolic
+            self._mechanical_energy += mechanical
 
     def _muscle_step_energy(self) -> float:
         return self._step_metabolic

@@ -339,6 +339,15 @@ def metabolic_power(activation: np.ndarray, velocity: np.ndarray, forces: np.nda
     """W, the whole body's metabolic power by Minetti & Alexander (1997) (module docstring):
     ``activation`` (0..1), tendon ``velocity`` (m/s, positive when lengthening, MuJoCo's sign),
     peak ``forces`` (N) and maximal shortening speeds ``max_speed`` (m/s), per muscle."""
-    x = np.minimum(np.maximum(-np.asarray(velocity) / max_speed, 0.0), 1.0)
+    return float(metabolic_powers(np.asarray(activation)[None], np.asarray(velocity)[None], forces, max_speed)[0])
+
+
+def metabolic_powers(activation: np.ndarray, velocity: np.ndarray, forces: np.ndarray,
+                     max_speed: np.ndarray) -> np.ndarray:
+    """W, :func:`metabolic_power` of each row of ``activation`` and ``velocity`` (``(steps,
+    muscles)``: one row a physics step), in one pass over the rows: a row's value is the one
+    :func:`metabolic_power` gives it alone, bit for bit (the same operations element by element,
+    each row summed on its own)."""
+    x = np.minimum(np.maximum(-velocity / max_speed, 0.0), 1.0)
     phi = (0.054 + 0.506 * x + 2.46 * x * x) / (1.0 - 1.13 * x + 12.8 * x * x - 1.64 * x * x * x)
-    return float(np.sum(np.asarray(activation) * forces * max_speed * phi))
+    return np.sum(activation * forces * max_speed * phi, axis=1)

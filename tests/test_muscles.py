@@ -186,3 +186,19 @@ def test_a_muscle_action_of_the_wrong_size_is_refused():
     with pytest.raises(ValueError, match=r"Expected \(40,\), found \(20,\): the action has one value per muscle"):
         env.step(np.zeros(20))
     env.close()
+
+
+def test_the_metabolic_tally_of_a_control_step_is_each_physics_steps_power_bit_for_bit():
+    """The env tallies a control step's physics steps in one pass (``metabolic_powers``); each row
+    must be what ``metabolic_power`` gives that step alone, shortening, lengthening and isometric."""
+    from humanoid_crawl_env.muscles import metabolic_power, metabolic_powers, optimal_lengths
+
+    rng = np.random.default_rng(5)
+    acts = rng.uniform(0.0, 1.0, (16, NUM_MUSCLES))
+    speeds = rng.normal(0.0, 0.5, (16, NUM_MUSCLES))
+    speeds[3] = 0.0
+    forces = rng.uniform(100.0, 3000.0, NUM_MUSCLES)
+    max_speed = MAX_SHORTENING_VELOCITY * optimal_lengths()
+    rows = metabolic_powers(acts, speeds, forces, max_speed)
+    assert rows.tolist() == [metabolic_power(a, v, forces, max_speed) for a, v in zip(acts, speeds)]
+    assert rows[3] == pytest.approx(0.054 * float(np.sum(acts[3] * forces * max_speed)))  # isometric: 5.4 %
