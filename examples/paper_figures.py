@@ -2,6 +2,7 @@
 
     python examples/paper_figures.py                      # the small scale, 3 seeds (default)
     python examples/paper_figures.py --scale paper --seeds 3 --ray-address auto
+    python examples/paper_figures.py --scale paper --fig4-seeds 10 --fig7-seeds 6   # seeds 0 .. N-1 a figure
 
 Two comparisons (``optimizers.compare``), each preset x each seed, into ``--out``:
 
@@ -204,6 +205,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--scale", choices=sorted(SCALES), default="small", metavar="{small,paper}",
                         help="small (default; see the module docstring) or paper (§2.3)")
     parser.add_argument("--seeds", type=int, help="seeds per preset, 0 .. N-1 (default 3)")
+    parser.add_argument("--fig4-seeds", type=int, help="seeds of Fig. 4's preset (default: --seeds)")
+    parser.add_argument("--fig7-seeds", type=int, help="seeds of each of Fig. 7's presets (default: --seeds)")
     parser.add_argument("--out", type=Path, default=Path("results/paper_figures"))
     parser.add_argument("--evaluator", choices=("serial", "process", "ray"), help="default process")
     parser.add_argument("--workers", type=int, help="worker processes / Ray actors (default: one per core)")
@@ -216,20 +219,24 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     scale = SCALES[args.scale]
     seeds = scale.seeds if args.seeds is None else args.seeds
-    if seeds < 1:
-        parser.error(f"--seeds must be >= 1; got {seeds}")
+    per_figure = {"fig4": seeds if args.fig4_seeds is None else args.fig4_seeds,
+                  "fig7": seeds if args.fig7_seeds is None else args.fig7_seeds}
+    for flag, n in (("--seeds", seeds), ("--fig4-seeds", per_figure["fig4"]), ("--fig7-seeds", per_figure["fig7"])):
+        if n < 1:
+            parser.error(f"{flag} must be >= 1; got {n}")
     where = {"evaluator": args.evaluator or ("ray" if args.ray_address else scale.evaluator),
              "workers": args.workers, "ray_address": args.ray_address, "progress": not args.no_progress,
              "trust_checkpoint": args.trust_checkpoint}
     runs = args.out / f"runs-{args.scale}"
     print(f"{args.scale} scale: population {scale.population}, {scale.generations} generations, "
-          f"{scale.episode_seconds:g} s trials, {seeds} seed(s), budget {scale.budget_().sim_seconds:g} sim s "
+          f"{scale.episode_seconds:g} s trials, {per_figure['fig4']} seed(s) for Fig. 4 and {per_figure['fig7']} a "
+          f"preset for Fig. 7, budget {scale.budget_().sim_seconds:g} sim s "
           f"per run ({scale.sim_seconds_per_run():g} needed); runs in {runs}")
 
     previous = stop_signals_as_interrupts()  # SIGTERM stops a run as Ctrl-C does; the same command resumes it
     try:
-        fig4 = run_figure(FIG4_PRESETS, scale, seeds, runs / "fig4", **where)
-        fig7 = run_figure(FIG7_PRESETS, scale, seeds, runs / "fig7", **where)
+        fig4 = run_figure(FIG4_PRESETS, scale, per_figure["fig4"], runs / "fig4", **where)
+        fig7 = run_figure(FIG7_PRESETS, scale, per_figure["fig7"], runs / "fig7", **where)
     except KeyboardInterrupt as e:
         print("paper_figures: interrupted; rerun the same command to resume", file=sys.stderr)
         return interrupted_exit_code(e)
@@ -238,9 +245,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    suffix = f"({args.scale} scale: population {scale.population}, {seeds} seed(s))"
-    plot_fig4(fig4, args.out / "fig4.png", f"Fig. 4: fitness = distance {suffix}")
-    plot_fig7(fig7, args.out / "fig7.png", f"Fig. 7: fitness = efficiency {suffix}")
+    def suffix(figure: str) -> str:
+        return f"({args.scale} scale: population {scale.population}, {per_figure[figure]} seed(s))"
+
+    plot_fig4(fig4, args.out / "fig4.png", f"Fig. 4: fitness = distance {suffix('fig4')}")
+    plot_fig7(fig7, args.out / "fig7.png", f"Fig. 7: fitness = efficiency {suffix('fig7')}")
     write_table(fig7, fig4, args.out / "paper_table.md", args.scale)
     write_claims(fig4, fig7, args.out / "claims.md", args.scale)
     print(f"wrote {args.out / 'fig4.png'}, {args.out / 'fig7.png'}, {args.out / 'paper_table.md'}, "

@@ -54,6 +54,17 @@ def test_tiny_scale_draws_both_figures_and_the_table(tmp_path):
     assert paper_figures.main(["--scale", "tiny", "--out", str(out), "--no-progress"]) == 0
     assert {f: _stamp(f) for f in files} == before
 
+    # more seeds for one figure (the added seeds a clean separation needs): its new run is made,
+    # every finished run reused, the other figure left as it was
+    assert paper_figures.main(["--scale", "tiny", "--out", str(out), "--no-progress", "--fig4-seeds", "2"]) == 0
+    assert {f: _stamp(f) for f in files} == before
+    assert json.loads((runs / "fig4" / "ga-distance-seed1" / "result.json").read_text())["status"] == "done"
+    assert not (runs / "fig7" / "ga-efficiency-seed1").exists()
+    verdicts = [line.rstrip(" |").split(" | ")[-1] for line in (out / "claims.md").read_text().splitlines()
+                if line.startswith("| ") and not line.startswith("| claim")]
+    assert not any(v.startswith("not judged") for v in verdicts[:2])  # Fig. 4's two rows, now of 2 runs
+    assert verdicts[2:] == ["not judged: 1 and 1 finished runs (2 each needed)"] * 12
+
 
 def _fake_run(scale: paper_figures.Scale, preset: str) -> tuple[OscillatorGA, float]:
     """The harness's ask/tell loop for one run at ``scale``, with made-up fitness instead of
