@@ -1,4 +1,4 @@
-"""What an action drives: the 20 torque motors or the 40 muscles, as a controller sees it.
+"""What an action drives: the 20 torque motors or the 46 muscles, as a controller sees it.
 
 A controller's outputs are one number per entry of the env's action: a motor's torque as a
 fraction of its strength, in [-1, 1] (``actuation="torque"``, the paper's body), or a muscle's
@@ -12,7 +12,8 @@ torque on the left knee joint"): a right output follows a left partner. For moto
 partner is the mirror motor, times its mirror sign (and times -1 when antisymmetric). A muscle
 cannot pull negatively, so the opposite torque on the right knee is the right knee's other
 muscle pulling as the left one does: antisymmetric, a right muscle follows its mirror's
-antagonist (the left extensor drives the right flexor). The mid-line outputs (waist, neck) stay
+antagonist (the left extensor drives the right flexor; a biarticular muscle's antagonist is
+:data:`~.muscles.BIARTICULAR_ANTAGONISTS`'). The mid-line outputs (waist, neck) stay
 free in either layout.
 """
 
@@ -25,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from .body import MIRROR_INDEX, MIRROR_SIGN, MOTOR_NAMES
-from .muscles import MUSCLE_MIRROR_INDEX, MUSCLE_NAMES, MUSCLES
+from .muscles import MUSCLE_ANTAGONIST_INDEX, MUSCLE_MIRROR_INDEX, MUSCLE_NAMES, MUSCLES
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,10 +72,9 @@ def _torque_layout() -> ActionLayout:
 
 
 def _muscle_layout() -> ActionLayout:
-    by_motor = {(m.motor, m.sign): m.index for m in MUSCLES}
     right = np.array([m.index for m in MUSCLES if m.motor.startswith("right_")])
     mirror = MUSCLE_MIRROR_INDEX[right]
-    antagonist = np.array([by_motor[MUSCLES[i].motor, -MUSCLES[i].sign] for i in mirror])
+    antagonist = MUSCLE_ANTAGONIST_INDEX[mirror]
     ones = np.ones(len(right))
     return ActionLayout("muscle", MUSCLE_NAMES, 0.0, right, mirror, ones, antagonist, ones)
 

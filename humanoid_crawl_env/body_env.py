@@ -49,7 +49,8 @@ from .directed import (DEFAULT_HEADING_WINDOW, DEFAULT_TURN_TRANSLATION_WEIGHT, 
                        directed_fitnesses, pelvis_heading)
 from .divergence import divergence_reason
 from .joint_springs import JointSprings, SpringSpec, joint_springs as make_springs
-from .muscles import MUSCLE_NAMES, NUM_MUSCLES, peak_forces, peak_torques
+from .muscle_strength import ForceSpec, muscle_peak_forces
+from .muscles import MUSCLE_NAMES, NUM_MUSCLES
 from .tally import DEFAULT_EFFICIENCY_K, DEFAULT_START_TIME, EpisodeTally, safe_efficiency, step_energy
 from .terrain import (DEFAULT_ROUGH_AMPLITUDE, DEFAULT_ROUGH_WAVELENGTH, DEFAULT_SLOPE_DEGREES, TERRAINS,
                       Ground)
@@ -331,10 +332,10 @@ class HumanoidCrawlBodyEnv(gym.Env, EzPickle):
     The default body is the paper's: 20 torque motors of equal strength. ``joint_strength="human"``
     gives each motor its human joint's peak torque (:mod:`.human_strength`, cited per value);
     ``joint_springs`` adds passive joint torques at every physics step, never charged as energy
-    (:mod:`.joint_springs`); ``actuation="muscle"`` (``engine="mujoco"``) drives the joints with 40
-    MuJoCo muscles on tendons (:mod:`.muscles`): the action is then ``Box(0, 1, (40,))``, one
-    excitation per muscle, and the observation ends with the 40 tendon lengths (m), lengthening
-    velocities (m/s) and activations (0..1), ``(173,)`` (``(179,)`` with ``contact_sensors``).
+    (:mod:`.joint_springs`); ``actuation="muscle"`` (``engine="mujoco"``) drives the joints with 46
+    MuJoCo muscles on tendons, 6 of them biarticular (:mod:`.muscles`): the action is then ``Box(0, 1, (46,))``, one
+    excitation per muscle, and the observation ends with the 46 tendon lengths (m), lengthening
+    velocities (m/s) and activations (0..1), ``(191,)`` (``(197,)`` with ``contact_sensors``).
 
     ## Starting State
     Standing upright at the origin facing +x, every joint at 0 rad and at rest, 5 mm above
@@ -392,7 +393,7 @@ class HumanoidCrawlBodyEnv(gym.Env, EzPickle):
     | ``joint_strength`` | 50.0 | 0 .. 1000 N·m each | N·m at every motor; ``"human"`` (per-joint human peaks, :mod:`.human_strength`); or 20 numbers, or {joint or motor name: N·m} |
     | ``joint_springs`` | None | None, ``"human"``, {joint or motor: [N·m/rad, N·m·s/rad]} | passive joint torques added at every physics step, never charged as energy (:mod:`.joint_springs`) |
     | ``actuation`` | ``"torque"`` | ``"torque"``, ``"muscle"`` | the paper's torque motors, or MuJoCo's muscles (``engine="mujoco"`` only; :mod:`.muscles`) |
-    | ``muscle_forces`` | None | None, {muscle name: N in [0, 1e5]} | with ``actuation="muscle"``: peak isometric forces laid over those derived from ``joint_strength`` |
+    | ``muscle_forces`` | None (``"gait2392"``) | None, ``"gait2392"``, ``"joint_strength"``, {muscle name: N in [0, 1e5]} | with ``actuation="muscle"``: the peak isometric forces, from OpenSim's gait2392 scaled to our body (the muscles it lacks: from ``joint_strength``), or all from ``joint_strength``, or single muscles laid over the default (:mod:`.muscle_strength`) |
     | ``energy_weight`` | 1e-4 | finite, >= 0 | m per N·m·s charged by the reward (per J of metabolic energy under muscles) |
     | ``efficiency_k`` | 1000.0 | finite, > 0 | N·m·s, the k of distance / (energy + k) (J under muscles: :data:`DEFAULT_METABOLIC_K`) |
     | ``start_time`` | 2.0 | finite, >= 0 | s; when the start point and the start heading are taken (§2.4) |
@@ -471,7 +472,7 @@ class HumanoidCrawlBodyEnv(gym.Env, EzPickle):
         contact_sensors: bool = False,
         actuation: str = "torque",
         joint_springs: SpringSpec = None,
-        muscle_forces: dict[str, float] | None = None,
+        muscle_forces: ForceSpec = None,
         turn_translation_weight: float = DEFAULT_TURN_TRANSLATION_WEIGHT,
         heading_window: float = DEFAULT_HEADING_WINDOW,
     ) -> None:
@@ -554,7 +555,7 @@ class HumanoidCrawlBodyEnv(gym.Env, EzPickle):
         self._check_engine()
         if actuation == "muscle":
             human = isinstance(joint_strength, str) and joint_strength == "human"
-            self.muscle_forces = peak_forces(peak_torques(self.strength, human), muscle_forces)
+            self.muscle_forces = muscle_peak_forces(self.strength, human, muscle_forces)
         self._connected = False
         """Whether this env's engine is open (:meth:`_connect`; False after :meth:`close`)."""
         self._connect()

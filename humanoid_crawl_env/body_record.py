@@ -1,7 +1,7 @@
 """The body a controller was made for, as a ``best.json`` records it: actuation, strengths, springs.
 
 A controller is a body's: an oscillator graph evolved on the 20 equal 50 N·m motors drives the
-human-strength body or the muscles differently, or not at all (40 excitations are not 20
+human-strength body or the muscles differently, or not at all (46 excitations are not 20
 torques). :func:`body_record` is that body as plain JSON, from the env keywords alone (no
 engine is opened), and :func:`body_mismatch` names what differs between two, so that a replay
 on another body is refused by name instead of playing a gait that was never evolved there.
@@ -14,16 +14,18 @@ from typing import Any
 
 from .body import DEFAULT_STRENGTH, MOTOR_NAMES, strengths
 from .joint_springs import joint_springs
-from .muscles import MUSCLE_NAMES, peak_forces, peak_torques
+from .muscle_strength import muscle_peak_forces
+from .muscles import MUSCLE_NAMES, MUSCLE_SET
 
-BODY_KEYS = ("actuation", "joint_strength", "joint_springs", "muscle_forces")
+BODY_KEYS = ("actuation", "joint_strength", "joint_springs", "muscles", "muscle_forces")
 """The env keywords that make the body (what :func:`body_record` records)."""
 
 
 def body_record(env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
     """The body of an env made with ``env_kwargs``: ``actuation``, per-motor ``joint_strength``
     (N·m, motor order), ``joint_springs`` (the keyword as given: None, ``"human"`` or the mapping)
-    and, under muscles, per-muscle ``muscle_forces`` (N, muscle order). Bad keywords raise the
+    and, under muscles, ``muscles`` (:data:`~.muscles.MUSCLE_SET`, the muscle body's name: its
+    count and how many are biarticular) and per-muscle ``muscle_forces`` (N, muscle order). Bad keywords raise the
     env's own one-line ``ValueError``."""
     actuation = env_kwargs.get("actuation", "torque")
     spec = env_kwargs.get("joint_strength", DEFAULT_STRENGTH)
@@ -33,7 +35,8 @@ def body_record(env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
                               "joint_springs": None if springs is None else springs.description}
     if actuation == "muscle":
         human = isinstance(spec, str) and spec == "human"
-        forces = peak_forces(peak_torques(strength, human), env_kwargs.get("muscle_forces"))
+        forces = muscle_peak_forces(strength, human, env_kwargs.get("muscle_forces"))
+        record["muscles"] = MUSCLE_SET
         record["muscle_forces"] = [round(float(x), 6) for x in forces]
     return record
 
@@ -45,6 +48,9 @@ def body_mismatch(recorded: Mapping[str, Any], current: Mapping[str, Any]) -> st
         was, now = recorded.get(key), current.get(key)
         if key == "actuation":
             was, now = was or "torque", now or "torque"
+        if key == "muscles" and was is None and now is not None and recorded.get("actuation") == "muscle":
+            return (f"muscles: it was made for the 40 monoarticular muscles (recorded before the biarticular "
+                    f"ones), now {now!r}")
         if was != now:
             if isinstance(was, list) and isinstance(now, list) and len(was) == len(now):
                 differ = [i for i, (a, b) in enumerate(zip(was, now)) if a != b]
@@ -52,5 +58,7 @@ def body_mismatch(recorded: Mapping[str, Any], current: Mapping[str, Any]) -> st
                 first = names[differ[0]] if len(names) == len(was) else f"entry {differ[0]}"
                 return (f"{key} differs at {len(differ)} of {len(was)} entries (first {first}: "
                         f"{was[differ[0]]!r} then, {now[differ[0]]!r} now)")
+            if isinstance(was, list) and isinstance(now, list):
+                return f"{key} has {len(was)} entries then, {len(now)} now"
             return f"{key} was {was!r}, now {now!r}"
     return None

@@ -3,7 +3,7 @@
     python -m humanoid_crawl_env.muscle_bench [--seconds 20] [--repeats 5]
 
 Times, in one run and on one core, ``env.step`` of the MuJoCo twin with the paper's torque motors
-(``actuation="torque"``) and with the 40 muscles (``actuation="muscle"``: tendon wrapping,
+(``actuation="torque"``) and with the 46 muscles (``actuation="muscle"``: tendon wrapping,
 activation dynamics and the metabolic tally after every physics step, :mod:`.muscles`), each
 replaying a fixed pattern of actions from the same start; repeats are interleaved and the
 fastest of each simulated second is kept, as :mod:`.bench` does. Prints the ratio (issue 49's

@@ -7,12 +7,16 @@ for that, and nothing of a muscle model of our own: MuJoCo's ``muscle`` actuator
 Hill-type model: activation dynamics, force-length and force-velocity curves, the model
 MyoSuite's musculoskeletal bodies run on) on spatial tendons between sites.
 
-**Muscles** (:data:`MUSCLES`): an antagonist pair for every one of the 20 degrees of freedom,
-40 muscles, named after the human muscles that do the same work (``left_vasti`` extends the
-left knee, ``left_hamstrings`` flexes it; on the mid-line joints, ``rectus_abdominis`` /
-``erector_spinae`` and the right / left ``obliques`` and ``scalenes``). Every muscle here spans
-one joint axis: the human body's biarticular muscles (rectus femoris, gastrocnemius, the
-hamstrings and biceps' second joint) are left out, a stated simplification.
+**Muscles** (:data:`MUSCLES`, 46): an antagonist pair for every one of the 20 degrees of
+freedom, 40 muscles of one joint axis each, named after the human muscles that do the same work
+(``left_vasti`` extends the left knee, ``left_biceps_femoris_short`` flexes it; on the mid-line
+joints, ``rectus_abdominis`` / ``erector_spinae`` and the right / left ``obliques`` and
+``scalenes``), and the leg's three biarticular muscles on each side (:data:`BIARTICULAR`, as
+OpenSim's gait2392 has them): ``rectus_femoris`` (hip flexion and knee extension),
+``hamstrings`` (semimembranosus, semitendinosus and the biceps femoris's long head: hip
+extension and knee flexion) and ``gastrocnemius`` (knee flexion and ankle plantarflexion). The
+arms' biarticular muscles (the biceps's and triceps's long heads) are left out: the model the
+forces come from has no arms, a stated simplification.
 
 **Geometry**: a muscle of a joint axis ``a`` runs from an origin site on the parent segment,
 ``L_origin`` up it from the joint, to an insertion site on the child, ``L_insertion`` down it,
@@ -25,20 +29,30 @@ the straight line cross the joint. At the standing pose the moment arm is ``r``
 within the 2 to 7 cm of human moment arms). Two amendments, each measured by sweeping every
 joint over its range: four muscles that pass over the outside of a deep bend also run through a
 via site at the joint (:data:`VIA_MUSCLES`), and pectoralis major starts at the sternum
-(:data:`ORIGIN_OFFSETS`); :func:`standing_moment_arms` measures every muscle's arm.
+(:data:`ORIGIN_OFFSETS`); :func:`standing_moment_arms` measures every muscle's arm. A
+biarticular muscle runs over its two joints as the monoarticular muscle of the same sense does
+at each: the proximal joint's origin, over that joint's cylinder (and via site), down the middle
+segment at that joint's ``r`` to above the distal joint, at the distal joint's ``r``, over its
+cylinder (and via site) to its insertion; standing, its moment arm at each joint is that joint's
+``r`` (:func:`second_moment_arms` measures the distal one).
 
-**Forces**: each muscle's peak isometric force is ``F = T / r``, the peak joint torque ``T`` it
-must make at the standing pose over its moment arm there. ``T`` is the env's ``joint_strength``
-for that motor; with ``joint_strength="human"`` each direction's own human peak
-(:data:`~.human_strength.HUMAN_PEAK_TORQUES`: knee extensors 196 N·m, flexors 105 N·m, cited
-there and scaled to our 70 kg, 1.75 m body). So the muscle body is as strong as the torque body
-it is compared with, joint by joint, at the standing pose. ``muscle_forces={name: N}``
-overrides single muscles.
+**Forces** (:mod:`.muscle_strength`): each muscle's peak isometric force, by default from
+OpenSim's gait2392 model (Delp et al. 1990), its muscles that do our muscle's work summed
+(``vasti`` = ``vas_med + vas_int + vas_lat``) and scaled to our 70 kg body by mass^(2/3); the
+muscles that model lacks (arms, neck, rectus abdominis) keep ``F = T / r``, the peak joint torque
+``T`` they must make at the standing pose over their moment arm there (``T`` the env's
+``joint_strength``; with ``joint_strength="human"`` each direction's own human peak,
+:data:`~.human_strength.HUMAN_PEAK_TORQUES`). ``muscle_forces="joint_strength"`` derives every
+force so (a biarticular muscle taking its gait2392 share of each joint direction it spans), so
+that the muscle body is as strong as the torque body joint by joint at the standing pose;
+``muscle_forces={name: N}`` overrides single muscles.
 
 **Fibre lengths**: MuJoCo's muscle takes no fibre length; it derives its optimal length ``L0``
 from the actuator's length range over the joint's range, which is here the tendon's range
-swept over that joint's limits (:func:`length_ranges`), so that the fibre works between 0.75 and
-1.05 ``L0`` (MuJoCo's default ``range``). Activation and deactivation time constants are
+swept over that joint's limits (a biarticular muscle's: both joints' together,
+:func:`length_ranges`), so that the fibre works between 0.75 and 1.05 ``L0`` (MuJoCo's default
+``range``). gait2392's optimal fibre and tendon slack lengths are therefore not used: MuJoCo's
+muscle has no parameter to take them (its ``L0`` and tendon length follow from the length range). Activation and deactivation time constants are
 MuJoCo's defaults, 10 and 40 ms (after Millard et al. 2013, whom MuJoCo's documentation
 cites); the maximal shortening velocity is 10 ``L0``/s (F. E. Zajac, "Muscle and tendon:
 properties, models, scaling, and application to biomechanics and motor control", *Crit. Rev.
@@ -58,13 +72,12 @@ an isometric muscle 5.4 % of ``F v_max``; a lengthening one is charged as an iso
 from __future__ import annotations
 
 import functools
-import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from .anthropometry import JOINTS, SEGMENTS, build_mjcf
+from .anthropometry import JOINTS, SEGMENTS, Joint, build_mjcf
 from .body import MOTOR_NAMES, mirror_name
 
 WRAP_FRACTION = 0.6
@@ -76,9 +89,6 @@ MAX_SHORTENING_VELOCITY = 10.0
 """L0 per second, the shortening speed at which a muscle's force falls to zero (Zajac 1989)."""
 FIBRE_RANGE = (0.75, 1.05)
 """The fibre's operating range, in L0, over the joint's range (MuJoCo's muscle default)."""
-MAX_MUSCLE_FORCE = 100_000.0
-"""N, the largest accepted peak isometric force: 10x the strongest human muscle group (soleus and
-vasti, about 4,000 to 6,000 N); a larger number is a typo."""
 
 _NAMES = {  # motor (without side) -> (muscle turning it positive, muscle turning it negative)
     "waist_flexion": ("rectus_abdominis", "erector_spinae"),
@@ -91,9 +101,29 @@ _NAMES = {  # motor (without side) -> (muscle turning it positive, muscle turnin
     "wrist_flexion": ("wrist_flexors", "wrist_extensors"),
     "hip_flexion": ("iliopsoas", "gluteus_maximus"),
     "hip_abduction": ("gluteus_medius", "adductors"),
-    "knee_flexion": ("hamstrings", "vasti"),
+    "knee_flexion": ("biceps_femoris_short", "vasti"),
     "ankle_dorsiflexion": ("tibialis_anterior", "soleus"),
 }
+
+BIARTICULAR: dict[str, tuple[tuple[str, int], tuple[str, int]]] = {
+    "rectus_femoris": (("hip_flexion", 1), ("knee_flexion", -1)),
+    "hamstrings": (("hip_flexion", -1), ("knee_flexion", 1)),
+    "gastrocnemius": (("knee_flexion", 1), ("ankle_dorsiflexion", -1)),
+}
+"""The biarticular muscles of each leg (sideless name -> (motor, sign) at the proximal joint, then
+at the distal one), as the OpenSim model the forces come from has them
+(:mod:`.muscle_strength`: ``rect_fem``; ``semimem``, ``semiten`` and ``bifemlh``; ``med_gas``
+and ``lat_gas``): rectus femoris flexes the hip and extends the knee, the hamstrings extend the
+hip and flex the knee, gastrocnemius flexes the knee and plantarflexes the ankle. The arms' and
+trunk's biarticular muscles (biceps and triceps' long heads, the wrist's long flexors) are left
+out: that model has no arms, and no other cited table here gives their forces."""
+
+BIARTICULAR_ANTAGONISTS = {"rectus_femoris": "hamstrings", "hamstrings": "rectus_femoris",
+                           "gastrocnemius": "tibialis_anterior"}
+"""The muscle that turns a biarticular muscle's joints the other way (sideless): rectus femoris
+and the hamstrings are each other's at both joints; nothing in the human leg both extends the
+knee and dorsiflexes the ankle, so gastrocnemius's is tibialis anterior, its antagonist at the
+ankle, the joint where it does most of its work (ours: the §2.4 antisymmetry needs one)."""
 
 
 @dataclass(frozen=True)
@@ -150,6 +180,46 @@ class Muscle:
     """Unit vector ``d``: the side of the joint axis the muscle runs on (frames aligned at the standing pose)."""
     mirror: str
     """Name of the left/right partner (the mid-line muscles of a lateral bend swap sides too)."""
+    antagonist: str = ""
+    """Name of the muscle on this side that turns this one's joint the other way (a biarticular
+    muscle's: :data:`BIARTICULAR_ANTAGONISTS`)."""
+    second: Span | None = None
+    """A biarticular muscle's second (distal) joint axis; None for a muscle of one joint axis."""
+
+    @property
+    def spans(self) -> tuple[tuple[str, int], ...]:
+        """(motor, sign) of every joint axis the muscle crosses: one, or two (biarticular)."""
+        return ((self.motor, self.sign),) + (() if self.second is None else ((self.second.motor, self.second.sign),))
+
+
+@dataclass(frozen=True)
+class Span:
+    """A biarticular muscle's second joint axis: the motor, the way pulling turns it, and the rule's
+    ``r`` there (m, the moment arm at the standing pose)."""
+
+    motor: str
+    sign: int
+    moment_arm: float
+
+
+def _axis_frame(motor: str) -> tuple[Joint, np.ndarray, np.ndarray, np.ndarray]:
+    """The joint of ``motor``, its centre (parent frame), axis, and the child's direction ``u``."""
+    for joint in JOINTS:
+        for ax in joint.axes:
+            if ax.name == motor:
+                kind = joint.name.split("_", 1)[-1]
+                u = np.array((0.0, 0.0, 1.0)) if kind in ("waist", "neck") else np.array((0.0, 0.0, -1.0))
+                return joint, np.array(joint.origin), np.array(ax.axis), u
+    raise KeyError(motor)
+
+
+def _side(axis: np.ndarray, u: np.ndarray, sign: int) -> np.ndarray:
+    d = np.cross(axis, u)
+    return sign * d / np.linalg.norm(d)
+
+
+def _t(v: np.ndarray) -> tuple[float, float, float]:
+    return tuple(float(x) for x in v)  # type: ignore[return-value]
 
 
 def _muscles() -> tuple[Muscle, ...]:
@@ -162,18 +232,31 @@ def _muscles() -> tuple[Muscle, ...]:
         J = np.array(joint.origin)
         for ax in joint.axes:
             a = np.array(ax.axis)
-            side_dir = np.cross(a, u)
-            side_dir /= np.linalg.norm(side_dir)
-            for sign, name in zip((1, -1), _NAMES[ax.name[len(side):]]):
-                d = sign * side_dir
+            names = _NAMES[ax.name[len(side):]]
+            for sign, name in zip((1, -1), names):
+                d = _side(a, u, sign)
                 origin = J - g.origin * u + g.r * d
                 if name in ORIGIN_OFFSETS:  # a muscle whose origin is far from its joint's axis
                     origin = J + np.array(ORIGIN_OFFSETS[name]) * (1.0, 1.0 if side != "right_" else -1.0, 1.0)
                 insertion = g.insertion * u + g.r * d
                 full = side + name
-                out.append(Muscle(len(out), full, ax.name, sign, joint.parent, joint.child,
-                                  tuple(float(x) for x in origin), tuple(float(x) for x in insertion), g.r,
-                                  tuple(float(x) for x in d), mirror_name(full)))
+                antagonist = side + names[0 if sign < 0 else 1]
+                out.append(Muscle(len(out), full, ax.name, sign, joint.parent, joint.child, _t(origin),
+                                  _t(insertion), g.r, _t(d), mirror_name(full), antagonist))
+    for side in ("left_", "right_"):
+        for name, ((motor1, sign1), (motor2, sign2)) in BIARTICULAR.items():
+            joint1, J1, a1, u = _axis_frame(side + motor1)
+            joint2, _, a2, _ = _axis_frame(side + motor2)
+            g1, g2 = (JOINT_GEOMETRY[j.name.split("_", 1)[-1]] for j in (joint1, joint2))
+            d1, d2 = _side(a1, u, sign1), _side(a2, u, sign2)
+            if not np.allclose(d1, d2):  # the table's senses put the muscle on one side of the limb at both joints
+                raise ValueError(f"BIARTICULAR[{name!r}]: its two joints' senses are on opposite sides of the limb")
+            # the origin is the proximal joint's muscle's of the same sign, the insertion the distal one's
+            origin, insertion = J1 - g1.origin * u + g1.r * d1, g2.insertion * u + g2.r * d2
+            full = side + name
+            out.append(Muscle(len(out), full, side + motor1, sign1, joint1.parent, joint2.child, _t(origin),
+                              _t(insertion), g1.r, _t(d1), mirror_name(full), side + BIARTICULAR_ANTAGONISTS[name],
+                              Span(side + motor2, sign2, g2.r)))
     return tuple(out)
 
 
@@ -182,36 +265,12 @@ MUSCLE_NAMES: tuple[str, ...] = tuple(m.name for m in MUSCLES)
 NUM_MUSCLES = len(MUSCLES)
 MUSCLE_MIRROR_INDEX = np.array([MUSCLE_NAMES.index(m.mirror) for m in MUSCLES])
 """For excitations ``e``, ``e[MUSCLE_MIRROR_INDEX]`` drives the mirror image of the motion ``e`` drives."""
-
-
-def peak_torques(strength: np.ndarray, human: bool) -> np.ndarray:
-    """(40,) N·m each muscle must make at the standing pose: its motor's ``strength`` (N·m, motor
-    order), or with ``human`` its own direction's human peak (:mod:`.human_strength`)."""
-    if human:
-        from .human_strength import HUMAN_PEAK_TORQUES
-
-        return np.array([HUMAN_PEAK_TORQUES[m.motor].positive if m.sign > 0 else HUMAN_PEAK_TORQUES[m.motor].negative
-                         for m in MUSCLES])
-    return np.array([strength[MOTOR_NAMES.index(m.motor)] for m in MUSCLES], dtype=np.float64)
-
-
-def peak_forces(torques: np.ndarray, overrides: Mapping[str, float] | None = None) -> np.ndarray:
-    """(40,) peak isometric forces (N): ``torques`` (N·m, muscle order) over each muscle's moment arm
-    at the standing pose, then ``overrides`` ({muscle name: N}) laid over them. An unknown name,
-    or a force that is not a number in [0, :data:`MAX_MUSCLE_FORCE`], is refused in one line."""
-    forces = np.asarray(torques, dtype=np.float64) / standing_moment_arms()
-    if overrides is None:
-        return forces
-    if not isinstance(overrides, Mapping):
-        raise ValueError(f"muscle_forces must be None or {{muscle name: N}}; got {overrides!r}")
-    for name, value in overrides.items():
-        if name not in MUSCLE_NAMES:
-            raise ValueError(f"muscle_forces: unknown muscle {name!r}; the model's muscles: {', '.join(MUSCLE_NAMES)}")
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-                math.isfinite(value) and 0 <= value <= MAX_MUSCLE_FORCE):
-            raise ValueError(f"muscle_forces[{name!r}] must be a number of N in [0, {MAX_MUSCLE_FORCE:g}]; got {value!r}")
-        forces[MUSCLE_NAMES.index(name)] = float(value)
-    return forces
+MUSCLE_ANTAGONIST_INDEX = np.array([MUSCLE_NAMES.index(m.antagonist) for m in MUSCLES])
+"""Each muscle's antagonist on its own side (:attr:`Muscle.antagonist`), muscle order."""
+BIARTICULAR_NAMES: tuple[str, ...] = tuple(m.name for m in MUSCLES if m.second is not None)
+MUSCLE_SET = f"{NUM_MUSCLES} muscles, {len(BIARTICULAR_NAMES)} biarticular"
+"""The muscle body's name in a ``best.json`` (:mod:`.body_record`): a controller of the 40
+monoarticular muscles before the biarticular ones (no such entry) is refused by it."""
 
 
 def _f(*xs: float) -> str:
@@ -230,7 +289,7 @@ sign over the whole range. Chosen by sweeping every joint (``"none"`` and ``"all
 sweeps' geometries): for every other muscle the via site made the range of the right sign
 shorter. What remains: a muscle at the far end of its own shortening (inside the bend) may
 change sign in the last 30 to 60 degrees of a joint's range (the deltoids past 137 degrees of
-shoulder flexion or abduction, brachialis and hamstrings past 137 and 140 degrees, iliopsoas at
+shoulder flexion or abduction, brachialis and biceps femoris's short head past 137 and 140 degrees, iliopsoas at
 118 degrees of hip flexion), where soft tissue stops a human's limb; ``tests/test_muscles.py`` checks the sign over each joint's middle."""
 
 
@@ -239,32 +298,53 @@ def _geometry_xml(via_set: str = "chosen") -> tuple[dict[str, list[str]], list[s
     extras: dict[str, list[str]] = {}
     tendons: list[str] = []
     axis_index = {ax.name: (joint, k) for joint in JOINTS for k, ax in enumerate(joint.axes)}
-    for m in MUSCLES:
-        joint, k = axis_index[m.motor]
+    vias = VIA_MUSCLES.get(via_set, ())
+    by_span = {(m.motor, m.sign): m.name for m in MUSCLES if m.second is None}
+
+    def add(host: str, line: str) -> None:
+        extras.setdefault(host, []).append(line)
+
+    def over(motor: str, side_dir: tuple[float, float, float], r: float, site: str, via: bool) -> str:
+        """The wrapping cylinder of ``motor`` (made once), a side site, and a via site: the path's middle."""
+        joint, k = axis_index[motor]
         axis = np.array(joint.axes[k].axis)
-        g = m.moment_arm
         # A hinge-2's first axis is fixed in the parent, its second in the child: the cylinder goes there.
         in_child = joint.kind == "hinge-2" and k == 1
-        host = m.child if in_child else m.parent
+        host = joint.child if in_child else joint.parent
         centre = np.zeros(3) if in_child else np.array(joint.origin)
-        wrap = f"{m.motor}_wrap"
+        wrap = f"{motor}_wrap"
         if not any(wrap in line for line in extras.get(host, [])):
             ends = np.concatenate([centre - 0.02 * axis, centre + 0.02 * axis])
-            extras.setdefault(host, []).append(
-                f'<geom name="{wrap}" type="cylinder" size="{WRAP_FRACTION * g:.6g}" fromto="{_f(*ends)}" '
-                'contype="0" conaffinity="0" group="3" mass="0" rgba="0.8 0.3 0.3 0.3"/>')
-        side = centre + SIDE_FRACTION * g * np.array(m.side)
-        extras.setdefault(host, []).append(f'<site name="{m.name}_side" pos="{_f(*side)}" size="0.005" group="3"/>')
-        extras.setdefault(m.parent, []).append(f'<site name="{m.name}_origin" pos="{_f(*m.origin)}" size="0.01" group="3"/>')
-        extras.setdefault(m.child, []).append(f'<site name="{m.name}_insertion" pos="{_f(*m.insertion)}" size="0.01" '
-                                              'group="3"/>')
-        via = ""
-        if m.name in VIA_MUSCLES.get(via_set, ()):
-            extras[m.child].append(f'<site name="{m.name}_via" pos="{_f(*(g * np.array(m.side)))}" size="0.005" group="3"/>')
-            via = f'<site site="{m.name}_via"/>'
+            add(host, f'<geom name="{wrap}" type="cylinder" size="{WRAP_FRACTION * r:.6g}" fromto="{_f(*ends)}" '
+                      'contype="0" conaffinity="0" group="3" mass="0" rgba="0.8 0.3 0.3 0.3"/>')
+        add(host, f'<site name="{site}_side" pos="{_f(*(centre + SIDE_FRACTION * r * np.array(side_dir)))}" '
+                  'size="0.005" group="3"/>')
+        path = f'<geom geom="{wrap}" sidesite="{site}_side"/>'
+        if via:
+            add(joint.child, f'<site name="{site}_via" pos="{_f(*(r * np.array(side_dir)))}" size="0.005" group="3"/>')
+            path += f'<site site="{site}_via"/>'
+        return path
+
+    for m in MUSCLES:
+        add(m.parent, f'<site name="{m.name}_origin" pos="{_f(*m.origin)}" size="0.01" group="3"/>')
+        add(m.child, f'<site name="{m.name}_insertion" pos="{_f(*m.insertion)}" size="0.01" group="3"/>')
+        if m.second is None:
+            middle = over(m.motor, m.side, m.moment_arm, m.name, m.name in vias)
+        else:  # over the proximal joint as its muscle of the same sign, then the distal one as its own
+            first, _ = axis_index[m.motor]
+            second, _ = axis_index[m.second.motor]
+            d, u = np.array(m.side), np.array((0.0, 0.0, -1.0))
+            g1, g2 = (JOINT_GEOMETRY[j.name.split("_", 1)[-1]] for j in (first, second))
+            below = g1.insertion * u + m.moment_arm * d  # on the segment between the joints
+            above = np.array(second.origin) - g2.origin * u + m.second.moment_arm * d
+            add(first.child, f'<site name="{m.name}_below" pos="{_f(*below)}" size="0.005" group="3"/>')
+            add(first.child, f'<site name="{m.name}_above" pos="{_f(*above)}" size="0.005" group="3"/>')
+            middle = (over(m.motor, m.side, m.moment_arm, m.name, by_span[m.motor, m.sign] in vias)
+                      + f'<site site="{m.name}_below"/><site site="{m.name}_above"/>'
+                      + over(m.second.motor, m.side, m.second.moment_arm, f"{m.name}_distal",
+                             by_span[m.second.motor, m.second.sign] in vias))
         tendons.append(f'<spatial name="{m.name}" width="0.006" rgba="0.7 0.1 0.1 1">'
-                       f'<site site="{m.name}_origin"/><geom geom="{wrap}" sidesite="{m.name}_side"/>{via}'
-                       f'<site site="{m.name}_insertion"/></spatial>')
+                       f'<site site="{m.name}_origin"/>{middle}<site site="{m.name}_insertion"/></spatial>')
     return extras, tendons
 
 
@@ -276,44 +356,63 @@ def geometry_mjcf(via_set: str = "chosen") -> str:
 
 
 @functools.lru_cache(maxsize=1)
-def _sweep() -> tuple[np.ndarray, np.ndarray]:
-    """The tendons' length ranges and standing moment arms, from :func:`geometry_mjcf`."""
+def _sweep() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The tendons' length ranges and standing moment arms (about the first joint axis, then the
+    second: NaN for a muscle of one), from :func:`geometry_mjcf`."""
     import mujoco
 
     model = mujoco.MjModel.from_xml_string(geometry_mjcf())
     data = mujoco.MjData(model)
-    ranges, arms = np.zeros((NUM_MUSCLES, 2)), np.zeros(NUM_MUSCLES)
+    ranges, arms, second_arms = np.zeros((NUM_MUSCLES, 2)), np.zeros(NUM_MUSCLES), np.full(NUM_MUSCLES, np.nan)
 
-    def length(m: Muscle, q: float) -> float:
+    def lengths(m: Muscle, angles: dict[str, float]) -> float:
         data.qpos[:] = model.qpos0
-        data.qpos[model.jnt_qposadr[model.joint(m.motor).id]] = q
+        for motor, q in angles.items():
+            data.qpos[model.jnt_qposadr[model.joint(motor).id]] = q
         mujoco.mj_fwdPosition(model, data)
         return float(data.ten_length[m.index])
 
+    def grid(motor: str) -> np.ndarray:
+        lo, hi = model.jnt_range[model.joint(motor).id]
+        return np.linspace(lo, hi, 41)
+
     for m in MUSCLES:
-        lo, hi = model.jnt_range[model.joint(m.motor).id]
-        lengths = [length(m, q) for q in np.linspace(lo, hi, 41)]
-        ranges[m.index] = min(lengths), max(lengths)
-        arms[m.index] = -m.sign * (length(m, 1e-6) - length(m, -1e-6)) / 2e-6
-    ranges.flags.writeable = arms.flags.writeable = False
-    return ranges, arms
+        if m.second is None:
+            swept = [lengths(m, {m.motor: q}) for q in grid(m.motor)]
+        else:  # both joints over their ranges together
+            swept = [lengths(m, {m.motor: q1, m.second.motor: q2}) for q1 in grid(m.motor)
+                     for q2 in grid(m.second.motor)]
+        ranges[m.index] = min(swept), max(swept)
+        for (motor, sign), out in zip(m.spans, (arms, second_arms)):
+            out[m.index] = -sign * (lengths(m, {motor: 1e-6}) - lengths(m, {motor: -1e-6})) / 2e-6
+    for a in (ranges, arms, second_arms):
+        a.flags.writeable = False
+    return ranges, arms, second_arms
 
 
 def length_ranges() -> np.ndarray:
-    """(40, 2) each tendon's shortest and longest length (m) as its own joint axis is swept over
-    its limits (41 angles, every other joint at 0): the length range MuJoCo's muscle maps to
-    :data:`FIBRE_RANGE`. Computed once per process from :func:`geometry_mjcf`."""
+    """(muscles, 2) each tendon's shortest and longest length (m) as its own joint axis is swept
+    over its limits (41 angles; a biarticular muscle's two axes together, 41 x 41; every other
+    joint at 0): the length range MuJoCo's muscle maps to :data:`FIBRE_RANGE`. Computed once per
+    process from :func:`geometry_mjcf`."""
     return _sweep()[0]
 
 
 def standing_moment_arms() -> np.ndarray:
-    """(40,) m, each muscle's moment arm about its own joint axis at the standing pose, measured on
-    :func:`geometry_mjcf` (the rule's ``r``, or another for :data:`ORIGIN_OFFSETS`' muscles)."""
+    """(muscles,) m, each muscle's moment arm about its own (a biarticular muscle's first) joint
+    axis at the standing pose, measured on :func:`geometry_mjcf` (the rule's ``r``, or another
+    for :data:`ORIGIN_OFFSETS`' muscles), positive when pulling turns it the muscle's way."""
     return _sweep()[1]
 
 
+def second_moment_arms() -> np.ndarray:
+    """(muscles,) m, a biarticular muscle's moment arm about its second joint axis at the standing
+    pose (as :func:`standing_moment_arms`), NaN for the muscles of one joint axis."""
+    return _sweep()[2]
+
+
 def optimal_lengths(ranges: np.ndarray | None = None) -> np.ndarray:
-    """(40,) MuJoCo's L0 (m) of each muscle: its length range over :data:`FIBRE_RANGE`'s span."""
+    """(muscles,) MuJoCo's L0 (m) of each muscle: its length range over :data:`FIBRE_RANGE`'s span."""
     r = length_ranges() if ranges is None else ranges
     return (r[:, 1] - r[:, 0]) / (FIBRE_RANGE[1] - FIBRE_RANGE[0])
 

@@ -131,7 +131,7 @@ class CMAES(AskTellOptimizer):
         if not isinstance(seed, (int, np.integer)) or seed < 0:
             raise ValueError(f"seed must be an integer >= 0; got {seed!r}")
         self.layout = layout_for(problem.env_kwargs)
-        """What the bank drives: the problem's body's outputs (20 motors, or 40 muscles)."""
+        """What the bank drives: the problem's body's outputs (20 motors, or 46 muscles)."""
         self.dimension = OscillatorBank.dimension(config.harmonics, config.constant_term, self.layout.size)
         self._topology = OscillatorBank.topology(config.harmonics, config.constant_term,
                                                  config.base_frequency_hz, self.layout.size)

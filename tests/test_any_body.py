@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from humanoid_crawl_env.action_layout import LAYOUTS
-from humanoid_crawl_env.muscles import MUSCLE_MIRROR_INDEX, MUSCLES, NUM_MUSCLES
+from humanoid_crawl_env.muscles import MUSCLE_ANTAGONIST_INDEX, MUSCLE_MIRROR_INDEX, MUSCLES, NUM_MUSCLES
 from optimizers.cma_es import CMAConfig, CMAES
 from optimizers.common import Budget, Constraints, Problem, load_controller, rollout
 from optimizers.common.running import runner as harness
@@ -26,7 +26,7 @@ def env():
     e.close()
 
 
-def test_the_gas_open_and_closed_loop_graphs_drive_the_40_muscles(env):
+def test_the_gas_open_and_closed_loop_graphs_drive_every_muscle(env):
     for config in (GAConfig(**SMALL), GAConfig(**SMALL, sensors=True)):
         ga = OscillatorGA(config, MUSCLE, seed=0)
         controllers = ga.ask()
@@ -62,14 +62,13 @@ def test_symmetry_on_muscles_ties_each_right_muscle_to_its_mirror_or_its_mirrors
     outputs = np.random.default_rng(0).uniform(0, 1, (5, NUM_MUSCLES))
     symmetric = Constraints(symmetry="symmetric").apply_symmetry(outputs.copy(), layout)
     antisymmetric = Constraints(symmetry="antisymmetric").apply_symmetry(outputs.copy(), layout)
-    by_motor = {(m.motor, m.sign): m.index for m in MUSCLES}
     for m in MUSCLES:
         if not m.motor.startswith("right_"):
             assert np.array_equal(symmetric[:, m.index], outputs[:, m.index])  # left and mid-line stay free
             continue
         left = MUSCLES[MUSCLE_MIRROR_INDEX[m.index]]
         assert np.array_equal(symmetric[:, m.index], outputs[:, left.index])
-        assert np.array_equal(antisymmetric[:, m.index], outputs[:, by_motor[left.motor, -left.sign]])
+        assert np.array_equal(antisymmetric[:, m.index], outputs[:, MUSCLE_ANTAGONIST_INDEX[left.index]])
 
 
 def test_cma_es_bank_has_one_row_per_muscle(env):
@@ -110,6 +109,19 @@ def test_best_json_records_the_body_and_an_edited_body_is_refused_by_name(ga_bes
     with pytest.raises(ValueError, match=r"made for another body .* joint_strength differs at 1 of 20 entries "
                                          r"\(first left_knee_flexion: 50.0 then"):
         load_controller(edited)
+
+
+def test_a_best_of_the_old_40_monoarticular_muscles_is_refused_by_name():
+    from humanoid_crawl_env.body_record import body_mismatch, body_record
+
+    now = body_record(MUSCLE.env_kwargs)
+    assert now["muscles"] == "46 muscles, 6 biarticular" and len(now["muscle_forces"]) == NUM_MUSCLES
+    old = {k: v for k, v in now.items() if k != "muscles"} | {"muscle_forces": now["muscle_forces"][:40]}
+    assert body_mismatch(old, now) == ("muscles: it was made for the 40 monoarticular muscles (recorded before "
+                                       "the biarticular ones), now '46 muscles, 6 biarticular'")
+    other = body_record({**MUSCLE.env_kwargs, "muscle_forces": "joint_strength"})
+    assert body_mismatch(now, other).startswith("muscle_forces differs at ")
+    assert body_mismatch(now, body_record(MUSCLE.env_kwargs)) is None
 
 
 def test_a_torque_graph_on_a_muscle_problem_is_refused(ga_best, tmp_path):

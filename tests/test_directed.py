@@ -13,6 +13,7 @@ import humanoid_crawl_env  # noqa: F401  (registers the env)
 from humanoid_crawl_env import MOTOR_NAMES, mirror_action
 from humanoid_crawl_env.directed import (DIRECTED_FITNESSES, HeadingTally, directed_fitnesses, pelvis_heading,
                                          wrap_angle)
+from humanoid_crawl_env.muscles import NUM_MUSCLES
 from optimizers import FITNESSES, Problem, rollout
 from optimizers.common import OpenLoopController
 
@@ -160,10 +161,10 @@ def test_fitness_forwards_is_plumbed_through_the_command_line_and_recorded(tmp_p
 
 def test_the_muscle_body_scores_the_directed_objectives_over_its_metabolic_energy():
     """Issue 49's muscle body: the objectives read the pelvis and the centre of mass, so they hold
-    with 40 excitations, over the metabolic energy (J) and its k; play() and step() agree."""
+    with one excitation per muscle, over the metabolic energy (J) and its k; play() and step() agree."""
     pytest.importorskip("mujoco")
     env = gym.make("HumanoidCrawl-v0", engine="mujoco", actuation="muscle", start_time=0.1).unwrapped
-    excitations = np.full((60, 40), 0.3)
+    excitations = np.full((60, NUM_MUSCLES), 0.3)
     env.reset(seed=0)
     _, played = env.play(excitations)
     env.reset(seed=0)

@@ -9,11 +9,14 @@ import numpy as np
 import pytest
 
 from humanoid_crawl_env import MOTOR_NAMES
-from humanoid_crawl_env.human_strength import HUMAN_PEAK_TORQUES
+from humanoid_crawl_env.body import strengths
 from humanoid_crawl_env.mujoco_twin import build_model
-from humanoid_crawl_env.muscles import (FIBRE_RANGE, MAX_SHORTENING_VELOCITY, MUSCLE_MIRROR_INDEX, MUSCLE_NAMES,
-                                        MUSCLES, NUM_MUSCLES, geometry_mjcf, length_ranges, muscle_mjcf, peak_forces,
-                                        peak_torques, standing_moment_arms)
+from humanoid_crawl_env.muscle_strength import (GAIT2392_FORCES, GAIT2392_SCALE, direction_torques, force_sources,
+                                                muscle_peak_forces)
+from humanoid_crawl_env.muscles import (BIARTICULAR_NAMES, FIBRE_RANGE, MAX_SHORTENING_VELOCITY,
+                                        MUSCLE_ANTAGONIST_INDEX, MUSCLE_MIRROR_INDEX, MUSCLE_NAMES, MUSCLES,
+                                        NUM_MUSCLES, geometry_mjcf, length_ranges, muscle_mjcf, second_moment_arms,
+                                        standing_moment_arms)
 
 ENV_ID = "humanoid_crawl_env:HumanoidCrawl-v0"
 
@@ -24,9 +27,22 @@ def muscle_env(**kwargs):
 
 def test_every_muscle_has_an_antagonist_on_every_degree_of_freedom():
     for motor in MOTOR_NAMES:
-        signs = sorted(m.sign for m in MUSCLES if m.motor == motor)
+        signs = sorted(m.sign for m in MUSCLES if m.motor == motor and m.second is None)
         assert signs == [-1, 1], motor
-    assert NUM_MUSCLES == 2 * len(MOTOR_NAMES) == len(set(MUSCLE_NAMES))
+    assert NUM_MUSCLES == 2 * len(MOTOR_NAMES) + len(BIARTICULAR_NAMES) == len(set(MUSCLE_NAMES))
+    for m in MUSCLES:  # each muscle's antagonist turns its (first) joint the other way, on its side
+        antagonist = MUSCLES[MUSCLE_ANTAGONIST_INDEX[m.index]]
+        assert antagonist.name.split("_")[0] == m.name.split("_")[0] or m.motor.split("_")[0] not in ("left", "right")
+        assert any(motor == other and sign == -s for motor, s in m.spans for other, sign in antagonist.spans), m.name
+
+
+def test_the_biarticular_muscles_span_the_joints_the_cited_model_has_them_span():
+    spans = {m.name: m.spans for m in MUSCLES if m.second is not None}
+    for side in ("left", "right"):
+        assert spans[f"{side}_rectus_femoris"] == ((f"{side}_hip_flexion", 1), (f"{side}_knee_flexion", -1))
+        assert spans[f"{side}_hamstrings"] == ((f"{side}_hip_flexion", -1), (f"{side}_knee_flexion", 1))
+        assert spans[f"{side}_gastrocnemius"] == ((f"{side}_knee_flexion", 1), (f"{side}_ankle_dorsiflexion", -1))
+    assert len(spans) == 6
 
 
 def test_passes_gymnasiums_and_sb3s_checkers():
@@ -43,48 +59,74 @@ def test_passes_gymnasiums_and_sb3s_checkers():
     env.close()
 
 
-def test_every_tendon_shortens_when_its_muscle_pulls():
+@pytest.mark.parametrize("preset", ["gait2392", "joint_strength"])
+def test_every_tendon_shortens_when_its_muscle_pulls(preset):
     """Each muscle alone, fully excited, on the body hung by the pelvis without gravity or
-    contacts, its joint at the middle of its range (the knee and elbow stand at a limit): within
-    0.1 s its tendon is shorter and its joint has turned the muscle's way."""
+    contacts, every joint it spans at the middle of its range (the knee and elbow stand at a
+    limit): within 0.1 s its tendon is shorter and its joint has turned the muscle's way; a
+    biarticular muscle's each joint in turn, the other held at its middle by a huge armature
+    (else the faster hip swings the knee along by inertia)."""
     model = build_model(240, fixed_base=True, gravity=False, contacts=False,
-                        body_xml=muscle_mjcf(peak_forces(peak_torques(np.full(20, 50.0), False))))
+                        body_xml=muscle_mjcf(muscle_peak_forces(np.full(20, 50.0), False, preset)))
     data = mujoco.MjData(model)
+    address = {motor: (model.jnt_qposadr[model.joint(motor).id], model.jnt_dofadr[model.joint(motor).id])
+               for motor in MOTOR_NAMES}
     for m in MUSCLES:
-        joint = model.joint(m.motor).id
-        address = model.jnt_qposadr[joint]
-        mujoco.mj_resetData(model, data)
-        data.qpos[address] = middle = float(np.mean(model.jnt_range[joint]))
-        mujoco.mj_forward(model, data)
-        start = float(data.ten_length[m.index])
-        data.ctrl[:] = 0.0
-        data.ctrl[m.index] = 1.0
-        for _ in range(24):
-            mujoco.mj_step(model, data)
-        assert data.ten_length[m.index] < start - 1e-3, m.name
-        assert m.sign * (data.qpos[address] - middle) > 0.01, m.name
+        for motor, sign in m.spans:
+            mujoco.mj_resetData(model, data)
+            model.dof_armature[:] = 0.0
+            middles = {}
+            for spanned, _ in m.spans:
+                data.qpos[address[spanned][0]] = middles[spanned] = float(np.mean(model.jnt_range[model.joint(spanned).id]))
+            mujoco.mj_forward(model, data)
+            start = float(data.ten_length[m.index])
+            data.ctrl[:] = 0.0
+            data.ctrl[m.index] = 1.0
+            for held in middles.keys() - {motor}:
+                model.dof_armature[address[held][1]] = 1e6  # kg m^2: the held joint hardly turns
+            for _ in range(24):
+                mujoco.mj_step(model, data)
+            assert data.ten_length[m.index] < start - 1e-3, (m.name, motor)
+            assert sign * (data.qpos[address[motor][0]] - middles[motor]) > 0.01, (m.name, motor)
+            for held in middles.keys() - {motor}:
+                assert abs(data.qpos[address[held][0]] - middles[held]) < 1e-3, (m.name, held)
+
+
+def _middle(model, motor, n=9):
+    lo, hi = model.jnt_range[model.joint(motor).id]
+    return np.linspace(lo + 0.25 * (hi - lo), hi - 0.25 * (hi - lo), n)
 
 
 def test_moment_arms_keep_their_sign_over_each_joints_middle_and_equal_the_table_standing():
+    """About every joint a muscle spans, over that joint's middle half (a biarticular muscle's:
+    with its other joint at 0 and over that one's middle half too), pulling turns it the muscle's
+    way; standing, the arm is the table's."""
     model = mujoco.MjModel.from_xml_string(geometry_mjcf())
     data = mujoco.MjData(model)
+
+    def arm(m, motor, sign, angles):
+        lengths = []
+        for dq in (0.0, 1e-6):
+            data.qpos[:] = model.qpos0
+            for other, q in angles.items():
+                data.qpos[model.jnt_qposadr[model.joint(other).id]] = q + (dq if other == motor else 0.0)
+            mujoco.mj_fwdPosition(model, data)
+            lengths.append(float(data.ten_length[m.index]))
+        return -sign * (lengths[1] - lengths[0]) / 1e-6
+
     for m in MUSCLES:
-        joint = model.joint(m.motor).id
-        lo, hi = model.jnt_range[joint]
-        middle = np.linspace(lo + 0.25 * (hi - lo), hi - 0.25 * (hi - lo), 9)
-        for q in [0.0, *middle]:
-            lengths = []
-            for dq in (0.0, 1e-6):
-                data.qpos[:] = model.qpos0
-                data.qpos[model.jnt_qposadr[joint]] = q + dq
-                mujoco.mj_fwdPosition(model, data)
-                lengths.append(float(data.ten_length[m.index]))
-            arm = -m.sign * (lengths[1] - lengths[0]) / 1e-6
-            assert arm > 0.01, (m.name, q)
-            if q == 0.0:
-                assert arm == pytest.approx(standing_moment_arms()[m.index], rel=1e-3), m.name
-                if m.name.split("_", 1)[-1] != "pectoralis_major":  # the one origin off the rule
-                    assert arm == pytest.approx(m.moment_arm, rel=1e-3), m.name
+        for k, (motor, sign) in enumerate(m.spans):
+            others = [other for other, _ in m.spans if other != motor]
+            for q in [0.0, *_middle(model, motor)]:
+                for q_other in [0.0, *(_middle(model, others[0], 3) if others else [])]:
+                    a = arm(m, motor, sign, {motor: q, **({others[0]: q_other} if others else {})})
+                    assert a > 0.01, (m.name, motor, q, q_other)
+            standing = arm(m, motor, sign, {motor: 0.0})
+            table = standing_moment_arms() if k == 0 else second_moment_arms()
+            assert standing == pytest.approx(table[m.index], rel=1e-3), m.name
+            rule = m.moment_arm if k == 0 else m.second.moment_arm
+            if m.name.split("_", 1)[-1] != "pectoralis_major":  # the one origin off the rule
+                assert standing == pytest.approx(rule, rel=1e-3), m.name
 
 
 def test_left_and_right_muscles_mirror_each_other():
@@ -116,11 +158,18 @@ def test_the_mjcf_matches_the_table():
     human = muscle_env(joint_strength="human", muscle_forces={"left_soleus": 4000.0}).unwrapped
     model = human._model
     ranges = length_ranges()
+    torques = direction_torques(strengths("human"), True)
+    sources = force_sources({"left_soleus": 4000.0})
     for m in MUSCLES:
         actuator = model.actuator(m.name)
         assert model.tendon(actuator.trnid[0]).name == m.name
-        peak = HUMAN_PEAK_TORQUES[m.motor].positive if m.sign > 0 else HUMAN_PEAK_TORQUES[m.motor].negative
-        force = 4000.0 if m.name == "left_soleus" else peak / standing_moment_arms()[m.index]
+        if m.name == "left_soleus":
+            force = 4000.0
+        elif sources[m.index].startswith("gait2392 "):  # the cited model's muscles, summed and scaled
+            names = sources[m.index].removeprefix("gait2392 ").split(",")[0].split(" + ")
+            force = sum(GAIT2392_FORCES[n.removesuffix("_r").removesuffix("_l")] for n in names) * GAIT2392_SCALE
+        else:  # the human peak of its direction over its standing moment arm
+            force = torques[m.motor, m.sign] / standing_moment_arms()[m.index]
         assert actuator.gainprm[2] == pytest.approx(force), m.name
         assert np.allclose(actuator.lengthrange, ranges[m.index]), m.name
         assert np.allclose(actuator.gainprm[:2], FIBRE_RANGE)
@@ -131,6 +180,41 @@ def test_the_mjcf_matches_the_table():
         child = model.site(f"{m.name}_insertion")
         assert model.body(child.bodyid[0]).name == m.child
         assert np.allclose(child.pos, m.insertion)
+    vasti = human.muscle_forces[MUSCLE_NAMES.index("right_vasti")]
+    assert vasti == pytest.approx((1294 + 1365 + 1871) * (70 / 75.16) ** (2 / 3))  # gait2392's three vasti, scaled
+    assert sources[MUSCLE_NAMES.index("left_brachialis")] == "joint strength over the moment arm (no gait2392 counterpart)"
+
+
+def _standing_arm(model, data, muscle, motor):
+    lengths = []
+    for dq in (-1e-6, 1e-6):
+        data.qpos[:] = model.qpos0
+        data.qpos[model.jnt_qposadr[model.joint(motor).id]] = dq
+        mujoco.mj_fwdPosition(model, data)
+        lengths.append(float(data.ten_length[muscle]))
+    return -(lengths[1] - lengths[0]) / 2e-6
+
+
+@pytest.mark.parametrize("joint_strength", ["human", 50.0])
+def test_joint_strength_forces_make_each_joint_direction_exactly_its_strength_standing(joint_strength):
+    """Under muscle_forces="joint_strength" the muscles of each joint direction (its monoarticular
+    muscle and the biarticular ones that share it), all at their peak force, make that
+    direction's joint strength at the standing pose: the torque body's, joint by joint."""
+    env = muscle_env(joint_strength=joint_strength, muscle_forces="joint_strength").unwrapped
+    model, data = env._model, mujoco.MjData(env._model)
+    torques = direction_torques(env.strength, joint_strength == "human")
+    made: dict = {}
+    for m in MUSCLES:
+        for motor, sign in m.spans:
+            arm = sign * _standing_arm(model, data, m.index, motor)
+            made[motor, sign] = made.get((motor, sign), 0.0) + env.muscle_forces[m.index] * arm
+    assert made.keys() == torques.keys()
+    for key, torque in torques.items():
+        assert made[key] == pytest.approx(torque, rel=1e-3), key
+    for name in BIARTICULAR_NAMES:  # every biarticular muscle has a share, the monoarticular ones keep the rest
+        assert 0.0 < env.muscle_forces[MUSCLE_NAMES.index(name)]
+    assert env.muscle_forces.min() > 0.0
+    env.close()
 
 
 def test_same_seed_same_trial_and_both_energies_in_info():
@@ -174,6 +258,8 @@ def test_play_gives_what_step_gives():
     ({"engine": "mujoco", "actuation": "muscle", "muscle_forces": {"left_vasti": -5.0}},
      r"muscle_forces\['left_vasti'\] must be a number of N"),
     ({"engine": "mujoco", "muscle_forces": {"left_vasti": 500.0}}, "muscle_forces needs actuation='muscle'"),
+    ({"engine": "mujoco", "actuation": "muscle", "muscle_forces": "gait2393"},
+     "muscle_forces must be None, one of 'gait2392', 'joint_strength' or {muscle name: N}; got 'gait2393'"),
 ])
 def test_refusals_name_the_accepted_values(kwargs, message):
     with pytest.raises(ValueError, match=message):
@@ -183,7 +269,7 @@ def test_refusals_name_the_accepted_values(kwargs, message):
 def test_a_muscle_action_of_the_wrong_size_is_refused():
     env = muscle_env()
     env.reset(seed=0)
-    with pytest.raises(ValueError, match=r"Expected \(40,\), found \(20,\): the action has one value per muscle"):
+    with pytest.raises(ValueError, match=r"Expected \(46,\), found \(20,\): the action has one value per muscle"):
         env.step(np.zeros(20))
     env.close()
 

@@ -16,6 +16,7 @@ import test_env_conventions
 from humanoid_crawl_env import ENV_ID, NAVIGATE_ENV_ID
 from humanoid_crawl_env.body_env import OBS_SIZE
 from humanoid_crawl_env.course import MAX_COURSE_METRES
+from humanoid_crawl_env.muscles import NUM_MUSCLES
 from humanoid_crawl_env.navigate import HumanoidCrawlNavigateEnv
 
 ENGINES = ["pybullet", "mujoco"]
@@ -215,17 +216,17 @@ def test_the_bench_times_the_navigation_step_beside_humanoid_crawls():
 
 
 def test_the_muscle_body_navigates_and_scores_the_directed_objectives():
-    """Issue 49's muscle body under the task: 40 excitations in, the target after the body's
+    """Issue 49's muscle body under the task: one excitation per muscle in, the target after the body's
     observation (muscle states included), the directed objectives over the metabolic energy."""
     pytest.importorskip("mujoco")
     env = gym.make(NAVIGATE_ENV_ID, engine="mujoco", actuation="muscle", waypoints=[[2.0, 0.0]])
     body = gym.make(ENV_ID, engine="mujoco", actuation="muscle")
     try:
         obs, info = env.reset(seed=0)
-        assert env.action_space.shape == (40,)
+        assert env.action_space.shape == (NUM_MUSCLES,)
         assert obs.shape == (body.observation_space.shape[0] + 2,) == env.observation_space.shape
         for _ in range(150):  # 2.5 s: past the start time
-            obs, _, terminated, _, info = env.step(np.full(40, 0.2, dtype=np.float32))
+            obs, _, terminated, _, info = env.step(np.full(NUM_MUSCLES, 0.2, dtype=np.float32))
             assert not terminated
         assert info["energy"] == info["metabolic_energy"] > 0 and info["mechanical_energy"] > 0
         assert info["start_heading"] is not None and math.isfinite(info["yaw_change"])

@@ -137,7 +137,7 @@ MUSCLE_BODY = {"engine": "mujoco", "actuation": "muscle"}
 
 
 def test_a_steering_file_for_the_muscle_body_is_refused_by_name_on_save_and_load(tmp_path):
-    """The steering controller drives the 20 motors: a file of it made for the 40 muscles is
+    """The steering controller drives the 20 motors: a file of it made for the muscles is
     refused when it is written and when it is read, not at its first step."""
     from humanoid_crawl_env.body_record import body_record
     from optimizers.common.graphs.controller_files import controller_document

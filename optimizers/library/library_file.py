@@ -251,7 +251,7 @@ def load_library(path: str | Path) -> GaitLibrary:
 def check_torque_body(env_kwargs: Mapping[str, Any], where: str = "env_kwargs") -> None:
     """ValueError of one line where ``env_kwargs`` ask for a body other than the torque motors:
     a library's gaits, its lead-ins and the steering controller drive the 20 motors, so MuJoCo's
-    muscle body (``actuation="muscle"``, 40 excitations; issue 49) is refused before any trial
+    muscle body (``actuation="muscle"``, 46 excitations; issue 49) is refused before any trial
     runs. The directed objectives and ``HumanoidCrawlNavigate-v0`` themselves take the muscles."""
     actuation = env_kwargs.get("actuation", "torque")
     if actuation != "torque":

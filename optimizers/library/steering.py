@@ -114,7 +114,7 @@ class SteeringController(JsonController):
     def layout(self) -> ActionLayout:
         """What this controller's outputs drive: the 20 torque motors (every library gait is checked
         to drive them, :func:`~.library_file.gait_from_dict`), so that a ``best.json`` of it made
-        for another body (the MuJoCo muscles' 40 excitations) is refused by name when it is saved
+        for another body (the MuJoCo muscles' 46 excitations) is refused by name when it is saved
         or loaded (:func:`optimizers.common.graphs.controller_files.check_body`), not at its first step."""
         return TORQUE_LAYOUT
 

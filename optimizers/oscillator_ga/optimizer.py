@@ -104,7 +104,7 @@ class OscillatorGA(AskTellOptimizer):
         self.config: GAConfig = config
         self.constraints = config.constraints
         self.layout = layout_for(problem.env_kwargs)
-        """What the graphs drive: the problem's body's outputs (20 motors, or 40 muscles)."""
+        """What the graphs drive: the problem's body's outputs (20 motors, or 46 muscles)."""
         self.rng = np.random.default_rng(seed)
         self.channels = sensor_channels(problem.env_kwargs)
         """The sensor channels new sensor nodes may read (indices into ``SENSOR_CHANNELS``): the

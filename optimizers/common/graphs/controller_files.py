@@ -12,7 +12,7 @@ Layout (schema version 3)::
 ``body`` (:func:`~humanoid_crawl_env.body_record.body_record`) is the body the controller was
 made for, from the problem's env keywords: a file whose body is not the one its problem builds
 here (a changed default, an edited file), or whose controller drives other outputs than that
-body's (a 20-motor graph on the 40 muscles), is refused by name. Files without it (made before
+body's (a 20-motor graph on the 46 muscles), is refused by name. Files without it (made before
 it) load as before.
 
 Loading resolves ``kind`` among the registered controller kinds; a kind not yet registered

@@ -40,7 +40,7 @@ def draw_graph(controller: OscillatorGraphController | SensoryGraphController, p
     graph, constraints = controller.graph, controller.constraints
     sensors = controller.sensors if isinstance(controller, SensoryGraphController) else None
     n = graph.num_nodes
-    outputs = graph.layout  # the 20 motors, or the muscle body's 40 muscles
+    outputs = graph.layout  # the 20 motors, or the muscle body's 46 muscles
     motor_y = np.linspace(1.0, 0.0, outputs.size)
     node_y = _column(n)
 

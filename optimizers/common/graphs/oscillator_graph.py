@@ -28,7 +28,7 @@ saved with it. JSON layout (``to_dict``)::
 ``integral_frequency_hz``, the rounded frequency it runs at (derived, ignored on load).
 
 The outputs are the body's (:class:`~humanoid_crawl_env.action_layout.ActionLayout`): the 20
-motors by default, or on ``actuation="muscle"`` the 40 muscles, whose excitations the env
+motors by default, or on ``actuation="muscle"`` the 46 muscles, whose excitations the env
 clips to [0, 1]; such a graph's JSON says so with ``"actuation": "muscle"`` and its edges
 name muscles.
 """
