@@ -288,3 +288,25 @@ def test_the_metabolic_tally_of_a_control_step_is_each_physics_steps_power_bit_f
     rows = metabolic_powers(acts, speeds, forces, max_speed)
     assert rows.tolist() == [metabolic_power(a, v, forces, max_speed) for a, v in zip(acts, speeds)]
     assert rows[3] == pytest.approx(0.054 * float(np.sum(acts[3] * forces * max_speed)))  # isometric: 5.4 %
+
+
+def test_the_manuals_force_table_is_the_codes():
+    """docs/mujoco.md tabulates every muscle's forces (left side and mid-line) under both presets
+    with joint_strength="human": the numbers a reader takes from it are the env's."""
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "mujoco.md").read_text()
+    rows = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 6 and cells[0].startswith("`") and cells[4].replace(",", "").isdigit():
+            rows[cells[0].strip("`")] = (float(cells[4].replace(",", "")), float(cells[5].replace(",", "")))
+    default = muscle_peak_forces(strengths("human"), True)
+    shared = muscle_peak_forces(strengths("human"), True, "joint_strength")
+    midline = [m for m in MUSCLES if not m.motor.startswith(("left_", "right_"))]  # named with their side
+    left = [m for m in MUSCLES if m.motor.startswith("left_")]  # named without it
+    expected = {m.name: (default[m.index], shared[m.index]) for m in midline}
+    expected |= {m.name.removeprefix("left_"): (default[m.index], shared[m.index]) for m in left}
+    assert rows.keys() == expected.keys()
+    for name, (a, b) in rows.items():
+        assert (a, b) == (round(expected[name][0]), round(expected[name][1])), name
