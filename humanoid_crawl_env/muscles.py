@@ -52,7 +52,8 @@ from the actuator's length range over the joint's range, which is here the tendo
 swept over that joint's limits (a biarticular muscle's: both joints' together,
 :func:`length_ranges`), so that the fibre works between 0.75 and 1.05 ``L0`` (MuJoCo's default
 ``range``). gait2392's optimal fibre and tendon slack lengths are therefore not used: MuJoCo's
-muscle has no parameter to take them (its ``L0`` and tendon length follow from the length range). Activation and deactivation time constants are
+muscle has no parameter to take them (its ``L0`` and tendon length follow from the length
+range). Activation and deactivation time constants are
 MuJoCo's defaults, 10 and 40 ms (after Millard et al. 2013, whom MuJoCo's documentation
 cites); the maximal shortening velocity is 10 ``L0``/s (F. E. Zajac, "Muscle and tendon:
 properties, models, scaling, and application to biomechanics and motor control", *Crit. Rev.
@@ -164,11 +165,14 @@ class Muscle:
     """Position in the action vector (excitation) and MuJoCo's actuator index."""
     name: str
     motor: str
-    """The motor table's degree of freedom this muscle turns."""
+    """The motor table's degree of freedom this muscle turns (a biarticular muscle's proximal one;
+    :attr:`second` is the other)."""
     sign: int
     """+1 if pulling turns the motor's angle positive (flexion, abduction, ...), -1 if negative."""
     parent: str
+    """The segment of the origin."""
     child: str
+    """The segment of the insertion (a biarticular muscle's: below its distal joint)."""
     origin: tuple[float, float, float]
     """The origin site in the parent segment's frame (m)."""
     insertion: tuple[float, float, float]

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from humanoid_crawl_env import MOTOR_NAMES
-from humanoid_crawl_env.body import strengths
+from humanoid_crawl_env.body import mirror_name, strengths
 from humanoid_crawl_env.mujoco_twin import build_model
 from humanoid_crawl_env.muscle_strength import (GAIT2392_FORCES, GAIT2392_SCALE, direction_torques, force_sources,
                                                 muscle_peak_forces)
@@ -77,7 +77,8 @@ def test_every_tendon_shortens_when_its_muscle_pulls(preset):
             model.dof_armature[:] = 0.0
             middles = {}
             for spanned, _ in m.spans:
-                data.qpos[address[spanned][0]] = middles[spanned] = float(np.mean(model.jnt_range[model.joint(spanned).id]))
+                middles[spanned] = float(np.mean(model.jnt_range[model.joint(spanned).id]))
+                data.qpos[address[spanned][0]] = middles[spanned]
             mujoco.mj_forward(model, data)
             start = float(data.ten_length[m.index])
             data.ctrl[:] = 0.0
@@ -139,6 +140,10 @@ def test_left_and_right_muscles_mirror_each_other():
         assert np.allclose(m.insertion, np.array(partner.insertion) * (1, -1, 1)), m.name
         assert model.actuator_gainprm[m.index, 2] == model.actuator_gainprm[partner.index, 2], m.name  # force
         assert np.allclose(model.actuator_lengthrange[m.index], model.actuator_lengthrange[partner.index]), m.name
+        assert standing_moment_arms()[m.index] == pytest.approx(standing_moment_arms()[partner.index]), m.name
+        if m.second is not None:  # a biarticular muscle's distal joint too
+            assert partner.second.motor == mirror_name(m.second.motor), m.name
+            assert second_moment_arms()[m.index] == pytest.approx(second_moment_arms()[partner.index]), m.name
     # and a mirrored excitation drives the mirror image of the motion
     env = muscle_env()
     rng = np.random.default_rng(0)
@@ -182,7 +187,8 @@ def test_the_mjcf_matches_the_table():
         assert np.allclose(child.pos, m.insertion)
     vasti = human.muscle_forces[MUSCLE_NAMES.index("right_vasti")]
     assert vasti == pytest.approx((1294 + 1365 + 1871) * (70 / 75.16) ** (2 / 3))  # gait2392's three vasti, scaled
-    assert sources[MUSCLE_NAMES.index("left_brachialis")] == "joint strength over the moment arm (no gait2392 counterpart)"
+    brachialis = sources[MUSCLE_NAMES.index("left_brachialis")]
+    assert brachialis == "joint strength over the moment arm (no gait2392 counterpart)"
 
 
 def _standing_arm(model, data, muscle, motor):
