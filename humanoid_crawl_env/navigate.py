@@ -73,6 +73,7 @@ class NavigationTask:
     | ``target`` | the current target (x, y), or None once the course is done | m |
     | ``target_distance`` | planar distance from the centre of mass to it (0 once done) | m |
     | ``path_length`` | planar path of the centre of mass since ``start_time``, summed over control steps | m |
+    | ``course_progress`` | the course closed: the legs of the waypoints reached, and of the leg to the target its length less the distance left (never below 0); 0 before ``start_time``; the problem's fitness ``course_progress`` | m |
     | ``energy`` | the body's: sum of abs(torque) x physics_dt since reset (§3); under muscles the metabolic energy | N·m·s (J under muscles) |
     | ``waypoints`` | only from ``reset()``: the course | m |
 
@@ -142,6 +143,18 @@ class NavigationTask:
         """The task's state at reset: no waypoint reached, no path walked."""
         self._reached, self._path_length, self._last_xy = 0, 0.0, None
         self._target_distance = self._distance_to_target()
+        points = np.vstack((np.zeros(2), self.course))
+        self._legs = np.hypot(*np.diff(points, axis=0).T) if len(self.course) else np.zeros(0)
+        """m, each leg's length: origin -> first waypoint -> ..."""
+
+    def _course_progress(self) -> float:
+        """m of the course closed (Info's ``course_progress``), 0 before ``start_time``."""
+        if self._last_xy is None:  # no sane step from start_time on yet
+            return 0.0
+        done = float(self._legs[:self._reached].sum())
+        if self._reached < len(self.course):
+            done += max(0.0, float(self._legs[self._reached]) - self._target_distance)
+        return done
 
     def _distance_to_target(self) -> float:
         if self._reached >= len(self.course):
@@ -206,7 +219,8 @@ class NavigationTask:
         done = self._reached >= len(self.course)
         info.update(reward_progress=progress, waypoints_reached=self._reached, course_done=done,
                     target=None if done else self.course[self._reached].copy(),
-                    target_distance=self._target_distance, path_length=self._path_length)
+                    target_distance=self._target_distance, path_length=self._path_length,
+                    course_progress=self._course_progress())
         return info
 
     def play(self, actions: np.ndarray) -> tuple[bool, dict[str, Any]]:

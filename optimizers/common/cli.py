@@ -71,6 +71,9 @@ def _add_problem_options(p: argparse.ArgumentParser) -> None:
                         "friction range, pushes, ground contacts in the observation; 3 scenarios per "
                         "evaluation, §4) or cross-engine (the robust worlds, each in PyBullet and in the MuJoCo "
                         "twin: 2 worlds x 2 engines per evaluation)")
+    g.add_argument("--env", help="the environment id (default HumanoidCrawl-v0, the paper's); "
+                                 "HumanoidCrawlNavigate-v0 follows a course of waypoints drawn per seed "
+                                 "(docs/navigation.md; its fitness course_progress)")
     g.add_argument("--scenarios", type=int, help="K: trials per evaluation, fitness their mean (default: the "
                                                  "problem's, 1 for paper)")
     g.add_argument("--engine-aggregate", choices=ENGINE_AGGREGATES,
@@ -256,7 +259,7 @@ def _settings(args: argparse.Namespace) -> dict[str, Any]:
             raise ValueError(f"config file {args.config} is not valid TOML: {e}") from None
         _check_toml(settings, args.config)
     for key in ("budget", "fitness", "episode_seconds", "evaluator", "workers", "ray_address", "seeds",
-                "out", "final_episodes", "seed", "problem", "scenarios", "suite_episodes", "engine_aggregate"):
+                "out", "final_episodes", "seed", "problem", "scenarios", "suite_episodes", "engine_aggregate", "env"):
         value = getattr(args, key, None)
         if value is not None:
             settings[key] = value
@@ -274,7 +277,7 @@ TOML_KEYS: dict[str, tuple[type, ...]] = {
     "optimizers": (list,), "seeds": (int,), "seed": (int,), "budget": (str, int, float), "fitness": (str,),
     "episode_seconds": (int, float), "evaluator": (str,), "workers": (int,), "ray_address": (str,),
     "out": (str,), "final_episodes": (int,), "env_kwargs": (dict,), "options": (dict,),
-    "problem": (str,), "scenarios": (int,), "suite_episodes": (int,), "engine_aggregate": (str,),
+    "problem": (str,), "scenarios": (int,), "suite_episodes": (int,), "engine_aggregate": (str,), "env": (str,),
 }
 """The keys a --config file may hold, and the TOML types of each."""
 
@@ -311,6 +314,8 @@ def _problem(settings: dict[str, Any], entries: list[str]) -> Problem:
     for key in ("scenarios", "engine_aggregate"):
         if key in settings:
             overrides[key] = settings[key]
+    if "env" in settings:
+        overrides["env_id"] = settings["env"]
     return Problem.preset(settings.get("problem", "paper"), **overrides)
 
 

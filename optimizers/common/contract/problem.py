@@ -12,13 +12,16 @@ import gymnasium as gym
 import numpy as np
 
 FITNESSES = ("distance", "efficiency", "safe_efficiency", "forwards", "backwards", "sideways_left",
-             "sideways_right", "turn_left", "turn_right")
+             "sideways_right", "turn_left", "turn_right", "course_progress")
 """The paper's two fitness functions (§2.4), distance moved and distance / (energy + k), and
 §4's proposal, injury penalised: distance / (energy + k + injury_weight x injury) (the env's
 ``info["safe_efficiency"]``, with its ``injury`` keyword on); then the directed objectives of
 §1's commands, progress along a commanded heading or a turn in the body's frame at the start
 time, over (energy + k) (:mod:`humanoid_crawl_env.directed`, the env's ``info`` of the same
-names). Higher is better for all, and none is negative."""
+names); and, on ``HumanoidCrawlNavigate-v0`` only, ``course_progress``: the metres of its
+course closed (the env's ``info["course_progress"]``, issue 48: a navigation trainer's best is
+the policy that gets furthest along the courses, not the one that moves furthest anywhere).
+Higher is better for all, and none is negative."""
 
 VARIATION_KEYS = ("start_noise", "reset_noise_scale", "terrain", "rough_amplitude", "rough_wavelength",
                   "slope_degrees", "friction_range", "pushes", "push_interval")
@@ -102,6 +105,9 @@ class Problem:
                 or not (math.isfinite(self.episode_seconds) and self.episode_seconds > 0):
             raise ValueError(f"episode_seconds must be > 0; got {self.episode_seconds!r}")
         object.__setattr__(self, "env_kwargs", dict(self.env_kwargs))
+        if self.fitness == "course_progress" and self.env_id in CRAWL_ENV_IDS:
+            raise ValueError("fitness course_progress scores a course of waypoints: it needs the navigation env "
+                             "(--env HumanoidCrawlNavigate-v0), not HumanoidCrawl-v0")
         self._check_engines()
         if self.fitness == "safe_efficiency":  # the env tallies injury only when asked to
             if not bool(self.env_kwargs.get("injury", True)):
