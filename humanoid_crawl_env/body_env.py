@@ -442,6 +442,14 @@ class HumanoidCrawlBodyEnv(gym.Env, EzPickle):
     * v0: initial release.
     """
 
+    render_markers: tuple = ()
+    """Markers (:class:`~.render_markers.Marker`: a ring and a pole on the ground) drawn on
+    ``rgb_array`` frames only, never in the simulated world (:mod:`.render_markers`); set it
+    between steps, e.g. to a course's waypoints. Empty by default."""
+    render_distance: float = 3.0
+    """m from the following camera to the centre of mass on ``rgb_array`` frames (3 m shows the
+    body; a course's waypoints, metres apart, want 6 or so). Rendering only."""
+
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 60}
 
     def __init__(

@@ -243,11 +243,16 @@ class HumanoidCrawlEnv(HumanoidCrawlBodyEnv):
     def rgb_frame(self) -> np.ndarray:
         """(height, width, 3) uint8 frame from a camera following the centre of mass."""
         c = {"physicsClientId": self._client}
-        view = p.computeViewMatrixFromYawPitchRoll(self._com.tolist(), 3.0, 45.0, -20.0, 0.0, 2, **c)
+        view = p.computeViewMatrixFromYawPitchRoll(self._com.tolist(), self.render_distance, 45.0, -20.0, 0.0, 2, **c)
         proj = p.computeProjectionMatrixFOV(60.0, self.render_width / self.render_height, 0.05, 50.0, **c)
         _, _, rgba, _, _ = p.getCameraImage(self.render_width, self.render_height, view, proj,
                                             renderer=p.ER_TINY_RENDERER, **c)
-        return np.asarray(rgba, dtype=np.uint8).reshape(self.render_height, self.render_width, 4)[:, :, :3]
+        frame = np.asarray(rgba, dtype=np.uint8).reshape(self.render_height, self.render_width, 4)[:, :, :3]
+        if self.render_markers:  # painted over the picture, through its camera: the world is untouched
+            from .render_markers import paint_markers
+
+            frame = paint_markers(frame, self.render_markers, view, proj)
+        return frame
 
     def _draw_window(self) -> None:
         if not self._has_window:

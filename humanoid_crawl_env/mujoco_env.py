@@ -352,6 +352,10 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlBodyEnv):
             self._heights_changed = False
         camera = mujoco.MjvCamera()
         camera.lookat[:] = self._com
-        camera.distance, camera.azimuth, camera.elevation = 3.0, 45.0 + 90.0, -20.0
+        camera.distance, camera.azimuth, camera.elevation = self.render_distance, 45.0 + 90.0, -20.0
         self._renderer.update_scene(self._data, camera)
+        if self.render_markers:  # visual geoms of the scene, not of the model: the world is untouched
+            from .render_markers import add_scene_markers
+
+            add_scene_markers(self._renderer.scene, self.render_markers)
         return self._renderer.render().copy()
