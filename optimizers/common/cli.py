@@ -51,6 +51,7 @@ EPILOG = """examples:
   humanoid-crawl transfer results/compare --engine mujoco   (each best replayed in the other engine)
   humanoid-crawl sweep cma --grid sigma0=[0.3,0.15,0.6] --budget 6000 --seeds 2   (the tuning rule)
   humanoid-crawl library evolve --out library.json --budget smoke   (one gait per command: forwards, turn, ...)
+  humanoid-crawl courses library.json --engine both   (a library or a navigation run on the held-out courses)
 budgets (simulated seconds): """ + ", ".join(f"{k}={v:g}" for k, v in BUDGET_PRESETS.items())
 
 
@@ -242,8 +243,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "the MuJoCo muscle body against its torque motors")
 
     from optimizers.library.cli import add_parser as add_library_parser  # issue 48's gait library
+    from optimizers.library.courses_cli import add_parser as add_courses_parser  # and its held-out courses
 
     add_library_parser(sub)
+    add_courses_parser(sub)
     return parser
 
 
@@ -624,6 +627,12 @@ def cmd_library(args: argparse.Namespace) -> int:
     return library(args)
 
 
+def cmd_courses(args: argparse.Namespace) -> int:
+    from optimizers.library.courses_cli import cmd_courses as courses
+
+    return courses(args)
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from humanoid_crawl_env.bench import check_settings
 
@@ -636,7 +645,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 COMMANDS = {"list": cmd_list, "describe": cmd_describe, "run": cmd_run, "compare": cmd_compare, "replay": cmd_replay,
             "export": cmd_export, "plot": cmd_plot, "summary": cmd_summary, "report": cmd_report, "sweep": cmd_sweep, "transfer": cmd_transfer, "evaluate": cmd_evaluate, "bench": cmd_bench,
-            "library": cmd_library}
+            "library": cmd_library, "courses": cmd_courses}
 
 
 class _Stopped(KeyboardInterrupt):

@@ -2,7 +2,7 @@
 
     humanoid-crawl library evolve --out library.json [--budget smoke] [--optimizer ga] [--commands ...]
     humanoid-crawl library show library.json
-    humanoid-crawl library follow library.json [--seed 0] [--courses 3]
+    humanoid-crawl library follow library.json [--seed 0] [--courses 3] [--gif course.gif]
 """
 
 from __future__ import annotations
@@ -56,6 +56,9 @@ def add_parser(sub: Any) -> None:
     f.add_argument("--blend", action="store_true", help="crossfade over one cycle at each switch")
     f.add_argument("--env-kw", action="append", type=_key_value, default=[], metavar="KEY=VALUE",
                    help="environment keyword over the library's world (repeatable), e.g. engine=mujoco")
+    f.add_argument("--gif", type=Path, help="also write an animated GIF of the first course followed, its "
+                                            "waypoints drawn (in the picture only: the scores are unchanged)")
+    f.add_argument("--fps", type=int, default=15, help="frames per second of the GIF (default 15)")
 
 
 def cmd_library(args: argparse.Namespace) -> int:
@@ -83,7 +86,20 @@ def follow(args: argparse.Namespace) -> int:
     if not 1 <= args.courses <= 1000:
         raise ValueError(f"--courses must be in 1..1000; got {args.courses}")
     library = load_library(args.library)
-    results = [follow_course(library, args.seed + i, args.blend, dict(args.env_kw)) for i in range(args.courses)]
+    frames: list[Any] | None = None
+    if args.gif is not None:
+        if args.gif.suffix.lower() != ".gif":
+            raise ValueError(f"--gif must name a .gif file; got {args.gif}")
+        if not 1 <= args.fps <= 60:
+            raise ValueError(f"--fps must be in 1..60 (the control rate); got {args.fps}")
+        frames = []
+    every = max(1, 60 // args.fps)
+    results = [follow_course(library, args.seed + i, args.blend, dict(args.env_kw),
+                             frames=frames if i == 0 else None, frame_every=every) for i in range(args.courses)]
+    if frames is not None:
+        from optimizers.common.gaits.replay import write_video
+
+        write_video(args.gif, frames, 60 / every)
     print(f"{'seed':>6s} {'reached':>8s} {'time s':>7s} {'N·m·s/m':>8s} {'path/line':>9s}")
     for r in results:
         time = "-" if r.time is None else f"{r.time:.1f}"
@@ -91,6 +107,8 @@ def follow(args: argparse.Namespace) -> int:
               + ("  diverged" if r.diverged else ""))
     reached, total = sum(r.reached for r in results), sum(r.waypoints for r in results)
     print(f"waypoints reached: {reached} of {total} ({100 * reached / total:.0f} %)")
+    if args.gif is not None:
+        print(f"wrote {args.gif} (the course of seed {args.seed}, {len(frames or [])} frames)")
     return 0
 
 

@@ -1,0 +1,59 @@
+"""``humanoid-crawl courses``: a gait library or a saved controller scored on the held-out course suite.
+
+    humanoid-crawl courses library.json [--engine both] [--courses 20] [--out scores.json]
+    humanoid-crawl courses results/ppo-nav-seed0            (a run trained on HumanoidCrawlNavigate-v0)
+
+Writes the scores as plain JSON (:func:`~.course_scores.score_controller`'s document) and a
+markdown table beside it, each atomically, and prints the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from humanoid_crawl_env.course_suite import COURSE_SUITE_NAME, COURSE_SUITE_SIZE
+
+from .course_scores import ENGINES, markdown_table, score_controller, write_scores
+
+
+def add_parser(sub: Any) -> None:
+    """The ``courses`` command, on the CLI's subparsers ``sub``."""
+    p = sub.add_parser("courses", help=f"score a gait library or a navigation run on the held-out course suite "
+                                       f"({COURSE_SUITE_NAME}) in PyBullet and MuJoCo")
+    p.add_argument("controller", type=Path, help="a gait library file, or a run folder / best.json made on "
+                                                 "HumanoidCrawlNavigate-v0")
+    p.add_argument("--engine", choices=("both",) + ENGINES, default="both", help="default both")
+    p.add_argument("--courses", type=int, default=COURSE_SUITE_SIZE,
+                   help=f"the suite's first N courses (default all {COURSE_SUITE_SIZE})")
+    p.add_argument("--seconds", type=float, help="time limit of a course (default the env's, 60 s)")
+    p.add_argument("--blend", action="store_true", help="a library: crossfade over one cycle at each switch")
+    p.add_argument("--out", type=Path, help="the scores file (JSON; the table beside it as .md); default "
+                                            "RUN/courses.json, or LIBRARY.courses.json")
+    p.add_argument("--allow-env-id", action="append", default=[], metavar="ID", help="as replay's")
+
+
+def default_out(path: Path) -> Path:
+    """Where the scores of ``path`` go by default: in a run folder, or beside the file."""
+    if path.is_dir():
+        return path / "courses.json"
+    if path.name == "best.json":
+        return path.parent / "courses.json"
+    return path.with_name(path.stem + ".courses.json")
+
+
+def cmd_courses(args: argparse.Namespace) -> int:
+    if isinstance(args.courses, bool) or not 1 <= args.courses <= COURSE_SUITE_SIZE:
+        raise ValueError(f"--courses must be in 1..{COURSE_SUITE_SIZE}; got {args.courses}")
+    out = args.out or default_out(args.controller)
+    if out.suffix != ".json":
+        raise ValueError(f"--out must be a .json file (the table goes beside it as .md); got {out}")
+    engines = ENGINES if args.engine == "both" else (args.engine,)
+    doc = score_controller(args.controller, engines, args.courses, args.seconds, args.blend,
+                           tuple(args.allow_env_id), progress=lambda line: print(line, file=sys.stderr))
+    table = write_scores(doc, out)
+    print(markdown_table(doc), end="")
+    print(f"wrote {out} and {table}")
+    return 0
