@@ -116,3 +116,16 @@ def test_a_course_followed_with_its_frames_scores_what_it_scores_without(library
     assert len(frames) == 1 + int(SECONDS * 60) // 30 and frames[0].shape == (240, 320, 3)
     if engine == "pybullet":  # painted in its exact colour (MuJoCo lights its geoms)
         assert (frames[0] == TARGET_RGB).all(axis=2).any()
+
+
+def test_library_follow_writes_a_gif_of_the_course_and_prints_what_it_prints_without(library_file, tmp_path, capsys):
+    argv = ["library", "follow", str(library_file), "--env-kw", "max_episode_steps=120"]
+    assert main(argv) == 0
+    plain = capsys.readouterr().out
+    gif = tmp_path / "course.gif"
+    assert main(argv + ["--gif", str(gif), "--fps", "5"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(plain) and f"wrote {gif}" in out
+    import imageio.v3 as iio
+
+    assert iio.imread(gif, index=None).shape[:3] == (1 + 120 // 12, 240, 320)  # a frame every 12 steps, and the first
