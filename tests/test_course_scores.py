@@ -72,7 +72,8 @@ def test_a_library_is_scored_in_both_engines_the_same_each_time_and_its_file_rou
 
 def test_a_ppo_run_trained_on_the_navigation_env_is_scored_from_its_folder(ppo_run):
     doc = score_controller(ppo_run, ENGINES, size=1, seconds=SECONDS)
-    assert doc["controller"]["kind"] == "saved"
+    assert doc["controller"]["kind"] == "controller" and doc["controller"]["controller_kind"] == "sb3_ppo"
+    assert doc["controller"]["problem"]["env_id"] == NAVIGATE_ENV_ID
     for part in doc["engines"].values():
         _check_summary(part)
     assert score_controller(ppo_run / "best.json", ("mujoco",), 1, SECONDS)["engines"]["mujoco"] == \

@@ -127,13 +127,13 @@ def score_saved(path: str | Path, engines: Sequence[str] = ENGINES, size: int = 
 
 
 def controller_kind_of(path: Path) -> str:
-    """``"library"`` for a gait library file, ``"saved"`` for a run folder or ``best.json``, or
+    """``"library"`` for a gait library file, ``"controller"`` for a run folder or ``best.json``, or
     ValueError of one line naming what ``path`` is not."""
     if path.is_dir():
         if not (path / "best.json").is_file():
             raise ValueError(f"{path} is a folder without best.json: not a run folder (give a run folder, its "
                              f"best.json, or a gait library file)")
-        return "saved"
+        return "controller"
     if not path.exists():
         raise ValueError(f"not found: {path} (give a run folder, its best.json, or a gait library file)")
     try:
@@ -143,7 +143,7 @@ def controller_kind_of(path: Path) -> str:
     if isinstance(doc, dict) and doc.get("format") == LIBRARY_FORMAT:
         return "library"
     if isinstance(doc, dict) and "schema_version" in doc:
-        return "saved"
+        return "controller"
     raise ValueError(f"{path} is neither a gait library (\"format\": \"{LIBRARY_FORMAT}\") nor a controller file "
                      f"(best.json)")
 
@@ -152,17 +152,24 @@ def score_controller(path: str | Path, engines: Sequence[str] = ENGINES, size: i
                      seconds: float | None = None, blend: bool = False, allow_env_ids: tuple[str, ...] = (),
                      progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """The scores document of the library or saved controller at ``path`` on the suite:
-    ``{"format", "format_version", "suite": suite_record, "controller": {"path", "kind"},
+    ``{"format", "format_version", "suite": suite_record, "controller": {"path", "kind", and what
+    made it: a library's optimizer, seed, commands and budget, a best.json's controller_kind, optimizer and
+    problem},
     "settings": {...}, "engines": {engine: {"courses", "summary"}}}``."""
     path = Path(path)
     kind = controller_kind_of(path)
     if kind == "library":
-        engines_doc = score_library(load_library(path), engines, size, seconds, blend, progress)
+        library = load_library(path)
+        engines_doc = score_library(library, engines, size, seconds, blend, progress)
+        made = {"optimizer": library.optimizer, "seed": library.seed, "commands": library.commands,
+                "budget_sim_seconds": library.budget_sim_seconds}
     else:
         best = path / "best.json" if path.is_dir() else path
         engines_doc = score_saved(best, engines, size, seconds, allow_env_ids, progress)
+        doc = read_json(best, follow=True)  # read and checked by score_saved's load_controller
+        made = {"controller_kind": doc.get("kind"), "optimizer": doc.get("optimizer"), "problem": doc.get("problem")}
     return {"format": SCORES_FORMAT, "format_version": SCORES_VERSION, "suite": suite_record(size),
-            "controller": {"path": str(path), "kind": kind},
+            "controller": {"path": str(path), "kind": kind, **made},
             "settings": {"seconds": seconds, "blend": blend if kind == "library" else None},
             "engines": engines_doc}
 
