@@ -168,3 +168,17 @@ def test_a_library_for_the_muscle_body_is_refused_in_one_line_before_any_trial(l
 
 def test_the_process_pool_evolves_the_library_the_serial_evaluator_does(library):
     assert evolve_library(_tiny(evaluator="process", workers=2)).to_dict() == library.to_dict()
+
+
+def test_library_options_read_as_the_other_commands_read_them(capsys):
+    from optimizers.common.cli import build_parser
+
+    parser = build_parser()
+    words = ["--option", "population_size=4", "--option", "selection=tournament", "--env-kw", "terrain=rough"]
+    evolve = parser.parse_args(["library", "evolve", "--out", "lib.json", *words[:4], *words[4:]])
+    run = parser.parse_args(["run", "ga", *words])
+    assert evolve.option == run.option == [("population_size", 4), ("selection", "tournament")]
+    assert evolve.env_kw == run.env_kw == [("terrain", "rough")]
+    with pytest.raises(SystemExit):
+        parser.parse_args(["library", "follow", "lib.json", "--env-kw", "=rough"])
+    assert "expected KEY=VALUE, got '=rough'" in capsys.readouterr().err

@@ -245,7 +245,7 @@ def build_parser() -> argparse.ArgumentParser:
     from optimizers.library.cli import add_parser as add_library_parser  # issue 48's gait library
     from optimizers.library.courses_cli import add_parser as add_courses_parser  # and its held-out courses
 
-    add_library_parser(sub)
+    add_library_parser(sub, _key_value)
     add_courses_parser(sub)
     return parser
 

@@ -8,8 +8,8 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -19,18 +19,11 @@ from .evolution import DEFAULT_COMMANDS, LibrarySettings, evolve_library
 from .library_file import load_library, save_library
 
 
-def _key_value(text: str) -> tuple[str, Any]:
-    key, sep, value = text.partition("=")
-    if not sep or not key:
-        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
-    try:
-        return key, json.loads(value)
-    except json.JSONDecodeError:
-        return key, value
-
-
-def add_parser(sub: Any) -> None:
-    """The ``library`` command and its two subcommands, on the CLI's subparsers ``sub``."""
+def add_parser(sub: Any, key_value: Callable[[str], tuple[str, Any]]) -> None:
+    """The ``library`` command and its subcommands, on the CLI's subparsers ``sub``. ``key_value``:
+    the CLI's own parser of a ``KEY=VALUE`` argument (a JSON value, else the string), passed in by
+    :mod:`optimizers.common.cli` so that ``--option`` and ``--env-kw`` read as they do in every
+    other command."""
     p = sub.add_parser("library", help="a library of gaits, one per command (forwards, turn, ...): evolve, show")
     lib = p.add_subparsers(dest="library_command", required=True, metavar="SUBCOMMAND")
     e = lib.add_parser("evolve", help="evolve one gait per command with an ask/tell optimiser into a JSON library")
@@ -38,12 +31,12 @@ def add_parser(sub: Any) -> None:
     e.add_argument("--commands", default=",".join(DEFAULT_COMMANDS),
                    help=f"comma-separated, in evolution order (default {','.join(DEFAULT_COMMANDS)})")
     e.add_argument("--optimizer", default="ga", help="an ask/tell optimiser (default ga, integral frequencies)")
-    e.add_argument("--option", action="append", type=_key_value, default=[], metavar="KEY=VALUE",
+    e.add_argument("--option", action="append", type=key_value, default=[], metavar="KEY=VALUE",
                    help="optimiser option (repeatable)")
     e.add_argument("--budget", default="quick", help="simulated seconds per gait, or smoke, quick, paper (default quick)")
     e.add_argument("--seed", type=int, default=0)
     e.add_argument("--engine", choices=("pybullet", "mujoco"), default="pybullet")
-    e.add_argument("--env-kw", action="append", type=_key_value, default=[], metavar="KEY=VALUE",
+    e.add_argument("--env-kw", action="append", type=key_value, default=[], metavar="KEY=VALUE",
                    help="environment keyword (repeatable)")
     e.add_argument("--evaluator", choices=("serial", "process"), default="serial")
     e.add_argument("--workers", type=int)
@@ -54,7 +47,7 @@ def add_parser(sub: Any) -> None:
     f.add_argument("--seed", type=int, default=0, help="the first course's reset seed (default 0)")
     f.add_argument("--courses", type=int, default=1, help="courses, of seeds seed, seed + 1, ... (default 1)")
     f.add_argument("--blend", action="store_true", help="crossfade over one cycle at each switch")
-    f.add_argument("--env-kw", action="append", type=_key_value, default=[], metavar="KEY=VALUE",
+    f.add_argument("--env-kw", action="append", type=key_value, default=[], metavar="KEY=VALUE",
                    help="environment keyword over the library's world (repeatable), e.g. engine=mujoco")
     f.add_argument("--gif", type=Path, help="also write an animated GIF of the first course followed, its "
                                             "waypoints drawn (in the picture only: the scores are unchanged)")
