@@ -8,7 +8,8 @@
   :mod:`.sensory_graph`, reading the channels of :mod:`.sensors`) and :mod:`.oscillator_bank` (a dense bank of harmonics as
   such a graph); ``best.json`` files: :mod:`.controller_files`
 * the plugin contract: :mod:`.plugin` (AskTellOptimizer, Trainer, TrainingContext, configs,
-  PluginError), and what a trainer offers the bench: :mod:`.bench_plan`; optimisers by name: :mod:`.registry`
+  PluginError), and what a trainer offers the bench: :mod:`.bench_plan`; optimisers by name: :mod:`.registry`;
+  for a reinforcement-learning trainer: a policy's observation statistics :mod:`.observation_normalizer`
 * where trials run: :mod:`.evaluation` (serial, process pool, Ray); a trainer's charged
   environments: :mod:`.charging`
 * varied worlds: training scenarios :mod:`.scenarios`, the robustness suite :mod:`.robustness`,
@@ -21,6 +22,7 @@
 """
 
 from .contract.bench_plan import TRAINING_PHASE, UPDATE_PHASE, BenchPlan, BenchRatio, BenchSetting, PhaseTimer
+from .contract.observation_normalizer import ObservationNormalizer
 from .contract.controllers import (Controller, JsonController, OpenLoopController, controller_kinds,
                                    register_controller_kind, rollout)
 from .contract.plugin import (RESERVED_STATISTICS, AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError, Trainer,
@@ -41,7 +43,7 @@ from .storage.run_files import RunFileError, check_npz, check_torch_archive, exi
 __all__ = [
     "AskTellOptimizer", "BUDGET_PRESETS", "BenchPlan", "BenchRatio", "BenchSetting", "Budget", "BudgetSpent",
     "Comparison", "Constraints", "Controller", "PhaseTimer", "TRAINING_PHASE", "UPDATE_PHASE",
-    "EpisodeResult", "FITNESSES", "JsonController", "OpenLoopController", "OptimizerConfig", "OscillatorBank",
+    "EpisodeResult", "FITNESSES", "JsonController", "ObservationNormalizer", "OpenLoopController", "OptimizerConfig", "OscillatorBank",
     "OscillatorGraph", "OscillatorGraphController", "PluginError", "Problem", "RESERVED_STATISTICS", "RunFailed",
     "RunFileError", "RunResult", "SENSOR_CHANNELS", "SYMMETRIES", "SensorLayer", "SensoryGraphController", "Trainer", "TrainingContext", "available",
     "check_npz", "check_torch_archive", "compare", "config_from_dict", "exists", "is_regular", "controller_kinds", "final_evaluation", "get", "load_controller", "load_curve", "register",

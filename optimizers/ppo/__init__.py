@@ -60,11 +60,11 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import HumanOutputFormat, Logger
 from stable_baselines3.common.vec_env import VecNormalize
 
-from optimizers.common import BenchPlan, EpisodeResult, Trainer, TrainingContext
+from optimizers.common import BenchPlan, EpisodeResult, ObservationNormalizer, Trainer, TrainingContext
 
 from .config import PPOConfig
 from .policy import (ACTIVATIONS, KIND, MODEL_FILE, NORMALIZATION_FILE, POLICY_FILE, VECNORMALIZE_FILE,
-                     ObservationNormalizer, SB3PolicyController, load_sb3_ppo)
+                     SB3PolicyController, load_sb3_ppo)
 
 __all__ = ["PPOTrainer", "PPOConfig", "SB3PolicyController", "ObservationNormalizer", "load_sb3_ppo", "KIND",
            "POLICY_FILE", "NORMALIZATION_FILE", "MODEL_FILE", "VECNORMALIZE_FILE", "ACTIVATIONS"]

@@ -17,10 +17,9 @@ from typing import Any
 
 import numpy as np
 import torch
-from stable_baselines3.common.vec_env import VecNormalize
 
-from optimizers.common import (Controller, check_npz, check_torch_archive, exists, is_regular,
-                               register_controller_kind)
+from optimizers.common import (Controller, ObservationNormalizer, check_npz, check_torch_archive, exists,
+                               is_regular, register_controller_kind)
 
 KIND = "sb3_ppo"
 """``kind`` of a PPO ``best.json``; its loader, :func:`load_sb3_ppo`, is registered for it."""
@@ -33,25 +32,6 @@ MODEL_FILE = "best_model.zip"
 VECNORMALIZE_FILE = "best_vecnormalize.pkl"
 """SB3's pickled ``VecNormalize``, for ``VecNormalize.load`` (never loaded by the tool)."""
 ACTIVATIONS = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}
-
-
-class ObservationNormalizer:
-    """``VecNormalize.normalize_obs`` from its statistics alone, operation for operation (so a
-    replayed policy sees the very inputs it was evaluated on): clip((obs - mean) /
-    sqrt(var + epsilon), -clip_obs, clip_obs), as float32."""
-
-    def __init__(self, mean: np.ndarray, var: np.ndarray, epsilon: float, clip_obs: float) -> None:
-        self.mean, self.var = np.asarray(mean, dtype=np.float64), np.asarray(var, dtype=np.float64)
-        self.epsilon, self.clip_obs = float(epsilon), float(clip_obs)
-
-    @classmethod
-    def of(cls, vec_normalize: VecNormalize) -> ObservationNormalizer:
-        rms = vec_normalize.obs_rms
-        return cls(rms.mean.copy(), rms.var.copy(), vec_normalize.epsilon, vec_normalize.clip_obs)
-
-    def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
-        return np.clip((obs - self.mean) / np.sqrt(self.var + self.epsilon), -self.clip_obs,
-                       self.clip_obs).astype(np.float32)
 
 
 class SB3PolicyController(Controller):

@@ -56,10 +56,10 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import HumanOutputFormat, Logger
 from stable_baselines3.common.vec_env import VecNormalize
 
-from optimizers.common import BenchPlan, EpisodeResult, Trainer, TrainingContext
+from optimizers.common import BenchPlan, EpisodeResult, ObservationNormalizer, Trainer, TrainingContext
 from . import buffer, checkpoint
 from .config import SACConfig
-from .policy import KIND, NORMALIZATION_FILE, POLICY_FILE, ObservationNormalizer, SACActorController, load_sb3_sac
+from .policy import KIND, NORMALIZATION_FILE, POLICY_FILE, SACActorController, load_sb3_sac
 
 __all__ = ["SACTrainer", "SACConfig", "SACActorController", "ObservationNormalizer", "LinearLearningRate",
            "load_sb3_sac", "KIND", "POLICY_FILE", "NORMALIZATION_FILE"]

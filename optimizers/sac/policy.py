@@ -22,10 +22,8 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.sac.policies import Actor
 
-from stable_baselines3.common.vec_env import VecNormalize
-
-from optimizers.common import (Controller, check_npz, check_torch_archive, exists, is_regular,
-                               register_controller_kind)
+from optimizers.common import (Controller, ObservationNormalizer, check_npz, check_torch_archive, exists,
+                               is_regular, register_controller_kind)
 
 KIND = "sb3_sac"
 """``kind`` of a SAC ``best.json``; its loader, :func:`load_sb3_sac`, is registered for it."""
@@ -34,26 +32,6 @@ POLICY_FILE = "best_actor.pt"
 NORMALIZATION_FILE = "best_normalization.npz"
 """The observation statistics: arrays ``mean`` and ``var`` (``np.load(allow_pickle=False)``)."""
 ACTIVATIONS = {"relu": torch.nn.ReLU, "tanh": torch.nn.Tanh}
-
-
-class ObservationNormalizer:
-    """``VecNormalize.normalize_obs`` from its statistics alone, operation for operation (so a
-    replayed policy sees the very inputs it was evaluated on): clip((obs - mean) /
-    sqrt(var + epsilon), -clip_obs, clip_obs), as float32. (PPO's plugin holds the same class:
-    a plugin imports no other.)"""
-
-    def __init__(self, mean: np.ndarray, var: np.ndarray, epsilon: float, clip_obs: float) -> None:
-        self.mean, self.var = np.asarray(mean, dtype=np.float64), np.asarray(var, dtype=np.float64)
-        self.epsilon, self.clip_obs = float(epsilon), float(clip_obs)
-
-    @classmethod
-    def of(cls, vec_normalize: VecNormalize) -> ObservationNormalizer:
-        rms = vec_normalize.obs_rms
-        return cls(rms.mean.copy(), rms.var.copy(), vec_normalize.epsilon, vec_normalize.clip_obs)
-
-    def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
-        return np.clip((obs - self.mean) / np.sqrt(self.var + self.epsilon), -self.clip_obs,
-                       self.clip_obs).astype(np.float32)
 
 
 class SACActorController(Controller):
