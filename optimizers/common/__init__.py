@@ -10,6 +10,8 @@
 * the plugin contract: :mod:`.plugin` (AskTellOptimizer, Trainer, TrainingContext, configs,
   PluginError), and what a trainer offers the bench: :mod:`.bench_plan`; optimisers by name: :mod:`.registry`;
   for a reinforcement-learning trainer: a policy's observation statistics :mod:`.observation_normalizer`
+  and its plain files beside ``best.json`` :mod:`.policy_files` (names that import torch, in
+  :data:`LAZY_EXPORTS`, are imported on first use)
 * where trials run: :mod:`.evaluation` (serial, process pool, Ray); a trainer's charged
   environments: :mod:`.charging`
 * varied worlds: training scenarios :mod:`.scenarios`, the robustness suite :mod:`.robustness`,
@@ -20,6 +22,9 @@
   :mod:`.run_files`
 * the command line: :mod:`.cli`; speed: :mod:`.benchmark`
 """
+
+import importlib
+from typing import Any
 
 from .contract.bench_plan import TRAINING_PHASE, UPDATE_PHASE, BenchPlan, BenchRatio, BenchSetting, PhaseTimer
 from .contract.observation_normalizer import ObservationNormalizer
@@ -48,7 +53,31 @@ __all__ = [
     "RunFileError", "RunResult", "SENSOR_CHANNELS", "SYMMETRIES", "SensorLayer", "SensoryGraphController", "Trainer", "TrainingContext", "available",
     "check_npz", "check_torch_archive", "compare", "config_from_dict", "exists", "is_regular", "controller_kinds", "final_evaluation", "get", "load_controller", "load_curve", "register",
     "register_controller_kind", "rollout", "run", "save_controller", "sensor_channels", "summarize",
+    "file_beside", "load_policy", "normalization_files", "weights_file",
 ]
+
+LAZY_EXPORTS: dict[str, str] = {
+    "file_beside": "contract.policy_files", "load_policy": "contract.policy_files",
+    "normalization_files": "contract.policy_files", "weights_file": "contract.policy_files",
+}
+"""The exports that import torch (or stable-baselines3), each by the module of this package that
+holds it: imported when first used (PEP 562's module ``__getattr__``; ``from optimizers.common import
+load_policy`` works as for any name), so that ``import optimizers.common`` imports no torch and the
+command line and the GA's and CMA-ES's worker processes start without it."""
+
+
+def __getattr__(name: str) -> Any:
+    if name not in LAZY_EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{LAZY_EXPORTS[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(LAZY_EXPORTS))
+
+
 from .contract import moved
 
 moved.install()

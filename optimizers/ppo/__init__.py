@@ -60,7 +60,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import HumanOutputFormat, Logger
 from stable_baselines3.common.vec_env import VecNormalize
 
-from optimizers.common import BenchPlan, EpisodeResult, ObservationNormalizer, Trainer, TrainingContext
+from optimizers.common import (BenchPlan, EpisodeResult, ObservationNormalizer, Trainer, TrainingContext,
+                               normalization_files, weights_file)
 
 from .config import PPOConfig
 from .policy import (ACTIVATIONS, KIND, MODEL_FILE, NORMALIZATION_FILE, POLICY_FILE, VECNORMALIZE_FILE,
@@ -264,19 +265,15 @@ class PPOTrainer(Trainer):
         controller = SB3PolicyController(model.policy, normalization)
         result = ctx.evaluate(controller)
         ctx.log(result, timesteps=float(model.num_timesteps))
-        weights, zipped = io.BytesIO(), io.BytesIO()
-        torch.save(model.policy.state_dict(), weights)
+        weights, zipped = weights_file(model.policy), io.BytesIO()
         model.save(zipped)
-        files = {POLICY_FILE: weights.getvalue(), MODEL_FILE: zipped.getvalue()}
+        statistics, fields = normalization_files(normalization, NORMALIZATION_FILE)
+        files = {POLICY_FILE: weights, MODEL_FILE: zipped.getvalue(), **statistics}
         manifest: dict[str, Any] = {
             "policy": POLICY_FILE, "architecture": {"net_arch": list(cfg.net_arch), "activation": "tanh"},
-            "normalization": None, "sb3_model": MODEL_FILE, "sb3_vecnormalize": None}
+            "normalization": None, "sb3_model": MODEL_FILE, "sb3_vecnormalize": None} | fields
         if normalization is not None:
-            stats = io.BytesIO()
-            np.savez(stats, mean=normalization.mean, var=normalization.var)
-            files[NORMALIZATION_FILE] = stats.getvalue()
             files[VECNORMALIZE_FILE] = pickle.dumps(vec_normalize, protocol=pickle.HIGHEST_PROTOCOL)
-            manifest |= {"normalization": NORMALIZATION_FILE, "epsilon": normalization.epsilon,
-                         "clip_obs": normalization.clip_obs, "sb3_vecnormalize": VECNORMALIZE_FILE}
+            manifest["sb3_vecnormalize"] = VECNORMALIZE_FILE
         ctx.save_best(kind=KIND, manifest=manifest, result=result, files=files)
         return result

@@ -43,7 +43,6 @@ and here SACTrainer, the plugin (``optimizers.sac:SACTrainer``).
 
 from __future__ import annotations
 
-import io
 import math
 import sys
 from collections.abc import Mapping
@@ -56,7 +55,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import HumanOutputFormat, Logger
 from stable_baselines3.common.vec_env import VecNormalize
 
-from optimizers.common import BenchPlan, EpisodeResult, ObservationNormalizer, Trainer, TrainingContext
+from optimizers.common import (BenchPlan, EpisodeResult, ObservationNormalizer, Trainer, TrainingContext,
+                               normalization_files, weights_file)
 from . import buffer, checkpoint
 from .config import SACConfig
 from .policy import KIND, NORMALIZATION_FILE, POLICY_FILE, SACActorController, load_sb3_sac
@@ -241,18 +241,11 @@ class SACTrainer(Trainer):
         normalization = ObservationNormalizer.of(vec_normalize) if vec_normalize is not None else None
         result = ctx.evaluate(SACActorController(model.actor, normalization))
         ctx.log(result, timesteps=float(model.num_timesteps))
-        weights = io.BytesIO()
-        torch.save(model.actor.state_dict(), weights)
-        files = {POLICY_FILE: weights.getvalue()}
+        statistics, fields = normalization_files(normalization, NORMALIZATION_FILE)
+        files = {POLICY_FILE: weights_file(model.actor), **statistics}
         manifest: dict[str, Any] = {"policy": POLICY_FILE,
                                     "architecture": {"net_arch": list(cfg.net_arch), "activation": "relu"},
-                                    "normalization": None}
-        if normalization is not None:
-            stats = io.BytesIO()
-            np.savez(stats, mean=normalization.mean, var=normalization.var)
-            files[NORMALIZATION_FILE] = stats.getvalue()
-            manifest |= {"normalization": NORMALIZATION_FILE, "epsilon": normalization.epsilon,
-                         "clip_obs": normalization.clip_obs}
+                                    "normalization": None} | fields
         ctx.save_best(kind=KIND, manifest=manifest, result=result, files=files)
         return result
 

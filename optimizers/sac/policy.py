@@ -9,9 +9,6 @@ critics are not kept: the deterministic action is the actor's alone.
 
 from __future__ import annotations
 
-import io
-import math
-import warnings
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -22,8 +19,7 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.sac.policies import Actor
 
-from optimizers.common import (Controller, ObservationNormalizer, check_npz, check_torch_archive, exists,
-                               is_regular, register_controller_kind)
+from optimizers.common import Controller, ObservationNormalizer, load_policy, register_controller_kind
 
 KIND = "sb3_sac"
 """``kind`` of a SAC ``best.json``; its loader, :func:`load_sb3_sac`, is registered for it."""
@@ -58,20 +54,6 @@ class SACActorController(Controller):
         return action
 
 
-def _plain_file(path: Path, doc: Mapping[str, Any], key: str) -> Path:
-    """The file ``doc[key]`` names: a plain file name in the folder of ``path``, nothing else."""
-    name = doc.get(key)
-    if not isinstance(name, str) or not name or Path(name).name != name or name in (".", ".."):
-        raise ValueError(f"{path}: {key!r} must be a plain file name in the folder of best.json; got {name!r}")
-    file = Path(path).parent / name
-    if not exists(file):
-        raise ValueError(f"{path}: the policy file {name} is missing beside it")
-    if not is_regular(file):
-        raise ValueError(f"{path}: the policy file {name} is not a regular file (a link, a FIFO or a device); only "
-                         f"a file beside best.json is read")
-    return file
-
-
 def make_actor(observation_space: spaces.Box, action_space: spaces.Box, net_arch: list[int],
                activation: str) -> Actor:
     """SB3's SAC actor as ``SACPolicy`` builds it (its own flatten extractor, no gSDE), its
@@ -88,46 +70,19 @@ def load_sb3_sac(path: Path, doc: Mapping[str, Any]) -> SACActorController:
     """The loader of kind ``sb3_sac``: the actor from plain data, unpickling nothing: the
     architecture from ``best.json``, the weights through ``torch.load(weights_only=True)``, the
     observation statistics through ``np.load(allow_pickle=False)``, each file's size and
-    headers checked before it is read. File names must be plain names beside ``best.json``."""
-    from optimizers.common import Problem
-
+    headers checked before it is read (:func:`optimizers.common.load_policy`). File names must be plain
+    names beside ``best.json``."""
     architecture = doc.get("architecture")
     if not isinstance(architecture, Mapping) or architecture.get("activation") not in ACTIVATIONS \
             or not isinstance(architecture.get("net_arch"), list) or not 1 <= len(architecture["net_arch"]) <= 8 \
             or not all(isinstance(n, int) and not isinstance(n, bool) and 0 < n <= 1024 for n in architecture["net_arch"]):
         raise ValueError(f"{path}: 'architecture' must be {{'net_arch': [1 to 8 layer widths of 1..1024], "
                          f"'activation': one of {sorted(ACTIVATIONS)}}}; got {architecture!r}")
-    for key in ("epsilon", "clip_obs") if doc.get("normalization") is not None else ():
-        value = doc.get(key)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
-            raise ValueError(f"{path}: {key!r} must be a finite number > 0; got {value!r}")
-    weights = _plain_file(path, doc, "policy")
-    normalization_file = _plain_file(path, doc, "normalization") if doc.get("normalization") is not None else None
-    problem = Problem.from_dict(doc["problem"])
-    env = problem.make_env()
-    observation_space, action_space = env.observation_space, env.action_space
-    env.close()
-    try:
-        actor = make_actor(observation_space, action_space, architecture["net_arch"], architecture["activation"])
-        own = actor.state_dict()
-        # sizes from the archive's headers first: a file that would allocate more than the actor holds is refused
-        checked = check_torch_archive(weights, sum(t.numel() * t.element_size() for t in own.values()))
-        with warnings.catch_warnings():  # torch warns about foreign pickle protocols before refusing them
-            warnings.simplefilter("ignore")
-            state = torch.load(io.BytesIO(checked), map_location="cpu", weights_only=True)  # tensors only
-        if not isinstance(state, Mapping) or set(state) != set(own) or any(
-                not isinstance(state[k], torch.Tensor) or state[k].shape != own[k].shape for k in own):
-            raise ValueError(f"the weights are not of this architecture's tensors ({len(own)} of their shapes)")
-        actor.load_state_dict(state)  # strict: every tensor of the architecture, of its shape
-        normalization = None
-        if normalization_file is not None:
-            shape = observation_space.shape
-            data = check_npz(normalization_file, {"mean": (shape, ("<f8", "<f4")), "var": (shape, ("<f8", "<f4"))})
-            with np.load(io.BytesIO(data), allow_pickle=False) as stats:
-                normalization = ObservationNormalizer(stats["mean"], stats["var"], float(doc["epsilon"]),
-                                                      float(doc["clip_obs"]))
-    except Exception as e:  # a corrupt, foreign or crafted file: one clear line, nothing run
-        raise ValueError(f"{path}: cannot load the SAC policy ({type(e).__name__}: {' '.join(str(e).split())})") from None
+
+    def build(observation_space: spaces.Box, action_space: spaces.Box) -> Actor:
+        return make_actor(observation_space, action_space, architecture["net_arch"], architecture["activation"])
+
+    actor, normalization = load_policy(path, doc, build, "SAC")
     return SACActorController(actor, normalization)
 
 

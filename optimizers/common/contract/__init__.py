@@ -3,6 +3,7 @@ Budget, EpisodeResult, the fitnesses), what a controller is (:mod:`.controllers`
 shapes and their configs (:mod:`.plugin`: AskTellOptimizer, Trainer, TrainingContext,
 PluginError), what a trainer offers the bench (:mod:`.bench_plan`), optimisers by name
 (:mod:`.registry`) and a trainer's charged environments (:mod:`.charging`); what reinforcement-learning
-trainers share: a policy's observation statistics (:mod:`.observation_normalizer`).
+trainers share: a policy's observation statistics (:mod:`.observation_normalizer`) and its plain
+files beside ``best.json`` (:mod:`.policy_files`).
 
 Imports only :mod:`optimizers.common.storage`."""
