@@ -23,3 +23,6 @@ def __getattr__(name: str) -> Any:
         return getattr(_common, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_common.LAZY_EXPORTS))
