@@ -10,7 +10,8 @@
 * the plugin contract: :mod:`.plugin` (AskTellOptimizer, Trainer, TrainingContext, configs,
   PluginError), and what a trainer offers the bench: :mod:`.bench_plan`; optimisers by name: :mod:`.registry`;
   for a reinforcement-learning trainer: a policy's observation statistics :mod:`.observation_normalizer`
-  and its plain files beside ``best.json`` :mod:`.policy_files` (names that import torch, in
+  and its plain files beside ``best.json`` :mod:`.policy_files`, an SB3 model trained within the
+  budget :mod:`.sb3_budget` (names that import torch, in
   :data:`LAZY_EXPORTS`, are imported on first use)
 * where trials run: :mod:`.evaluation` (serial, process pool, Ray); a trainer's charged
   environments: :mod:`.charging`
@@ -54,11 +55,14 @@ __all__ = [
     "check_npz", "check_torch_archive", "compare", "config_from_dict", "exists", "is_regular", "controller_kinds", "final_evaluation", "get", "load_controller", "load_curve", "register",
     "register_controller_kind", "rollout", "run", "save_controller", "sensor_channels", "summarize",
     "file_beside", "load_policy", "normalization_files", "weights_file",
+    "BudgetCallback", "check_one_step_fits", "fits_in_budget", "timesteps_left", "vector_step_seconds",
 ]
 
 LAZY_EXPORTS: dict[str, str] = {
     "file_beside": "contract.policy_files", "load_policy": "contract.policy_files",
     "normalization_files": "contract.policy_files", "weights_file": "contract.policy_files",
+    **dict.fromkeys(("BudgetCallback", "check_one_step_fits", "fits_in_budget", "timesteps_left",
+                     "vector_step_seconds"), "contract.sb3_budget"),
 }
 """The exports that import torch (or stable-baselines3), each by the module of this package that
 holds it: imported when first used (PEP 562's module ``__getattr__``; ``from optimizers.common import

@@ -46,7 +46,6 @@ and here PPOTrainer, the plugin (``optimizers.ppo:PPOTrainer``, the class path t
 from __future__ import annotations
 
 import io
-import math
 import pickle
 import random
 import sys
@@ -56,12 +55,12 @@ from typing import Any, ClassVar
 import numpy as np
 import torch
 from stable_baselines3 import PPO
-from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import HumanOutputFormat, Logger
 from stable_baselines3.common.vec_env import VecNormalize
 
-from optimizers.common import (BenchPlan, EpisodeResult, ObservationNormalizer, Trainer, TrainingContext,
-                               normalization_files, weights_file)
+from optimizers.common import (BenchPlan, BudgetCallback, EpisodeResult, ObservationNormalizer, Trainer,
+                               TrainingContext, check_one_step_fits, normalization_files, timesteps_left,
+                               vector_step_seconds, weights_file)
 
 from .config import PPOConfig
 from .policy import (ACTIVATIONS, KIND, MODEL_FILE, NORMALIZATION_FILE, POLICY_FILE, VECNORMALIZE_FILE,
@@ -80,45 +79,6 @@ def _set_generators(state: Mapping[str, Any]) -> None:
     random.setstate(state["python"])
     np.random.set_state(state["numpy"])
     torch.set_rng_state(state["torch"])
-
-
-def _fits(ctx: TrainingContext, step_cost: float) -> bool:
-    """Whether one more vector step, and then the evaluation of the policy training ends with
-    (charged like any evaluation: ``problem.evaluation_seconds``, K trials), keep the charged simulated seconds
-    within the budget.
-
-    Exact, with no tolerance: stricter than the harness's own check, so the harness never has
-    to refuse a step (``BudgetSpent``), and the run never charges more than its budget."""
-    return ctx.sim_seconds_used + step_cost + ctx.problem.evaluation_seconds <= ctx.budget.sim_seconds
-
-
-class _BudgetCallback(BaseCallback):
-    """Stops training after the last step that fits in the budget, evaluates the policy at
-    every ``interval`` simulated seconds of it, and saves a checkpoint before every rollout
-    (so after every update)."""
-
-    def __init__(self, trainer: PPOTrainer, ctx: TrainingContext, vec_normalize: VecNormalize,
-                 step_cost: float, interval: float, total_timesteps: int) -> None:
-        super().__init__()
-        self.trainer, self.ctx, self.vec_normalize = trainer, ctx, vec_normalize
-        self.step_cost, self.interval, self.total_timesteps = step_cost, interval, total_timesteps
-        self.next_evaluation = interval
-        self.last_evaluated_at: float | None = None
-
-    def _on_rollout_start(self) -> None:
-        self.ctx.save_checkpoint(self.trainer._state(self))
-
-    def _on_step(self) -> bool:
-        used = self.ctx.sim_seconds_used
-        if used + 1e-9 >= self.next_evaluation:
-            self.evaluate()
-            while self.next_evaluation <= used + 1e-9:
-                self.next_evaluation += self.interval
-        return _fits(self.ctx, self.step_cost)  # False ends model.learn before the next step
-
-    def evaluate(self) -> None:
-        self.trainer._evaluate(self.ctx, self.model, self.vec_normalize)
-        self.last_evaluated_at = self.ctx.sim_seconds_used  # after the evaluation's own charge
 
 
 class PPOTrainer(Trainer):
@@ -172,11 +132,8 @@ class PPOTrainer(Trainer):
                 raise ValueError("compile_update=true needs a C++ compiler for torch.compile (g++, or the one $CXX "
                                  "names), and none is installed: install one (Debian: apt-get install g++) or "
                                  "leave compile_update false")
-        # Simulated s of one vector step, computed as the harness charges it (n_envs x one control step).
-        step_cost = cfg.n_envs * (1.0 / ctx.problem.control_hz)
-        if not _fits(ctx, step_cost):
-            raise ValueError(f"budget {ctx.budget.sim_seconds:g} sim s leaves no room for one step and the "
-                             f"evaluation of its policy ({step_cost + ctx.problem.evaluation_seconds:g} sim s)")
+        step_cost = vector_step_seconds(ctx, cfg.n_envs)
+        check_one_step_fits(ctx, step_cost)
         if cfg.tensorboard_log is not None:
             try:
                 from torch.utils.tensorboard import SummaryWriter  # noqa: F401
@@ -191,22 +148,20 @@ class PPOTrainer(Trainer):
                                              norm_reward=cfg.normalize_rewards, clip_obs=cfg.clip_obs,
                                              gamma=cfg.gamma)
                 model = self._new_model(vec_normalize)
-                # At least every step the budget has left (so learn never ends early); the callback stops it.
-                total_timesteps = math.ceil(ctx.sim_seconds_left * ctx.problem.control_hz)
+                total_timesteps = timesteps_left(ctx)
             else:
                 vec_normalize, model, total_timesteps = self._restore(saved, vec)
             if cfg.tensorboard_log is None:  # SB3's own logger would make an empty temporary folder
                 model.set_logger(Logger(None, [HumanOutputFormat(sys.stdout)] if cfg.verbose >= 1 else []))
-            callback = _BudgetCallback(self, ctx, vec_normalize, step_cost,
-                                       ctx.budget.sim_seconds / cfg.n_evaluations, total_timesteps)
+            # a checkpoint before every rollout, so after every update
+            callback = BudgetCallback(ctx, step_cost, ctx.budget.sim_seconds / cfg.n_evaluations, total_timesteps,
+                                      evaluate=lambda model: self._evaluate(ctx, model, vec_normalize),
+                                      state=lambda callback: self._state(callback, vec_normalize))
             if saved is not None:
                 callback.next_evaluation = saved["next_evaluation"]
                 callback.last_evaluated_at = saved["last_evaluated_at"]
                 _set_generators(saved["generators"])  # last: loading the model reseeds them
-            model.learn(total_timesteps=total_timesteps - model.num_timesteps, callback=callback,
-                        reset_num_timesteps=saved is None, progress_bar=False)
-            if callback.last_evaluated_at != ctx.sim_seconds_used:
-                callback.evaluate()  # the policy training ended with
+            callback.learn(model, resumed=saved is not None)
         finally:
             vec.close()
 
@@ -230,14 +185,14 @@ class PPOTrainer(Trainer):
             return NativeKernelsPPO if self.config.compile_kernels == "native" else CompiledUpdatePPO
         return PPO
 
-    def _state(self, callback: _BudgetCallback) -> dict[str, Any]:
+    def _state(self, callback: BudgetCallback, vec_normalize: VecNormalize) -> dict[str, Any]:
         """Everything training continues from, at the start of a rollout."""
         buffer = io.BytesIO()
         callback.model.save(buffer)
         return {"model": buffer.getvalue(),
-                "vecnormalize": pickle.dumps(callback.vec_normalize, protocol=pickle.HIGHEST_PROTOCOL),
-                "returns": callback.vec_normalize.returns.copy(),  # VecNormalize's pickle leaves them out
-                "episodes": callback.vec_normalize.venv.episode_journals(),  # the ChargedVecEnv
+                "vecnormalize": pickle.dumps(vec_normalize, protocol=pickle.HIGHEST_PROTOCOL),
+                "returns": vec_normalize.returns.copy(),  # VecNormalize's pickle leaves them out
+                "episodes": vec_normalize.venv.episode_journals(),  # the ChargedVecEnv
                 "generators": _get_generators(),
                 "total_timesteps": callback.total_timesteps,
                 "next_evaluation": callback.next_evaluation,

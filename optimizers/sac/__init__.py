@@ -51,12 +51,12 @@ from typing import Any, ClassVar
 import numpy as np
 import torch
 from stable_baselines3 import SAC
-from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import HumanOutputFormat, Logger
 from stable_baselines3.common.vec_env import VecNormalize
 
-from optimizers.common import (BenchPlan, EpisodeResult, ObservationNormalizer, Trainer, TrainingContext,
-                               normalization_files, weights_file)
+from optimizers.common import (BenchPlan, BudgetCallback, EpisodeResult, ObservationNormalizer, Trainer,
+                               TrainingContext, check_one_step_fits, normalization_files, timesteps_left,
+                               vector_step_seconds, weights_file)
 from . import buffer, checkpoint
 from .config import SACConfig
 from .policy import KIND, NORMALIZATION_FILE, POLICY_FILE, SACActorController, load_sb3_sac
@@ -75,47 +75,6 @@ class LinearLearningRate:
 
     def __call__(self, progress_remaining: float) -> float:
         return progress_remaining * self.initial_value
-
-
-def _fits(ctx: TrainingContext, step_cost: float) -> bool:
-    """Whether one more vector step, and then the evaluation training ends with, keep the charged
-    simulated seconds within the budget (exact, as PPO's: the harness never has to refuse one)."""
-    return ctx.sim_seconds_used + step_cost + ctx.problem.evaluation_seconds <= ctx.budget.sim_seconds
-
-
-class _BudgetCallback(BaseCallback):
-    """Stops training after the last step that fits in the budget, evaluates the policy every
-    ``interval`` simulated seconds, and saves a checkpoint at the start of a rollout (after the
-    last update) once every ``checkpoint_interval`` simulated seconds, and before the first."""
-
-    def __init__(self, trainer: SACTrainer, ctx: TrainingContext, vec_normalize: VecNormalize | None,
-                 step_cost: float, interval: float, checkpoint_interval: float, total_timesteps: int) -> None:
-        super().__init__()
-        self.trainer, self.ctx, self.vec_normalize = trainer, ctx, vec_normalize
-        self.step_cost, self.interval, self.checkpoint_interval = step_cost, interval, checkpoint_interval
-        self.total_timesteps = total_timesteps
-        self.next_evaluation = interval
-        self.next_checkpoint = 0.0
-        self.last_evaluated_at: float | None = None
-
-    def _on_rollout_start(self) -> None:
-        used = self.ctx.sim_seconds_used
-        if used + 1e-9 >= self.next_checkpoint:
-            while self.next_checkpoint <= used + 1e-9:
-                self.next_checkpoint += self.checkpoint_interval
-            self.ctx.save_checkpoint(self.trainer._state(self))
-
-    def _on_step(self) -> bool:
-        used = self.ctx.sim_seconds_used
-        if used + 1e-9 >= self.next_evaluation:
-            self.evaluate()
-            while self.next_evaluation <= used + 1e-9:
-                self.next_evaluation += self.interval
-        return _fits(self.ctx, self.step_cost)  # False ends model.learn before the next step
-
-    def evaluate(self) -> None:
-        self.trainer._evaluate(self.ctx, self.model, self.vec_normalize)
-        self.last_evaluated_at = self.ctx.sim_seconds_used  # after the evaluation's own charge
 
 
 class SACTrainer(Trainer):
@@ -163,10 +122,8 @@ class SACTrainer(Trainer):
                 raise ValueError("compile_update=true needs a C++ compiler for torch.compile (g++, or the one $CXX "
                                  "names), and none is installed: install one (Debian: apt-get install g++) or "
                                  "leave compile_update false")
-        step_cost = cfg.n_envs * (1.0 / ctx.problem.control_hz)  # simulated s of one vector step
-        if not _fits(ctx, step_cost):
-            raise ValueError(f"budget {ctx.budget.sim_seconds:g} sim s leaves no room for one step and the "
-                             f"evaluation of its policy ({step_cost + ctx.problem.evaluation_seconds:g} sim s)")
+        step_cost = vector_step_seconds(ctx, cfg.n_envs)
+        check_one_step_fits(ctx, step_cost)
         saved = ctx.load_checkpoint()
         if saved is not None and not (isinstance(saved, Mapping) and _STATE_KEYS <= set(saved)):
             raise checkpoint.CheckpointMismatch(
@@ -188,8 +145,7 @@ class SACTrainer(Trainer):
             vec_normalize = env if cfg.normalize_observations else None
             model = self._new_model(env, capacity)
             if saved is None:
-                # At least every step the budget has left (so learn never ends early); the callback stops it.
-                total_timesteps = math.ceil(ctx.sim_seconds_left * ctx.problem.control_hz)
+                total_timesteps = timesteps_left(ctx)
             else:
                 total_timesteps = int(saved["total_timesteps"])
                 checkpoint.restore(saved["sac"], model, vec_normalize, ctx.run_dir / "checkpoint.pkl")
@@ -198,16 +154,16 @@ class SACTrainer(Trainer):
                     raise RuntimeError("the environments did not replay to their checkpointed state (another "
                                        "PyBullet build or platform?); delete checkpoint.pkl to restart the run")
             model.set_logger(Logger(None, [HumanOutputFormat(sys.stdout)] if cfg.verbose >= 1 else []))
-            callback = _BudgetCallback(self, ctx, vec_normalize, step_cost, ctx.budget.sim_seconds / cfg.n_evaluations,
-                                       cfg.checkpoint_seconds, total_timesteps)
+            # a checkpoint at the start of a rollout (after the last update) every checkpoint_seconds, and before the first
+            callback = BudgetCallback(ctx, step_cost, ctx.budget.sim_seconds / cfg.n_evaluations, total_timesteps,
+                                      evaluate=lambda model: self._evaluate(ctx, model, vec_normalize),
+                                      state=lambda callback: self._state(callback, vec_normalize),
+                                      checkpoint_interval=cfg.checkpoint_seconds)
             if saved is not None:
                 callback.next_evaluation = saved["next_evaluation"]
                 callback.next_checkpoint = saved["next_checkpoint"]
                 callback.last_evaluated_at = saved["last_evaluated_at"]
-            model.learn(total_timesteps=total_timesteps - model.num_timesteps, callback=callback,
-                        reset_num_timesteps=saved is None, progress_bar=False)
-            if callback.last_evaluated_at != ctx.sim_seconds_used:
-                callback.evaluate()  # the policy training ended with
+            callback.learn(model, resumed=saved is not None)
         finally:
             vec.close()
 
@@ -226,10 +182,10 @@ class SACTrainer(Trainer):
                    policy_kwargs={"net_arch": list(cfg.net_arch)}, verbose=cfg.verbose, seed=int(self.seed),
                    device="cpu")
 
-    def _state(self, callback: _BudgetCallback) -> dict[str, Any]:
+    def _state(self, callback: BudgetCallback, vec_normalize: VecNormalize | None) -> dict[str, Any]:
         """Everything training continues from, at the start of a rollout: plain data
         (:func:`optimizers.sac.checkpoint.capture`), the environments' episodes so far, the counters."""
-        return {"sac": checkpoint.capture(callback.model, callback.vec_normalize),
+        return {"sac": checkpoint.capture(callback.model, vec_normalize),
                 "episodes": _journals(callback),
                 "total_timesteps": callback.total_timesteps, "next_evaluation": callback.next_evaluation,
                 "next_checkpoint": callback.next_checkpoint, "last_evaluated_at": callback.last_evaluated_at}
@@ -255,7 +211,7 @@ _STATE_KEYS = frozenset({"sac", "episodes", "total_timesteps", "next_evaluation"
 """What :meth:`SACTrainer._state` saves, all of which a resumed run needs."""
 
 
-def _journals(callback: _BudgetCallback) -> list[Any]:
+def _journals(callback: BudgetCallback) -> list[Any]:
     """The charged environments' episodes so far (under VecNormalize, when it is on)."""
     env = callback.model.env
     return (env.venv if isinstance(env, VecNormalize) else env).episode_journals()

@@ -4,6 +4,7 @@ shapes and their configs (:mod:`.plugin`: AskTellOptimizer, Trainer, TrainingCon
 PluginError), what a trainer offers the bench (:mod:`.bench_plan`), optimisers by name
 (:mod:`.registry`) and a trainer's charged environments (:mod:`.charging`); what reinforcement-learning
 trainers share: a policy's observation statistics (:mod:`.observation_normalizer`) and its plain
-files beside ``best.json`` (:mod:`.policy_files`).
+files beside ``best.json`` (:mod:`.policy_files`), an SB3 model trained within the budget
+(:mod:`.sb3_budget`).
 
 Imports only :mod:`optimizers.common.storage`."""
