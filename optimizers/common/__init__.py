@@ -8,7 +8,8 @@
   :mod:`.sensory_graph`, reading the channels of :mod:`.sensors`) and :mod:`.oscillator_bank` (a dense bank of harmonics as
   such a graph); ``best.json`` files: :mod:`.controller_files`
 * the plugin contract: :mod:`.plugin` (AskTellOptimizer, Trainer, TrainingContext, configs,
-  PluginError), and what a trainer offers the bench: :mod:`.bench_plan`; optimisers by name: :mod:`.registry`;
+  PluginError), and what a trainer offers the bench: :mod:`.bench_plan` (its phases timed:
+  :mod:`.timed_methods`); optimisers by name: :mod:`.registry`;
   for a reinforcement-learning trainer: a policy's observation statistics :mod:`.observation_normalizer`
   and its plain files beside ``best.json`` :mod:`.policy_files`, an SB3 model trained within the
   budget :mod:`.sb3_budget` (names that import torch, in
@@ -28,13 +29,14 @@ import importlib
 from typing import Any
 
 from .contract.bench_plan import TRAINING_PHASE, UPDATE_PHASE, BenchPlan, BenchRatio, BenchSetting, PhaseTimer
-from .contract.observation_normalizer import ObservationNormalizer
 from .contract.controllers import (Controller, JsonController, OpenLoopController, controller_kinds,
                                    register_controller_kind, rollout)
+from .contract.observation_normalizer import ObservationNormalizer
 from .contract.plugin import (RESERVED_STATISTICS, AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError, Trainer,
                               TrainingContext, config_from_dict)
 from .contract.problem import BUDGET_PRESETS, FITNESSES, Budget, EpisodeResult, Problem
 from .contract.registry import available, get, register
+from .contract.timed_methods import timed_calls, timed_methods
 from .graphs.controller_files import load_controller, save_controller
 from .graphs.oscillator_bank import OscillatorBank
 from .graphs.oscillator_constraints import SYMMETRIES, Constraints
@@ -54,7 +56,7 @@ __all__ = [
     "RunFileError", "RunResult", "SENSOR_CHANNELS", "SYMMETRIES", "SensorLayer", "SensoryGraphController", "Trainer", "TrainingContext", "available",
     "check_npz", "check_torch_archive", "compare", "config_from_dict", "exists", "is_regular", "controller_kinds", "final_evaluation", "get", "load_controller", "load_curve", "register",
     "register_controller_kind", "rollout", "run", "save_controller", "sensor_channels", "summarize",
-    "file_beside", "load_policy", "normalization_files", "weights_file",
+    "timed_calls", "timed_methods", "file_beside", "load_policy", "normalization_files", "weights_file",
     "BudgetCallback", "check_one_step_fits", "fits_in_budget", "timesteps_left", "vector_step_seconds",
 ]
 

@@ -4,14 +4,14 @@ each update."""
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager
 from typing import Any
 
 from stable_baselines3 import PPO
 
-from optimizers.common import TRAINING_PHASE, UPDATE_PHASE, BenchPlan, BenchRatio, BenchSetting, PhaseTimer
+from optimizers.common import (TRAINING_PHASE, UPDATE_PHASE, BenchPlan, BenchRatio, BenchSetting, PhaseTimer,
+                               timed_methods)
+from optimizers.common import timed_calls  # noqa: F401 (experiments/ppo-speed imports it from here)
 
 from .compiled_update import CompiledUpdatePPO, cpp_compiler
 
@@ -55,31 +55,14 @@ RATIOS = (BenchRatio("PPO now / before", NOW, BEFORE, "   (goal >= 2)"),
 """What the bench prints below its table: each change's gain, and the two goals."""
 
 
-def timed_calls(method: Callable[..., Any], record: Callable[[float], None]) -> Callable[..., Any]:
-    """``method``, calling ``record`` with the wall seconds of each call (raised or returned)."""
-    def timed_method(*args: Any, **kwargs: Any) -> Any:
-        start = time.perf_counter()
-        try:
-            return method(*args, **kwargs)
-        finally:
-            record(time.perf_counter() - start)
-    return timed_method
-
-
-@contextmanager
-def timed_phases(timer: PhaseTimer) -> Iterator[None]:
+def timed_phases(timer: PhaseTimer) -> AbstractContextManager[None]:
     """Inside the block, every PPO model (SB3's and the compiled update's) reports each
     ``learn`` as :data:`~optimizers.common.contract.bench_plan.TRAINING_PHASE` and each ``train`` (an
     update) as :data:`~optimizers.common.contract.bench_plan.UPDATE_PHASE` to ``timer``; the methods are
-    SB3's and this package's own again when it ends. Only the clock is read: no number changes."""
-    originals = PPO.learn, PPO.train, CompiledUpdatePPO.train
-    PPO.learn = timed_calls(originals[0], lambda seconds: timer(TRAINING_PHASE, seconds))
-    PPO.train = timed_calls(originals[1], lambda seconds: timer(UPDATE_PHASE, seconds))
-    CompiledUpdatePPO.train = timed_calls(originals[2], lambda seconds: timer(UPDATE_PHASE, seconds))
-    try:
-        yield
-    finally:
-        PPO.learn, PPO.train, CompiledUpdatePPO.train = originals
+    SB3's and this package's own again when it ends (:func:`optimizers.common.timed_methods`). Only the
+    clock is read: no number changes."""
+    return timed_methods(timer, {(PPO, "learn"): TRAINING_PHASE, (PPO, "train"): UPDATE_PHASE,
+                                 (CompiledUpdatePPO, "train"): UPDATE_PHASE})
 
 
 def plan() -> BenchPlan:

@@ -4,14 +4,12 @@ timer of ``model.learn`` and of each update (``SAC.train``)."""
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
-from typing import Any
+from contextlib import AbstractContextManager
 
 from stable_baselines3 import SAC
 
-from optimizers.common import TRAINING_PHASE, UPDATE_PHASE, BenchPlan, BenchRatio, BenchSetting, PhaseTimer
+from optimizers.common import (TRAINING_PHASE, UPDATE_PHASE, BenchPlan, BenchRatio, BenchSetting, PhaseTimer,
+                               timed_methods)
 
 from .compiled_update import CompiledUpdateSAC, cpp_compiler
 
@@ -33,31 +31,13 @@ RATIOS = (BenchRatio("update compiled / SB3's", COMPILED, SB3, "   (goal >= 4)")
 same update-to-data ratio."""
 
 
-def _timed_calls(method: Callable[..., Any], record: Callable[[float], None]) -> Callable[..., Any]:
-    """``method``, calling ``record`` with the wall seconds of each call (raised or returned)."""
-    def timed_method(*args: Any, **kwargs: Any) -> Any:
-        start = time.perf_counter()
-        try:
-            return method(*args, **kwargs)
-        finally:
-            record(time.perf_counter() - start)
-    return timed_method
-
-
-@contextmanager
-def timed_phases(timer: PhaseTimer) -> Iterator[None]:
+def timed_phases(timer: PhaseTimer) -> AbstractContextManager[None]:
     """Inside the block, every SAC model (SB3's and the compiled update's) reports each ``learn`` as
     :data:`~optimizers.common.contract.bench_plan.TRAINING_PHASE` and each ``train`` (an update) as
     :data:`~optimizers.common.contract.bench_plan.UPDATE_PHASE`; SB3's and this package's methods again when
-    it ends. Only the clock is read: no number changes."""
-    originals = SAC.learn, SAC.train, CompiledUpdateSAC.train
-    SAC.learn = _timed_calls(originals[0], lambda seconds: timer(TRAINING_PHASE, seconds))
-    SAC.train = _timed_calls(originals[1], lambda seconds: timer(UPDATE_PHASE, seconds))
-    CompiledUpdateSAC.train = _timed_calls(originals[2], lambda seconds: timer(UPDATE_PHASE, seconds))
-    try:
-        yield
-    finally:
-        SAC.learn, SAC.train, CompiledUpdateSAC.train = originals
+    it ends (:func:`optimizers.common.timed_methods`). Only the clock is read: no number changes."""
+    return timed_methods(timer, {(SAC, "learn"): TRAINING_PHASE, (SAC, "train"): UPDATE_PHASE,
+                                 (CompiledUpdateSAC, "train"): UPDATE_PHASE})
 
 
 def plan() -> BenchPlan:
