@@ -12,7 +12,8 @@
   :mod:`.timed_methods`); optimisers by name: :mod:`.registry`;
   for a reinforcement-learning trainer: a policy's observation statistics :mod:`.observation_normalizer`
   and its plain files beside ``best.json`` :mod:`.policy_files`, an SB3 model trained within the
-  budget :mod:`.sb3_budget` (names that import torch, in
+  budget :mod:`.sb3_budget`, its update's gradient step compiled :mod:`.compiled_step` (names that
+  import torch, in
   :data:`LAZY_EXPORTS`, are imported on first use)
 * where trials run: :mod:`.evaluation` (serial, process pool, Ray); a trainer's charged
   environments: :mod:`.charging`
@@ -58,6 +59,8 @@ __all__ = [
     "register_controller_kind", "rollout", "run", "save_controller", "sensor_channels", "summarize",
     "timed_calls", "timed_methods", "file_beside", "load_policy", "normalization_files", "weights_file",
     "BudgetCallback", "check_one_step_fits", "fits_in_budget", "timesteps_left", "vector_step_seconds",
+    "KERNELS", "PORTABLE_KERNELS", "adam_state", "adam_step", "compile_step", "cpp_compiler", "kernel_options",
+    "require_cpp_compiler",
 ]
 
 LAZY_EXPORTS: dict[str, str] = {
@@ -65,6 +68,8 @@ LAZY_EXPORTS: dict[str, str] = {
     "normalization_files": "contract.policy_files", "weights_file": "contract.policy_files",
     **dict.fromkeys(("BudgetCallback", "check_one_step_fits", "fits_in_budget", "timesteps_left",
                      "vector_step_seconds"), "contract.sb3_budget"),
+    **dict.fromkeys(("KERNELS", "PORTABLE_KERNELS", "adam_state", "adam_step", "compile_step", "cpp_compiler",
+                     "kernel_options", "require_cpp_compiler"), "contract.compiled_step"),
 }
 """The exports that import torch (or stable-baselines3), each by the module of this package that
 holds it: imported when first used (PEP 562's module ``__getattr__``; ``from optimizers.common import

@@ -59,8 +59,8 @@ from stable_baselines3.common.logger import HumanOutputFormat, Logger
 from stable_baselines3.common.vec_env import VecNormalize
 
 from optimizers.common import (BenchPlan, BudgetCallback, EpisodeResult, ObservationNormalizer, Trainer,
-                               TrainingContext, check_one_step_fits, normalization_files, timesteps_left,
-                               vector_step_seconds, weights_file)
+                               TrainingContext, check_one_step_fits, normalization_files, require_cpp_compiler,
+                               timesteps_left, vector_step_seconds, weights_file)
 
 from .config import PPOConfig
 from .policy import (ACTIVATIONS, KIND, MODEL_FILE, NORMALIZATION_FILE, POLICY_FILE, VECNORMALIZE_FILE,
@@ -126,12 +126,7 @@ class PPOTrainer(Trainer):
         cfg: PPOConfig = self.config
         torch.set_num_threads(1)  # determinism, and no oversubscription of the env processes' cores
         if cfg.compile_update:  # checked here, not in the config: a finished run is reused without compiling
-            from .compiled_update import cpp_compiler
-
-            if cpp_compiler() is None:
-                raise ValueError("compile_update=true needs a C++ compiler for torch.compile (g++, or the one $CXX "
-                                 "names), and none is installed: install one (Debian: apt-get install g++) or "
-                                 "leave compile_update false")
+            require_cpp_compiler()
         step_cost = vector_step_seconds(ctx, cfg.n_envs)
         check_one_step_fits(ctx, step_cost)
         if cfg.tensorboard_log is not None:

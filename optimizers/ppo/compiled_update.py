@@ -29,10 +29,6 @@ and CHANGELOG.md.)
 
 from __future__ import annotations
 
-import os
-import platform
-import shutil
-import types
 import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -45,9 +41,12 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.utils import explained_variance
-from torch.distributions import Distribution, Normal
-from torch.optim.optimizer import _get_scalar_dtype
+from torch.distributions import Normal
 from torch.nn import functional as F
+
+from optimizers.common import adam_state, adam_step, compile_step
+# the compiled step's kernels, shared with SAC's (PPOConfig, the bench and the tests read them here)
+from optimizers.common import KERNELS, PORTABLE_KERNELS, cpp_compiler, kernel_options  # noqa: F401
 
 SB3_VERSION = "2.9.2"
 """The stable-baselines3 whose ``PPO.train`` loop :meth:`CompiledUpdatePPO.train` copies (pinned in
@@ -57,29 +56,8 @@ TORCH_VERSION = "2.13.0"
 """The torch whose ``Adam`` (single-tensor loop) and ``clip_grad_norm_`` :func:`gradient_step`
 writes out (pinned in constraints.txt; the same test compares them)."""
 
-PORTABLE_KERNELS = {"cpp.simdlen": 256, "cpp.march": "x86-64-v3"}
-"""TorchInductor's code generation for the compiled step on an x86-64 CPU with AVX2 or AVX-512: AVX2
-vectors (256 bits), built for ``x86-64-v3`` (AVX2, FMA), not TorchInductor's own choice of the
-widest vectors the CPU has and ``-march=native``. Kernels built for AVX-512 sum in other orders and
-round otherwise: on an AVX-512 AMD EPYC, a seed's compiled run and the same run with AVX2 kernels
-ended at other weights, and these kernels gave the very numbers TorchInductor's own AVX2 kernels
-give there (``ATEN_CPU_CAPABILITY=avx2`` and a fresh TorchInductor cache).
-With these options both kinds of machine build the same kernels from the same source; what else
-the step calls is PyTorch's own (the matrix products), which gives eager PPO one result on AMD's AVX2
-and AVX-512 machines alike (docs/comparing.md). So a run stopped on one should resume on
-the other to the same numbers (not yet run across two machines). What it costs on an AVX-512 machine:
-docs/benchmarks.md."""
-
-KERNELS = ("portable", "native")
-"""The choices of :attr:`~optimizers.ppo.PPOConfig.compile_kernels`: :func:`kernel_options`."""
-
 STATISTICS = ("policy_gradient_loss", "clip_fraction", "value_loss", "entropy_loss", "approx_kl", "loss")
 """What a gradient step returns, in this order, as one detached tensor: SB3's logged values."""
-
-
-def cpp_compiler() -> str | None:
-    """The C++ compiler TorchInductor would call (``$CXX``, else ``g++``), if it is installed."""
-    return shutil.which(os.environ.get("CXX") or "g++")
 
 
 def evaluate_actions(policy: Any, observations: torch.Tensor,
@@ -152,58 +130,16 @@ def gradient_step(loss: _MinibatchLoss, names: Sequence[str], parameters: list[t
     total_norm = torch.linalg.vector_norm(torch.stack(torch._foreach_norm(grads, 2)), 2)
     clip_coef_clamped = torch.clamp(max_grad_norm / (total_norm + 1e-6), max=1.0)
     grads = torch._foreach_mul(grads, clip_coef_clamped)
-    beta1, beta2 = betas
-    for param, grad, exp_avg, exp_avg_sq, step_t in zip(parameters, grads, exp_avgs, exp_avg_sqs, steps):
-        step_t += 1
-        exp_avg.lerp_(grad, 1 - beta1)
-        exp_avg_sq.mul_(beta2).addcmul_(grad, grad, value=1 - beta2)
-        step = step_t.to(torch.float64)
-        step_size = lr / (1 - beta1**step)
-        bias_correction2_sqrt = (1 - beta2**step) ** 0.5
-        denom = (exp_avg_sq.sqrt() / bias_correction2_sqrt).add_(eps)
-        param.add_(exp_avg * -step_size / denom)  # addcdiv_(exp_avg, denom, value=-step_size), value a tensor
+    adam_step(parameters, grads, exp_avgs, exp_avg_sqs, steps, lr, betas, eps)
     return statistics
 
 
 def compile_gradient_step(kernels: str = "portable") -> Callable[..., torch.Tensor]:
     """:func:`gradient_step` through ``torch.compile``, for one model, as one graph, its kernels
-    as :func:`kernel_options` builds them for ``kernels`` (one of :data:`KERNELS`).
-
-    ``fullgraph=True``: a step that could not be traced whole fails, instead of running its
-    gradient eagerly between compiled pieces. Each call compiles a copy with its own code object.
-    Dynamo keeps its compiled versions per code object, up to ``recompile_limit`` (8); one model
-    needs one version a minibatch shape, while a process that trains many models (a sweep, a
-    comparison's runs one after another) would pass the limit with one shared function (an error
-    with ``fullgraph``, eager numbers without it). With a copy each, no run depends on what the
-    process compiled before. (TorchInductor's disk cache still spares the compiling itself when
-    the same graph was compiled before.) One compile process, this one, unless
-    ``TORCHINDUCTOR_COMPILE_THREADS`` says otherwise: TorchInductor's default, one compile process
-    a core, left the rollouts slower beside it. ``torch.compile`` turns off ``torch.distributions``'
-    argument checks for the whole process; they are turned back to what they were, so that the
-    process's other SB3 runs keep theirs (the compiled step states its own, :func:`evaluate_actions`)."""
-    function = types.FunctionType(gradient_step.__code__.replace(), gradient_step.__globals__, gradient_step.__name__)
-    options = kernel_options(kernels)
-    if "TORCHINDUCTOR_COMPILE_THREADS" not in os.environ:
-        options["compile_threads"] = 1
-    validate_args = Distribution._validate_args
-    try:
-        return torch.compile(function, fullgraph=True, dynamic=False, options=options)
-    finally:
-        Distribution.set_default_validate_args(validate_args)
-
-
-def kernel_options(kernels: str = "portable") -> dict[str, Any]:
-    """TorchInductor's options for the compiled step's kernels. ``"portable"``:
-    :data:`PORTABLE_KERNELS` on an x86-64 CPU with AVX2 or AVX-512, and elsewhere (another
-    architecture, an x86-64 CPU without AVX2) TorchInductor's own choice, whose numbers are then
-    that kind of CPU's. ``"native"``: TorchInductor's own choice everywhere (the widest vectors,
-    ``-march=native``)."""
-    if kernels not in KERNELS:
-        raise ValueError(f"kernels must be one of {', '.join(map(repr, KERNELS))}; got {kernels!r}")
-    if (kernels == "portable" and platform.machine().lower() in ("x86_64", "amd64")
-            and torch.backends.cpu.get_cpu_capability() in ("AVX2", "AVX512")):
-        return dict(PORTABLE_KERNELS)
-    return {}
+    as :func:`~optimizers.common.contract.compiled_step.kernel_options` builds them for ``kernels``
+    (one of :data:`KERNELS`): :func:`optimizers.common.compile_step` says why a copy a model, one
+    compile process and ``fullgraph=True``."""
+    return compile_step(gradient_step, kernels)
 
 
 class CompiledUpdatePPO(PPO):
@@ -261,17 +197,9 @@ class CompiledUpdatePPO(PPO):
 
     def _adam_state(self) -> tuple[list[torch.Tensor], ...]:
         """The parameters (detached: updated in place) and Adam's moments and step counts, from
-        ``optimizer.state``, made as ``torch.optim.Adam`` makes them at its first step."""
+        ``optimizer.state`` (:func:`optimizers.common.adam_state`)."""
         optimizer = self.policy.optimizer
-        parameters = optimizer.param_groups[0]["params"]
-        for p in parameters:
-            if not optimizer.state[p]:
-                optimizer.state[p] = {"step": torch.tensor(0.0, dtype=_get_scalar_dtype()),
-                                      "exp_avg": torch.zeros_like(p, memory_format=torch.preserve_format),
-                                      "exp_avg_sq": torch.zeros_like(p, memory_format=torch.preserve_format)}
-        states = [optimizer.state[p] for p in parameters]
-        return ([p.detach() for p in parameters], [s["exp_avg"] for s in states], [s["exp_avg_sq"] for s in states],
-                [s["step"] for s in states])
+        return ([p.detach() for p in optimizer.param_groups[0]["params"]], *adam_state(optimizer))
 
     def train(self) -> None:
         """stable-baselines3 2.9.2's ``PPO.train``, each gradient step one call of :meth:`gradient_step`."""

@@ -31,10 +31,6 @@ process compiled before).
 from __future__ import annotations
 
 import math
-import os
-import platform
-import shutil
-import types
 import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -45,9 +41,11 @@ import torch
 from stable_baselines3 import SAC
 from stable_baselines3.common.distributions import SquashedDiagGaussianDistribution
 from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN, Actor, SACPolicy
-from torch.distributions import Distribution
 from torch.nn import functional as F
-from torch.optim.optimizer import _get_scalar_dtype
+
+from optimizers.common import adam_state, adam_step, compile_step
+# the compiled step's kernels, PPO's (SACConfig, the bench and the tests read them here)
+from optimizers.common import PORTABLE_KERNELS, cpp_compiler  # noqa: F401
 
 SB3_VERSION = "2.9.2"
 """The stable-baselines3 whose ``SAC.train`` loop and actor :class:`CompiledUpdateSAC` copies
@@ -55,20 +53,11 @@ SB3_VERSION = "2.9.2"
 TORCH_VERSION = "2.13.0"
 """The torch whose ``Adam`` (single-tensor loop) and ``Normal`` :func:`gradient_step` writes out."""
 
-PORTABLE_KERNELS = {"cpp.simdlen": 256, "cpp.march": "x86-64-v3"}
-"""TorchInductor's code generation on an x86-64 CPU with AVX2 or AVX-512: AVX2 vectors built for
-``x86-64-v3``, PPO's choice (:data:`optimizers.ppo.compiled_update.PORTABLE_KERNELS` explains it)."""
-
 STATISTICS = ("ent_coef", "ent_coef_loss", "critic_loss", "actor_loss")
 """What a gradient step returns, in this order, as one detached tensor: the values SB3 logs
 (``ent_coef_loss`` 0 when the coefficient is fixed)."""
 
 _GAUSSIAN_LOG_NORMALIZER = math.log(math.sqrt(2 * math.pi))
-
-
-def cpp_compiler() -> str | None:
-    """The C++ compiler TorchInductor would call (``$CXX``, else ``g++``), if it is installed."""
-    return shutil.which(os.environ.get("CXX") or "g++")
 
 
 def action_log_prob(actor: Actor, observations: torch.Tensor,
@@ -111,23 +100,6 @@ class _Networks(torch.nn.Module):
         return (self.critic if what == "critic" else self.critic_target)(*args)
 
 
-def _adam(parameters: Sequence[torch.Tensor], grads: Sequence[torch.Tensor], exp_avgs: Sequence[torch.Tensor],
-          exp_avg_sqs: Sequence[torch.Tensor], steps: Sequence[torch.Tensor], lr: torch.Tensor,
-          betas: tuple[float, float], eps: float) -> None:
-    """``torch.optim.Adam``'s single-tensor step (torch 2.13.0; no weight decay, amsgrad or
-    maximize), in place, its Python floats as float64 tensors where they vary (``lr``, the step)."""
-    beta1, beta2 = betas
-    for param, grad, exp_avg, exp_avg_sq, step_t in zip(parameters, grads, exp_avgs, exp_avg_sqs, steps):
-        step_t += 1
-        exp_avg.lerp_(grad, 1 - beta1)
-        exp_avg_sq.mul_(beta2).addcmul_(grad, grad, value=1 - beta2)
-        step = step_t.to(torch.float64)
-        step_size = lr / (1 - beta1**step)
-        bias_correction2_sqrt = (1 - beta2**step) ** 0.5
-        denom = (exp_avg_sq.sqrt() / bias_correction2_sqrt).add_(eps)
-        param.add_(exp_avg * -step_size / denom)  # addcdiv_(exp_avg, denom, value=-step_size), value a tensor
-
-
 def gradient_step(networks: _Networks, names: tuple[Sequence[str], Sequence[str], Sequence[str]],
                   tensors: tuple[list[torch.Tensor], list[torch.Tensor], list[torch.Tensor]],
                   adam_states: tuple[tuple[list[torch.Tensor], ...], ...], log_ent_coef: torch.Tensor | None,
@@ -166,7 +138,7 @@ def gradient_step(networks: _Networks, names: tuple[Sequence[str], Sequence[str]
             return -(value * (log_prob + target_entropy).detach()).mean()
 
         grad, ent_coef_loss = torch.func.grad_and_value(ent_coef_loss_of)(log_ent_coef.detach())
-        _adam([log_ent_coef.detach()], [grad], *adam_states[2], lrs[2], betas, eps)
+        adam_step([log_ent_coef.detach()], [grad], *adam_states[2], lrs[2], betas, eps)
     else:
         ent_coef, ent_coef_loss = ent_coef_fixed, torch.zeros(())
 
@@ -184,7 +156,7 @@ def gradient_step(networks: _Networks, names: tuple[Sequence[str], Sequence[str]
         return 0.5 * sum(F.mse_loss(current_q, target_q_values) for current_q in current_q_values)
 
     grads, critic_loss = torch.func.grad_and_value(critic_loss_of)(critic_tensors)
-    _adam(critic_tensors, grads, *adam_states[1], lrs[1], betas, eps)
+    adam_step(critic_tensors, grads, *adam_states[1], lrs[1], betas, eps)
     critic = dict(zip(critic_names, critic_tensors))  # updated in place: the actor's loss sees the new critics
 
     def actor_loss_of(weights: list[torch.Tensor]) -> torch.Tensor:
@@ -194,7 +166,7 @@ def gradient_step(networks: _Networks, names: tuple[Sequence[str], Sequence[str]
         return (ent_coef * log_prob_pi.reshape(-1, 1) - min_qf_pi).mean()
 
     grads, actor_loss = torch.func.grad_and_value(actor_loss_of)(actor_tensors)
-    _adam(actor_tensors, grads, *adam_states[0], lrs[0], betas, eps)
+    adam_step(actor_tensors, grads, *adam_states[0], lrs[0], betas, eps)
 
     if update_target:  # SB3's polyak_update: target x (1 - tau) + tau x critic
         with torch.no_grad():
@@ -207,22 +179,10 @@ def gradient_step(networks: _Networks, names: tuple[Sequence[str], Sequence[str]
 def compile_gradient_step(kernels: str = "portable") -> Callable[..., torch.Tensor]:
     """:func:`gradient_step` through ``torch.compile`` (``fullgraph=True``, ``dynamic=False``), a
     copy with its own code object for each model, one compile process unless
-    ``TORCHINDUCTOR_COMPILE_THREADS`` says otherwise (PPO's reasons:
-    :func:`optimizers.ppo.compiled_update.compile_gradient_step`); its kernels
-    :data:`PORTABLE_KERNELS` on x86-64 with AVX2 or AVX-512 (``"portable"``), TorchInductor's own
-    elsewhere or with ``"native"``."""
-    function = types.FunctionType(gradient_step.__code__.replace(), gradient_step.__globals__, gradient_step.__name__)
-    options: dict[str, Any] = {}
-    if (kernels == "portable" and platform.machine().lower() in ("x86_64", "amd64")
-            and torch.backends.cpu.get_cpu_capability() in ("AVX2", "AVX512")):
-        options |= PORTABLE_KERNELS
-    if "TORCHINDUCTOR_COMPILE_THREADS" not in os.environ:
-        options["compile_threads"] = 1
-    validate_args = Distribution._validate_args
-    try:
-        return torch.compile(function, fullgraph=True, dynamic=False, options=options)
-    finally:
-        Distribution.set_default_validate_args(validate_args)
+    ``TORCHINDUCTOR_COMPILE_THREADS`` says otherwise (:func:`optimizers.common.compile_step`, which
+    PPO's compiled update uses too, says why); its kernels :data:`PORTABLE_KERNELS` on x86-64 with
+    AVX2 or AVX-512 (``"portable"``), TorchInductor's own elsewhere or with ``"native"``."""
+    return compile_step(gradient_step, kernels)
 
 
 class CompiledUpdateSAC(SAC):
@@ -280,19 +240,6 @@ class CompiledUpdateSAC(SAC):
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "step_function", "_networks"]
 
-    @staticmethod
-    def _adam_state(optimizer: torch.optim.Optimizer) -> tuple[list[torch.Tensor], ...]:
-        """Adam's moments and step counts of ``optimizer``'s parameters, in its order, made as
-        ``torch.optim.Adam`` makes them at its first step."""
-        parameters = optimizer.param_groups[0]["params"]
-        for p in parameters:
-            if not optimizer.state[p]:
-                optimizer.state[p] = {"step": torch.tensor(0.0, dtype=_get_scalar_dtype()),
-                                      "exp_avg": torch.zeros_like(p, memory_format=torch.preserve_format),
-                                      "exp_avg_sq": torch.zeros_like(p, memory_format=torch.preserve_format)}
-        states = [optimizer.state[p] for p in parameters]
-        return [s["exp_avg"] for s in states], [s["exp_avg_sq"] for s in states], [s["step"] for s in states]
-
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         """stable-baselines3 2.9.2's ``SAC.train``, each gradient step one call of :meth:`gradient_step`."""
         self._check_copied()
@@ -310,7 +257,7 @@ class CompiledUpdateSAC(SAC):
                    list(self.critic_target.parameters())]
         names = tuple([name_of[id(p)] for p in params] for params in ordered)
         tensors = tuple([p.detach() for p in params] for params in ordered)
-        adam_states = tuple(self._adam_state(optimizer) for optimizer in optimizers)
+        adam_states = tuple(adam_state(optimizer) for optimizer in optimizers)
         lrs = tuple(torch.tensor(optimizer.param_groups[0]["lr"], dtype=torch.float64) for optimizer in optimizers)
         group = optimizers[0].param_groups[0]
         if any(o.param_groups[0]["betas"] != group["betas"] or o.param_groups[0]["eps"] != group["eps"]

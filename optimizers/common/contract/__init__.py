@@ -6,6 +6,6 @@ PluginError), what a trainer offers the bench (:mod:`.bench_plan`; its phases ti
 (:mod:`.registry`) and a trainer's charged environments (:mod:`.charging`); what reinforcement-learning
 trainers share: a policy's observation statistics (:mod:`.observation_normalizer`) and its plain
 files beside ``best.json`` (:mod:`.policy_files`), an SB3 model trained within the budget
-(:mod:`.sb3_budget`).
+(:mod:`.sb3_budget`) and its update's gradient step compiled (:mod:`.compiled_step`).
 
 Imports only :mod:`optimizers.common.storage`."""
