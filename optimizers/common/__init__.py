@@ -10,7 +10,8 @@
 * the plugin contract: :mod:`.plugin` (AskTellOptimizer, Trainer, TrainingContext, configs,
   PluginError), and what a trainer offers the bench: :mod:`.bench_plan` (its phases timed:
   :mod:`.timed_methods`); optimisers by name: :mod:`.registry`;
-  for a reinforcement-learning trainer: a policy's observation statistics :mod:`.observation_normalizer`
+  for a reinforcement-learning trainer: a policy's observation statistics :mod:`.observation_normalizer`,
+  the policy as a controller :mod:`.policy_controller`
   and its plain files beside ``best.json`` :mod:`.policy_files`, an SB3 model trained within the
   budget :mod:`.sb3_budget`, its update's gradient step compiled :mod:`.compiled_step` (names that
   import torch, in
@@ -33,6 +34,7 @@ from .contract.bench_plan import TRAINING_PHASE, UPDATE_PHASE, BenchPlan, BenchR
 from .contract.controllers import (Controller, JsonController, OpenLoopController, controller_kinds,
                                    register_controller_kind, rollout)
 from .contract.observation_normalizer import ObservationNormalizer
+from .contract.policy_controller import PolicyController
 from .contract.plugin import (RESERVED_STATISTICS, AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError, Trainer,
                               TrainingContext, config_from_dict)
 from .contract.problem import BUDGET_PRESETS, FITNESSES, Budget, EpisodeResult, Problem
@@ -53,7 +55,7 @@ __all__ = [
     "AskTellOptimizer", "BUDGET_PRESETS", "BenchPlan", "BenchRatio", "BenchSetting", "Budget", "BudgetSpent",
     "Comparison", "Constraints", "Controller", "PhaseTimer", "TRAINING_PHASE", "UPDATE_PHASE",
     "EpisodeResult", "FITNESSES", "JsonController", "ObservationNormalizer", "OpenLoopController", "OptimizerConfig", "OscillatorBank",
-    "OscillatorGraph", "OscillatorGraphController", "PluginError", "Problem", "RESERVED_STATISTICS", "RunFailed",
+    "OscillatorGraph", "OscillatorGraphController", "PluginError", "PolicyController", "Problem", "RESERVED_STATISTICS", "RunFailed",
     "RunFileError", "RunResult", "SENSOR_CHANNELS", "SYMMETRIES", "SensorLayer", "SensoryGraphController", "Trainer", "TrainingContext", "available",
     "check_npz", "check_torch_archive", "compare", "config_from_dict", "exists", "is_regular", "controller_kinds", "final_evaluation", "get", "load_controller", "load_curve", "register",
     "register_controller_kind", "rollout", "run", "save_controller", "sensor_channels", "summarize",

@@ -12,10 +12,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch
 
-from optimizers.common import Controller, load_policy, register_controller_kind
+from optimizers.common import PolicyController, load_policy, register_controller_kind
 
 KIND = "sb3_ppo"
 """``kind`` of a PPO ``best.json``; its loader, :func:`load_sb3_ppo`, is registered for it."""
@@ -30,29 +29,11 @@ VECNORMALIZE_FILE = "best_vecnormalize.pkl"
 ACTIVATIONS = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}
 
 
-class SB3PolicyController(Controller):
-    """A trained SB3 policy as a controller: normalise the observation with the saved
-    statistics, return the policy's deterministic action (the mean of its Gaussian, clipped
-    to [-1, 1]). Closed-loop: the time argument is not used (the observation carries the
-    env's phase clock)."""
-
-    def __init__(self, policy: Any, normalization: Any | None) -> None:
-        self.policy = policy
-        self.normalization = normalization
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        """Arriving in a pool worker (sent in memory by the evaluator, never read from a file):
-        run on one torch thread there, as training does, so that two workers on two cores do
-        not each start a thread per core beside their physics."""
-        self.__dict__.update(state)
-        torch.set_num_threads(1)
-
-    def act(self, observation: np.ndarray, time: float) -> np.ndarray:
-        obs = np.asarray(observation, dtype=np.float32)
-        if self.normalization is not None:
-            obs = self.normalization.normalize_obs(obs)
-        action, _ = self.policy.predict(obs, deterministic=True)
-        return action
+class SB3PolicyController(PolicyController):
+    """A trained PPO policy as a controller (:class:`optimizers.common.PolicyController`): normalise
+    the observation with the saved statistics, return the policy's deterministic action (the mean
+    of its Gaussian, clipped to [-1, 1]). Closed-loop: the time argument is not used (the
+    observation carries the env's phase clock)."""
 
 
 def load_sb3_ppo(path: Path, doc: Mapping[str, Any]) -> SB3PolicyController:

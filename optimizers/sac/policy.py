@@ -13,13 +13,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch
 from gymnasium import spaces
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.sac.policies import Actor
 
-from optimizers.common import Controller, ObservationNormalizer, load_policy, register_controller_kind
+from optimizers.common import ObservationNormalizer, PolicyController, load_policy, register_controller_kind
 
 KIND = "sb3_sac"
 """``kind`` of a SAC ``best.json``; its loader, :func:`load_sb3_sac`, is registered for it."""
@@ -30,28 +29,19 @@ NORMALIZATION_FILE = "best_normalization.npz"
 ACTIVATIONS = {"relu": torch.nn.ReLU, "tanh": torch.nn.Tanh}
 
 
-class SACActorController(Controller):
-    """A trained SAC actor as a controller: normalise the observation with the saved statistics,
-    return the actor's deterministic action (the tanh-squashed mean of its Gaussian, in the
-    action space's [-1, 1]). Closed-loop: the time argument is not used (the observation
-    carries the env's phase clock)."""
+class SACActorController(PolicyController):
+    """A trained SAC actor as a controller (:class:`optimizers.common.PolicyController`): normalise
+    the observation with the saved statistics, return the actor's deterministic action (the
+    tanh-squashed mean of its Gaussian, in the action space's [-1, 1]). Closed-loop: the time
+    argument is not used (the observation carries the env's phase clock)."""
 
     def __init__(self, actor: Actor, normalization: ObservationNormalizer | None) -> None:
-        self.actor = actor
-        self.normalization = normalization
+        super().__init__(actor, normalization)
 
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        """Arriving in a pool worker (sent in memory by the evaluator, never read from a file):
-        run on one torch thread there, as training does."""
-        self.__dict__.update(state)
-        torch.set_num_threads(1)
-
-    def act(self, observation: np.ndarray, time: float) -> np.ndarray:
-        obs = np.asarray(observation, dtype=np.float32)
-        if self.normalization is not None:
-            obs = self.normalization.normalize_obs(obs)
-        action, _ = self.actor.predict(obs, deterministic=True)
-        return action
+    @property
+    def actor(self) -> Actor:
+        """The actor (:attr:`policy`)."""
+        return self.policy
 
 
 def make_actor(observation_space: spaces.Box, action_space: spaces.Box, net_arch: list[int],
