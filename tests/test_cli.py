@@ -24,7 +24,7 @@ def cli(*args, cwd=None):
 
 def test_the_parser_has_every_command_and_each_has_a_handler():
     [sub] = [a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction)]
-    assert set(sub.choices) == {"list", "describe", "run", "compare", "replay", "plot", "summary", "report", "sweep", "transfer", "evaluate", "bench", "export", "library"}
+    assert set(sub.choices) == {"list", "describe", "run", "compare", "replay", "plot", "summary", "report", "sweep", "transfer", "evaluate", "bench", "export", "library", "courses"}
     assert set(sub.choices) == set(COMMANDS)
 
 
