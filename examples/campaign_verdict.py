@@ -22,7 +22,7 @@ against 3 it is 0.1, and no row can hold.
 run was under way (from the ``quick`` comparison, where the GA's runs beat every CMA-ES and PPO
 run): the paper's GA, at its best variant, ends above both baselines. ``SAMPLE_EFFICIENCY_CLAIMS``
 are the sample-efficiency campaign's (issue 47; ``experiments/sample-efficiency/README.md``),
-stated on 2026-12-24 before any of its runs: ``--claims sample-efficiency``.
+stated before any of its runs: ``--claims sample-efficiency``.
 """
 
 from __future__ import annotations

@@ -39,7 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from optimizers.common.gaits.replay import replay, write_png  # noqa: E402
 from optimizers.common.storage.results import write_text  # noqa: E402
 from optimizers.common.trials.robustness import CONDITIONS  # noqa: E402
-from verdict import CROSS, FLAT, FLAT_MUJOCO, HERE, ROBUST, Gait, campaign_gaits  # noqa: E402
+from verdict import HERE, Gait, add_folder_arguments, campaign_gaits  # noqa: E402
 
 ENGINES = ("pybullet", "mujoco")
 STRIP_FRAMES = 6
@@ -111,10 +111,7 @@ def draw(g: Gait, png: Path) -> dict[str, dict]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--flat", type=Path, default=FLAT, help="the flat runs (default experiments/paper-budget)")
-    parser.add_argument("--flat-mujoco", type=Path, default=FLAT_MUJOCO, help="their copies with the MuJoCo suite")
-    parser.add_argument("--robust", type=Path, default=ROBUST)
-    parser.add_argument("--cross", type=Path, default=CROSS)
+    add_folder_arguments(parser)
     parser.add_argument("--out", type=Path, default=HERE, help="where survivor.md and survivor.png go")
     args = parser.parse_args(argv)
     try:

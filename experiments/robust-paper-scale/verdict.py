@@ -223,12 +223,18 @@ def campaign_gaits(flat: Path = FLAT, flat_mujoco: Path = FLAT_MUJOCO, robust: P
     return groups, left
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def add_folder_arguments(parser: argparse.ArgumentParser) -> None:
+    """The campaign's folders as options (``--flat``, ``--flat-mujoco``, ``--robust``, ``--cross``),
+    for :func:`campaign_gaits`."""
     parser.add_argument("--flat", type=Path, default=FLAT, help="the flat runs (default experiments/paper-budget)")
     parser.add_argument("--flat-mujoco", type=Path, default=FLAT_MUJOCO, help="their copies with the MuJoCo suite")
     parser.add_argument("--robust", type=Path, default=ROBUST)
     parser.add_argument("--cross", type=Path, default=CROSS)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    add_folder_arguments(parser)
     parser.add_argument("--out", type=Path, default=HERE / "verdict.md")
     args = parser.parse_args(argv)
     try:
