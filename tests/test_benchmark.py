@@ -32,6 +32,22 @@ def test_a_plan_refuses_ratios_of_settings_it_does_not_have():
                   ratios=(BenchRatio("a / b", "a", "b"),))
 
 
+def test_a_plans_notes_are_printed_below_its_section_from_the_measured_rates(capsys):
+    """``notes`` sees the rates of the settings in the table and its lines end the section (SAC's
+    arithmetic floor is printed this way, beside SB3's measured rate)."""
+    seen = []
+
+    def notes(rates):
+        seen.append(dict(rates))
+        return [f"a over raw: {rates['a'][2] / 4:.2f}"]
+
+    plan = BenchPlan("x", {"a": BenchSetting({})}, timed_phases=lambda timer: None, reference="a",
+                     reference_label="A", notes=notes)
+    benchmark.print_trainer(plan, {"a": (1.0, 2.0, 3.0)}, raw2=10.0, workers=2)
+    assert seen == [{"a": (1.0, 2.0, 3.0)}]
+    assert capsys.readouterr().out.rstrip().splitlines()[-1] == "a over raw: 0.75"
+
+
 def test_a_timed_run_reads_the_trainers_own_phases_and_leaves_nothing_patched(tmp_path):
     """PPO's smoke options on a short budget, every environment in a worker: the rates come from
     the phases PPO's timer reported (one training phase, one update a rollout), and SB3's methods

@@ -90,6 +90,10 @@ class BenchPlan:
     """What the *training* rate times, as the heading says it (PPO: ``"model.learn"``)."""
     steady: str = "warming up"
     """What the first update's excess is, as the heading says it (PPO: ``"the compiling"``)."""
+    notes: Callable[[Mapping[str, tuple[float, float, float]]], Sequence[str]] | None = None
+    """Lines printed at the end of the section, measured after its runs: ``notes(rates)``, with the
+    three rates of each setting in the table (SAC: the arithmetic floor of one gradient step,
+    :mod:`optimizers.sac.arithmetic`, and the rate it caps training at)."""
 
     def __post_init__(self) -> None:
         names = set(self.settings)

@@ -372,6 +372,8 @@ def print_trainer(plan: BenchPlan, rates: dict[str, tuple[float, float, float]],
             now = rates[setting]
             print(f"  {f'{label} / raw {workers} processes':36s} {now[0] / raw2:10.3f} "
                   f"{now[1] / raw2:10.3f} {now[2] / raw2:10.3f}")
+    for line in plan.notes(rates) if plan.notes is not None else ():
+        print(line)
 
 
 def print_trainers(raw2: float, workers: int, only: str | None = None) -> None:
