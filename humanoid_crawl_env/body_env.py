@@ -49,6 +49,7 @@ from .directed import (DEFAULT_HEADING_WINDOW, DEFAULT_TURN_TRANSLATION_WEIGHT, 
                        directed_fitnesses, pelvis_heading)
 from .divergence import divergence_reason
 from .joint_springs import JointSprings, SpringSpec, joint_springs as make_springs
+from .muscle_fibres import FibreSpec, check_muscle_fibres
 from .muscle_strength import ForceSpec, muscle_peak_forces
 from .muscles import MUSCLE_NAMES, NUM_MUSCLES
 from .tally import DEFAULT_EFFICIENCY_K, DEFAULT_START_TIME, EpisodeTally, safe_efficiency, step_energy
@@ -394,6 +395,7 @@ class HumanoidCrawlBodyEnv(gym.Env, EzPickle):
     | ``joint_springs`` | None | None, ``"human"``, {joint or motor: [N·m/rad, N·m·s/rad]} | passive joint torques added at every physics step, never charged as energy (:mod:`.joint_springs`) |
     | ``actuation`` | ``"torque"`` | ``"torque"``, ``"muscle"`` | the paper's torque motors, or MuJoCo's muscles (``engine="mujoco"`` only; :mod:`.muscles`) |
     | ``muscle_forces`` | None (``"gait2392"``) | None, ``"gait2392"``, ``"joint_strength"``, {muscle name: N in [0, 1e5]} | with ``actuation="muscle"``: the peak isometric forces, from OpenSim's gait2392 scaled to our body (the muscles it lacks: from ``joint_strength``), or all from ``joint_strength``, or single muscles laid over the default (:mod:`.muscle_strength`) |
+    | ``muscle_fibres`` | None (``"gait2392"``) | None, ``"gait2392"``, ``"swept"`` | with ``actuation="muscle"``: the optimal fibre lengths, from OpenSim's gait2392 scaled by its own rule to our tendons (each fibre at its optimal length standing; the muscles it lacks: ``"swept"``'s), or each tendon's swept range mapped to 0.75 .. 1.05 of an optimal length (:mod:`.muscle_fibres`) |
     | ``energy_weight`` | 1e-4 | finite, >= 0 | m per N·m·s charged by the reward (per J of metabolic energy under muscles) |
     | ``efficiency_k`` | 1000.0 | finite, > 0 | N·m·s, the k of distance / (energy + k) (J under muscles: :data:`DEFAULT_METABOLIC_K`) |
     | ``start_time`` | 2.0 | finite, >= 0 | s; when the start point and the start heading are taken (§2.4) |
@@ -483,13 +485,14 @@ class HumanoidCrawlBodyEnv(gym.Env, EzPickle):
         muscle_forces: ForceSpec = None,
         turn_translation_weight: float = DEFAULT_TURN_TRANSLATION_WEIGHT,
         heading_window: float = DEFAULT_HEADING_WINDOW,
+        muscle_fibres: FibreSpec = None,
     ) -> None:
         EzPickle.__init__(
             self, render_mode, physics_hz, control_hz, friction, joint_strength, energy_weight,
             efficiency_k, start_time, phase_frequency, self_collision, reset_noise_scale,
             render_width, render_height, start_noise, terrain, rough_amplitude, rough_wavelength,
             slope_degrees, friction_range, pushes, push_interval, injury, injury_weight, contact_sensors,
-            actuation, joint_springs, muscle_forces, turn_translation_weight, heading_window,
+            actuation, joint_springs, muscle_forces, turn_translation_weight, heading_window, muscle_fibres,
         )
         if not isinstance(actuation, str) or actuation not in ACTUATIONS:
             raise ValueError(f"actuation must be one of {', '.join(map(repr, ACTUATIONS))}; got {actuation!r}")
@@ -497,6 +500,10 @@ class HumanoidCrawlBodyEnv(gym.Env, EzPickle):
         """``"torque"`` (the paper's motors) or ``"muscle"`` (:data:`ACTUATIONS`)."""
         if muscle_forces is not None and actuation != "muscle":
             raise ValueError("muscle_forces needs actuation='muscle' (the torque body has no muscles)")
+        if muscle_fibres is not None and actuation != "muscle":
+            raise ValueError("muscle_fibres needs actuation='muscle' (the torque body has no muscles)")
+        self.muscle_fibres = check_muscle_fibres(muscle_fibres) if actuation == "muscle" else None
+        """The fibre-length preset of the muscles (:mod:`.muscle_fibres`), or None for the torque body."""
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None, 'human' or 'rgb_array'; got {render_mode!r}")
         _check_rates(physics_hz, control_hz)

@@ -14,10 +14,11 @@ from typing import Any
 
 from .body import DEFAULT_STRENGTH, MOTOR_NAMES, strengths
 from .joint_springs import joint_springs
+from .muscle_fibres import fibre_optimal_lengths
 from .muscle_strength import muscle_peak_forces
 from .muscles import MUSCLE_NAMES, MUSCLE_SET
 
-BODY_KEYS = ("actuation", "joint_strength", "joint_springs", "muscles", "muscle_forces")
+BODY_KEYS = ("actuation", "joint_strength", "joint_springs", "muscles", "muscle_forces", "muscle_fibres")
 """The env keywords that make the body (what :func:`body_record` records)."""
 
 
@@ -25,8 +26,9 @@ def body_record(env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
     """The body of an env made with ``env_kwargs``: ``actuation``, per-motor ``joint_strength``
     (N·m, motor order), ``joint_springs`` (the keyword as given: None, ``"human"`` or the mapping)
     and, under muscles, ``muscles`` (:data:`~.muscles.MUSCLE_SET`, the muscle body's name: its
-    count and how many are biarticular) and per-muscle ``muscle_forces`` (N, muscle order). Bad keywords raise the
-    env's own one-line ``ValueError``."""
+    count and how many are biarticular), per-muscle ``muscle_forces`` (N, muscle order) and
+    ``muscle_fibres``, each muscle's optimal fibre length (m, muscle order, :mod:`.muscle_fibres`).
+    Bad keywords raise the env's own one-line ``ValueError``."""
     actuation = env_kwargs.get("actuation", "torque")
     spec = env_kwargs.get("joint_strength", DEFAULT_STRENGTH)
     strength = strengths(spec)
@@ -38,14 +40,22 @@ def body_record(env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
         forces = muscle_peak_forces(strength, human, env_kwargs.get("muscle_forces"))
         record["muscles"] = MUSCLE_SET
         record["muscle_forces"] = [round(float(x), 6) for x in forces]
+        record["muscle_fibres"] = _fibres(env_kwargs.get("muscle_fibres"))
     return record
+
+
+def _fibres(spec: Any) -> list[float]:
+    return [round(float(x), 9) for x in fibre_optimal_lengths(spec)]
 
 
 def body_mismatch(recorded: Mapping[str, Any], current: Mapping[str, Any]) -> str | None:
     """One line naming what differs between two :func:`body_record`'s (the first key that does),
-    or None when they are the same body."""
+    or None when they are the same body. A muscle body recorded before ``muscle_fibres`` existed
+    (no such entry) had ``"swept"``'s fibres."""
     for key in BODY_KEYS:
         was, now = recorded.get(key), current.get(key)
+        if key == "muscle_fibres" and was is None and recorded.get("actuation") == "muscle":
+            was = _fibres("swept")
         if key == "actuation":
             was, now = was or "torque", now or "torque"
         if key == "muscles" and was is None and now is not None and recorded.get("actuation") == "muscle":

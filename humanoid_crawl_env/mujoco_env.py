@@ -41,7 +41,8 @@ import numpy as np
 from .body import NUM_MOTORS
 from .body_env import CONTACT_GROUPS, ENGINE_LACKS, HumanoidCrawlBodyEnv
 from .mujoco_twin import build_model, mujoco, set_heights, whole_body_com
-from .muscles import MAX_SHORTENING_VELOCITY, NUM_MUSCLES, metabolic_powers, muscle_mjcf, optimal_lengths
+from .muscle_fibres import fibre_optimal_lengths, mujoco_ranges
+from .muscles import MAX_SHORTENING_VELOCITY, NUM_MUSCLES, metabolic_powers, muscle_mjcf
 from .injury import BACK_PRICE, HEAD_FORCE_THRESHOLD, HEAD_PRICE
 from .terrain import ROUGH_HALF_SIZE, ROUGH_SAMPLES_PER_WAVELENGTH, Ground, rough_heights
 
@@ -150,10 +151,12 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlBodyEnv):
             step = self.rough_wavelength / ROUGH_SAMPLES_PER_WAVELENGTH
             n = 2 * int(math.ceil(ROUGH_HALF_SIZE / step)) + 1
             rough = (n, (n - 1) / 2 * step, 2.0 * self.rough_amplitude)
-        body_xml = muscle_mjcf(self.muscle_forces) if self.actuation == "muscle" else None
+        body_xml = None
+        if self.actuation == "muscle":  # the muscles' forces and fibre lengths (:mod:`.muscle_fibres`)
+            body_xml = muscle_mjcf(self.muscle_forces, *mujoco_ranges(self.muscle_fibres))
         self._model = build_model(self.physics_hz, self._friction, slope_degrees=slope, rough=rough, body_xml=body_xml)
         if self.actuation == "muscle":
-            self._max_speed = MAX_SHORTENING_VELOCITY * optimal_lengths()
+            self._max_speed = MAX_SHORTENING_VELOCITY * fibre_optimal_lengths(self.muscle_fibres)
             """m/s, each muscle's maximal shortening speed (Minetti & Alexander's v_max)."""
             self._muscle_rows = (np.empty((self.frame_skip, self._model.na)), np.empty((self.frame_skip, self._model.nu)),
                            np.empty((self.frame_skip, NUM_MOTORS)))

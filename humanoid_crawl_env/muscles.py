@@ -47,15 +47,15 @@ force so (a biarticular muscle taking its gait2392 share of each joint direction
 that the muscle body is as strong as the torque body joint by joint at the standing pose;
 ``muscle_forces={name: N}`` overrides single muscles.
 
-**Fibre lengths**: MuJoCo's muscle takes no fibre length; it derives its optimal length ``L0``
-from the actuator's length range over the joint's range, which is here the tendon's range
-swept over that joint's limits (a biarticular muscle's: both joints' together,
-:func:`length_ranges`), so that the fibre works between 0.75 and 1.05 ``L0`` (MuJoCo's default
-``range``). gait2392's optimal fibre and tendon slack lengths are therefore not used: MuJoCo's
-muscle has no parameter to take them (its ``L0`` and tendon length follow from the length
-range). Activation and deactivation time constants are
-MuJoCo's defaults, 10 and 40 ms (after Millard et al. 2013, whom MuJoCo's documentation
-cites); the maximal shortening velocity is 10 ``L0``/s (F. E. Zajac, "Muscle and tendon:
+**Fibre lengths** (:mod:`.muscle_fibres`, ``muscle_fibres=``): MuJoCo's muscle takes no fibre
+length; it derives its optimal length ``L0`` from the actuator's length range and operating
+range. By default (``"swept"``) the length range is the tendon's range swept over that joint's
+limits (a biarticular muscle's: both joints' together, :func:`length_ranges`), so that the
+fibre works between 0.75 and 1.05 ``L0`` (MuJoCo's default ``range``); ``"gait2392"`` takes
+OpenSim's gait2392 fibre and tendon slack lengths, scaled to our tendons by OpenSim's rule
+(:mod:`.muscle_fibres` says how, and why it is not the default). Activation and deactivation
+time constants are MuJoCo's defaults, 10 and 40 ms (after Millard et al. 2013, whom MuJoCo's
+documentation cites); the maximal shortening velocity is 10 ``L0``/s (F. E. Zajac, "Muscle and tendon:
 properties, models, scaling, and application to biomechanics and motor control", *Crit. Rev.
 Biomed. Eng.* 17 (1989) 359-411), not MuJoCo's default 1.5.
 
@@ -360,14 +360,17 @@ def geometry_mjcf(via_set: str = "chosen") -> str:
 
 
 @functools.lru_cache(maxsize=1)
-def _sweep() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The tendons' length ranges and standing moment arms (about the first joint axis, then the
-    second: NaN for a muscle of one), from :func:`geometry_mjcf`."""
+def _sweep() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The tendons' length ranges, standing moment arms (about the first joint axis, then the
+    second: NaN for a muscle of one) and standing lengths, from :func:`geometry_mjcf`."""
     import mujoco
 
     model = mujoco.MjModel.from_xml_string(geometry_mjcf())
     data = mujoco.MjData(model)
     ranges, arms, second_arms = np.zeros((NUM_MUSCLES, 2)), np.zeros(NUM_MUSCLES), np.full(NUM_MUSCLES, np.nan)
+    data.qpos[:] = model.qpos0
+    mujoco.mj_fwdPosition(model, data)
+    standing = np.array(data.ten_length[:NUM_MUSCLES], dtype=np.float64)
 
     def lengths(m: Muscle, angles: dict[str, float]) -> float:
         data.qpos[:] = model.qpos0
@@ -389,9 +392,9 @@ def _sweep() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         ranges[m.index] = min(swept), max(swept)
         for (motor, sign), out in zip(m.spans, (arms, second_arms)):
             out[m.index] = -sign * (lengths(m, {motor: 1e-6}) - lengths(m, {motor: -1e-6})) / 2e-6
-    for a in (ranges, arms, second_arms):
+    for a in (ranges, arms, second_arms, standing):
         a.flags.writeable = False
-    return ranges, arms, second_arms
+    return ranges, arms, second_arms, standing
 
 
 def length_ranges() -> np.ndarray:
@@ -415,23 +418,39 @@ def second_moment_arms() -> np.ndarray:
     return _sweep()[2]
 
 
+def standing_lengths() -> np.ndarray:
+    """(muscles,) m, each tendon's length (origin to insertion over its path) at the standing
+    pose, every joint at 0, measured on :func:`geometry_mjcf`."""
+    return _sweep()[3]
+
+
 def optimal_lengths(ranges: np.ndarray | None = None) -> np.ndarray:
-    """(muscles,) MuJoCo's L0 (m) of each muscle: its length range over :data:`FIBRE_RANGE`'s span."""
+    """(muscles,) MuJoCo's L0 (m) of each muscle under ``muscle_fibres="swept"``: its length range
+    over :data:`FIBRE_RANGE`'s span (:mod:`.muscle_fibres` has every preset's)."""
     r = length_ranges() if ranges is None else ranges
     return (r[:, 1] - r[:, 0]) / (FIBRE_RANGE[1] - FIBRE_RANGE[0])
 
 
-def muscle_mjcf(forces: Sequence[float]) -> str:
+def muscle_mjcf(forces: Sequence[float], lengthranges: np.ndarray | None = None,
+                fibre_ranges: np.ndarray | None = None) -> str:
     """The muscle body's MJCF: :func:`geometry_mjcf` with a MuJoCo ``muscle`` actuator on each
-    tendon (peak isometric force ``forces[i]`` N, its length range, :data:`ACTIVATION_TIME_CONSTANTS`,
-    :data:`MAX_SHORTENING_VELOCITY`) in place of the torque motors."""
+    tendon (peak isometric force ``forces[i]`` N, :data:`ACTIVATION_TIME_CONSTANTS`,
+    :data:`MAX_SHORTENING_VELOCITY`) in place of the torque motors. Each actuator's
+    ``lengthrange`` (m) is ``lengthranges[i]`` and its ``range`` (L0) ``fibre_ranges[i]``, so that
+    its L0 is their spans' ratio (:mod:`.muscle_fibres`); by default the tendon's swept range
+    and :data:`FIBRE_RANGE` (``muscle_fibres="swept"``)."""
     forces = np.asarray(forces, dtype=np.float64)
     if forces.shape != (NUM_MUSCLES,):
         raise ValueError(f"forces must hold one number per muscle, {NUM_MUSCLES}; got shape {forces.shape}")
+    ranges = length_ranges() if lengthranges is None else np.asarray(lengthranges, dtype=np.float64)
+    fibres = np.tile(FIBRE_RANGE, (NUM_MUSCLES, 1)) if fibre_ranges is None else np.asarray(fibre_ranges, np.float64)
+    if ranges.shape != (NUM_MUSCLES, 2) or fibres.shape != (NUM_MUSCLES, 2):
+        raise ValueError(f"lengthranges and fibre_ranges must hold two numbers per muscle, ({NUM_MUSCLES}, 2); "
+                         f"got shapes {ranges.shape} and {fibres.shape}")
     extras, tendons = _geometry_xml()
-    ranges = length_ranges()
     actuators = [f'<muscle name="{m.name}" tendon="{m.name}" force="{float(forces[m.index])!r}" '
-                 f'lengthrange="{float(ranges[m.index, 0])!r} {float(ranges[m.index, 1])!r}" range="{_f(*FIBRE_RANGE)}" '
+                 f'lengthrange="{float(ranges[m.index, 0])!r} {float(ranges[m.index, 1])!r}" '
+                 f'range="{float(fibres[m.index, 0])!r} {float(fibres[m.index, 1])!r}" '
                  f'timeconst="{_f(*ACTIVATION_TIME_CONSTANTS)}" vmax="{MAX_SHORTENING_VELOCITY:g}"/>'
                  for m in MUSCLES]
     return build_mjcf(extras, tendons, actuators)

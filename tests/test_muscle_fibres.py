@@ -1,0 +1,201 @@
+"""The muscles' fibre lengths (muscle_fibres=): the MJCF's L0 against gait2392's table scaled by
+OpenSim's rule, the tendons' sense and symmetry under the cited lengths, determinism, the
+refusals, and the range of motion that keeps "swept" the default."""
+
+import math
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+from humanoid_crawl_env.body_record import body_mismatch, body_record
+from humanoid_crawl_env.muscle_fibres import (DEFAULT_MUSCLE_FIBRES, FORCE_LENGTH_SUPPORT, GAIT2392_FIBRES,
+                                              fibre_length_ranges, fibre_optimal_lengths, fibre_sources)
+from humanoid_crawl_env.muscle_reach import reach
+from humanoid_crawl_env.muscle_strength import GAIT2392_FORCES
+from humanoid_crawl_env.muscles import (MUSCLE_MIRROR_INDEX, MUSCLE_NAMES, MUSCLES, NUM_MUSCLES, length_ranges,
+                                        optimal_lengths, standing_lengths)
+
+ENV_ID = "humanoid_crawl_env:HumanoidCrawl-v0"
+
+
+def muscle_env(**kwargs):
+    return gym.make(ENV_ID, engine="mujoco", actuation="muscle", **kwargs)
+
+
+def _mujoco_L0(model):
+    """MuJoCo's own optimal length of every actuator, by its formula (mju_muscleGain)."""
+    spans = model.actuator_lengthrange[:, 1] - model.actuator_lengthrange[:, 0]
+    return spans / (model.actuator_gainprm[:, 1] - model.actuator_gainprm[:, 0])
+
+
+def _normalised(model, data, i):
+    return model.actuator_gainprm[i, 0] + (data.actuator_length[i] - model.actuator_lengthrange[i, 0]) / _mujoco_L0(
+        model)[i]
+
+
+def test_the_mjcfs_optimal_lengths_are_gait2392s_fibre_shares_of_our_standing_tendons():
+    """Under muscle_fibres="gait2392" each cited muscle's L0 in the compiled model is its
+    counterparts' force-weighted share L_opt cos(a) / (L_opt cos(a) + L_s) of its standing
+    tendon length, computed here from the table; the rest keep the swept L0; standing, every
+    cited fibre is at its optimal length (normalised 1)."""
+    env = muscle_env(muscle_fibres="gait2392").unwrapped
+    model, data = env._model, mujoco.MjData(env._model)
+    mujoco.mj_forward(model, data)
+    L0 = _mujoco_L0(model)
+    sources = fibre_sources("gait2392")
+    cited = 0
+    for m in MUSCLES:
+        if sources[m.index].startswith("gait2392 "):
+            cited += 1
+            names = sources[m.index].removeprefix("gait2392 ").split(":")[0].split(" + ")
+            keys = [n.removesuffix("_r").removesuffix("_l") for n in names]
+            weights = [GAIT2392_FORCES[k] for k in keys]
+            shares = [GAIT2392_FIBRES[k][0] * math.cos(GAIT2392_FIBRES[k][2])
+                      / (GAIT2392_FIBRES[k][0] * math.cos(GAIT2392_FIBRES[k][2]) + GAIT2392_FIBRES[k][1]) for k in keys]
+            share = sum(w * s for w, s in zip(weights, shares)) / sum(weights)
+            assert L0[m.index] == pytest.approx(share * standing_lengths()[m.index], rel=1e-9), m.name
+            assert _normalised(model, data, m.index) == pytest.approx(1.0, abs=1e-9), m.name
+            assert tuple(model.actuator_gainprm[m.index, :2]) == FORCE_LENGTH_SUPPORT
+        else:
+            assert L0[m.index] == pytest.approx(optimal_lengths()[m.index], rel=1e-9), m.name
+    assert cited == 25  # 11 leg muscles a side, the erector spinae and both obliques
+    assert np.allclose(L0, fibre_optimal_lengths("gait2392"), rtol=1e-9)
+    vasti = MUSCLE_NAMES.index("left_vasti")  # the three vasti: about 38 % fibre
+    assert 0.3 < L0[vasti] / standing_lengths()[vasti] < 0.45
+    env.close()
+
+
+def test_the_default_keeps_the_swept_fibres_bit_for_bit():
+    default, swept = muscle_env().unwrapped, muscle_env(muscle_fibres="swept").unwrapped
+    assert DEFAULT_MUSCLE_FIBRES == "swept" and default.muscle_fibres == "swept"
+    assert np.array_equal(default._model.actuator_lengthrange, length_ranges())
+    assert np.array_equal(default._model.actuator_gainprm, swept._model.actuator_gainprm)
+    assert np.allclose(_mujoco_L0(default._model), optimal_lengths(), rtol=1e-12)
+    default.close(), swept.close()
+
+
+def test_fibre_length_ranges_are_mujocos_normalised_lengths_at_the_swept_ends():
+    """fibre_length_ranges (what the manual's table holds against the support) is what MuJoCo
+    computes with the tendon at its shortest and longest."""
+    model = muscle_env(muscle_fibres="gait2392").unwrapped._model
+    data = mujoco.MjData(model)
+    table = fibre_length_ranges("gait2392")
+    for m in MUSCLES:
+        for k in range(2):  # MuJoCo's map is linear in the actuator's length: put the length there
+            length = length_ranges()[m.index, k]
+            expected = model.actuator_gainprm[m.index, 0] + (length - model.actuator_lengthrange[m.index, 0]) / \
+                _mujoco_L0(model)[m.index]
+            assert table[m.index, k] == pytest.approx(expected, rel=1e-9), m.name
+    assert np.allclose(fibre_length_ranges("swept"), (0.75, 1.05))
+    del data
+
+
+def test_every_tendon_shortens_and_turns_its_joint_under_the_cited_fibres():
+    """Each muscle alone, fully excited, on the hung body, from the standing pose (where every
+    cited fibre is at its optimal length and no antagonist pulls passively; a joint that stands
+    at its limit, the knee and elbow, 0.1 rad inside it): within 0.1 s its tendon is shorter and
+    each joint it spans has turned its way (a biarticular muscle's joints in turn, the other
+    held). Not from the middle of each range, as ``test_muscles.py`` has the swept fibres: there
+    the cited antagonists' passive forces win (the erector spinae's at 30 degrees of waist
+    flexion, say), why "swept" stays the default."""
+    from humanoid_crawl_env import MOTOR_NAMES
+    from humanoid_crawl_env.muscle_fibres import mujoco_ranges
+    from humanoid_crawl_env.muscle_strength import muscle_peak_forces
+    from humanoid_crawl_env.muscles import muscle_mjcf
+    from humanoid_crawl_env.mujoco_twin import build_model
+
+    model = build_model(240, fixed_base=True, gravity=False, contacts=False,
+                        body_xml=muscle_mjcf(muscle_peak_forces(np.full(20, 50.0), False), *mujoco_ranges("gait2392")))
+    data = mujoco.MjData(model)
+    address = {motor: (model.jnt_qposadr[model.joint(motor).id], model.jnt_dofadr[model.joint(motor).id])
+               for motor in MOTOR_NAMES}
+    for m in MUSCLES:
+        for motor, sign in m.spans:
+            mujoco.mj_resetData(model, data)
+            model.dof_armature[:] = 0.0
+            starts = {}
+            for spanned, _ in m.spans:
+                lo, hi = model.jnt_range[model.joint(spanned).id]
+                starts[spanned] = 0.1 if lo == 0.0 else -0.1 if hi == 0.0 else 0.0
+                data.qpos[address[spanned][0]] = starts[spanned]
+                if spanned != motor:
+                    model.dof_armature[address[spanned][1]] = 1e6
+            mujoco.mj_forward(model, data)
+            start = float(data.ten_length[m.index])
+            data.ctrl[:] = 0.0
+            data.ctrl[m.index] = 1.0
+            for _ in range(24):
+                mujoco.mj_step(model, data)
+            assert data.ten_length[m.index] < start - 1e-3, (m.name, motor)
+            assert sign * (data.qpos[address[motor][0]] - starts[motor]) > 0.01, (m.name, motor)
+
+
+def test_left_and_right_fibres_mirror_each_other_and_the_trial_is_deterministic():
+    L0 = fibre_optimal_lengths("gait2392")
+    assert np.array_equal(L0, L0[MUSCLE_MIRROR_INDEX])
+    assert np.array_equal(fibre_length_ranges("gait2392"), fibre_length_ranges("gait2392")[MUSCLE_MIRROR_INDEX])
+    runs = []
+    for _ in range(2):
+        env = muscle_env(muscle_fibres="gait2392", start_noise=0.1)
+        obs, _ = env.reset(seed=3)
+        rng = np.random.default_rng(4)
+        for _ in range(20):
+            obs, reward, _, _, info = env.step(rng.uniform(0, 1, NUM_MUSCLES).astype(np.float32))
+        runs.append((obs, reward, info["energy"]))
+        env.close()
+    assert np.array_equal(runs[0][0], runs[1][0]) and runs[0][1:] == runs[1][1:]
+    assert runs[0][2] > 0.0
+
+
+def test_the_cited_fibres_pass_the_checkers():
+    import warnings
+
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = muscle_env(muscle_fibres="gait2392")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        check_env(env.unwrapped, skip_render_check=True)
+        sb3_check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+def test_best_json_records_the_fibres_and_replay_refuses_another_set_by_name():
+    swept = body_record({"actuation": "muscle"})
+    cited = body_record({"actuation": "muscle", "muscle_fibres": "gait2392"})
+    assert len(swept["muscle_fibres"]) == NUM_MUSCLES and swept == body_record({"actuation": "muscle",
+                                                                                "muscle_fibres": "swept"})
+    assert body_mismatch(swept, cited).startswith("muscle_fibres differs at 25 of 46 entries (first erector_spinae: ")
+    older = {k: v for k, v in swept.items() if k != "muscle_fibres"}  # a best.json from before the keyword
+    assert body_mismatch(older, swept) is None
+    assert body_mismatch(older, cited).startswith("muscle_fibres differs at 25 of 46")
+    assert "muscle_fibres" not in body_record({})
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"actuation": "muscle", "muscle_fibres": "gait2393"},
+     "muscle_fibres must be None or one of 'swept', 'gait2392'; got 'gait2393'"),
+    ({"actuation": "muscle", "muscle_fibres": 0.1},
+     "muscle_fibres must be None or one of 'swept', 'gait2392'; got 0.1"),
+    ({"muscle_fibres": "gait2392"}, "muscle_fibres needs actuation='muscle'"),
+])
+def test_refusals_name_the_accepted_values(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        gym.make(ENV_ID, engine="mujoco", **kwargs)
+    if kwargs.get("actuation") == "muscle":  # a best.json's body is checked by the same line
+        with pytest.raises(ValueError, match=message):
+            body_record(kwargs)
+
+
+def test_the_default_fibres_turn_the_hip_and_knee_over_most_of_their_range_and_the_cited_do_not():
+    """Why "swept" is the default (muscle_fibres's docstring): with a joint direction's muscles
+    fully excited the default body flexes hip, knee and waist to within 15 % of their limits; the
+    cited fibres' passive forces stop them short of half their range."""
+    swept, cited = reach("swept"), reach("gait2392")
+    for motor in ("left_hip_flexion", "left_knee_flexion", "waist_flexion"):
+        angle, limit = swept[motor, 1]
+        assert angle > 0.85 * limit, motor
+        assert cited[motor, 1][0] < 0.5 * limit, motor
