@@ -199,3 +199,32 @@ def test_the_default_fibres_turn_the_hip_and_knee_over_most_of_their_range_and_t
         angle, limit = swept[motor, 1]
         assert angle > 0.85 * limit, motor
         assert cited[motor, 1][0] < 0.5 * limit, motor
+
+
+def test_the_manuals_fibre_table_is_the_codes():
+    """docs/mujoco.md tabulates every cited muscle's fibre share, both presets' L0 and its fibre's
+    range over its joints' ranges: the numbers a reader takes from it are the code's."""
+    from pathlib import Path
+
+    from humanoid_crawl_env.muscle_fibres import fibre_shares
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "mujoco.md").read_text()
+    rows = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 7 and cells[0].startswith("`") and cells[2].startswith("0."):
+            rows[cells[0].strip("`")] = cells
+    rho, cited, swept = fibre_shares(), fibre_optimal_lengths("gait2392"), optimal_lengths()
+    ranges = fibre_length_ranges("gait2392")
+    expected = {}
+    for m in MUSCLES:
+        if np.isnan(rho[m.index]) or m.motor.startswith("right_"):
+            continue
+        expected[m.name.removeprefix("left_") if m.motor.startswith("left_") else m.name] = m.index
+    assert rows.keys() == expected.keys()
+    for name, i in expected.items():
+        cells = rows[name]
+        assert cells[2] == f"{rho[i]:.3f}" and cells[4] == f"{cited[i] * 100:.1f}", name
+        assert cells[3] == f"{standing_lengths()[i] * 100:.1f}" and cells[5] == f"{swept[i] * 100:.1f}", name
+        out = not (ranges[i, 0] >= FORCE_LENGTH_SUPPORT[0] and ranges[i, 1] <= FORCE_LENGTH_SUPPORT[1])
+        assert cells[6] == f"{ranges[i, 0]:.2f} to {ranges[i, 1]:.2f}" + (" **out**" if out else ""), name
