@@ -44,8 +44,9 @@ Two presets (:data:`MUSCLE_FIBRE_PRESETS`):
   The MJCF then has ``range`` = :data:`FORCE_LENGTH_SUPPORT` and ``lengthrange`` the tendon
   lengths at which the fibre is at those ends, ``l_stand + (range - 1) L0``: MuJoCo's L0 is then
   ``rho l_stand`` exactly, and its normalised length is ``1 + (length - l_stand) / L0`` at any
-  angle, inside the support or not (MuJoCo cannot take a ``range`` below 0, which the swept
-  ends would need for six of the leg's muscles).
+  angle, inside the support or not. (Not the swept ends as the length range: six of the leg's
+  muscles would need a ``range[0]`` below 0 there, and MuJoCo 4.0.1 puts its default 0.75 in
+  place of a negative ``range[0]`` without a word, measured.)
 
 **Why ``"swept"`` stays the default** (issue 49 asks for cited fibre lengths; they break this
 body, measured by :func:`~.muscle_reach.reach` and tabulated in ``docs/mujoco.md``): our tendons

@@ -42,6 +42,7 @@ def test_the_mjcfs_optimal_lengths_are_gait2392s_fibre_shares_of_our_standing_te
     cited fibre is at its optimal length (normalised 1)."""
     env = muscle_env(muscle_fibres="gait2392").unwrapped
     model, data = env._model, mujoco.MjData(env._model)
+    data.act[:] = 1.0  # fully active, at rest: MuJoCo's force is the peak force times FL(L)
     mujoco.mj_forward(model, data)
     L0 = _mujoco_L0(model)
     sources = fibre_sources("gait2392")
@@ -57,6 +58,7 @@ def test_the_mjcfs_optimal_lengths_are_gait2392s_fibre_shares_of_our_standing_te
             share = sum(w * s for w, s in zip(weights, shares)) / sum(weights)
             assert L0[m.index] == pytest.approx(share * standing_lengths()[m.index], rel=1e-9), m.name
             assert _normalised(model, data, m.index) == pytest.approx(1.0, abs=1e-9), m.name
+            assert data.actuator_force[m.index] == pytest.approx(-env.muscle_forces[m.index], rel=1e-9), m.name
             assert tuple(model.actuator_gainprm[m.index, :2]) == FORCE_LENGTH_SUPPORT
         else:
             assert L0[m.index] == pytest.approx(optimal_lengths()[m.index], rel=1e-9), m.name
