@@ -41,7 +41,7 @@ import numpy as np
 from .body import NUM_MOTORS
 from .body_env import CONTACT_GROUPS, ENGINE_LACKS, HumanoidCrawlBodyEnv
 from .mujoco_twin import build_model, mujoco, set_heights, whole_body_com
-from .muscle_fibres import fibre_optimal_lengths, mujoco_ranges
+from .muscle_fibres import fibre_optimal_lengths, mujoco_fibres
 from .muscles import MAX_SHORTENING_VELOCITY, NUM_MUSCLES, metabolic_powers, muscle_mjcf
 from .injury import BACK_PRICE, HEAD_FORCE_THRESHOLD, HEAD_PRICE
 from .terrain import ROUGH_HALF_SIZE, ROUGH_SAMPLES_PER_WAVELENGTH, Ground, rough_heights
@@ -153,7 +153,7 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlBodyEnv):
             rough = (n, (n - 1) / 2 * step, 2.0 * self.rough_amplitude)
         body_xml = None
         if self.actuation == "muscle":  # the muscles' forces and fibre lengths (:mod:`.muscle_fibres`)
-            body_xml = muscle_mjcf(self.muscle_forces, *mujoco_ranges(self.muscle_fibres))
+            body_xml = muscle_mjcf(self.muscle_forces, *mujoco_fibres(self.muscle_fibres))
         self._model = build_model(self.physics_hz, self._friction, slope_degrees=slope, rough=rough, body_xml=body_xml)
         if self.actuation == "muscle":
             self._max_speed = MAX_SHORTENING_VELOCITY * fibre_optimal_lengths(self.muscle_fibres)

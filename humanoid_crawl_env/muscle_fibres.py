@@ -13,7 +13,7 @@ force-length curve is zero outside ``(lmin, lmax)`` = (0.5, 1.6) (:data:`FORCE_L
 MuJoCo's defaults), the passive force starts above ``L = 1``, and the maximal shortening speed
 is ``vmax L0`` (:data:`~.muscles.MAX_SHORTENING_VELOCITY`, so the fibre length sets it too).
 
-Two presets (:data:`MUSCLE_FIBRE_PRESETS`):
+Three presets (:data:`MUSCLE_FIBRE_PRESETS`):
 
 - ``"swept"`` (the default, the geometric choice the body had first): each tendon's length range
   over its joints' limits (:func:`~.muscles.length_ranges`) mapped to MuJoCo's default operating
@@ -48,7 +48,20 @@ Two presets (:data:`MUSCLE_FIBRE_PRESETS`):
   muscles would need a ``range[0]`` below 0 there, and MuJoCo 4.0.1 puts its default 0.75 in
   place of a negative ``range[0]`` without a word, measured.)
 
-**Why ``"swept"`` stays the default** (issue 49 asks for cited fibre lengths; they break this
+- ``"myoleg"``: each leg muscle's operating range and force-length curves from MyoSuite's MyoLeg
+  (:mod:`.myoleg_ranges`: Rajagopal et al.'s 2016 OpenSim model converted to MuJoCo by
+  MyoConverter, which fits each muscle's ``range``, ``lmin``, ``lmax`` and ``fpmax`` so that its
+  force over the human joints' ranges is OpenSim's), force-weighted over a muscle's counterparts,
+  **over our tendon's swept length range**: our fibre goes through the normalised lengths the
+  fitted human fibre goes through as the joints sweep their ranges, on the same curves, whatever
+  our tendons and moment arms; ``L0`` = swept span / the range's width (6 to 31 cm). It is how
+  a cited model's fibres are "scaled to our body" when the body's geometry is not the model's:
+  the normalised excursion over a joint's range is kept, not the length. Stated: MyoLeg's ranges
+  are over its own joint ranges (hip -30 to 120 degrees, as ours; knee 0 to 120, ours 150; ankle
+  -40 to 30, ours -50 to 30), and its left and right fits differ a little (the right is taken).
+  The trunk, arms and neck (which MyoLeg lacks) keep ``"swept"``'s.
+
+**Why gait2392's lengths are not the default** (issue 49 asks for cited fibre lengths; they break this
 body, measured by :func:`~.muscle_reach.reach` and tabulated in ``docs/mujoco.md``): our tendons
 are short (attachments 4 to 15 cm from the joint) and rigid, with moment arms of 3 to 7.5 cm, so
 the cited fibres, 3 to 18 cm, take a whole joint's excursion: over the joints' ranges 11 of the
@@ -64,7 +77,14 @@ degrees with the knee held at 90 and the knee to 79 with the hip at 90 (``"swept
 hip flexion over our 7.5 cm moment arm (the thigh's capsule radius) is 16 cm of tendon, 1.4 of
 iliopsoas's 11 cm fibre, all of it taken by the fibre. What the cited lengths would need, left
 for a later change: compliant tendons (MuJoCo's muscle has none), or moment arms measured from
-the model's own muscle paths instead of the capsules' radii.
+the model's own muscle paths instead of the capsules' radii. ``"myoleg"`` keeps the range of
+motion (hip 116 degrees, knee 136, waist 90; in the crawl's posture 114 and 137), every fibre
+inside its curve's support.
+
+**Why ``"swept"`` stays the default**: it is the body every committed and planned muscle result
+was designed on (``experiments/four-bodies``' plan among them), and the swept MJCF is unchanged
+bit for bit; ``"myoleg"`` is the cited choice that works, one constant away
+(:data:`DEFAULT_MUSCLE_FIBRES`).
 """
 
 from __future__ import annotations
@@ -75,16 +95,19 @@ from typing import Any, Optional
 import numpy as np
 
 from .muscle_strength import GAIT2392_FORCES, _counterpart
+from .myoleg_ranges import myoleg_counterpart, myoleg_operating_ranges
 from .muscles import FIBRE_RANGE, MUSCLES, NUM_MUSCLES, length_ranges, optimal_lengths, standing_lengths
 
 FibreSpec = Optional[str]
-MUSCLE_FIBRE_PRESETS = ("swept", "gait2392")
+MUSCLE_FIBRE_PRESETS = ("swept", "gait2392", "myoleg")
 """The named fibre-length rules of ``muscle_fibres=`` (module docstring)."""
 DEFAULT_MUSCLE_FIBRES = "swept"
-"""The default preset (the module docstring says why gait2392's is not)."""
+"""The default preset (the module docstring says why, and why gait2392's is not)."""
 FORCE_LENGTH_SUPPORT = (0.5, 1.6)
 """L0, MuJoCo's muscle ``lmin`` and ``lmax`` (its defaults): the active force-length curve is zero
 outside them."""
+DEFAULT_PASSIVE_FORCE = 1.3
+"""Peak forces, MuJoCo's muscle ``fpmax`` (its default): the passive force at ``(1 + lmax) / 2``."""
 STANDING_FIBRE_LENGTH = 1.0
 """L0, every gait2392-scaled fibre's normalised length at the standing pose (module docstring)."""
 
@@ -142,36 +165,52 @@ def fibre_shares() -> np.ndarray:
 
 def fibre_optimal_lengths(spec: FibreSpec = None) -> np.ndarray:
     """(muscles,) m, every muscle's optimal fibre length L0 under ``muscle_fibres`` = ``spec``:
-    ``rho l_stand`` for gait2392's muscles (module docstring), else the swept one."""
-    swept = optimal_lengths()
-    if check_muscle_fibres(spec) == "swept":
-        return swept.copy()
-    rho = fibre_shares()
-    return np.where(np.isnan(rho), swept, rho * standing_lengths())
+    MuJoCo's, from :func:`mujoco_fibres` (``rho l_stand`` for gait2392's muscles, the swept span
+    over MyoLeg's range for MyoLeg's, module docstring; else the swept one)."""
+    lengthrange, fibres, _ = mujoco_fibres(spec)
+    return (lengthrange[:, 1] - lengthrange[:, 0]) / (fibres[:, 1] - fibres[:, 0])
+
+
+def mujoco_fibres(spec: FibreSpec = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(``lengthrange`` m ``(muscles, 2)``, ``range`` L0 ``(muscles, 2)``, (``lmin``, ``lmax`` L0,
+    ``fpmax`` peak forces) ``(muscles, 3)``): what every muscle actuator of the MJCF gets under
+    ``spec`` (module docstring; :func:`~.muscles.muscle_mjcf` takes the three)."""
+    preset = check_muscle_fibres(spec)
+    lengthrange = length_ranges().copy()
+    fibres = np.tile(FIBRE_RANGE, (NUM_MUSCLES, 1))
+    curves = np.tile((*FORCE_LENGTH_SUPPORT, DEFAULT_PASSIVE_FORCE), (NUM_MUSCLES, 1))
+    if preset == "gait2392":
+        rho = fibre_shares()
+        has = ~np.isnan(rho)
+        L0 = rho * standing_lengths()
+        support = np.array(FORCE_LENGTH_SUPPORT)
+        cited = standing_lengths()[:, None] + (support[None, :] - STANDING_FIBRE_LENGTH) * L0[:, None]
+        lengthrange[has] = cited[has]
+        fibres[has] = support
+    elif preset == "myoleg":
+        ranges = myoleg_operating_ranges()
+        has = ~np.isnan(ranges[:, 0])
+        fibres[has] = ranges[has, :2]
+        curves[has] = ranges[has, 2:]
+    return lengthrange, fibres, curves
 
 
 def mujoco_ranges(spec: FibreSpec = None) -> tuple[np.ndarray, np.ndarray]:
-    """(``lengthrange`` m, ``range`` L0), each ``(muscles, 2)``: what every muscle actuator of the
-    MJCF gets under ``spec`` (module docstring), so that MuJoCo's L0 is
-    :func:`fibre_optimal_lengths`'s."""
-    swept = length_ranges().copy()
-    fibres = np.tile(FIBRE_RANGE, (NUM_MUSCLES, 1))
-    if check_muscle_fibres(spec) == "swept":
-        return swept, fibres
-    rho = fibre_shares()
-    L0 = fibre_optimal_lengths(spec)
-    support = np.array(FORCE_LENGTH_SUPPORT)
-    cited = standing_lengths()[:, None] + (support[None, :] - STANDING_FIBRE_LENGTH) * L0[:, None]
-    has = ~np.isnan(rho)
-    swept[has] = cited[has]
-    fibres[has] = support
-    return swept, fibres
+    """(``lengthrange`` m, ``range`` L0), each ``(muscles, 2)``: :func:`mujoco_fibres`'s first two."""
+    lengthrange, fibres, _ = mujoco_fibres(spec)
+    return lengthrange, fibres
+
+
+def force_length_supports(spec: FibreSpec = None) -> np.ndarray:
+    """(muscles, 2) L0, each muscle's active force-length curve's support (``lmin``, ``lmax``)
+    under ``spec``: MuJoCo's default :data:`FORCE_LENGTH_SUPPORT`, or MyoLeg's fitted one."""
+    return mujoco_fibres(spec)[2][:, :2]
 
 
 def fibre_length_ranges(spec: FibreSpec = None) -> np.ndarray:
     """(muscles, 2) L0, each muscle's normalised fibre length at its tendon's shortest and longest
     over its joints' ranges (:func:`~.muscles.length_ranges`) under ``spec``, by MuJoCo's map
-    (module docstring): what to hold against :data:`FORCE_LENGTH_SUPPORT`."""
+    (module docstring): what to hold against :func:`force_length_supports`."""
     lengthrange, fibres = mujoco_ranges(spec)
     L0 = (lengthrange[:, 1] - lengthrange[:, 0]) / (fibres[:, 1] - fibres[:, 0])
     return fibres[:, :1] + (length_ranges() - lengthrange[:, :1]) / L0[:, None]
@@ -183,9 +222,12 @@ def fibre_sources(spec: FibreSpec = None) -> list[str]:
     out = []
     for m in MUSCLES:
         names = _counterpart(m.name)
+        myoleg = myoleg_counterpart(m.name)
         if preset == "gait2392" and names is not None:
             out.append(f"gait2392 {' + '.join(names)}: fibre share x standing length")
+        elif preset == "myoleg" and myoleg is not None:
+            out.append(f"MyoLeg {' + '.join(myoleg)}: operating range over the swept range")
         else:
             out.append("swept: the tendon's range over 0.3 L0" + ("" if preset == "swept" else
-                                                                  " (no gait2392 counterpart)"))
+                                                                  f" (no {preset} counterpart)"))
     return out

@@ -19,7 +19,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from .body import MOTOR_NAMES, strengths
-from .muscle_fibres import MUSCLE_FIBRE_PRESETS, FibreSpec, mujoco_ranges
+from .muscle_fibres import MUSCLE_FIBRE_PRESETS, FibreSpec, mujoco_fibres
 from .muscle_strength import ForceSpec, muscle_peak_forces
 from .muscles import MUSCLES, muscle_mjcf
 
@@ -46,7 +46,7 @@ def reach(fibres: FibreSpec = None, forces: ForceSpec = None, joint_strength: fl
     human = isinstance(joint_strength, str) and joint_strength == "human"
     peak = muscle_peak_forces(strengths(joint_strength), human, forces)
     model = build_model(240, fixed_base=True, gravity=False, contacts=False,
-                        body_xml=muscle_mjcf(peak, *mujoco_ranges(fibres)))
+                        body_xml=muscle_mjcf(peak, *mujoco_fibres(fibres)))
     data = mujoco.MjData(model)
     steps = int(round(seconds / model.opt.timestep))
     out: dict[tuple[str, int], tuple[float, float]] = {}

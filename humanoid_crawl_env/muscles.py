@@ -52,8 +52,9 @@ length; it derives its optimal length ``L0`` from the actuator's length range an
 range. By default (``"swept"``) the length range is the tendon's range swept over that joint's
 limits (a biarticular muscle's: both joints' together, :func:`length_ranges`), so that the
 fibre works between 0.75 and 1.05 ``L0`` (MuJoCo's default ``range``); ``"gait2392"`` takes
-OpenSim's gait2392 fibre and tendon slack lengths, scaled to our tendons by OpenSim's rule
-(:mod:`.muscle_fibres` says how, and why it is not the default). Activation and deactivation
+OpenSim's gait2392 fibre and tendon slack lengths, scaled to our tendons by OpenSim's rule, and
+``"myoleg"`` MyoSuite's fitted operating ranges over our swept ranges (:mod:`.muscle_fibres`
+says how, what each does to the body, and why neither is the default). Activation and deactivation
 time constants are MuJoCo's defaults, 10 and 40 ms (after Millard et al. 2013, whom MuJoCo's
 documentation cites); the maximal shortening velocity is 10 ``L0``/s (F. E. Zajac, "Muscle and tendon:
 properties, models, scaling, and application to biomechanics and motor control", *Crit. Rev.
@@ -432,13 +433,15 @@ def optimal_lengths(ranges: np.ndarray | None = None) -> np.ndarray:
 
 
 def muscle_mjcf(forces: Sequence[float], lengthranges: np.ndarray | None = None,
-                fibre_ranges: np.ndarray | None = None) -> str:
+                fibre_ranges: np.ndarray | None = None, curves: np.ndarray | None = None) -> str:
     """The muscle body's MJCF: :func:`geometry_mjcf` with a MuJoCo ``muscle`` actuator on each
     tendon (peak isometric force ``forces[i]`` N, :data:`ACTIVATION_TIME_CONSTANTS`,
     :data:`MAX_SHORTENING_VELOCITY`) in place of the torque motors. Each actuator's
     ``lengthrange`` (m) is ``lengthranges[i]`` and its ``range`` (L0) ``fibre_ranges[i]``, so that
     its L0 is their spans' ratio (:mod:`.muscle_fibres`); by default the tendon's swept range
-    and :data:`FIBRE_RANGE` (``muscle_fibres="swept"``)."""
+    and :data:`FIBRE_RANGE` (``muscle_fibres="swept"``). ``curves[i]``, if given, is its
+    force-length curves' ``lmin``, ``lmax`` (L0) and ``fpmax`` (peak forces); else MuJoCo's
+    defaults (0.5, 1.6, 1.3)."""
     forces = np.asarray(forces, dtype=np.float64)
     if forces.shape != (NUM_MUSCLES,):
         raise ValueError(f"forces must hold one number per muscle, {NUM_MUSCLES}; got shape {forces.shape}")
@@ -447,10 +450,20 @@ def muscle_mjcf(forces: Sequence[float], lengthranges: np.ndarray | None = None,
     if ranges.shape != (NUM_MUSCLES, 2) or fibres.shape != (NUM_MUSCLES, 2):
         raise ValueError(f"lengthranges and fibre_ranges must hold two numbers per muscle, ({NUM_MUSCLES}, 2); "
                          f"got shapes {ranges.shape} and {fibres.shape}")
+    if curves is not None and np.shape(curves) != (NUM_MUSCLES, 3):
+        raise ValueError(f"curves must hold lmin, lmax and fpmax per muscle, ({NUM_MUSCLES}, 3); "
+                         f"got shape {np.shape(curves)}")
+
+    def curve(i: int) -> str:
+        if curves is None:
+            return ""
+        lmin, lmax, fpmax = (float(x) for x in curves[i])
+        return f'lmin="{lmin!r}" lmax="{lmax!r}" fpmax="{fpmax!r}" '
+
     extras, tendons = _geometry_xml()
     actuators = [f'<muscle name="{m.name}" tendon="{m.name}" force="{float(forces[m.index])!r}" '
                  f'lengthrange="{float(ranges[m.index, 0])!r} {float(ranges[m.index, 1])!r}" '
-                 f'range="{float(fibres[m.index, 0])!r} {float(fibres[m.index, 1])!r}" '
+                 f'range="{float(fibres[m.index, 0])!r} {float(fibres[m.index, 1])!r}" {curve(m.index)}'
                  f'timeconst="{_f(*ACTIVATION_TIME_CONSTANTS)}" vmax="{MAX_SHORTENING_VELOCITY:g}"/>'
                  for m in MUSCLES]
     return build_mjcf(extras, tendons, actuators)

@@ -11,9 +11,11 @@ import pytest
 
 from humanoid_crawl_env.body_record import body_mismatch, body_record
 from humanoid_crawl_env.muscle_fibres import (DEFAULT_MUSCLE_FIBRES, FORCE_LENGTH_SUPPORT, GAIT2392_FIBRES,
-                                              fibre_length_ranges, fibre_optimal_lengths, fibre_sources)
+                                              fibre_length_ranges, fibre_optimal_lengths, fibre_sources,
+                                              force_length_supports)
 from humanoid_crawl_env.muscle_reach import reach
 from humanoid_crawl_env.muscle_strength import GAIT2392_FORCES
+from humanoid_crawl_env.myoleg_ranges import MYOLEG_MUSCLES
 from humanoid_crawl_env.muscles import (MUSCLE_MIRROR_INDEX, MUSCLE_NAMES, MUSCLES, NUM_MUSCLES, length_ranges,
                                         optimal_lengths, standing_lengths)
 
@@ -134,13 +136,15 @@ def test_every_tendon_shortens_and_turns_its_joint_under_the_cited_fibres():
             assert sign * (data.qpos[address[motor][0]] - starts[motor]) > 0.01, (m.name, motor)
 
 
-def test_left_and_right_fibres_mirror_each_other_and_the_trial_is_deterministic():
-    L0 = fibre_optimal_lengths("gait2392")
+@pytest.mark.parametrize("fibres", ["gait2392", "myoleg"])
+def test_left_and_right_fibres_mirror_each_other_and_the_trial_is_deterministic(fibres):
+    L0 = fibre_optimal_lengths(fibres)
     assert np.array_equal(L0, L0[MUSCLE_MIRROR_INDEX])
-    assert np.array_equal(fibre_length_ranges("gait2392"), fibre_length_ranges("gait2392")[MUSCLE_MIRROR_INDEX])
+    assert np.array_equal(fibre_length_ranges(fibres), fibre_length_ranges(fibres)[MUSCLE_MIRROR_INDEX])
+    assert np.array_equal(force_length_supports(fibres), force_length_supports(fibres)[MUSCLE_MIRROR_INDEX])
     runs = []
     for _ in range(2):
-        env = muscle_env(muscle_fibres="gait2392", start_noise=0.1)
+        env = muscle_env(muscle_fibres=fibres, start_noise=0.1)
         obs, _ = env.reset(seed=3)
         rng = np.random.default_rng(4)
         for _ in range(20):
@@ -151,13 +155,14 @@ def test_left_and_right_fibres_mirror_each_other_and_the_trial_is_deterministic(
     assert runs[0][2] > 0.0
 
 
-def test_the_cited_fibres_pass_the_checkers():
+@pytest.mark.parametrize("fibres", ["gait2392", "myoleg"])
+def test_the_cited_fibres_pass_the_checkers(fibres):
     import warnings
 
     from gymnasium.utils.env_checker import check_env
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-    env = muscle_env(muscle_fibres="gait2392")
+    env = muscle_env(muscle_fibres=fibres)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         check_env(env.unwrapped, skip_render_check=True)
@@ -174,14 +179,16 @@ def test_best_json_records_the_fibres_and_replay_refuses_another_set_by_name():
     older = {k: v for k, v in swept.items() if k != "muscle_fibres"}  # a best.json from before the keyword
     assert body_mismatch(older, swept) is None
     assert body_mismatch(older, cited).startswith("muscle_fibres differs at 25 of 46")
+    myoleg = body_record({"actuation": "muscle", "muscle_fibres": "myoleg"})
+    assert body_mismatch(swept, myoleg).startswith("muscle_fibres differs at 22 of 46 entries (first left_iliopsoas: ")
     assert "muscle_fibres" not in body_record({})
 
 
 @pytest.mark.parametrize("kwargs, message", [
     ({"actuation": "muscle", "muscle_fibres": "gait2393"},
-     "muscle_fibres must be None or one of 'swept', 'gait2392'; got 'gait2393'"),
+     "muscle_fibres must be None or one of 'swept', 'gait2392', 'myoleg'; got 'gait2393'"),
     ({"actuation": "muscle", "muscle_fibres": 0.1},
-     "muscle_fibres must be None or one of 'swept', 'gait2392'; got 0.1"),
+     "muscle_fibres must be None or one of 'swept', 'gait2392', 'myoleg'; got 0.1"),
     ({"muscle_fibres": "gait2392"}, "muscle_fibres needs actuation='muscle'"),
 ])
 def test_refusals_name_the_accepted_values(kwargs, message):
@@ -192,15 +199,18 @@ def test_refusals_name_the_accepted_values(kwargs, message):
             body_record(kwargs)
 
 
-def test_the_default_fibres_turn_the_hip_and_knee_over_most_of_their_range_and_the_cited_do_not():
-    """Why "swept" is the default (muscle_fibres's docstring): with a joint direction's muscles
-    fully excited the default body flexes hip, knee and waist to within 15 % of their limits; the
-    cited fibres' passive forces stop them short of half their range."""
-    swept, cited = reach("swept"), reach("gait2392")
+def test_swept_and_myolegs_fibres_turn_the_hip_and_knee_over_most_of_their_range_gait2392s_do_not():
+    """What muscle_fibres's docstring says of each preset: with a joint direction's muscles fully
+    excited the swept and MyoLeg bodies flex hip, knee and waist to within 15 % of their limits,
+    and MyoLeg's the hip with the knee held at 90 degrees too (a crawl's posture); gait2392's
+    fibres' passive forces stop them short of half their range."""
+    swept, myoleg, cited = reach("swept"), reach("myoleg"), reach("gait2392")
     for motor in ("left_hip_flexion", "left_knee_flexion", "waist_flexion"):
         angle, limit = swept[motor, 1]
-        assert angle > 0.85 * limit, motor
+        assert angle > 0.85 * limit and myoleg[motor, 1][0] > 0.85 * limit, motor
         assert cited[motor, 1][0] < 0.5 * limit, motor
+    crawl = reach("myoleg", pose={"left_knee_flexion": math.pi / 2})["left_hip_flexion", 1]
+    assert crawl[0] > 0.85 * crawl[1]
 
 
 def test_the_manuals_fibre_table_is_the_codes():
@@ -214,7 +224,7 @@ def test_the_manuals_fibre_table_is_the_codes():
     rows = {}
     for line in text.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if len(cells) == 7 and cells[0].startswith("`") and cells[2].startswith("0."):
+        if len(cells) == 7 and cells[0].startswith("`") and cells[2].startswith("0.") and " / " in cells[1]:
             rows[cells[0].strip("`")] = cells
     rho, cited, swept = fibre_shares(), fibre_optimal_lengths("gait2392"), optimal_lengths()
     ranges = fibre_length_ranges("gait2392")
@@ -230,3 +240,56 @@ def test_the_manuals_fibre_table_is_the_codes():
         assert cells[3] == f"{standing_lengths()[i] * 100:.1f}" and cells[5] == f"{swept[i] * 100:.1f}", name
         out = not (ranges[i, 0] >= FORCE_LENGTH_SUPPORT[0] and ranges[i, 1] <= FORCE_LENGTH_SUPPORT[1])
         assert cells[6] == f"{ranges[i, 0]:.2f} to {ranges[i, 1]:.2f}" + (" **out**" if out else ""), name
+
+
+def test_myolegs_operating_ranges_and_curves_are_in_the_mjcf_over_our_swept_ranges():
+    """Under muscle_fibres="myoleg" each leg muscle's MuJoCo range, lmin, lmax and fpmax are its
+    MyoLeg counterparts' force-weighted means, computed here from the table, over the tendon's
+    swept length range (so its fibre sweeps MyoLeg's normalised lengths over our joints' ranges,
+    inside its fitted curve's support); the others keep the swept fibres and MuJoCo's curves."""
+    env = muscle_env(muscle_fibres="myoleg").unwrapped
+    model = env._model
+    sources = fibre_sources("myoleg")
+    mapped = 0
+    for m in MUSCLES:
+        gain, bias = model.actuator_gainprm[m.index], model.actuator_biasprm[m.index]
+        assert np.array_equal(model.actuator_lengthrange[m.index], length_ranges()[m.index]), m.name
+        if sources[m.index].startswith("MyoLeg "):
+            mapped += 1
+            names = sources[m.index].removeprefix("MyoLeg ").split(":")[0].split(" + ")
+            rows = np.array([MYOLEG_MUSCLES[n] for n in names])
+            mean = rows[:, 2] @ rows[:, [0, 1, 3, 4, 5]] / rows[:, 2].sum()
+            for prm in (gain, bias):
+                assert np.allclose(prm[[0, 1, 4, 5, 7]], mean, rtol=1e-12), m.name
+            lo, hi = fibre_length_ranges("myoleg")[m.index]
+            assert (lo, hi) == pytest.approx(tuple(mean[:2]), rel=1e-9), m.name
+            assert mean[2] <= lo and hi <= mean[3], m.name  # inside its active curve's support
+        else:
+            assert tuple(gain[[0, 1, 4, 5, 7]]) == (0.75, 1.05, 0.5, 1.6, 1.3), m.name
+    assert mapped == 22  # the 11 leg muscles a side
+    assert np.allclose(_mujoco_L0(model), fibre_optimal_lengths("myoleg"), rtol=1e-12)
+    env.close()
+
+
+def test_the_manuals_myoleg_table_is_the_codes():
+    """docs/mujoco.md's MyoLeg table (the left leg): each muscle's range, curves and L0 as the code has them."""
+    from pathlib import Path
+
+    from humanoid_crawl_env.muscle_fibres import mujoco_fibres
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "mujoco.md").read_text()
+    rows = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 7 and cells[0].startswith("`") and cells[1].startswith("`") and " / " not in cells[1]:
+            rows[cells[0].strip("`")] = cells
+    _, fibres, curves = mujoco_fibres("myoleg")
+    L0 = fibre_optimal_lengths("myoleg")
+    expected = {m.name.removeprefix("left_"): m.index for m in MUSCLES
+                if m.motor.startswith("left_") and fibre_sources("myoleg")[m.index].startswith("MyoLeg ")}
+    assert rows.keys() == expected.keys()
+    for name, i in expected.items():
+        cells = rows[name]
+        assert cells[3] == f"{fibres[i, 0]:.2f} to {fibres[i, 1]:.2f}", name
+        assert cells[4] == f"{curves[i, 0]:.2f}, {curves[i, 1]:.2f}" and cells[5] == f"{curves[i, 2]:.2f}", name
+        assert cells[6] == f"{L0[i] * 100:.1f}", name

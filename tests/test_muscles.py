@@ -59,15 +59,20 @@ def test_passes_gymnasiums_and_sb3s_checkers():
     env.close()
 
 
-@pytest.mark.parametrize("preset", ["gait2392", "joint_strength"])
-def test_every_tendon_shortens_when_its_muscle_pulls(preset):
+@pytest.mark.parametrize("preset, fibres", [("gait2392", "swept"), ("joint_strength", "swept"),
+                                            ("gait2392", "myoleg")])
+def test_every_tendon_shortens_when_its_muscle_pulls(preset, fibres):
     """Each muscle alone, fully excited, on the body hung by the pelvis without gravity or
     contacts, every joint it spans at the middle of its range (the knee and elbow stand at a
     limit): within 0.1 s its tendon is shorter and its joint has turned the muscle's way; a
     biarticular muscle's each joint in turn, the other held at its middle by a huge armature
-    (else the faster hip swings the knee along by inertia)."""
+    (else the faster hip swings the knee along by inertia). Under the swept fibres and MyoLeg's
+    (gait2392's fail here: tests/test_muscle_fibres.py)."""
+    from humanoid_crawl_env.muscle_fibres import mujoco_fibres
+
     model = build_model(240, fixed_base=True, gravity=False, contacts=False,
-                        body_xml=muscle_mjcf(muscle_peak_forces(np.full(20, 50.0), False, preset)))
+                        body_xml=muscle_mjcf(muscle_peak_forces(np.full(20, 50.0), False, preset),
+                                             *mujoco_fibres(fibres)))
     data = mujoco.MjData(model)
     address = {motor: (model.jnt_qposadr[model.joint(motor).id], model.jnt_dofadr[model.joint(motor).id])
                for motor in MOTOR_NAMES}
