@@ -17,8 +17,10 @@ Three presets (:data:`MUSCLE_FIBRE_PRESETS`):
 
 - ``"swept"`` (the default, the geometric choice the body had first): each tendon's length range
   over its joints' limits (:func:`~.muscles.length_ranges`) mapped to MuJoCo's default operating
-  range (0.75, 1.05) (:data:`~.muscles.FIBRE_RANGE`), so ``L0`` = swept span / 0.3 and no fibre
-  ever leaves the force-length curve's plateau, nor makes any passive force.
+  range (0.75, 1.05) (:data:`~.muscles.FIBRE_RANGE`), so ``L0`` = swept span / 0.3 and every
+  fibre stays where MuJoCo's active curve is 0.5 to 1 of its peak (0.5 at 0.75 ``L0``: the
+  vasti and triceps standing, at the short end of their range) and the passive force at most
+  2 % of it (at 1.05).
 - ``"gait2392"``: each leg and trunk muscle's fibre from OpenSim's gait2392
   (:data:`GAIT2392_FIBRES`: ``optimal_fiber_length``, ``tendon_slack_length`` and
   ``pennation_angle_at_optimal`` as the file holds them; the file and commit the forces cite,
@@ -47,7 +49,6 @@ Three presets (:data:`MUSCLE_FIBRE_PRESETS`):
   angle, inside the support or not. (Not the swept ends as the length range: six of the leg's
   muscles would need a ``range[0]`` below 0 there, and MuJoCo 4.0.1 puts its default 0.75 in
   place of a negative ``range[0]`` without a word, measured.)
-
 - ``"myoleg"``: each leg muscle's operating range and force-length curves from MyoSuite's MyoLeg
   (:mod:`.myoleg_ranges`: Rajagopal et al.'s 2016 OpenSim model converted to MuJoCo by
   MyoConverter, which fits each muscle's ``range``, ``lmin``, ``lmax`` and ``fpmax`` so that its
@@ -61,9 +62,9 @@ Three presets (:data:`MUSCLE_FIBRE_PRESETS`):
   -40 to 30, ours -50 to 30), and its left and right fits differ a little (the right is taken).
   The trunk, arms and neck (which MyoLeg lacks) keep ``"swept"``'s.
 
-**Why gait2392's lengths are not the default** (issue 49 asks for cited fibre lengths; they break this
-body, measured by :func:`~.muscle_reach.reach` and tabulated in ``docs/mujoco.md``): our tendons
-are short (attachments 4 to 15 cm from the joint) and rigid, with moment arms of 3 to 7.5 cm, so
+**Why gait2392's lengths are not the default** (issue 49 asks for cited fibre lengths; they
+break this body, measured by :func:`~.muscle_reach.reach` and tabulated in ``docs/mujoco.md``):
+our tendons are short (attachments 4 to 15 cm from the joint) and rigid, with moment arms of 3 to 7.5 cm, so
 the cited fibres, 3 to 18 cm, take a whole joint's excursion: over the joints' ranges 11 of the
 13 leg and trunk muscles (per side) leave the force-length curve's support
 (:func:`fibre_length_ranges`; the gastrocnemius's fibre would shorten to -2.6 ``L0``, the
