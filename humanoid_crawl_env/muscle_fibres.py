@@ -15,7 +15,7 @@ is ``vmax L0`` (:data:`~.muscles.MAX_SHORTENING_VELOCITY`, so the fibre length s
 
 Three presets (:data:`MUSCLE_FIBRE_PRESETS`):
 
-- ``"swept"`` (the default, the geometric choice the body had first): each tendon's length range
+- ``"swept"`` (the geometric choice the body had first): each tendon's length range
   over its joints' limits (:func:`~.muscles.length_ranges`) mapped to MuJoCo's default operating
   range (0.75, 1.05) (:data:`~.muscles.FIBRE_RANGE`), so ``L0`` = swept span / 0.3 and every
   fibre stays where MuJoCo's active curve is 0.5 to 1 of its peak (0.5 at 0.75 ``L0``: the
@@ -49,7 +49,7 @@ Three presets (:data:`MUSCLE_FIBRE_PRESETS`):
   angle, inside the support or not. (Not the swept ends as the length range: six of the leg's
   muscles would need a ``range[0]`` below 0 there, and MuJoCo 4.0.1 puts its default 0.75 in
   place of a negative ``range[0]`` without a word, measured.)
-- ``"myoleg"``: each leg muscle's operating range and force-length curves from MyoSuite's MyoLeg
+- ``"myoleg"`` (the default): each leg muscle's operating range and force-length curves from MyoSuite's MyoLeg
   (:mod:`.myoleg_ranges`: Rajagopal et al.'s 2016 OpenSim model converted to MuJoCo by
   MyoConverter, which fits each muscle's ``range``, ``lmin``, ``lmax`` and ``fpmax`` so that its
   force over the human joints' ranges is OpenSim's), force-weighted over a muscle's counterparts,
@@ -82,10 +82,12 @@ the model's own muscle paths instead of the capsules' radii. ``"myoleg"`` keeps 
 motion (hip 116 degrees, knee 136, waist 90; in the crawl's posture 114 and 137), every fibre
 inside its curve's support.
 
-**Why ``"swept"`` stays the default**: it is the body every committed and planned muscle result
-was designed on (``experiments/four-bodies``' plan among them), and the swept MJCF is unchanged
-bit for bit; ``"myoleg"`` is the cited choice that works, one constant away
-(:data:`DEFAULT_MUSCLE_FIBRES`).
+**Why ``"myoleg"`` is the default**: the issue asks for fibre lengths from a cited model, and of
+the two cited ones only MyoLeg's keep the range of motion; its fibres (``L0`` 6 to 31 cm) are near
+a person's, where ``"swept"``'s span a whole tendon's range (3 to 10 times a human fibre), so
+the maximal shortening speed and the metabolic cost's scale come near a person's too. No
+committed result used the muscle body; ``experiments/four-bodies`` had not run when the default
+changed (2026-12-24) and names its preset. ``"swept"`` keeps the body's first MJCF bit for bit.
 """
 
 from __future__ import annotations
@@ -102,7 +104,7 @@ from .muscles import FIBRE_RANGE, MUSCLES, NUM_MUSCLES, length_ranges, optimal_l
 FibreSpec = Optional[str]
 MUSCLE_FIBRE_PRESETS = ("swept", "gait2392", "myoleg")
 """The named fibre-length rules of ``muscle_fibres=`` (module docstring)."""
-DEFAULT_MUSCLE_FIBRES = "swept"
+DEFAULT_MUSCLE_FIBRES = "myoleg"
 """The default preset (the module docstring says why, and why gait2392's is not)."""
 FORCE_LENGTH_SUPPORT = (0.5, 1.6)
 """L0, MuJoCo's muscle ``lmin`` and ``lmax`` (its defaults): the active force-length curve is zero

@@ -71,13 +71,14 @@ def test_the_mjcfs_optimal_lengths_are_gait2392s_fibre_shares_of_our_standing_te
     env.close()
 
 
-def test_the_default_keeps_the_swept_fibres_bit_for_bit():
-    default, swept = muscle_env().unwrapped, muscle_env(muscle_fibres="swept").unwrapped
-    assert DEFAULT_MUSCLE_FIBRES == "swept" and default.muscle_fibres == "swept"
-    assert np.array_equal(default._model.actuator_lengthrange, length_ranges())
-    assert np.array_equal(default._model.actuator_gainprm, swept._model.actuator_gainprm)
-    assert np.allclose(_mujoco_L0(default._model), optimal_lengths(), rtol=1e-12)
-    default.close(), swept.close()
+def test_the_default_is_myoleg_and_swept_keeps_the_first_fibres_bit_for_bit():
+    default, myoleg, swept = (muscle_env(**kw).unwrapped for kw in ({}, {"muscle_fibres": "myoleg"},
+                                                                    {"muscle_fibres": "swept"}))
+    assert DEFAULT_MUSCLE_FIBRES == "myoleg" and default.muscle_fibres == "myoleg"
+    assert np.array_equal(default._model.actuator_gainprm, myoleg._model.actuator_gainprm)
+    assert np.array_equal(swept._model.actuator_lengthrange, length_ranges())
+    assert np.allclose(_mujoco_L0(swept._model), optimal_lengths(), rtol=1e-12)
+    default.close(), myoleg.close(), swept.close()
 
 
 def test_fibre_length_ranges_are_mujocos_normalised_lengths_at_the_swept_ends():
@@ -171,13 +172,13 @@ def test_the_cited_fibres_pass_the_checkers(fibres):
 
 
 def test_best_json_records_the_fibres_and_replay_refuses_another_set_by_name():
-    swept = body_record({"actuation": "muscle"})
+    swept = body_record({"actuation": "muscle", "muscle_fibres": "swept"})
     cited = body_record({"actuation": "muscle", "muscle_fibres": "gait2392"})
-    assert len(swept["muscle_fibres"]) == NUM_MUSCLES and swept == body_record({"actuation": "muscle",
-                                                                                "muscle_fibres": "swept"})
+    assert len(swept["muscle_fibres"]) == NUM_MUSCLES
+    assert body_record({"actuation": "muscle"}) == body_record({"actuation": "muscle", "muscle_fibres": "myoleg"})
     assert body_mismatch(swept, cited).startswith("muscle_fibres differs at 25 of 46 entries (first erector_spinae: ")
-    older = {k: v for k, v in swept.items() if k != "muscle_fibres"}  # a best.json from before the keyword
-    assert body_mismatch(older, swept) is None
+    older = {k: v for k, v in swept.items() if k != "muscle_fibres"}  # a best.json from before the keyword:
+    assert body_mismatch(older, swept) is None  # its body was the swept one, whatever the default is now
     assert body_mismatch(older, cited).startswith("muscle_fibres differs at 25 of 46")
     myoleg = body_record({"actuation": "muscle", "muscle_fibres": "myoleg"})
     assert body_mismatch(swept, myoleg).startswith("muscle_fibres differs at 22 of 46 entries (first left_iliopsoas: ")

@@ -165,7 +165,8 @@ def test_left_and_right_muscles_mirror_each_other():
 
 
 def test_the_mjcf_matches_the_table():
-    human = muscle_env(joint_strength="human", muscle_forces={"left_soleus": 4000.0}).unwrapped
+    # the swept fibres' lengths here; the cited presets' against their tables: tests/test_muscle_fibres.py
+    human = muscle_env(joint_strength="human", muscle_forces={"left_soleus": 4000.0}, muscle_fibres="swept").unwrapped
     model = human._model
     ranges = length_ranges()
     torques = direction_torques(strengths("human"), True)

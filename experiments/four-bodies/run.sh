@@ -30,7 +30,7 @@ declare -A BODY=(
     [paper]=""
     [human]="--env-kw joint_strength=human"
     [human-springs]="--env-kw joint_strength=human --env-kw joint_springs=human"
-    [muscles]="--env-kw joint_strength=human --env-kw actuation=muscle --env-kw muscle_forces=joint_strength"
+    [muscles]="--env-kw joint_strength=human --env-kw actuation=muscle --env-kw muscle_forces=joint_strength --env-kw muscle_fibres=myoleg"
 )
 for body in paper human human-springs muscles; do
     # shellcheck disable=SC2086  # BODY's words are separate arguments
