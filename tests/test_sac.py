@@ -216,8 +216,14 @@ def test_the_bench_times_sacs_own_phases_and_leaves_nothing_patched(tmp_path):
     from optimizers.common import TRAINING_PHASE, UPDATE_PHASE, BenchSetting
     from optimizers.common.running import benchmark
 
+    from optimizers.sac import SACConfig
+
     _, plan = benchmark.trainer_plans()["sac"]
-    assert set(plan.settings) == {"SAC, SB3's update", "SAC, update compiled (compile_update)"}
+    assert set(plan.settings) == {"SAC, SB3's update", "SAC, update compiled (compile_update)",
+                                  "SAC compiled, 4 envs, 4 gradient steps"}
+    for setting in plan.settings.values():  # every setting at rl-zoo3's one gradient step a transition
+        config = SACConfig(**{k: v for k, v in setting.options.items()})
+        assert config.gradient_steps / (config.train_freq * config.n_envs) == 1
     reported: list[str] = []
 
     @contextmanager

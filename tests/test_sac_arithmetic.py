@@ -49,19 +49,33 @@ def _sb3_products(net_arch: list[int], batch_size: int) -> tuple[Counter, int, i
     return recorder.seen, *shape
 
 
-def test_every_product_of_the_floor_is_one_sb3s_update_does():
-    """SB3 does each listed product (the critic's first-layer input gradient at least as wide), and
-    more besides (the critics' weight gradients of the actor's loss): the floor is below SB3."""
+def test_sb3s_update_does_the_floors_products_and_exactly_the_documented_extras():
+    """SB3's one gradient step, recorded product by product, is the floor's products, the critics'
+    weight gradients of the actor's loss added, and the critics' first-layer input gradients
+    taken over the whole input instead of the action's columns: a product missing from the
+    floor, or one it lists that SB3 does not do, fails here."""
     seen, observation_dim, action_dim = _sb3_products([24, 16], batch_size=8)
-    floor = arithmetic.gradient_step_products(observation_dim, action_dim, (24, 16), batch_size=8)
-    left = Counter(seen)
-    for product in map(_canonical, floor):
-        match = product if left[product] else next(
-            (p for p in left if left[p] and p[1] == product[1] and sorted(p[::2])[0] == sorted(product[::2])[0]
-             and max(p[::2]) >= max(product[::2])), None)
-        assert match is not None, f"SB3's update does no product {product}; it did {sorted(seen.elements())}"
-        left[match] -= 1
-    assert arithmetic.multiply_adds(floor) < sum(m * k * n * c for (m, k, n), c in seen.items())
+    floor = Counter(map(_canonical, arithmetic.gradient_step_products(observation_dim, action_dim, (24, 16),
+                                                                      batch_size=8)))
+    added, widened = arithmetic.sb3_extra_products(observation_dim, action_dim, (24, 16), batch_size=8)
+    narrow = Counter(_canonical((8, 24, action_dim)) for _ in widened)
+    assert narrow <= floor
+    expected = floor - narrow + Counter(map(_canonical, added)) + Counter(map(_canonical, widened))
+    assert seen == expected
+    assert arithmetic.multiply_adds(list(floor.elements())) < sum(m * k * n * c for (m, k, n), c in seen.items())
+
+
+def test_the_bench_notes_state_the_floor_and_its_ceiling_against_sb3s_rate():
+    """floor_notes, given a step's products' time, prints it and the ceiling over the bench run's
+    trained steps (16,800 at 60 Hz, 15,800 of them with an update), and that over SB3's steady rate."""
+    from optimizers.sac import bench
+
+    lines = bench.floor_notes({bench.SB3: (1.0, 2.0, 2.5)}, seconds=0.004)
+    ceiling = arithmetic.rate_ceiling(0.004, 60, arithmetic.updates_per_step(16_800, 1000))
+    assert abs(ceiling - 1 / (60 * 0.004) * 16_800 / 15_800) < 1e-12
+    assert "4.00 ms" in lines[0] and "49 torch.mm" in lines[0]
+    assert f" {ceiling:10.1f} " in lines[1] and f" {ceiling / 2.5:10.3f} " in lines[2]
+    assert len(bench.floor_notes({}, seconds=0.004)) == 2  # no SB3 rate measured: no ratio
 
 
 def test_the_ceiling_is_the_control_rate_over_the_products():

@@ -9,10 +9,16 @@ without (the fewest the step's formulas need: SB3 computes more, the critics' we
 actor's loss, which it then throws away), and :func:`products_seconds` times them alone with
 ``torch.mm`` on one thread, as the trainer runs (``torch.set_num_threads(1)``). Everything else the
 step does (activations, losses, Adam, the Polyak average, sampling the buffer) is left out, so the
-time is a floor: no implementation of the same update on this CPU in float32 can take less.
+time is a floor for the update as SB3 and :mod:`~optimizers.sac.compiled_update` lay it out, one
+product at a time in float32 on one thread. It is not a floor for every layout: stacking
+products that share a weight (the two critics' batches, the actor on the observations and the
+next observations) into fewer, larger ones runs the same multiply-adds faster (on the loaded
+machine, one (128, 256) x (256, 256) product took 255 µs where two of (64, 256) took 308 µs), so
+an update written that way could go below it by that margin, not by a multiple.
 
 From it, :func:`rate_ceiling`: the simulated seconds per wall second a run could reach if every
-gradient step took only its products and collecting the steps cost nothing. The bench prints it
+gradient step took only its products and collecting the steps cost nothing (the random warm-up
+steps before the first update, which take none, counted in). The bench prints it
 beside SB3's rate (``humanoid-crawl bench --only sac``): their ratio bounds what any speed-up of the
 update can give at that ratio of updates to data.
 """
@@ -75,19 +81,20 @@ def _backward(body: list[Linear], heads: list[Linear], batch: int, weights: bool
 
 def gradient_step_products(observation_dim: int, action_dim: int, net_arch: Sequence[int] = (256, 256),
                            batch_size: int = 64, critics: int = 2) -> list[Product]:
-    """The matrix products of one gradient step of SB3 2.9.2's ``SAC.train`` (the order of
-    :func:`optimizers.sac.compiled_update.gradient_step`), at their fewest:
+    """The matrix products of one gradient step of SB3 2.9.2's ``SAC.train``, at their fewest:
 
     1. the actor on the batch's observations, once: its log-probabilities feed the entropy
-       coefficient's loss, its actions the actor's loss (SB3 computes it once; the actor does not
-       change in between);
+       coefficient's loss, its actions the actor's loss (SB3 computes it once, as the actor does
+       not change in between; :func:`~optimizers.sac.compiled_update.gradient_step` computes it
+       twice, once without gradients, 4 products more);
     2. the actor on the next observations and the ``critics`` target critics on them, no gradient
        (the target);
     3. the critics on the batch, forward and backward to their weights (the critics' loss);
     4. the (updated) critics on the actor's actions, backward to the actor's weights through the
        critics' action inputs, not to the critics' weights (the actor's loss).
 
-    ``tests/test_sac_arithmetic.py`` checks that SB3's own ``SAC.train`` does every one of them."""
+    ``tests/test_sac_arithmetic.py`` checks that SB3's own ``SAC.train`` does every one of them
+    and, besides, exactly :func:`sb3_extra_products`."""
     actor = mlp(observation_dim, net_arch, (action_dim, action_dim))
     critic = mlp(observation_dim + action_dim, net_arch, (1,))
     b = batch_size
@@ -96,6 +103,20 @@ def gradient_step_products(observation_dim: int, action_dim: int, net_arch: Sequ
     products += critics * (_forward(*critic, b) + _backward(*critic, b, weights=False, first_input=action_dim))
     products += _backward(*actor, b, weights=True)
     return products
+
+
+def sb3_extra_products(observation_dim: int, action_dim: int, net_arch: Sequence[int] = (256, 256),
+                       batch_size: int = 64, critics: int = 2) -> tuple[list[Product], list[Product]]:
+    """What SB3 2.9.2's ``SAC.train`` computes beyond :func:`gradient_step_products`, as (products
+    it adds, products of the floor it widens): the actor's loss's backward pass also takes each
+    critic's weight gradients (which the critics' next ``zero_grad`` throws away), and takes the
+    critic's first-layer input gradient for the whole input (observation and action), where the
+    floor takes the action's columns only."""
+    body, heads = mlp(observation_dim + action_dim, net_arch, (1,))
+    added = critics * [layer.weight_gradient(batch_size) for layer in (*heads, *body[::-1])]
+    first = body[0]
+    widened = critics * [(batch_size, first.outputs, first.inputs)]
+    return added, widened
 
 
 def multiply_adds(products: Sequence[Product]) -> int:
@@ -130,5 +151,12 @@ def products_seconds(products: Sequence[Product], repeats: int = 200, rounds: in
 def rate_ceiling(step_seconds: float, control_hz: float, updates_per_step: float = 1.0) -> float:
     """Simulated s per wall s of a run whose every gradient step took ``step_seconds`` and whose
     steps cost nothing else: a control step is ``1 / control_hz`` simulated s, and takes
-    ``updates_per_step`` gradient steps (rl-zoo3's ratio: 1)."""
+    ``updates_per_step`` gradient steps on average (rl-zoo3's ratio, 1, after the warm-up:
+    :func:`updates_per_step`)."""
     return 1.0 / (control_hz * updates_per_step * step_seconds)
+
+
+def updates_per_step(steps: int, learning_starts: int, ratio: float = 1.0) -> float:
+    """Gradient steps per control step over a run of ``steps`` steps, the first
+    ``learning_starts`` of them random and without updates, ``ratio`` gradient steps a step after."""
+    return ratio * max(0, steps - learning_starts) / steps

@@ -6,19 +6,17 @@ rl-zoo3's update-to-data ratio, through the harness; a timer of ``model.learn`` 
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from contextlib import AbstractContextManager
 
 from stable_baselines3 import SAC
-
-from collections.abc import Mapping, Sequence
 
 from optimizers.common import (TRAINING_PHASE, UPDATE_PHASE, BenchPlan, BenchRatio, BenchSetting, PhaseTimer,
                                Problem, timed_methods)
 
 from . import arithmetic
-from .config import SACConfig
-
 from .compiled_update import CompiledUpdateSAC, cpp_compiler
+from .config import SACConfig
 
 BUDGET_SECONDS = 300.0
 """Simulated s of each timed SAC run: 18,000 steps at 60 Hz, the first 1,000 of them rl-zoo3's
@@ -44,11 +42,13 @@ RATIOS = (BenchRatio("update compiled / SB3's", COMPILED, SB3, "   (goal >= 4)")
 update-to-data ratio."""
 
 
-def floor_notes(rates: Mapping[str, tuple[float, float, float]]) -> Sequence[str]:
+def floor_notes(rates: Mapping[str, tuple[float, float, float]],
+                seconds: float | None = None) -> Sequence[str]:
     """The lines below SAC's section: the matrix products of one gradient step at the default
-    settings (:func:`optimizers.sac.arithmetic.gradient_step_products`), timed alone, and the training
-    rate they cap a run at when nothing else costs (:func:`~optimizers.sac.arithmetic.rate_ceiling`),
-    beside SB3's steady rate."""
+    settings (:func:`optimizers.sac.arithmetic.gradient_step_products`), timed alone (or taking
+    ``seconds``), and the training rate they cap a timed run at when nothing else costs
+    (:func:`~optimizers.sac.arithmetic.rate_ceiling`, over the run's trained steps, rl-zoo3's
+    1,000 random ones without updates among them), beside SB3's steady rate."""
     import gymnasium as gym
 
     problem, config = Problem(), SACConfig()
@@ -58,17 +58,20 @@ def floor_notes(rates: Mapping[str, tuple[float, float, float]]) -> Sequence[str
     finally:
         env.close()
     products = arithmetic.gradient_step_products(observation_dim, action_dim, config.net_arch, config.batch_size)
-    seconds = arithmetic.products_seconds(products)
-    ceiling = arithmetic.rate_ceiling(seconds, problem.control_hz)
+    if seconds is None:
+        seconds = arithmetic.products_seconds(products)
+    trained_steps = round((BUDGET_SECONDS - problem.evaluation_seconds) * problem.control_hz)
+    ceiling = arithmetic.rate_ceiling(seconds, problem.control_hz,
+                                      arithmetic.updates_per_step(trained_steps, config.learning_starts))
     lines = [f"a gradient step's matrix products alone ({len(products)} torch.mm, "
              f"{arithmetic.multiply_adds(products) / 1e6:.1f} M multiply-adds, float32, one thread): "
              f"{seconds * 1e3:.2f} ms, {2 * arithmetic.multiply_adds(products) / seconds / 1e9:.0f} GFLOP/s",
-             f"  {'their ceiling, sim s per wall s':36s} {ceiling:10.1f}   (one gradient step a step, "
-             f"{problem.control_hz} Hz, nothing else costing)"]
+             f"  {'their ceiling, sim s per wall s':36s} {ceiling:10.1f}   (one gradient step a step after "
+             f"the {config.learning_starts} random ones, {problem.control_hz} Hz, nothing else costing)"]
     if SB3 in rates:
         label = "ceiling / SB3's SAC steady"
         lines.append(f"  {label:36s} {ceiling / rates[SB3][2]:10.3f}   "
-                     f"(what any faster update can give at this ratio, at most)")
+                     f"(what a faster update of these products can give at this ratio, at most)")
     return lines
 
 
