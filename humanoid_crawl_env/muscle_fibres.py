@@ -97,7 +97,7 @@ from typing import Any, Optional
 
 import numpy as np
 
-from .muscle_strength import GAIT2392_FORCES, _counterpart
+from .muscle_strength import GAIT2392_FORCES, gait2392_counterpart
 from .myoleg_ranges import myoleg_counterpart, myoleg_operating_ranges
 from .muscles import FIBRE_RANGE, MUSCLES, NUM_MUSCLES, length_ranges, optimal_lengths, standing_lengths
 
@@ -155,7 +155,7 @@ def fibre_shares() -> np.ndarray:
     model lacks."""
     out = np.full(NUM_MUSCLES, np.nan)
     for m in MUSCLES:
-        names = _counterpart(m.name)
+        names = gait2392_counterpart(m.name)
         if names is None:
             continue
         keys = [k.removesuffix("_r").removesuffix("_l") for k in names]
@@ -224,7 +224,7 @@ def fibre_sources(spec: FibreSpec = None) -> list[str]:
     preset = check_muscle_fibres(spec)
     out = []
     for m in MUSCLES:
-        names = _counterpart(m.name)
+        names = gait2392_counterpart(m.name)
         myoleg = myoleg_counterpart(m.name)
         if preset == "gait2392" and names is not None:
             out.append(f"gait2392 {' + '.join(names)}: fibre share x standing length")

@@ -110,8 +110,11 @@ def _model_force(name: str) -> float:
     return sum(GAIT2392_FORCES[k.removesuffix("_r").removesuffix("_l")] for k in name)
 
 
-def _counterpart(muscle: str) -> tuple[str, ...] | None:
-    """The gait2392 muscles of one of ours (full name), or None."""
+def gait2392_counterpart(muscle: str) -> tuple[str, ...] | None:
+    """The gait2392 muscles one of ours stands for (:data:`GAIT2392_COUNTERPARTS`), by its full
+    name (``"left_vasti"``, ``"erector_spinae"``): a leg muscle's under its sideless name, a
+    mid-line one's under its own (the obliques are named with their side); None for the muscles
+    the model lacks (arms, neck, rectus abdominis)."""
     if muscle in GAIT2392_COUNTERPARTS:  # the mid-line ones, named with their side
         return GAIT2392_COUNTERPARTS[muscle]
     sideless = muscle.split("_", 1)[1] if muscle.startswith(("left_", "right_")) else muscle
@@ -121,7 +124,7 @@ def _counterpart(muscle: str) -> tuple[str, ...] | None:
 def gait2392_forces() -> np.ndarray:
     """(muscles,) N, each muscle's gait2392 force summed over its counterparts and scaled by
     :data:`GAIT2392_SCALE`; NaN for the muscles the model lacks."""
-    return np.array([np.nan if (c := _counterpart(m.name)) is None else _model_force(c) * GAIT2392_SCALE
+    return np.array([np.nan if (c := gait2392_counterpart(m.name)) is None else _model_force(c) * GAIT2392_SCALE
                      for m in MUSCLES])
 
 
@@ -173,7 +176,7 @@ def force_sources(spec: ForceSpec = None) -> list[str]:
     preset, overrides = _parse(spec)
     out = []
     for m in MUSCLES:
-        counterpart = _counterpart(m.name)
+        counterpart = gait2392_counterpart(m.name)
         if m.name in overrides:
             out.append("muscle_forces override")
         elif preset == "gait2392" and counterpart is not None:
