@@ -9,17 +9,23 @@ on another body is refused by name instead of playing a gait that was never evol
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
 from .body import DEFAULT_STRENGTH, MOTOR_NAMES, strengths
 from .joint_springs import joint_springs
-from .muscle_fibres import fibre_optimal_lengths
+from .muscle_fibres import mujoco_fibres
 from .muscle_strength import muscle_peak_forces
 from .muscles import MUSCLE_NAMES, MUSCLE_SET
 
 BODY_KEYS = ("actuation", "joint_strength", "joint_springs", "muscles", "muscle_forces", "muscle_fibres")
 """The env keywords that make the body (what :func:`body_record` records)."""
+FIBRE_PARAMETERS = ("lengthrange[0]", "lengthrange[1]", "range[0]", "range[1]", "lmin", "lmax", "fpmax")
+"""What a ``best.json`` records of each muscle's fibre, in this order: the MuJoCo actuator's
+``lengthrange`` (m), ``range`` (L0) and force-length curves' ``lmin``, ``lmax`` (L0) and
+``fpmax`` (peak forces), :func:`~.muscle_fibres.mujoco_fibres`'s three (its ``L0`` is the
+first two pairs' spans' ratio)."""
 
 
 def body_record(env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
@@ -27,8 +33,10 @@ def body_record(env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
     (N·m, motor order), ``joint_springs`` (the keyword as given: None, ``"human"`` or the mapping)
     and, under muscles, ``muscles`` (:data:`~.muscles.MUSCLE_SET`, the muscle body's name: its
     count and how many are biarticular), per-muscle ``muscle_forces`` (N, muscle order) and
-    ``muscle_fibres``, each muscle's optimal fibre length (m, muscle order, :mod:`.muscle_fibres`).
-    Bad keywords raise the env's own one-line ``ValueError``."""
+    ``muscle_fibres``, each muscle's fibre as MuJoCo gets it (muscle order; per muscle the seven
+    numbers of :data:`FIBRE_PARAMETERS`, :mod:`.muscle_fibres`), so that an edit to any of them,
+    not only to the optimal length, is a different body. Bad keywords raise the env's own
+    one-line ``ValueError``."""
     actuation = env_kwargs.get("actuation", "torque")
     spec = env_kwargs.get("joint_strength", DEFAULT_STRENGTH)
     strength = strengths(spec)
@@ -44,18 +52,48 @@ def body_record(env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
     return record
 
 
-def _fibres(spec: Any) -> list[float]:
-    return [round(float(x), 9) for x in fibre_optimal_lengths(spec)]
+def _fibres(spec: Any) -> list[list[float]]:
+    lengthrange, fibres, curves = mujoco_fibres(spec)
+    return [[round(float(x), 9) for x in (*lengthrange[i], *fibres[i], *curves[i])] for i in range(len(MUSCLE_NAMES))]
+
+
+def _fibres_mismatch(was: Any, now: Any) -> str | None:
+    """One line naming the first muscle and fibre parameter that differ, or None."""
+    if isinstance(was, list) and was and not isinstance(was[0], list):  # each L0 alone (m), the first records
+        now = [(a[1] - a[0]) / (a[3] - a[2]) for a in now]
+        differ = [i for i, (a, b) in enumerate(zip(was, now)) if not math.isclose(a, b, rel_tol=1e-7)]
+        if not differ and len(was) == len(now):
+            return None
+        return (f"muscle_fibres: the optimal fibre lengths differ at {len(differ)} of {len(was)} muscles "
+                f"(first {MUSCLE_NAMES[differ[0]]}: {was[differ[0]]!r} m then, {round(now[differ[0]], 9)!r} m now)")
+    if was == now:
+        return None
+    differ = [i for i, (a, b) in enumerate(zip(was, now)) if a != b]
+    if len(was) != len(now) or not differ:
+        return f"muscle_fibres has {len(was)} entries then, {len(now)} now"
+    i = differ[0]
+    k = next(k for k, (a, b) in enumerate(zip(was[i], now[i])) if a != b)
+    return (f"muscle_fibres differs at {len(differ)} of {len(was)} muscles (first {MUSCLE_NAMES[i]}'s "
+            f"{FIBRE_PARAMETERS[k]}: {was[i][k]!r} then, {now[i][k]!r} now)")
 
 
 def body_mismatch(recorded: Mapping[str, Any], current: Mapping[str, Any]) -> str | None:
     """One line naming what differs between two :func:`body_record`'s (the first key that does),
     or None when they are the same body. A muscle body recorded before ``muscle_fibres`` existed
-    (no such entry) had ``"swept"``'s fibres."""
+    (no such entry) had ``"swept"``'s fibres; one recorded with each muscle's optimal length
+    alone (a flat list, m) is held to the optimal lengths now."""
     for key in BODY_KEYS:
         was, now = recorded.get(key), current.get(key)
         if key == "muscle_fibres" and was is None and recorded.get("actuation") == "muscle":
-            was = _fibres("swept")
+            if now is not None and now != _fibres("swept"):
+                return ("muscle_fibres: it was made with the swept fibres (recorded before muscle_fibres= existed); "
+                        "replay it with --env-kw muscle_fibres=swept")
+            continue
+        if key == "muscle_fibres" and was is not None and now is not None:
+            message = _fibres_mismatch(was, now)
+            if message is not None:
+                return message
+            continue
         if key == "actuation":
             was, now = was or "torque", now or "torque"
         if key == "muscles" and was is None and now is not None and recorded.get("actuation") == "muscle":

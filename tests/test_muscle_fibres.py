@@ -1,7 +1,9 @@
 """The muscles' fibre lengths (muscle_fibres=): the MJCF's L0 against gait2392's table scaled by
-OpenSim's rule, the tendons' sense and symmetry under the cited lengths, determinism, the
-refusals, and the range of motion that keeps "swept" the default."""
+OpenSim's rule and MyoLeg's ranges over our swept ones, the tendons' sense and symmetry under the
+cited lengths, determinism, the passive torques standing, the record a best.json keeps, the
+refusals, and the range of motion that makes "myoleg" the default ("swept" the body's first)."""
 
+import copy
 import math
 
 import gymnasium as gym
@@ -172,16 +174,32 @@ def test_the_cited_fibres_pass_the_checkers(fibres):
 
 
 def test_best_json_records_the_fibres_and_replay_refuses_another_set_by_name():
+    """A best.json records every muscle's full fibre (lengthrange, range, lmin, lmax, fpmax), so a
+    replay on another preset, or on an edit that keeps L0 (lmin alone), is refused naming the muscle
+    and the parameter; one recorded before muscle_fibres= is a swept body, and under another
+    preset it is refused in one line that says how to replay it."""
     swept = body_record({"actuation": "muscle", "muscle_fibres": "swept"})
     cited = body_record({"actuation": "muscle", "muscle_fibres": "gait2392"})
-    assert len(swept["muscle_fibres"]) == NUM_MUSCLES
-    assert body_record({"actuation": "muscle"}) == body_record({"actuation": "muscle", "muscle_fibres": "myoleg"})
-    assert body_mismatch(swept, cited).startswith("muscle_fibres differs at 25 of 46 entries (first erector_spinae: ")
+    myoleg = body_record({"actuation": "muscle", "muscle_fibres": "myoleg"})
+    assert len(swept["muscle_fibres"]) == NUM_MUSCLES and len(swept["muscle_fibres"][0]) == 7
+    assert body_record({"actuation": "muscle"}) == myoleg
+    assert body_mismatch(swept, cited).startswith("muscle_fibres differs at 25 of 46 muscles (first erector_spinae's ")
+    assert body_mismatch(swept, myoleg).startswith(
+        "muscle_fibres differs at 22 of 46 muscles (first left_iliopsoas's range[0]: 0.75 then, ")
+    edited = copy.deepcopy(myoleg)  # an edit of one muscle's lmin: the same L0, another curve
+    vasti = MUSCLE_NAMES.index("left_vasti")
+    edited["muscle_fibres"][vasti][4] = 0.5
+    assert fibre_optimal_lengths("myoleg")[vasti] == pytest.approx(
+        (edited["muscle_fibres"][vasti][1] - edited["muscle_fibres"][vasti][0])
+        / (edited["muscle_fibres"][vasti][3] - edited["muscle_fibres"][vasti][2]))
+    assert body_mismatch(edited, myoleg).startswith("muscle_fibres differs at 1 of 46 muscles (first left_vasti's lmin: 0.5 then, ")
     older = {k: v for k, v in swept.items() if k != "muscle_fibres"}  # a best.json from before the keyword:
     assert body_mismatch(older, swept) is None  # its body was the swept one, whatever the default is now
-    assert body_mismatch(older, cited).startswith("muscle_fibres differs at 25 of 46")
-    myoleg = body_record({"actuation": "muscle", "muscle_fibres": "myoleg"})
-    assert body_mismatch(swept, myoleg).startswith("muscle_fibres differs at 22 of 46 entries (first left_iliopsoas: ")
+    assert body_mismatch(older, myoleg) == ("muscle_fibres: it was made with the swept fibres (recorded before "
+                                            "muscle_fibres= existed); replay it with --env-kw muscle_fibres=swept")
+    lengths = dict(myoleg, muscle_fibres=[round(float(x), 9) for x in fibre_optimal_lengths("myoleg")])
+    assert body_mismatch(lengths, myoleg) is None  # a record of each L0 alone is held to the L0s
+    assert body_mismatch(lengths, swept).startswith("muscle_fibres: the optimal fibre lengths differ at 22 of 46")
     assert "muscle_fibres" not in body_record({})
 
 
