@@ -441,7 +441,10 @@ def muscle_mjcf(forces: Sequence[float], lengthranges: np.ndarray | None = None,
     its L0 is their spans' ratio (:mod:`.muscle_fibres`); by default the tendon's swept range
     and :data:`FIBRE_RANGE` (``muscle_fibres="swept"``). ``curves[i]``, if given, is its
     force-length curves' ``lmin``, ``lmax`` (L0) and ``fpmax`` (peak forces); else MuJoCo's
-    defaults (0.5, 1.6, 1.3)."""
+    defaults (0.5, 1.6, 1.3). Refused in one line: a ``range`` with ``range[0] < 0`` or
+    ``range[0] >= range[1]`` and a ``lengthrange`` with ``lengthrange[0] >= lengthrange[1]``
+    (MuJoCo 4.0.1 puts its default 0.75 in place of a negative ``range[0]`` without a word,
+    measured)."""
     forces = np.asarray(forces, dtype=np.float64)
     if forces.shape != (NUM_MUSCLES,):
         raise ValueError(f"forces must hold one number per muscle, {NUM_MUSCLES}; got shape {forces.shape}")
@@ -450,6 +453,16 @@ def muscle_mjcf(forces: Sequence[float], lengthranges: np.ndarray | None = None,
     if ranges.shape != (NUM_MUSCLES, 2) or fibres.shape != (NUM_MUSCLES, 2):
         raise ValueError(f"lengthranges and fibre_ranges must hold two numbers per muscle, ({NUM_MUSCLES}, 2); "
                          f"got shapes {ranges.shape} and {fibres.shape}")
+    bad_range = np.flatnonzero(~((fibres[:, 0] >= 0.0) & (fibres[:, 0] < fibres[:, 1])))
+    if bad_range.size:  # MuJoCo would put its default 0.75 in place of a negative range[0] without a word
+        i = int(bad_range[0])
+        raise ValueError(f"fibre_ranges[{i}] ({MUSCLE_NAMES[i]}) must be a range (L0) with 0 <= range[0] < range[1]; "
+                         f"got {tuple(float(x) for x in fibres[i])}")
+    bad_length = np.flatnonzero(~(ranges[:, 0] < ranges[:, 1]))
+    if bad_length.size:
+        i = int(bad_length[0])
+        raise ValueError(f"lengthranges[{i}] ({MUSCLE_NAMES[i]}) must be a length range (m) with "
+                         f"lengthrange[0] < lengthrange[1]; got {tuple(float(x) for x in ranges[i])}")
     if curves is not None and np.shape(curves) != (NUM_MUSCLES, 3):
         raise ValueError(f"curves must hold lmin, lmax and fpmax per muscle, ({NUM_MUSCLES}, 3); "
                          f"got shape {np.shape(curves)}")

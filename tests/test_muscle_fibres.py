@@ -312,3 +312,23 @@ def test_the_manuals_myoleg_table_is_the_codes():
         assert cells[3] == f"{fibres[i, 0]:.2f} to {fibres[i, 1]:.2f}", name
         assert cells[4] == f"{curves[i, 0]:.2f}, {curves[i, 1]:.2f}" and cells[5] == f"{curves[i, 2]:.2f}", name
         assert cells[6] == f"{L0[i] * 100:.1f}", name
+
+
+@pytest.mark.parametrize("which, row, message", [
+    ("fibre_ranges", (-0.1, 1.05), r"fibre_ranges\[0\] \(rectus_abdominis\) must be a range \(L0\) with 0 <= "
+                                   r"range\[0\] < range\[1\]; got \(-0.1, 1.05\)"),
+    ("fibre_ranges", (1.05, 0.75), r"fibre_ranges\[0\] \(rectus_abdominis\) must be a range"),
+    ("lengthranges", (0.3, 0.2), r"lengthranges\[0\] \(rectus_abdominis\) must be a length range \(m\) with "
+                                 r"lengthrange\[0\] < lengthrange\[1\]; got \(0.3, 0.2\)"),
+])
+def test_muscle_mjcf_refuses_fibre_ranges_mujoco_would_change_silently(which, row, message):
+    """MuJoCo 4.0.1 compiles a negative range[0] as its default 0.75 without a word: muscle_mjcf
+    refuses it, an empty range and an empty length range, naming the muscle."""
+    from humanoid_crawl_env.muscle_fibres import mujoco_fibres
+    from humanoid_crawl_env.muscles import muscle_mjcf
+
+    lengthrange, fibres, curves = (a.copy() for a in mujoco_fibres("swept"))
+    (fibres if which == "fibre_ranges" else lengthrange)[0] = row
+    assert MUSCLE_NAMES[0] == "rectus_abdominis"
+    with pytest.raises(ValueError, match=message):
+        muscle_mjcf(np.full(NUM_MUSCLES, 100.0), lengthrange, fibres, curves)
