@@ -49,18 +49,23 @@ Three presets (:data:`MUSCLE_FIBRE_PRESETS`):
   angle, inside the support or not. (Not the swept ends as the length range: six of the leg's
   muscles would need a ``range[0]`` below 0 there, and MuJoCo 4.0.1 puts its default 0.75 in
   place of a negative ``range[0]`` without a word, measured.)
-- ``"myoleg"`` (the default): each leg muscle's operating range and force-length curves from MyoSuite's MyoLeg
-  (:mod:`.myoleg_ranges`: Rajagopal et al.'s 2016 OpenSim model converted to MuJoCo by
-  MyoConverter, which fits each muscle's ``range``, ``lmin``, ``lmax`` and ``fpmax`` so that its
-  force over the human joints' ranges is OpenSim's), force-weighted over a muscle's counterparts,
+- ``"myoleg"`` (the default): each leg muscle's operating range and force-length curves from
+  MyoSuite's MyoLeg (:mod:`.myoleg_ranges`: Rajagopal et al.'s 2016 OpenSim model converted to
+  MuJoCo by MyoConverter, which fits each muscle's ``range``, ``lmin``, ``lmax`` and ``fpmax`` so
+  that its force over the human joints' ranges is OpenSim's; the mean of the two legs' fits),
+  force-weighted over a muscle's counterparts,
   **over our tendon's swept length range**: our fibre goes through the normalised lengths the
   fitted human fibre goes through as the joints sweep their ranges, on the same curves, whatever
-  our tendons and moment arms; ``L0`` = swept span / the range's width (6 to 31 cm). It is how
+  our tendons and moment arms; ``L0`` = swept span / the range's width (the leg's 6 to 31 cm). It is how
   a cited model's fibres are "scaled to our body" when the body's geometry is not the model's:
   the normalised excursion over a joint's range is kept, not the length. Stated: MyoLeg's ranges
   are over its own joint ranges (hip -30 to 120 degrees, as ours; knee 0 to 120, ours 150; ankle
-  -40 to 30, ours -50 to 30), and its left and right fits differ a little (the right is taken).
-  The trunk, arms and neck (which MyoLeg lacks) keep ``"swept"``'s.
+  -40 to 30, ours -50 to 30), and its two legs' fits share their ``range`` but not their
+  ``lmin``, ``lmax`` and ``fpmax`` (``bfsh``'s ``fpmax`` 1.58 right, 0.92 left; ``glmax3``'s
+  ``lmin`` 0.82 and 0.32; ``addmagMid``'s ``fpmax`` 1.69 and 0.87): the fit's scatter, so the
+  two sides' mean is taken (:mod:`.myoleg_ranges` says why; the right side's alone made
+  ``biceps_femoris_short`` pull at 0.35 of its peak standing limp, 25 N·m at the knee). The
+  trunk, arms and neck (which MyoLeg lacks) keep ``"swept"``'s lengths (23 to 87 cm).
 
 **Why gait2392's lengths are not the default** (issue 49 asks for cited fibre lengths; they
 break this body, measured by :func:`~.muscle_reach.reach` and tabulated in ``docs/mujoco.md``):
@@ -79,13 +84,16 @@ hip flexion over our 7.5 cm moment arm (the thigh's capsule radius) is 16 cm of 
 iliopsoas's 11 cm fibre, all of it taken by the fibre. What the cited lengths would need, left
 for a later change: compliant tendons (MuJoCo's muscle has none), or moment arms measured from
 the model's own muscle paths instead of the capsules' radii. ``"myoleg"`` keeps the range of
-motion (hip 116 degrees, knee 136, waist 90; in the crawl's posture 114 and 137), every fibre
-inside its curve's support.
+motion (hip 116 degrees, knee 135, waist 90; in the crawl's posture 114 and 138: these on
+:func:`~.muscle_reach.reach`'s body, ``joint_strength=50`` and the default gait2392 forces),
+every fibre inside its curve's support.
 
 **Why ``"myoleg"`` is the default**: the issue asks for fibre lengths from a cited model, and of
-the two cited ones only MyoLeg's keep the range of motion; its fibres (``L0`` 6 to 31 cm) are near
-a person's, where ``"swept"``'s span a whole tendon's range (3 to 10 times a human fibre), so
-the maximal shortening speed and the metabolic cost's scale come near a person's too. No
+the two cited ones only MyoLeg's keep the range of motion; the leg's fibres (``L0`` 6 to 31 cm)
+are 0.8 to 3.8 times gait2392's (force-weighted ``optimal_fiber_length``, gastrocnemius 3.8,
+iliopsoas 3.0: :func:`human_fibre_ratios`), where ``"swept"``'s span a whole tendon's range, 2.1
+to 17 times (gastrocnemius 17.2, hamstrings 12.1), so the leg's maximal shortening speed and
+metabolic scale come nearer a person's (the trunk's, arms' and neck's keep the swept lengths). No
 committed result used the muscle body; ``experiments/four-bodies`` had not run when the default
 changed (2026-12-24) and names its preset. ``"swept"`` keeps the body's first MJCF bit for bit.
 """
@@ -164,6 +172,28 @@ def fibre_shares() -> np.ndarray:
         slack = np.array([GAIT2392_FIBRES[k][1] for k in keys])
         out[m.index] = float(np.sum(forces * along / (along + slack)) / np.sum(forces))
     return out
+
+
+def human_fibre_lengths() -> np.ndarray:
+    """(muscles,) m, each muscle's gait2392 optimal fibre length (``optimal_fiber_length``, as the
+    cited file holds it, unscaled), force-weighted over its counterparts: a person's fibre to hold
+    a preset's ``L0`` against (:func:`human_fibre_ratios`); NaN for the muscles the model lacks."""
+    out = np.full(NUM_MUSCLES, np.nan)
+    for m in MUSCLES:
+        names = gait2392_counterpart(m.name)
+        if names is None:
+            continue
+        keys = [k.removesuffix("_r").removesuffix("_l") for k in names]
+        forces = np.array([GAIT2392_FORCES[k] for k in keys], dtype=np.float64)
+        out[m.index] = float(forces @ np.array([GAIT2392_FIBRES[k][0] for k in keys]) / forces.sum())
+    return out
+
+
+def human_fibre_ratios(spec: FibreSpec = None) -> np.ndarray:
+    """(muscles,) each muscle's ``L0`` under ``spec`` over :func:`human_fibre_lengths`: how many
+    times a person's fibre it is (NaN where gait2392 has no counterpart). The module docstring's
+    figures (the leg's: swept 2.1 to 17, myoleg 0.8 to 3.8) are these."""
+    return fibre_optimal_lengths(spec) / human_fibre_lengths()
 
 
 def fibre_optimal_lengths(spec: FibreSpec = None) -> np.ndarray:

@@ -49,12 +49,14 @@ that the muscle body is as strong as the torque body joint by joint at the stand
 
 **Fibre lengths** (:mod:`.muscle_fibres`, ``muscle_fibres=``): MuJoCo's muscle takes no fibre
 length; it derives its optimal length ``L0`` from the actuator's length range and operating
-range. By default (``"swept"``) the length range is the tendon's range swept over that joint's
-limits (a biarticular muscle's: both joints' together, :func:`length_ranges`), so that the
-fibre works between 0.75 and 1.05 ``L0`` (MuJoCo's default ``range``); ``"gait2392"`` takes
-OpenSim's gait2392 fibre and tendon slack lengths, scaled to our tendons by OpenSim's rule, and
-``"myoleg"`` MyoSuite's fitted operating ranges over our swept ranges (:mod:`.muscle_fibres`
-says how, what each does to the body, and why neither is the default). Activation and deactivation
+range. By default (``"myoleg"``) each leg muscle takes MyoSuite's MyoLeg fitted operating range
+and force-length curves over our tendon's swept range, the trunk, arms and neck keeping the
+swept lengths; ``"swept"`` (the body's first lengths) maps every tendon's range swept over its
+joint's limits (a biarticular muscle's: both joints' together, :func:`length_ranges`) to 0.75
+to 1.05 ``L0`` (MuJoCo's default ``range``, :data:`FIBRE_RANGE`); ``"gait2392"`` takes OpenSim's
+gait2392 fibre and tendon slack lengths, scaled to our tendons by OpenSim's rule
+(:mod:`.muscle_fibres` says how, what each does to the body, why ``"myoleg"`` is the default
+and why gait2392's is not). Activation and deactivation
 time constants are MuJoCo's defaults, 10 and 40 ms (after Millard et al. 2013, whom MuJoCo's
 documentation cites); the maximal shortening velocity is 10 ``L0``/s (F. E. Zajac, "Muscle and tendon:
 properties, models, scaling, and application to biomechanics and motor control", *Crit. Rev.
@@ -90,7 +92,8 @@ ACTIVATION_TIME_CONSTANTS = (0.01, 0.04)
 MAX_SHORTENING_VELOCITY = 10.0
 """L0 per second, the shortening speed at which a muscle's force falls to zero (Zajac 1989)."""
 FIBRE_RANGE = (0.75, 1.05)
-"""The fibre's operating range, in L0, over the joint's range (MuJoCo's muscle default)."""
+"""L0, the fibre's operating range over its joint's range under ``muscle_fibres="swept"`` (MuJoCo's
+muscle default), and of the muscles a cited preset has no counterpart for."""
 
 _NAMES = {  # motor (without side) -> (muscle turning it positive, muscle turning it negative)
     "waist_flexion": ("rectus_abdominis", "erector_spinae"),

@@ -74,6 +74,9 @@ def test_the_mjcfs_optimal_lengths_are_gait2392s_fibre_shares_of_our_standing_te
 
 
 def test_the_default_is_myoleg_and_swept_keeps_the_first_fibres_bit_for_bit():
+    """An env made without muscle_fibres has MyoLeg's fibres (the same compiled gains as
+    muscle_fibres="myoleg"), and "swept" still compiles the body's first lengths: each tendon's
+    swept range as its lengthrange, so its L0 is that span over 0.3."""
     default, myoleg, swept = (muscle_env(**kw).unwrapped for kw in ({}, {"muscle_fibres": "myoleg"},
                                                                     {"muscle_fibres": "swept"}))
     assert DEFAULT_MUSCLE_FIBRES == "myoleg" and default.muscle_fibres == "myoleg"
@@ -83,20 +86,87 @@ def test_the_default_is_myoleg_and_swept_keeps_the_first_fibres_bit_for_bit():
     default.close(), myoleg.close(), swept.close()
 
 
-def test_fibre_length_ranges_are_mujocos_normalised_lengths_at_the_swept_ends():
-    """fibre_length_ranges (what the manual's table holds against the support) is what MuJoCo
-    computes with the tendon at its shortest and longest."""
-    model = muscle_env(muscle_fibres="gait2392").unwrapped._model
+@pytest.mark.parametrize("fibres", ["myoleg", "gait2392"])
+def test_fibre_length_ranges_are_mujocos_normalised_lengths_with_the_body_at_the_sweep_ends(fibres):
+    """fibre_length_ranges (what the manual's tables hold against the support) is the normalised
+    length MuJoCo has with the body posed where each tendon is shortest and longest over its
+    joints' grid: the pose's actuator_length, through the compiled model's own lengthrange and
+    range, is the table's number at each end."""
+    from humanoid_crawl_env import MOTOR_NAMES
+    from humanoid_crawl_env.muscle_reach import hung_model
+
+    model = hung_model(fibres)
     data = mujoco.MjData(model)
-    table = fibre_length_ranges("gait2392")
+    table = fibre_length_ranges(fibres)
+    L0 = _mujoco_L0(model)
+    adr = {motor: model.jnt_qposadr[model.joint(motor).id] for motor in MOTOR_NAMES}
+
+    def grid(motor):
+        return np.linspace(*model.jnt_range[model.joint(motor).id], 41)
+
     for m in MUSCLES:
-        for k in range(2):  # MuJoCo's map is linear in the actuator's length: put the length there
-            length = length_ranges()[m.index, k]
-            expected = model.actuator_gainprm[m.index, 0] + (length - model.actuator_lengthrange[m.index, 0]) / \
-                _mujoco_L0(model)[m.index]
-            assert table[m.index, k] == pytest.approx(expected, rel=1e-9), m.name
+        poses = ([{m.motor: q} for q in grid(m.motor)] if m.second is None else
+                 [{m.motor: q1, m.second.motor: q2} for q1 in grid(m.motor) for q2 in grid(m.second.motor)])
+        lengths = []
+        for pose in poses:
+            data.qpos[:] = model.qpos0
+            for motor, q in pose.items():
+                data.qpos[adr[motor]] = q
+            mujoco.mj_fwdPosition(model, data)
+            lengths.append(float(data.actuator_length[m.index]))
+        ends = np.array([min(lengths), max(lengths)])
+        normalised = model.actuator_gainprm[m.index, 0] + (ends - model.actuator_lengthrange[m.index, 0]) / L0[m.index]
+        assert normalised == pytest.approx(table[m.index], abs=1e-6), m.name
     assert np.allclose(fibre_length_ranges("swept"), (0.75, 1.05))
-    del data
+
+
+@pytest.mark.parametrize("forces, joint_strength", [(None, 50.0), ("joint_strength", 50.0),
+                                                     ("joint_strength", "human")])
+def test_standing_limp_no_joint_is_pulled_by_more_than_a_small_share_of_its_strength(forces, joint_strength):
+    """All muscles off at the standing pose, the muscles' passive forces turn no joint by more
+    than 7.5 % of the strength its muscles have that way standing (on the default body, on the
+    body torque for torque with 50 N·m motors, and on experiments/four-bodies's muscles). Measured
+    under the default myoleg fibres (the two sides' mean fits): at most 5.3 % (the knee); MyoLeg's
+    right side's fits alone gave 9.3 to 12 % (25.4 N·m at the knee with the default forces)."""
+    from humanoid_crawl_env.body import strengths
+    from humanoid_crawl_env.muscle_reach import standing_passive_torques
+    from humanoid_crawl_env.muscle_strength import muscle_peak_forces, standing_torques
+
+    torques = standing_passive_torques("myoleg", forces, joint_strength)
+    strength = standing_torques(muscle_peak_forces(strengths(joint_strength), joint_strength == "human", forces))
+    for motor, torque in torques.items():
+        pulled = 1 if torque > 0 else -1
+        assert abs(torque) <= 0.075 * strength[motor, pulled], (motor, torque, strength[motor, pulled])
+    assert torques["left_knee_flexion"] == pytest.approx(torques["right_knee_flexion"], rel=1e-9)
+
+
+def test_myolegs_table_is_the_mean_of_its_two_sides_fits_whose_ranges_agree():
+    """MyoLeg's left and right fits share their range and differ in force, lmin, lmax and fpmax
+    (bfsh's fpmax 1.58 right, 0.92 left, as the cited file holds them); the preset takes the mean."""
+    from humanoid_crawl_env.myoleg_ranges import MYOLEG_LEFT, MYOLEG_RIGHT
+
+    assert MYOLEG_RIGHT.keys() == MYOLEG_LEFT.keys() == MYOLEG_MUSCLES.keys()
+    for name in MYOLEG_MUSCLES:
+        assert MYOLEG_RIGHT[name][:2] == MYOLEG_LEFT[name][:2], name
+        assert np.allclose(MYOLEG_MUSCLES[name], np.add(MYOLEG_RIGHT[name], MYOLEG_LEFT[name]) / 2, rtol=1e-15)
+    assert (MYOLEG_RIGHT["bfsh"][5], MYOLEG_LEFT["bfsh"][5]) == (1.58092, 0.922935)
+
+
+def test_the_legs_fibres_against_a_persons_are_the_ratios_the_docs_quote():
+    """L0 over gait2392's force-weighted optimal fibre length, over the leg's 22 muscles: swept 2.1
+    to 17.2 times, myoleg 0.8 to 3.8 (gastrocnemius the most); myoleg's leg L0 6 to 31 cm, and the
+    24 others keep the swept lengths, 23 to 87 cm."""
+    from humanoid_crawl_env.muscle_fibres import human_fibre_ratios
+
+    leg = np.array([source.startswith("MyoLeg ") for source in fibre_sources("myoleg")])
+    assert leg.sum() == 22
+    swept, myoleg = human_fibre_ratios("swept")[leg], human_fibre_ratios("myoleg")[leg]
+    assert (round(swept.min(), 1), round(swept.max(), 1)) == (2.1, 17.2)
+    assert (round(myoleg.min(), 1), round(myoleg.max(), 1)) == (0.8, 3.8)
+    assert human_fibre_ratios("myoleg")[MUSCLE_NAMES.index("left_gastrocnemius")] == pytest.approx(myoleg.max())
+    L0 = fibre_optimal_lengths("myoleg") * 100
+    assert (round(L0[leg].min()), round(L0[leg].max())) == (6, 31)
+    assert (round(L0[~leg].min()), round(L0[~leg].max())) == (23, 87)
 
 
 def test_every_tendon_shortens_and_turns_its_joint_under_the_cited_fibres():
@@ -105,8 +175,8 @@ def test_every_tendon_shortens_and_turns_its_joint_under_the_cited_fibres():
     at its limit, the knee and elbow, 0.1 rad inside it): within 0.1 s its tendon is shorter and
     each joint it spans has turned its way (a biarticular muscle's joints in turn, the other
     held). Not from the middle of each range, as ``test_muscles.py`` has the swept fibres: there
-    the cited antagonists' passive forces win (the erector spinae's at 30 degrees of waist
-    flexion, say), why "swept" stays the default."""
+    gait2392's antagonists' passive forces win (the erector spinae's at 30 degrees of waist
+    flexion, say), one reason gait2392's lengths are not the default."""
     from humanoid_crawl_env import MOTOR_NAMES
     from humanoid_crawl_env.muscle_fibres import mujoco_ranges
     from humanoid_crawl_env.muscle_strength import muscle_peak_forces
@@ -230,6 +300,20 @@ def test_swept_and_myolegs_fibres_turn_the_hip_and_knee_over_most_of_their_range
         assert cited[motor, 1][0] < 0.5 * limit, motor
     crawl = reach("myoleg", pose={"left_knee_flexion": math.pi / 2})["left_hip_flexion", 1]
     assert crawl[0] > 0.85 * crawl[1]
+
+
+def test_four_bodies_muscles_reach_what_its_readme_quotes():
+    """experiments/four-bodies's muscles (joint_strength=human, muscle_forces=joint_strength,
+    myoleg), measured with muscle_reach's --joint-strength and --forces: hip flexion 105 of 120
+    degrees, knee flexion 133 of 150; 108 and 138 in a crawl's posture."""
+    from humanoid_crawl_env.muscle_reach import crawl_reach, main
+
+    campaign = reach("myoleg", "joint_strength", "human")
+    assert round(math.degrees(campaign["left_hip_flexion", 1][0])) == 105
+    assert round(math.degrees(campaign["left_knee_flexion", 1][0])) == 133
+    assert [round(math.degrees(a)) for a in crawl_reach("myoleg", "joint_strength", "human")] == [108, 138]
+    with pytest.raises(SystemExit):  # a force preset the env does not have is refused by the parser
+        main(["--forces", "gait2393"])
 
 
 def test_the_manuals_fibre_table_is_the_codes():
