@@ -95,7 +95,7 @@ iliopsoas 3.0: :func:`human_fibre_ratios`), where ``"swept"``'s span a whole ten
 to 17 times (gastrocnemius 17.2, hamstrings 12.1), so the leg's maximal shortening speed and
 metabolic scale come nearer a person's (the trunk's, arms' and neck's keep the swept lengths). No
 committed result used the muscle body; ``experiments/four-bodies`` had not run when the default
-changed (2026-12-24) and names its preset. ``"swept"`` keeps the body's first MJCF bit for bit.
+changed (the CHANGELOG) and names its preset. ``"swept"`` keeps the body's first MJCF bit for bit.
 """
 
 from __future__ import annotations
@@ -157,20 +157,27 @@ def check_muscle_fibres(spec: Any) -> str:
     return spec
 
 
+def _gait2392_counterparts() -> list[tuple[int, list[str], np.ndarray]]:
+    """(muscle index, the gait2392 muscles it stands for, their peak isometric forces in N) for
+    each muscle the model has a counterpart of: the weights of the force-weighted means below."""
+    out = []
+    for m in MUSCLES:
+        names = gait2392_counterpart(m.name)
+        if names is not None:
+            keys = [k.removesuffix("_r").removesuffix("_l") for k in names]
+            out.append((m.index, keys, np.array([GAIT2392_FORCES[k] for k in keys], dtype=np.float64)))
+    return out
+
+
 def fibre_shares() -> np.ndarray:
     """(muscles,) ``rho``, each muscle's gait2392 fibre share of its musculotendon length along its
     line (module docstring), force-weighted over its counterparts; NaN for the muscles the
     model lacks."""
     out = np.full(NUM_MUSCLES, np.nan)
-    for m in MUSCLES:
-        names = gait2392_counterpart(m.name)
-        if names is None:
-            continue
-        keys = [k.removesuffix("_r").removesuffix("_l") for k in names]
-        forces = np.array([GAIT2392_FORCES[k] for k in keys], dtype=np.float64)
+    for index, keys, forces in _gait2392_counterparts():
         along = np.array([GAIT2392_FIBRES[k][0] * math.cos(GAIT2392_FIBRES[k][2]) for k in keys])
         slack = np.array([GAIT2392_FIBRES[k][1] for k in keys])
-        out[m.index] = float(np.sum(forces * along / (along + slack)) / np.sum(forces))
+        out[index] = float(np.sum(forces * along / (along + slack)) / np.sum(forces))
     return out
 
 
@@ -179,13 +186,8 @@ def human_fibre_lengths() -> np.ndarray:
     cited file holds it, unscaled), force-weighted over its counterparts: a person's fibre to hold
     a preset's ``L0`` against (:func:`human_fibre_ratios`); NaN for the muscles the model lacks."""
     out = np.full(NUM_MUSCLES, np.nan)
-    for m in MUSCLES:
-        names = gait2392_counterpart(m.name)
-        if names is None:
-            continue
-        keys = [k.removesuffix("_r").removesuffix("_l") for k in names]
-        forces = np.array([GAIT2392_FORCES[k] for k in keys], dtype=np.float64)
-        out[m.index] = float(forces @ np.array([GAIT2392_FIBRES[k][0] for k in keys]) / forces.sum())
+    for index, keys, forces in _gait2392_counterparts():
+        out[index] = float(forces @ np.array([GAIT2392_FIBRES[k][0] for k in keys]) / forces.sum())
     return out
 
 
