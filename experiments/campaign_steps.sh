@@ -3,6 +3,12 @@
 # DIR done if it exits 0. Interrupted (exit 130 or 143): the script stops, and its next call resumes
 # there. Failed: `stop` ends the script (a sweep whose choice decides the rest), `go` goes on (a
 # comparison with a failed run, tried again on the next call). Messages start with $CAMPAIGN.
+#
+# Sourced from the repository's root, it also puts that root first on PYTHONPATH: a campaign runs
+# its own checkout's code, examples/*.py included, even when the virtual environment's editable
+# install points at another checkout (a git worktree beside it, say, where code goes on changing).
+
+export PYTHONPATH="$PWD${PYTHONPATH:+:$PYTHONPATH}"
 
 step() {
     local on_failure=$1 dir=$2

@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -54,3 +55,22 @@ def test_the_campaigns_folder_takes_where_and_how_trials_run(tmp_path):
         assert done.returncode not in (0, 2), done.stderr
         folder = Path(out) if out else tmp_path / "experiments/sample-efficiency"
         assert (folder / "sweep-ga").is_dir() and not (folder / "sweep-ga/.step-done").exists()
+
+
+def test_a_campaigns_python_imports_its_own_checkouts_code(tmp_path):
+    """A campaign started from a checkout other than the one the virtual environment's editable
+    install points at (a git worktree, say) runs its own checkout's package: a script under
+    ``examples/`` (which Python does not run from the root) imports the root's
+    ``humanoid_crawl_env``, not the installed one."""
+    shutil.copy(ROOT / "experiments/campaign_steps.sh", tmp_path / "campaign_steps.sh")
+    (tmp_path / "humanoid_crawl_env").mkdir()
+    (tmp_path / "humanoid_crawl_env/__init__.py").write_text("")
+    (tmp_path / "examples").mkdir()
+    (tmp_path / "examples/where.py").write_text("import humanoid_crawl_env; print(humanoid_crawl_env.__file__)\n")
+    script = (f'cd "{tmp_path}" && source campaign_steps.sh && CAMPAIGN=t && '
+              f'step go "{tmp_path}" "{sys.executable}" examples/where.py')
+    env = {**os.environ, "PYTHONPATH": ""}
+    done = subprocess.run(["bash", "-c", script], env=env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert Path(done.stdout.strip()) == tmp_path / "humanoid_crawl_env/__init__.py"
+    assert (tmp_path / ".step-done").exists()
