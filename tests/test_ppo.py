@@ -360,12 +360,14 @@ def test_a_compiled_runs_numbers_do_not_depend_on_the_vectors_the_host_has(tmp_p
     """ppo:compiled's kernels are AVX2's, built for x86-64-v3, whatever the host's widest vectors
     are: a seed's run with torch told the host has AVX2 at most (ATEN_CPU_CAPABILITY=avx2: the
     kernels TorchInductor would build for an AVX2 CPU) ends at the very numbers of the run on the
-    host's own AVX-512. Each process compiles into a cache of its own: TorchInductor's disk cache
-    does not key its kernels by that variable. (With TorchInductor's own kernels,
-    compile_kernels="native", the two runs end apart.)"""
+    host's own AVX-512. The AVX2 run compiles into a cache of its own, since TorchInductor's disk
+    cache does not key its kernels by that variable; the host's run uses the host's cache, which
+    only runs on the host's own vectors fill (the suite's other compiled runs of this problem
+    among them). (With TorchInductor's own kernels, compile_kernels="native", the two runs end
+    apart.)"""
     host = {k: v for k, v in os.environ.items() if k != "ATEN_CPU_CAPABILITY"}
-    for name, env in (("own", host), ("avx2", {**host, "ATEN_CPU_CAPABILITY": "avx2"})):
-        env = {**env, "TORCHINDUCTOR_CACHE_DIR": str(tmp_path / f"inductor-{name}")}
+    for name, env in (("own", host), ("avx2", {**host, "ATEN_CPU_CAPABILITY": "avx2",
+                                               "TORCHINDUCTOR_CACHE_DIR": str(tmp_path / "inductor-avx2")})):
         subprocess.run([sys.executable, "-c", RUN_SCRIPT, str(tmp_path / name), "20", json.dumps(COMPILED)],
                        check=True, env=env)
     curves = [[{k: v for k, v in p.items() if k != "wall_seconds"} for p in harness.load_curve(tmp_path / d)]
