@@ -137,14 +137,22 @@ def test_report_is_one_file_with_every_image_embedded_and_every_string_escaped(c
     assert '<table id="separations">' in page and "<td>no: 3 and 3 runs cannot (smallest p 0.1)</td>" in page
 
 
-def test_report_links_each_best_gait_exported_for_animation_tools(comparison):
+def test_report_links_each_best_gait_exported_for_animation_tools(comparison, tmp_path):
+    """Each best's .glb and .bvh (both from one trial) are, byte for byte, the files
+    `humanoid-crawl export` writes of that best.json one at a time."""
     import re
+
+    from optimizers.common.gaits.export import export_gait
 
     page = (comparison.out_dir / "report.html").read_text()
     for suffix, magic in (("glb", b"glTF"), ("bvh", b"HIERARCHY")):
-        links = re.findall(rf'href="(report_media/[^"]+\.{suffix})"', page)
+        links = re.findall(rf'href="(report_media/([^"/]+)-[0-9a-f]{{16}}\.{suffix})"', page)
         assert len(links) == 2, page  # one per optimiser, beside its animation
-        assert all((comparison.out_dir / link).read_bytes().startswith(magic) for link in links)
+        for link, run_name in links:
+            data = (comparison.out_dir / link).read_bytes()
+            assert data.startswith(magic)
+            alone = export_gait(comparison.out_dir / run_name / "best.json", suffix, tmp_path / f"{run_name}.{suffix}")
+            assert alone.path.read_bytes() == data
     assert page.count("for animation tools:") == 2 and "gait not exported" not in page
 
 

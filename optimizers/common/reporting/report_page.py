@@ -114,15 +114,17 @@ EXPORT_SIGNATURES = {".glb": b"glTF", ".bvh": b"HIERARCHY"}
 
 def _gait_exports(run_dir: Path, media: Path, key: str, allow_env_ids: tuple[str, ...] = ()) -> dict[str, Any]:
     """The best's gait exported as a looping .glb and .bvh (:mod:`.export`, at its defaults)
-    into ``media``, once per best.json: the files' names relative to the report, and the loop's
-    note (read back from the .glb's ``asset.extras``). A failed export is said, not raised."""
-    from ..gaits.export import export_gait
+    into ``media``, the missing ones from one trial, once per best.json: the files' names
+    relative to the report, and the loop's note (read back from the .glb's ``asset.extras``). A
+    failed export is said, not raised."""
+    from ..gaits.export import export_gaits
 
     files = {suffix: media / f"{run_dir.name}-{key}{suffix}" for suffix in EXPORT_SIGNATURES}
     try:
-        for suffix, path in files.items():
-            if not (exists(path) and read_bytes(path)[:len(EXPORT_SIGNATURES[suffix])] == EXPORT_SIGNATURES[suffix]):
-                export_gait(run_dir / "best.json", suffix[1:], path, allow_env_ids=allow_env_ids)
+        missing = [(suffix[1:], path) for suffix, path in files.items()
+                   if not (exists(path) and read_bytes(path)[:len(EXPORT_SIGNATURES[suffix])] == EXPORT_SIGNATURES[suffix])]
+        if missing:
+            export_gaits(run_dir / "best.json", missing, allow_env_ids=allow_env_ids)
         note = _glb_loop_note(read_bytes(files[".glb"]))
     except Exception as e:  # a gait that cannot be exported is said so beside its animation
         return {"exports": None, "export_error": " ".join(f"{type(e).__name__}: {e}".split())}
