@@ -19,6 +19,11 @@ from optimizers.common.trials.evaluation import SerialEvaluator
 from optimizers.common.running.runner import HarnessTrainingContext
 
 BUDGET = Budget(60.0)  # simulated seconds: 30 trials of 2 s
+CONFORMANCE_BUDGET = Budget(30.0)
+"""The conformance run's budget, 15 trials of 2 s: a generation or more of every built-in
+optimiser at its SMOKE_OPTIONS (the GA's 4, CMA-ES's 6, random search's batch; PPO's
+rollout of 64 steps and SAC's 120 random steps, each with its two evaluations). Nothing it
+asserts depends on the size."""
 NAMES = registry.available()  # names only: nothing is imported at collection
 
 
@@ -38,14 +43,19 @@ def _shaped(name, shape):
 def test_optimizer_conforms(name, tmp_path, tiny_problem):
     cls = registry.get(name)
     options = dict(cls.SMOKE_OPTIONS)
-    a = run(name, tiny_problem, BUDGET, seed=7, run_dir=tmp_path / "a", options=options, evaluator="serial")
-    b = run(name, tiny_problem, BUDGET, seed=7, run_dir=tmp_path / "b", options=options, evaluator="serial")
+    a = run(name, tiny_problem, CONFORMANCE_BUDGET, seed=7, run_dir=tmp_path / "a", options=options,
+            evaluator="serial")
+    b = run(name, tiny_problem, CONFORMANCE_BUDGET, seed=7, run_dir=tmp_path / "b", options=options,
+            evaluator="serial")
     assert a.status == "done"
-    assert 0 < a.sim_seconds_used <= BUDGET.sim_seconds
+    assert 0 < a.sim_seconds_used <= CONFORMANCE_BUDGET.sim_seconds
     assert a.generations >= 1 and len(load_curve(tmp_path / "a")) == a.generations
     assert _without_wall(load_curve(tmp_path / "a")) == _without_wall(load_curve(tmp_path / "b"))
     assert a.best == b.best
-    assert final_evaluation(tmp_path / "a", tiny_problem)["fitness"] == pytest.approx(a.best_fitness, abs=0, rel=0)
+    # the replay's trial is the protocol's first; its robustness suite (held to account in
+    # test_robustness) is asserted nothing here, so one episode a condition
+    final = final_evaluation(tmp_path / "a", tiny_problem, suite_episodes=1)
+    assert final["fitness"] == pytest.approx(a.best_fitness, abs=0, rel=0)
     best = json.loads((tmp_path / "a" / "best.json").read_text())
     assert best["optimizer"] == {"name": name, "entry_point": registry.source(name)}
     # a fresh process, as a user's shell: it finds the controller's kind through the plugin best.json names
