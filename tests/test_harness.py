@@ -36,8 +36,9 @@ def test_run_writes_a_reproducible_run_folder(tmp_path, tiny_problem):
     assert {"sim_seconds", "wall_seconds", "best", "median"} <= set(curve[0])
     assert [c["sim_seconds"] for c in curve] == [8.0, 16.0, 24.0, 32.0, 40.0]
     assert result.sim_seconds_used <= 40.0
-    # the best controller replays to the fitness the run reported
-    assert final_evaluation(tmp_path / "a", tiny_problem)["fitness"] == result.best_fitness
+    # the best controller replays to the fitness the run reported (the protocol's first trial;
+    # its robustness suite, asserted nothing here, at one episode a condition)
+    assert final_evaluation(tmp_path / "a", tiny_problem, suite_episodes=1)["fitness"] == result.best_fitness
     controller, problem = load_controller(tmp_path / "a" / "best.json")
     assert problem == tiny_problem
 
@@ -231,7 +232,7 @@ def test_ga_run_is_identical_serial_and_in_parallel(tmp_path, tiny_problem):
 
 def test_compare_refuses_a_changed_rerun_before_touching_finished_runs(tmp_path, tiny_problem):
     kw = dict(problem=tiny_problem, seeds=[0], out_dir=tmp_path, options={"random_search": {"batch_size": 4}},
-              evaluator="serial")
+              evaluator="serial", suite_episodes=1)
     compare(["random_search"], budget=Budget(8.0), **kw)
     before = (tmp_path / "random_search-seed0" / "result.json").read_text()
     with pytest.raises(ValueError, match="holds a different run"):
