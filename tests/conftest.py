@@ -68,3 +68,28 @@ def tiny_problem():
     from optimizers import Problem
 
     return Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})
+
+
+# -- set-up shared by the test workers -------------------------------------------------------------
+def built_once(tmp_path_factory: pytest.TempPathFactory, name: str, build) -> Path:
+    """A folder that ``build(folder)`` fills, built once for the whole test session however many
+    pytest-xdist workers ask for it (pytest-xdist's documented pattern: the first worker builds it
+    under a ``filelock.FileLock`` in the directory the workers' temporary directories share, the
+    others wait and reuse it). It is built where it stays (the files it holds may record their
+    paths) and marked complete after, so a build that failed is built again by the next worker
+    that asks. Treat it as read-only: a test that writes into it copies it first
+    (``shutil.copytree``)."""
+    from filelock import FileLock
+
+    if os.environ.get("PYTEST_XDIST_WORKER") is None:  # one process: its own session directory
+        done = tmp_path_factory.mktemp(name) / "built"
+        build(done)
+        return done
+    shared = tmp_path_factory.getbasetemp().parent  # one per session, shared by its workers
+    done, complete = shared / f"built-{name}", shared / f"built-{name}.complete"
+    with FileLock(str(shared / f"built-{name}.lock")):
+        if not complete.exists():
+            shutil.rmtree(done, ignore_errors=True)
+            build(done)
+            complete.touch()
+    return done

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 
@@ -15,14 +16,23 @@ from optimizers.common.graphs.controller_files import load_controller  # noqa: E
 from optimizers.common.contract.controllers import rollout  # noqa: E402
 from optimizers.common.running.transfer import transfer_folder, transfer_problem  # noqa: E402
 
+from conftest import built_once  # noqa: E402
+
 TINY = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5})
+
+
+def _comparison(out):
+    compare(["random_search", "ppo"], TINY, Budget.parse("smoke"), seeds=[0], out_dir=out,
+            options={"random_search": {"batch_size": 4}}, evaluator="serial", suite_episodes=1)
 
 
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory):
-    out = tmp_path_factory.mktemp("transfer")
-    compare(["random_search", "ppo"], TINY, Budget.parse("smoke"), seeds=[0], out_dir=out,
-            options={"random_search": {"batch_size": 4}}, evaluator="serial", suite_episodes=1)
+    """A smoke-budget comparison of an open-loop and a closed-loop optimiser, run once for the
+    session (every worker that runs these tests shares it) and copied here, since the tests
+    write their transfers into it."""
+    out = tmp_path_factory.mktemp("transfer") / "comparison"
+    shutil.copytree(built_once(tmp_path_factory, "transfer-comparison", _comparison), out)
     return out
 
 
