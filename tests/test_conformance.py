@@ -24,6 +24,10 @@ CONFORMANCE_BUDGET = Budget(30.0)
 optimiser at its SMOKE_OPTIONS (the GA's 4, CMA-ES's 6, random search's batch; PPO's
 rollout of 64 steps and SAC's 120 random steps, each with its two evaluations). Nothing it
 asserts depends on the size."""
+RESUME_BUDGET = Budget(40.0)
+"""The checkpoint-resume run's budget: past the third checkpoint of every built-in trainer at
+its SMOKE_OPTIONS (SAC saves every 10 s, so at 30 s; PPO before every rollout, about every
+second), with an evaluation still to come after it (each trainer's second, at 40 s)."""
 NAMES = registry.available()  # names only: nothing is imported at collection
 
 
@@ -102,7 +106,7 @@ def test_trainer_resumes_identically_from_a_checkpoint(name, tmp_path, tiny_prob
     and the best of a run that never stopped (a trainer that saves none simply starts over)."""
     cls = _shaped(name, Trainer)
     options = dict(cls.SMOKE_OPTIONS)
-    whole = run(name, tiny_problem, BUDGET, seed=3, run_dir=tmp_path / "whole", options=options)
+    whole = run(name, tiny_problem, RESUME_BUDGET, seed=3, run_dir=tmp_path / "whole", options=options)
     save = HarnessTrainingContext.save_checkpoint
     saves = []
 
@@ -114,9 +118,9 @@ def test_trainer_resumes_identically_from_a_checkpoint(name, tmp_path, tiny_prob
 
     monkeypatch.setattr(HarnessTrainingContext, "save_checkpoint", save_then_stop)
     with pytest.raises(_Interrupted):
-        run(name, tiny_problem, BUDGET, seed=3, run_dir=tmp_path / "cut", options=options)
+        run(name, tiny_problem, RESUME_BUDGET, seed=3, run_dir=tmp_path / "cut", options=options)
     monkeypatch.setattr(HarnessTrainingContext, "save_checkpoint", save)
     np.random.seed(12345)  # a global generator disturbed in between must not matter
-    resumed = run(name, tiny_problem, BUDGET, seed=3, run_dir=tmp_path / "cut", options=options)
+    resumed = run(name, tiny_problem, RESUME_BUDGET, seed=3, run_dir=tmp_path / "cut", options=options)
     assert _without_wall(load_curve(tmp_path / "cut")) == _without_wall(load_curve(tmp_path / "whole"))
     assert resumed.best == whole.best and resumed.sim_seconds_used == whole.sim_seconds_used
