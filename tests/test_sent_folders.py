@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import built_once
 from test_trust import CLI, cli, one_line_error
 
 COMPARE = ["compare", "random_search", "--episode-seconds", "2", "--env-kw", "start_time=0.5", "--evaluator", "serial",
@@ -27,13 +28,16 @@ MEMORY_LIMIT_KB = 500 * 1024
 SECONDS = 10
 
 
-@pytest.fixture(scope="module")
-def made(tmp_path_factory) -> Path:
-    """A finished comparison folder, made once by the real CLI."""
-    out = tmp_path_factory.mktemp("made") / "F"
+def _compare(out: Path) -> None:
     done = cli(*COMPARE, "--out", str(out))
     assert done.returncode == 0, done.stderr
-    return out
+
+
+@pytest.fixture(scope="module")
+def made(tmp_path_factory) -> Path:
+    """A finished comparison folder, made once for the session by the real CLI (every worker
+    that runs these tests shares it; the tests copy it before they write)."""
+    return built_once(tmp_path_factory, "sent-folders-comparison", _compare)
 
 
 @pytest.fixture
