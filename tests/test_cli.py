@@ -222,8 +222,8 @@ def test_run_and_compare_fail_a_plugin_alike(tmp_path):
     assert "Traceback" in (tmp_path / "run" / "failed.txt").read_text()
     assert json.loads((tmp_path / "run" / "result.json").read_text())["error"] == line
     out = subprocess.run([sys.executable, "-c", FAILING_PLUGIN, "compare", "random_search", "failing_search",
-                          "--seeds", "1", *common, "--option", "random_search.batch_size=4", "--out",
-                          str(tmp_path / "cmp")], capture_output=True, text=True)
+                          "--seeds", "1", *common, "--option", "random_search.batch_size=4", "--suite-episodes", "1",
+                          "--out", str(tmp_path / "cmp")], capture_output=True, text=True)
     assert out.returncode == 1, out.stderr
     assert f"run failing_search-seed0 failed: {line}" in out.stderr
     assert "1 run(s) failed: failing_search-seed0" in out.stderr
