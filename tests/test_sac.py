@@ -300,7 +300,9 @@ def test_a_checkpoint_of_another_run_is_refused_in_one_line_and_kept(tmp_path, m
     ppo = harness.run("ppo", PROBLEM, Budget(20.0), seed=0, run_dir=tmp_path / "ppo",
                       options={"n_envs": 1, "n_steps": 64, "batch_size": 32, "n_epochs": 1, "n_evaluations": 1})
     assert ppo.status == "done"
-    other = harness.run("sac", PROBLEM, BUDGET, seed=0, run_dir=tmp_path / "other", options={**SMOKE, "net_arch": (16,)})
+    # only its checkpoint's state of other networks is used: its first checkpoint (10 s) is enough
+    other = harness.run("sac", PROBLEM, Budget(20.0), seed=0, run_dir=tmp_path / "other",
+                        options={**SMOKE, "net_arch": (16,)})
     assert other.status == "done"
     sac = tmp_path / "sac"
     save = HarnessTrainingContext.save_checkpoint
