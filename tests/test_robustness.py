@@ -150,7 +150,8 @@ def test_a_k_scenario_run_stopped_after_a_checkpoint_resumes_to_the_uninterrupte
 
     options = ({"population_size": 4, "survivors": 2, "offspring_per_survivor": 1} if entry == "ga:sensory"
                else {"population_size": 4, "harmonics": 2})
-    kw = dict(problem=varied_problem.with_env_kwargs(contact_sensors=True), budget=Budget(96.0), seed=2,
+    # 64 s: four generations of 16 s (4 trials x K = 2 worlds x 2 s), so four checkpoints, two after the stop
+    kw = dict(problem=varied_problem.with_env_kwargs(contact_sensors=True), budget=Budget(64.0), seed=2,
               options=options, evaluator="serial")
     save, saves, stop_at = runner._save_checkpoint, [], {2}
 
