@@ -19,7 +19,7 @@ import pytest
 from humanoid_crawl_env.body import MOTOR_NAMES
 from optimizers.common.cli import main
 from optimizers.common.graphs.controller_files import load_controller
-from optimizers.common.gaits.export import export_gait
+from optimizers.common.gaits.export import export_gait, export_gaits
 from optimizers.common.gaits.gait_loop import DEFAULT_BASE_HZ, base_frequency_hz, cut_loop, remove_root_motion
 from optimizers.common.gaits.motion import Motion, record
 
@@ -67,15 +67,17 @@ def blender(file: Path, fps: int, render: Path | None = None) -> dict:
 
 @pytest.fixture(scope="module")
 def exports(tmp_path_factory: pytest.TempPathFactory) -> dict:
-    """Every controller kind in both engines, as a .glb; the open-loop graph and the bank in every format."""
+    """Every controller kind in both engines, as a .glb; the open-loop graph and the bank in every format.
+    Each kind's formats in one engine come from one trial (``export_gaits``, as ``export`` with
+    several ``--out`` does; the one-file ``export_gait`` is tested below)."""
     out = tmp_path_factory.mktemp("exports")
     done = {}
     for kind, best in BESTS.items():
         for engine in ENGINES:
             formats = ("glb", "gltf", "bvh") if kind in ("open-loop graph", "cma bank") else ("glb", "bvh")
-            for fmt in formats:
-                path = out / f"{kind.replace(' ', '_')}-{engine}.{fmt}"
-                done[kind, engine, fmt] = export_gait(best, fmt, path, env_kwargs={"engine": engine})
+            outputs = [(fmt, out / f"{kind.replace(' ', '_')}-{engine}.{fmt}") for fmt in formats]
+            for fmt, e in zip(formats, export_gaits(best, outputs, env_kwargs={"engine": engine}), strict=True):
+                done[kind, engine, fmt] = e
     return done
 
 
