@@ -93,7 +93,7 @@ def test_training_in_mujoco_on_the_pool_and_transferring_back_to_pybullet(tmp_pa
 
 
 
-def test_transfer_replays_the_final_evaluations_very_trials(tmp_path):
+def test_transfer_replays_the_very_trials_of_the_final_evaluation(tmp_path):
     """On a varied problem: the final evaluation's episode count and seeds, so 'kept' compares like with like."""
     noisy = Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5, "start_noise": 0.01})
     compare(["random_search"], noisy, Budget(8.0), seeds=[0], out_dir=tmp_path, final_episodes=3,
