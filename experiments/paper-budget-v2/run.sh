@@ -16,8 +16,9 @@
 #      the rest): fix the cause and rerun, or accept its choice with `touch DIR/.step-done`;
 #   3. tuned.toml: the settings they chose (python -m optimizers.common.running.sweep);
 #   4. the first edition's runs of seeds 0 to 2 copied in where the tuned setting did not change;
-#   5. GA vs CMA-ES vs PPO at the paper budget, 5 seeds (0 to 4), then verdict.md
-#      (examples/campaign_verdict.py: exact two-sided tests, Holm's correction over its rows).
+#   5. GA vs CMA-ES vs PPO at the paper budget, 5 seeds (0 to 4);
+#   6. every best replayed in the MuJoCo twin (transfer.md), once all 15 are finished;
+#   7. verdict.md (examples/campaign_verdict.py: exact two-sided tests, Holm's correction over its rows).
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 if [ "$(uname -m)" = x86_64 ] && grep -qw avx2 /proc/cpuinfo 2>/dev/null; then
@@ -50,5 +51,10 @@ mv $V2/tuned.toml.tmp $V2/tuned.toml
 "$PY" $V2/reuse_runs.py compare experiments/paper-budget $V2 $V2/tuned.toml ga:integral cma ppo --seeds 0 1 2 || exit 1
 step go $V2 "${HC[@]}" compare ga:integral cma ppo --budget paper --seeds 5 --config experiments/paper-budget-v2/tuned.toml --out experiments/paper-budget-v2 \
     --no-progress ${EXTRA[@]+"${EXTRA[@]}"}
+# Every best replayed in the MuJoCo twin (transfer.md, each summary's MuJoCo column), once every
+# run is finished and evaluated: issue 46 item 3, as experiments/paper-budget/transfer.md.
+if [ -f "$V2/.step-done" ]; then
+    mkdir -p "$V2/.steps/transfer-mujoco" && step go "$V2/.steps/transfer-mujoco" "${HC[@]}" transfer $V2 --engine mujoco
+fi
 # Written anew each time from the runs' final.json (instant); a run left out is named in it.
 "$PY" examples/campaign_verdict.py $V2 || exit 1
