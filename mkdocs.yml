@@ -45,6 +45,8 @@ nav:
       - paper-budget-v2: results/paper-budget-v2.md
       - sample-efficiency: results/sample-efficiency.md
       - robust-paper-scale: results/robust-paper-scale.md
+      - four-bodies: results/four-bodies.md
+      - steer-vs-rl: results/steer-vs-rl.md
       - paper-figures: results/paper-figures.md
       - flail-100nm: results/flail-100nm.md
       - sensor-scales: results/sensor-scales.md

@@ -3,9 +3,11 @@
 Every table on a results page is generated here from files under ``experiments/``: a headline
 table from each ``summary.json``, then the campaign's own ``summary.md``, ``verdict.md``,
 ``claims.md``, ``paper_table.md``, ``transfer.md``, ``sweep.md`` ... included as they are, after
-the campaign's narrative (``experiments/<campaign>/README.md``). Nothing on those pages is
-typed by hand, so a page cannot drift from its campaign: ``tests/test_docs.py`` regenerates
-every page and compares, and finds every number of a page in that campaign's files.
+the campaign's narrative (``experiments/<campaign>/README.md``), then its committed figures,
+shown from copies under ``docs/results/media/<campaign>/`` that this script writes (the site
+cannot reach ``experiments/``). Nothing on those pages is typed or copied by hand, so a page
+cannot drift from its campaign: ``tests/test_docs.py`` regenerates every page and compares, the
+figures' copies byte for byte, and finds every number of a page in that campaign's files.
 
     python docs/gen_results.py           # write the pages
     python docs/gen_results.py --check   # exit 1, naming the stale pages, if any differ (make docs)
@@ -41,11 +43,21 @@ class Campaign:
     """Committed tables, paths under ``experiments/``, included as they are, in this order."""
     code: tuple[str, ...] = field(default=())
     """Committed plain-text outputs (TOML, logs), included as code blocks."""
+    figures: tuple[str, ...] = field(default=())
+    """Committed images (PNG), paths under ``experiments/``, shown last, each captioned with its
+    path; the page shows the copy :func:`media` names."""
 
     def sources(self) -> list[Path]:
-        """Every committed file the page is made from."""
+        """Every committed text file the page is made from (its figures are :func:`media`'s)."""
         names = ([self.readme] if self.readme else []) + list(self.summaries) + list(self.files) + list(self.code)
         return [EXPERIMENTS / name for name in names]
+
+
+def figure_copy(campaign: Campaign, name: str) -> Path:
+    """Where the site's copy of a campaign's figure goes: ``docs/results/media/<slug>/``, the
+    path under the campaign's folder flattened into one file name (``/`` becomes ``--``)."""
+    inside = name.split("/", 1)[1] if name.startswith(campaign.slug + "/") else name
+    return RESULTS / "media" / campaign.slug / inside.replace("/", "--")
 
 
 CAMPAIGNS = (
@@ -78,6 +90,10 @@ CAMPAIGNS = (
              readme="sample-efficiency/README.md"),
     Campaign("robust-paper-scale", "robust-paper-scale: robust and cross-engine training at the paper budget",
              readme="robust-paper-scale/README.md"),
+    Campaign("four-bodies", "four-bodies: what the body changes (muscles, human strengths, springs)",
+             readme="four-bodies/README.md"),
+    Campaign("steer-vs-rl", "steer-vs-rl: a steered gait library against PPO on held-out courses",
+             readme="steer-vs-rl/README.md"),
     Campaign("paper-figures", "paper-figures: the paper's figures at its scale",
              readme="paper-figures/README.md",
              summaries=("paper-figures/runs-paper/fig4/summary.json", "paper-figures/runs-paper/fig7/summary.json"),
@@ -161,6 +177,11 @@ def render(campaign: Campaign) -> str:
     for name in campaign.code:
         parts.append(f"## {source_link(name)}")
         parts.append("```text\n" + (EXPERIMENTS / name).read_text().rstrip() + "\n```")
+    if campaign.figures:
+        parts.append("## Figures")
+        for name in campaign.figures:
+            parts.append(f"![{source_link(name)}]({figure_copy(campaign, name).relative_to(RESULTS).as_posix()})\n"
+                         f"{source_link(name)}")
     return "\n\n".join(parts) + "\n"
 
 
@@ -205,20 +226,35 @@ def pages() -> dict[Path, str]:
     return out
 
 
+def media() -> dict[Path, bytes]:
+    """Every figure's copy for the site, by its path: the committed image's bytes."""
+    return {figure_copy(c, name): (EXPERIMENTS / name).read_bytes() for c in CAMPAIGNS for name in c.figures}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="write nothing; exit 1 if a page is stale")
     args = parser.parse_args(argv)
     stale = []
-    for path, text in pages().items():
-        if not path.exists() or path.read_text() != text:
+    outputs: dict[Path, bytes] = {path: text.encode() for path, text in pages().items()}
+    outputs.update(media())
+    for path, data in outputs.items():
+        if not path.exists() or path.read_bytes() != data:
             stale.append(path)
             if not args.check:
                 path.parent.mkdir(parents=True, exist_ok=True)
-                path.write_text(text)
+                partial = path.with_name(path.name + ".tmp")
+                partial.write_bytes(data)
+                partial.replace(path)  # atomic: a reader sees the old page or the new one
+    known = set(outputs)
+    for path in sorted((RESULTS / "media").rglob("*")) if (RESULTS / "media").is_dir() else []:
+        if path.is_file() and path not in known:  # a figure its campaign no longer names
+            stale.append(path)
+            if not args.check:
+                path.unlink()
     if args.check and stale:
         names = ", ".join(str(p.relative_to(ROOT)) for p in stale)
-        print(f"stale results pages: {names}; run `python docs/gen_results.py`", file=sys.stderr)
+        print(f"stale results pages or figures: {names}; run `python docs/gen_results.py`", file=sys.stderr)
         return 1
     return 0
 

@@ -125,6 +125,35 @@ def test_generated_tables_round_summary_json_to_four_digits(tmp_path):
         "| `ga` | 3 (0) | 0.001563 [0.001332, 0.001735] |"]
 
 
+def test_a_campaigns_figures_are_shown_from_copies_the_generator_keeps_equal(tmp_path, monkeypatch):
+    """A committed figure reaches the site as a copy the generator writes; `--check` fails while
+    the copy differs from the committed image or a copy is left of a figure no campaign names."""
+    experiments, results = tmp_path / "experiments", tmp_path / "docs" / "results"
+    strip = experiments / "bodies" / "paper" / "ga-integral-seed0" / "strip.png"
+    strip.parent.mkdir(parents=True)
+    strip.write_bytes(b"\x89PNG first")
+    (experiments / "README.md").write_text("# Experiments\n\nHow runs are kept.\n")
+    (experiments / "bodies" / "README.md").write_text("# bodies\n\nThe questions.\n")
+    campaign = gen_results.Campaign("bodies", "bodies: a test", readme="bodies/README.md",
+                                    figures=("bodies/paper/ga-integral-seed0/strip.png",))
+    for name, value in (("ROOT", tmp_path), ("EXPERIMENTS", experiments), ("RESULTS", results),
+                        ("CAMPAIGNS", (campaign,))):
+        monkeypatch.setattr(gen_results, name, value)
+    copy = results / "media" / "bodies" / "paper--ga-integral-seed0--strip.png"
+    assert "](media/bodies/paper--ga-integral-seed0--strip.png)" in gen_results.render(campaign)
+    monkeypatch.setattr(gen_results, "render_transfer", lambda: "# Transfer\n")  # no summary.json here
+    assert gen_results.main(["--check"]) == 1  # nothing written yet
+    assert gen_results.main([]) == 0 and copy.read_bytes() == b"\x89PNG first"
+    assert gen_results.main(["--check"]) == 0
+    strip.write_bytes(b"\x89PNG second")  # the run's strip made again
+    assert gen_results.main(["--check"]) == 1
+    assert gen_results.main([]) == 0 and copy.read_bytes() == b"\x89PNG second"
+    stray = copy.with_name("old--strip.png")
+    stray.write_bytes(b"\x89PNG old")
+    assert gen_results.main(["--check"]) == 1
+    assert gen_results.main([]) == 0 and not stray.exists() and gen_results.main(["--check"]) == 0
+
+
 @pytest.fixture(scope="module")
 def built_site(tmp_path_factory):
     """The site as `make docs` builds it (`mkdocs build --strict`), into a folder of its own."""
