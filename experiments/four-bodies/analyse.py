@@ -41,6 +41,9 @@ BACK_FRACTION = 0.10
 """C2: the back (pelvis or chest) touches the ground at most this fraction of the trial after start_time."""
 STRIDE_DEGREES = 10.0
 """C3: each hip's flexion amplitude (sqrt(2) x its standard deviation) is at least this."""
+MORE_HUMAN_LIKE = 2
+"""README.md, *Reading it*: a body makes gaits more human-like than ``paper`` when at least this
+many of its bests (of 3) are human-like and more than ``paper``'s are."""
 
 LEFT_HIP, RIGHT_HIP = MOTOR_NAMES.index("left_hip_flexion"), MOTOR_NAMES.index("right_hip_flexion")
 BACK = OBS_SIZE + list(CONTACT_GROUPS).index("back")
@@ -106,7 +109,6 @@ def measure(best: Path) -> dict:
 def main(folder: str) -> None:
     root = Path(folder)
     rows = {body: [measure(b) for b in sorted((root / body).glob("*/best.json"))] for body in BODIES}
-    (root / "bodies.json").write_text(json.dumps(rows, indent=1) + "\n")
     lines = ["| body | run | distance m | energy | mechanical N·m·s | efficiency | injury | peak / human | "
              "hip phase ° | stride ° | back | human-like |", "|" + "---|" * 12]
     for body, runs in rows.items():
@@ -117,9 +119,34 @@ def main(folder: str) -> None:
                          f"{r.get('hip_stride_degrees', float('nan')):.0f} | {r.get('back_fraction', float('nan')):.2f} | "
                          f"{'yes' if r['human_like'] else 'no'}{' (diverged)' if r['diverged'] else ''} |")
     counts = {body: sum(r["human_like"] for r in runs) for body, runs in rows.items()}
-    lines += ["", "human-like bests per body: " + ", ".join(f"{b} {n} of {len(rows[b])}" for b, n in counts.items())]
-    (root / "bodies.md").write_text("\n".join(lines) + "\n")
+    lines += ["", "human-like bests per body: " + ", ".join(f"{b} {n} of {len(rows[b])}" for b, n in counts.items()),
+              "", *reading(counts, {body: len(runs) for body, runs in rows.items()})]
+    write_atomically(root / "bodies.json", json.dumps(rows, indent=1) + "\n")
+    write_atomically(root / "bodies.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
+
+
+def reading(counts: dict[str, int], runs: dict[str, int]) -> list[str]:
+    """README.md's *Reading it*, one line a body against ``paper``: whether it makes gaits more
+    human-like (:data:`MORE_HUMAN_LIKE` of its bests and more than ``paper``'s). A description of
+    these runs, not a test: three seeds give none."""
+    out = []
+    for body in BODIES[1:]:
+        if runs.get(body, 0) == 0:
+            out.append(f"- `{body}`: no measured best yet")
+            continue
+        more = counts[body] >= MORE_HUMAN_LIKE and counts[body] > counts.get("paper", 0)
+        out.append(f"- `{body}` {'makes' if more else 'does not make'} gaits more human-like than `paper` "
+                   f"({counts[body]} of {runs[body]} human-like, against {counts.get('paper', 0)} of "
+                   f"{runs.get('paper', 0)}; the rule: at least {MORE_HUMAN_LIKE} and more than `paper`'s)")
+    return out
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a file beside it, so a reader sees the old file or the new."""
+    partial = path.with_name(path.name + ".tmp")
+    partial.write_text(text)
+    partial.replace(path)
 
 
 if __name__ == "__main__":
