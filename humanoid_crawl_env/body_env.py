@@ -87,6 +87,9 @@ ENGINES = ("pybullet", "mujoco")
 ENGINE_LACKS: dict[str, dict[str, tuple[Any, ...]]] = {"pybullet": {},
                                                       "mujoco": {}}
 """Per engine, the values of the varied worlds' env keywords it does not have yet (refused by name)."""
+RENDER_MODES = ("human", "rgb_array")
+"""Every ``render_mode`` this body's envs know; an engine's class lists in ``metadata`` only those
+it has (Gymnasium's convention: ``check_env`` makes one env per listed mode)."""
 DEFAULT_FRICTION = 0.8
 """Coefficient of friction of every body-plane contact (rubber on concrete is ~0.6 to 0.9).
 The paper says only "a flat plane with friction" (§2.1)."""
@@ -504,7 +507,7 @@ class HumanoidCrawlBodyEnv(gym.Env, EzPickle):
             raise ValueError("muscle_fibres needs actuation='muscle' (the torque body has no muscles)")
         self.muscle_fibres = check_muscle_fibres(muscle_fibres) if actuation == "muscle" else None
         """The fibre-length preset of the muscles (:mod:`.muscle_fibres`), or None for the torque body."""
-        if render_mode not in (None, *self.metadata["render_modes"]):
+        if render_mode not in (None, *RENDER_MODES):  # an engine may lack one: its _check_engine says so
             raise ValueError(f"render_mode must be None, 'human' or 'rgb_array'; got {render_mode!r}")
         _check_rates(physics_hz, control_hz)
         _check_render_size(render_width, render_height)

@@ -126,6 +126,10 @@ class HumanoidCrawlMujocoEnv(HumanoidCrawlBodyEnv):
     observations, rewards and info, in any process.
     """
 
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 60}
+    """Only ``rgb_array`` (``"human"`` is refused by name, :meth:`_check_engine`), so that
+    Gymnasium's ``check_env``, which makes an env for every mode listed here, passes."""
+
     _model: Any = None
     """This env's ``mujoco.MjModel`` (built by :meth:`_connect`)."""
     _renderer: Any = None

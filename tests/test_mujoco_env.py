@@ -4,6 +4,7 @@ determinism, through gymnasium.make."""
 from __future__ import annotations
 
 import pickle
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -107,6 +108,31 @@ def test_rgb_array_frames():
     frame = env.render()
     assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8 and frame.std() > 10
     env.close()
+
+
+@pytest.mark.parametrize("actuation", ["torque", "muscle"])
+def test_check_env_passes_as_a_user_calls_it_its_render_check_included(actuation):
+    """Gymnasium's ``check_env(gym.make(...))``, without ``skip_render_check``: it makes an env
+    for every mode ``metadata`` lists, so the twin lists only the one it has (issue 49's Done when)."""
+    import ctypes.util
+    import os
+
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    if os.environ.get("MUJOCO_GL") == "egl" and ctypes.util.find_library("EGL") is None:
+        pytest.skip("MuJoCo renders headless through EGL, and libEGL is missing: apt-get install libegl1 "
+                    "libegl-mesa0 libgl1-mesa-dri (.ci/run does)")
+    env = gym.make(ENV_ID, engine="mujoco", actuation=actuation)
+    assert env.metadata["render_modes"] == ["rgb_array"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        check_env(env)
+        check_env(env.unwrapped)
+        sb3_check_env(env, warn=True)
+    env.close()
+    with pytest.raises(ValueError, match="engine='mujoco' does not have render_mode='human' yet"):
+        gym.make(ENV_ID, engine="mujoco", actuation=actuation, render_mode="human")
 
 
 def test_slope_and_pushes_draw_and_measure_as_in_pybullet():
