@@ -322,3 +322,17 @@ def test_the_manuals_force_table_is_the_codes():
     assert rows.keys() == expected.keys()
     for name, (a, b) in rows.items():
         assert (a, b) == (round(expected[name][0]), round(expected[name][1])), name
+
+
+def test_run_states_the_muscle_bodys_energy_in_joules(tmp_path, capsys):
+    """``run``'s closing line gives the best's energy in the unit of the body's energy: J, the
+    metabolic cost, on the muscle body (not the torque body's N·m·s)."""
+    from optimizers.common.cli import main
+
+    code = main(["run", "ga", "--budget", "16", "--episode-seconds", "2", "--env-kw", "start_time=0.5",
+                 "--env-kw", "engine=mujoco", "--env-kw", "actuation=muscle", "--evaluator", "serial",
+                 "--option", "population_size=4", "--option", "survivors=2", "--option", "offspring_per_survivor=1",
+                 "--no-progress", "--out", str(tmp_path / "run")])
+    assert code == 0
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    assert line.startswith("ga seed 0: best ") and " J) after 16 sim s" in line, line

@@ -395,15 +395,17 @@ def cmd_run(args: argparse.Namespace) -> int:
     options = {**s.get("options", {}).get(args.optimizer, {}), **dict(args.option)}
     budget = Budget.parse(s.get("budget", "quick"))
     _say_smoke(budget, [args.optimizer])
+    problem = _problem(s, [args.optimizer])
     try:
-        result = run(args.optimizer, _problem(s, [args.optimizer]), budget, seed, out,
+        result = run(args.optimizer, problem, budget, seed, out,
                      options=options, progress=_progress(args), trust_checkpoint=args.trust_checkpoint,
                      **_evaluator(s))
     except RunFailed:
         return 1  # the run said why, in one line, and left failed.txt
     best = result.best or {}
+    energy = f"{best.get('energy', float('nan')):.0f} {problem.energy_unit}"
     print(f"{result.label} seed {seed}: best {best.get('fitness', float('nan')):.4g} "
-          f"(distance {best.get('distance', float('nan')):.3f} m, energy {best.get('energy', float('nan')):.0f} N·m·s) "
+          f"(distance {best.get('distance', float('nan')):.3f} m, energy {energy}) "
           f"after {result.sim_seconds_used:.0f} sim s, {result.wall_seconds:.0f} s wall; files in {out}")
     for line in _unspent([result], budget):
         say(line)

@@ -217,6 +217,12 @@ class Problem:
         return self.episode_seconds * self.scenarios
 
     @property
+    def energy_unit(self) -> str:
+        """The unit of ``info["energy"]`` on this problem's body: ``"J"`` (the metabolic cost,
+        Minetti & Alexander 1997) under ``actuation="muscle"``, else ``"N·m·s"`` (§3's torque x time)."""
+        return "J" if self.env_kwargs.get("actuation") == "muscle" else "N·m·s"
+
+    @property
     def control_hz(self) -> int:
         return int(self.env_kwargs.get("control_hz", 60))
 

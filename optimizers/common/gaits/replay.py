@@ -103,7 +103,7 @@ def replay(path: str | Path, gif: Path | None = None, mp4: Path | None = None, f
     if problem.fitness in info:  # every fitness of this package's envs; an allowed env of another may lack it
         measures[problem.fitness] = float(info[problem.fitness])
     measures |= {k: float(info[k]) for k in DIRECTED_MEASURES if k in info}
-    measures["energy_unit"] = "J" if problem.env_kwargs.get("actuation") == "muscle" else "N·m·s"  # metabolic, or §3's
+    measures["energy_unit"] = problem.energy_unit  # metabolic, or §3's
     if terminated:  # the physics diverged: what it measured is no result (the env's info says why)
         measures["diverged"] = str(info.get("divergence_reason") or info.get("termination_reason") or "diverged")
     if isinstance(controller, SensoryGraphController):
