@@ -67,7 +67,9 @@ class LibrarySettings:
     options: Mapping[str, Any] = field(default_factory=dict)
     """The optimiser's options, over :data:`GA_DEFAULTS` for the GA (and its ``SMOKE_OPTIONS`` on ``smoke``)."""
     budget: Budget = Budget(30_000.0, "quick")
-    """Simulated seconds each gait's evolution may spend."""
+    """Simulated seconds each gait's evolution may spend: it stops before the first generation that
+    would go past them, except that the first generation always runs whole (so a budget below one
+    generation's trials, such as ``smoke``'s for a later gait, is exceeded by that generation)."""
     gait_cycles: int = 8
     """Cycles a candidate is scored over (8 s: long enough that a start-up lurch does not win)."""
     lead_cycles: int = 4
