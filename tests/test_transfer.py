@@ -75,6 +75,22 @@ def test_transfer_command(folder):
     assert bad.returncode != 0 and "engine must be one of ('pybullet', 'mujoco')" in bad.stderr
 
 
+def test_without_the_engine_installed_transfer_ends_in_one_line_and_rewrites_nothing(tmp_path):
+    """As if MuJoCo were not installed: one line saying how to install it, before any run is
+    tried, and the folder's files (an earlier transfer.md among them) left as they were."""
+    out = tmp_path / "comparison"
+    compare(["random_search"], TINY, Budget(8.0), seeds=[0], out_dir=out, options={"random_search": {"batch_size": 4}},
+            evaluator="serial", suite_episodes=1)
+    (out / "transfer.md").write_text("an earlier transfer, made where MuJoCo is installed\n")
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    code = "import sys; sys.modules['mujoco'] = None; from optimizers.common.cli import main; sys.exit(main(sys.argv[1:]))"
+    bad = subprocess.run([sys.executable, "-c", code, "transfer", str(out), "--engine", "mujoco"],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode != 0 and bad.stderr.count("\n") == 1, bad.stderr
+    assert "the MuJoCo twin needs the mujoco package: pip install 'humanoid-crawl[mujoco]'" in bad.stderr
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+
+
 def test_training_in_mujoco_on_the_pool_and_transferring_back_to_pybullet(tmp_path):
     """--env-kw engine=mujoco: a comparison runs on MuJoCo (process pool, open-loop fast path),
     its robustness suite leaves out the worlds MuJoCo lacks (and says why), and its bests

@@ -84,6 +84,10 @@ def transfer_folder(folder: str | Path, engine: str, evaluator: str = "serial", 
         raise ValueError(f"engine must be one of {ENGINES}; got {engine!r}")
     if suite_episodes is not None:
         suite_trials(Problem(), suite_episodes)  # a bad suite size is refused before any run
+    # An engine that is not installed is one line (its ImportError says how to install it) before any
+    # run is tried or any file rewritten: else every run fails alike and transfer.md, which may hold
+    # an earlier transfer made where the engine is, is rewritten as a table of that one error.
+    Problem(env_kwargs={"engine": engine}).make_env().close()
     folder = Path(folder)
     single, run_dirs = run_folders(folder)
     done, errors = {}, {}
