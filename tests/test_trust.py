@@ -142,6 +142,20 @@ def test_a_crafted_ppo_best_runs_no_code_on_replay_or_summary(tmp_path):
     assert not marker.exists()
 
 
+def test_a_torch_archive_of_objects_is_refused_in_one_line_without_torchs_advice(tmp_path):
+    """A real torch archive (not a bare pickle) whose data is an object, not tensors: refused by
+    name, nothing run, and the line does not pass on torch's advice to load it with
+    ``weights_only=False``."""
+    import torch
+
+    marker = tmp_path / "PAYLOAD_RAN"
+    best = _ppo_folder(tmp_path / "ppo-seed0", marker)
+    torch.save({"policy": Payload(marker)}, best.parent / "best_policy.pt")
+    line = one_line_error(cli("replay", str(best), "--strip", str(tmp_path / "s.png")))
+    assert "cannot load the PPO policy (ValueError: best_policy.pt holds objects other than tensors" in line, line
+    assert "weights_only" not in line and not marker.exists()
+
+
 def test_a_best_json_claiming_another_kind_or_path_or_env_id_is_refused(tmp_path):
     marker = tmp_path / "PAYLOAD_RAN"
     ga_claims_ppo = _ppo_folder(tmp_path / "a", marker, optimizer={"name": "ga",

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import io
 import math
+import pickle
 import warnings
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -89,9 +90,13 @@ def _load_weights(module: torch.nn.Module, file: Path) -> None:
     own = module.state_dict()
     # sizes from the archive's headers first: a file that would allocate more than the policy holds is refused
     checked = check_torch_archive(file, sum(t.numel() * t.element_size() for t in own.values()))
-    with warnings.catch_warnings():  # torch warns about foreign pickle protocols before refusing them
-        warnings.simplefilter("ignore")
-        state = torch.load(io.BytesIO(checked), map_location="cpu", weights_only=True)  # tensors only
+    try:
+        with warnings.catch_warnings():  # torch warns about foreign pickle protocols before refusing them
+            warnings.simplefilter("ignore")
+            state = torch.load(io.BytesIO(checked), map_location="cpu", weights_only=True)  # tensors only
+    except pickle.UnpicklingError:  # torch's own message advises weights_only=False: not to a user sent the file
+        raise ValueError(f"{file.name} holds objects other than tensors and numbers, which are not loaded "
+                         f"(unpickling them could run code)") from None
     if not isinstance(state, Mapping) or set(state) != set(own) or any(
             not isinstance(state[k], torch.Tensor) or state[k].shape != own[k].shape for k in own):
         raise ValueError(f"the weights are not of this architecture's tensors ({len(own)} of their shapes)")
