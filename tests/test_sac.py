@@ -278,6 +278,11 @@ def test_a_buffer_larger_than_memory_is_refused_before_it_is_allocated(tmp_path)
         "of 516 bytes, and the 4 copies checkpoints hold)" in line and "GB is available: lower buffer_size to at " \
         "most" in line
     assert not (tmp_path / "run" / "curve.jsonl").exists() and not (tmp_path / "run" / "checkpoint.pkl").exists()
+    # the line's advice taken in the same folder: refused, saying that this folder's run failed
+    again = _cli("run", "sac", "--budget", "1e9", "--out", str(tmp_path / "run"), "--option", "buffer_size=1000",
+                 cwd=tmp_path)
+    assert "holds a different run (see its run.json); choose another folder, or remove this one: its run failed" \
+        in _error_line(again)
 
 
 def test_the_memory_check_counts_sb3s_arrays_and_the_checkpoints_copies():

@@ -432,8 +432,20 @@ def check_run_dir(run_dir: Path, spec_doc: dict[str, Any], allow_link: bool = Fa
     except ValueError as e:
         raise ValueError(f"{e}; remove the folder to start this run afresh") from None
     if _identity(existing) != _identity(spec_doc):
-        raise ValueError(f"{run_dir} holds a different run (see its run.json); choose another folder")
+        # a failed run is most often one refused at its start (a SAC buffer too large for memory), rerun with
+        # the option its line suggested: say that removing the folder is safe enough to consider
+        failed = exists(run_dir / "result.json") and _failed(run_dir)
+        raise ValueError(f"{run_dir} holds a different run (see its run.json); choose another folder"
+                         + (", or remove this one: its run failed (see its result.json)" if failed else ""))
     return True
+
+
+def _failed(run_dir: Path) -> bool:
+    """Whether ``run_dir``'s result.json says its run failed (False for one that cannot be read)."""
+    try:
+        return read_result(run_dir)["status"] == "failed"
+    except (RunFileError, ValueError):
+        return False
 
 
 def _claim_run_dir(run_dir: Path, spec_doc: dict[str, Any], allow_link: bool = False) -> bool:
