@@ -234,3 +234,35 @@ def test_report_of_one_seed_with_a_failed_run(tmp_path):
     assert page.count('alt="gait of ') == 1  # only the optimiser with a finished run
     assert "broken on purpose &lt;b&gt;bold&lt;/b&gt;" in page and "<b>bold</b>" not in page
     assert (tmp_path / "profile.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def _committed_comparison_on(tmp_path: Path, env_kwargs: dict) -> Path:
+    """A copy of a committed comparison (paper-budget's ga:integral runs: text files only),
+    its recorded problem laid over with ``env_kwargs`` in every run.json and final.json."""
+    out = tmp_path / "comparison"
+    for run in sorted((Path(__file__).resolve().parents[1] / "experiments/paper-budget").glob("ga-integral-seed*")):
+        shutil.copytree(run, out / run.name, ignore=shutil.ignore_patterns("*.pkl", "*.zip"))
+        for name, keys in (("run.json", ("problem",)), ("final.json", ("protocol", "problem"))):
+            doc = json.loads((out / run.name / name).read_text())
+            problem = doc
+            for key in keys:
+                problem = problem[key]
+            problem["env_kwargs"] = {**problem["env_kwargs"], **env_kwargs}
+            (out / run.name / name).write_text(json.dumps(doc))
+    return out
+
+
+@pytest.mark.parametrize("env_kwargs, unit", [({}, "N·m·s"), ({"engine": "mujoco", "actuation": "muscle"}, "J")])
+def test_the_energy_column_is_headed_in_the_unit_of_the_bodys_energy(tmp_path, env_kwargs, unit):
+    """summary.md and the report head the energy column in the unit the final evaluations'
+    energy is in: N·m·s on the torque motors, J (the metabolic cost) on the muscle body."""
+    from optimizers.common.reporting.report import write_summary
+    from optimizers.common.reporting.report_page import report_context
+    from optimizers.common.running.comparison import load_finished
+
+    loaded, unfinished = load_finished(_committed_comparison_on(tmp_path, env_kwargs), evaluate_missing=False)
+    assert unfinished == [] and len(loaded.final) == 3
+    write_summary(loaded)
+    heading = (loaded.out_dir / "summary.md").read_text().splitlines()[0]
+    assert f"| distance m | energy {unit} | budget used" in heading
+    assert report_context(loaded, [], "t", gaits=False)["energy_heading"] == f"energy {unit}"

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..contract.problem import DIVERGED_FITNESS
+from ..contract.problem import DIVERGED_FITNESS, Problem
 from ..storage.records import SESSIONS_FILE, Comparison, read_sessions
 from ..storage.results import write_bytes, write_text
 from ..storage.run_files import exists, printable, read_curve, read_run_spec, read_transfer
@@ -350,6 +350,17 @@ def cell_text(text: Any) -> str:
     return printable(text).replace("|", "\\|")
 
 
+def energy_heading(comparison: Comparison) -> str:
+    """The energy column's heading, in the unit of the body the final evaluations ran on
+    (:attr:`.Problem.energy_unit`: N·m·s for torque motors, J for the muscle body's metabolic
+    cost). A comparison holds runs of one problem, so of one body."""
+    for final in comparison.final.values():
+        problem = final.get("protocol", {}).get("problem") if isinstance(final.get("protocol"), dict) else None
+        if isinstance(problem, dict):
+            return f"energy {Problem.from_dict(problem).energy_unit}"
+    return "energy N·m·s"
+
+
 def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
     """Write summary.md, .csv and .json of ``comparison``; set ``comparison.summary`` to the
     Markdown table; return the rows."""
@@ -364,7 +375,7 @@ def write_summary(comparison: Comparison) -> list[dict[str, Any]]:
     write_text(out / "summary.csv", buf.getvalue())
     ci = f"{CONFIDENCE:.0%} CI"
     lines = [f"| optimizer | runs (failed) | final fitness, median [IQR] | final fitness, IQM [{ci}] | distance m "
-             "| energy N·m·s | budget used, sim s | wall s |", "|---|---|---|---|---|---|---|---|"]
+             f"| {energy_heading(comparison)} | budget used, sim s | wall s |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         cells = [median_cell(r, k) for k in COLUMNS]
         cells.insert(1, interval_cell(r["fitness_iqm"], r["fitness_iqm_low"], r["fitness_iqm_high"]))

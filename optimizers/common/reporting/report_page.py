@@ -34,8 +34,8 @@ from ..storage.records import Comparison
 from ..storage.results import write_text
 from ..storage.run_files import check_real_dir, exists, read_bytes, read_comparison, read_run_spec
 from ..trials.robustness import CONDITIONS
-from .report import (COLUMNS, CROSS_ENGINE_NOTE, cross_engine_columns, divergences, format_number, improvement_table,
-                     interval_cell, median_cell, separation_note, separation_table, transfer_engines)
+from .report import (COLUMNS, CROSS_ENGINE_NOTE, cross_engine_columns, divergences, energy_heading, format_number,
+                     improvement_table, interval_cell, median_cell, separation_note, separation_table, transfer_engines)
 
 REPORT_FILE = "report.html"
 MEDIA_DIR = "report_media"
@@ -203,6 +203,7 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
         "made": json.dumps(made, indent=2) if made else None,
         "this_report": json.dumps(provenance(), indent=2),
         "summary": summary,
+        "energy_heading": energy_heading(comparison),
         "improvement_labels": [r["optimizer"] for r in rows],
         "improvement": improvement_table(rows) if len(rows) > 1 else [],
         "separations": separation_table(comparison),
