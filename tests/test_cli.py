@@ -15,6 +15,7 @@ from optimizers import Problem
 from optimizers.common import load_controller
 from optimizers.common.cli import COMMANDS, build_parser
 
+ROOT = EXAMPLES.parent
 CLI = [sys.executable, "-m", "optimizers.common.cli"]  # the example plugin is installed for the tests (conftest)
 
 
@@ -254,3 +255,19 @@ def test_compare_refuses_a_budget_too_small_before_any_run(tmp_path):
 def test_installed_console_script_exists():
     assert shutil.which("humanoid-crawl", path=str(EXAMPLES.parent / ".venv" / "bin")) or \
         shutil.which("humanoid-crawl")
+
+
+def test_plot_warns_in_one_line_when_its_runs_are_of_different_problems(tmp_path):
+    """Curves of different problems share no fitness axis: `plot` says so, naming what differs
+    (here the paper's Fig. 4, distance, against Fig. 7, efficiency), and still draws them; runs
+    of one problem plot without a word."""
+    figures = ROOT / "experiments/paper-figures/runs-paper"
+    mixed = cli("plot", str(figures / "fig4/ga-distance-seed0"), str(figures / "fig7/ga-integral-seed0"),
+                "--out", str(tmp_path / "mixed.png"))
+    assert mixed.returncode == 0 and (tmp_path / "mixed.png").is_file()
+    assert mixed.stderr.splitlines() == [
+        "humanoid-crawl: warning: these runs are of 2 different problems, so their fitness axes differ: "
+        f"{figures / 'fig4/ga-distance-seed0'} and {figures / 'fig7/ga-integral-seed0'} differ in fitness"]
+    same = cli("plot", str(figures / "fig7/ga-integral-seed0"), str(figures / "fig7/ga-annealed-seed0"),
+               "--out", str(tmp_path / "same.png"))
+    assert same.returncode == 0 and same.stderr == ""

@@ -553,6 +553,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
         table = leaders_markdown(args.runs, marks)
     elif args.at:
         raise ValueError("--at gives the budgets of --table's table; give --table MD too")
+    problems = _problems_of_runs(args.runs)
+    if len(problems) > 1:  # a deliberate look (robust against flat training, say) stays possible
+        first, *others = problems.items()
+        say(f"humanoid-crawl: warning: these runs are of {len(problems)} different problems, so their fitness "
+            f"axes differ: {first[1][0]} and {others[0][1][0]} differ in {_differs(first[0], others[0][0])}",
+            file=sys.stderr)
     plot_curves(args.runs, args.out, log_x=args.log_x, marks=marks, log_y=args.log_y)
     print(f"wrote {args.out}")
     if args.table:
@@ -561,6 +567,25 @@ def cmd_plot(args: argparse.Namespace) -> int:
         write_text(args.table, table)
         print(f"wrote {args.table}")
     return 0
+
+
+def _problems_of_runs(runs: list[Path]) -> dict[str, list[Path]]:
+    """The run folders by the problem their ``run.json`` records (as canonical JSON), in order."""
+    from .storage.run_files import read_run_spec
+
+    out: dict[str, list[Path]] = {}
+    for run in runs:
+        out.setdefault(json.dumps(read_run_spec(run).get("problem"), sort_keys=True), []).append(run)
+    return out
+
+
+def _differs(a: str, b: str) -> str:
+    """The fields (env keywords by name) in which two canonical problem records differ."""
+    x, y = json.loads(a) or {}, json.loads(b) or {}
+    fields = [k for k in sorted(set(x) | set(y)) if k != "env_kwargs" and x.get(k) != y.get(k)]
+    kx, ky = x.get("env_kwargs") or {}, y.get("env_kwargs") or {}
+    fields += [f"env_kwargs.{k}" for k in sorted(set(kx) | set(ky)) if kx.get(k) != ky.get(k)]
+    return ", ".join(fields)
 
 
 def cmd_summary(args: argparse.Namespace) -> int:
