@@ -104,6 +104,25 @@ def _add_problem_options(p: argparse.ArgumentParser) -> None:
                         "machine): it is a pickle, and unpickling runs code")
 
 
+def _add_concurrent_runs(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--concurrent-runs", metavar="N",
+                   help=f"run {what} N at a time, each in a process of its own with cores/N workers (default 1: one "
+                        f"after another); for runs that use one core each (SAC, PPO), results identical")
+
+
+def _concurrent_runs(settings: dict[str, Any]) -> int:
+    """``--concurrent-runs`` (a string from the command line, an integer from TOML), checked."""
+    from .running.concurrent import check_concurrent_runs
+
+    value = settings.get("concurrent_runs", 1)
+    if isinstance(value, str):
+        try:
+            value = int(value)
+        except ValueError:
+            pass
+    return check_concurrent_runs(value, "--concurrent-runs")
+
+
 def _add_allow_env_id(p: argparse.ArgumentParser) -> None:
     p.add_argument("--allow-env-id", action="append", default=[], metavar="ID",
                    help="load files naming this env id (default: only HumanoidCrawl-v0; an id module:Name "
@@ -136,6 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="trials of the problem per final evaluation (default 1 if deterministic, else 10)")
     p.add_argument("--suite-episodes", type=int,
                    help="episodes per robustness condition that draws from its seed (default 10; 1 on --budget smoke)")
+    _add_concurrent_runs(p, "runs")
     _add_problem_options(p)
 
     p = sub.add_parser("sweep", help="the tuning rule: one optimiser x a small grid of its options x seeds "
@@ -152,6 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", type=int, help="seeds per setting, 100 .. 100+N-1 (default 2)")
     p.add_argument("--out", type=Path, help="output folder (default results/sweep-<optimizer>)")
     p.add_argument("--suite-episodes", type=int, help="episodes per drawing robustness condition (default 1)")
+    _add_concurrent_runs(p, "a setting's seeds")
     _add_problem_options(p)
 
     p = sub.add_parser("transfer", help="replay every finished run's best in another physics engine; "
@@ -262,7 +283,8 @@ def _settings(args: argparse.Namespace) -> dict[str, Any]:
             raise ValueError(f"config file {args.config} is not valid TOML: {e}") from None
         _check_toml(settings, args.config)
     for key in ("budget", "fitness", "episode_seconds", "evaluator", "workers", "ray_address", "seeds",
-                "out", "final_episodes", "seed", "problem", "scenarios", "suite_episodes", "engine_aggregate", "env"):
+                "out", "final_episodes", "seed", "problem", "scenarios", "suite_episodes", "engine_aggregate", "env",
+                "concurrent_runs"):
         value = getattr(args, key, None)
         if value is not None:
             settings[key] = value
@@ -281,6 +303,7 @@ TOML_KEYS: dict[str, tuple[type, ...]] = {
     "episode_seconds": (int, float), "evaluator": (str,), "workers": (int,), "ray_address": (str,),
     "out": (str,), "final_episodes": (int,), "env_kwargs": (dict,), "options": (dict,),
     "problem": (str,), "scenarios": (int,), "suite_episodes": (int,), "engine_aggregate": (str,), "env": (str,),
+    "concurrent_runs": (int,),
 }
 """The keys a --config file may hold, and the TOML types of each."""
 
@@ -458,10 +481,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
         raise ValueError(f"--seeds must be in 1..{MAX_SEEDS} (seeds 0 .. N-1 of every optimiser); got {seeds}")
     out = Path(s.get("out") or "results/compare")
     budget = Budget.parse(s.get("budget", "quick"))
+    concurrent_runs = _concurrent_runs(s)
     _say_smoke(budget, entries)
     comparison = compare(entries, _problem(s, entries), budget, list(range(seeds)), out,
                          options=options, final_episodes=s.get("final_episodes"),
-                         suite_episodes=s.get("suite_episodes"),
+                         suite_episodes=s.get("suite_episodes"), concurrent_runs=concurrent_runs,
                          progress=_progress(args), trust_checkpoint=args.trust_checkpoint, **_evaluator(s))
     say(comparison.summary, end="")
     say(f"table: {out / 'summary.md'} and .csv; curves: {out / 'curves.png'}; report: {out / 'report.html'}; "
@@ -484,12 +508,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     grid = dict(args.grid)
     out = Path(s.get("out") or f"results/sweep-{args.optimizer.replace(':', '-')}")
     budget = Budget.parse(s.get("budget", "quick"))
+    concurrent_runs = _concurrent_runs(s)
     _say_smoke(budget, [args.optimizer])
     seeds = int(s.get("seeds", 2))
     if not 1 <= seeds <= MAX_SEEDS:
         raise ValueError(f"--seeds must be in 1..{MAX_SEEDS} (seeds 100 .. 100+N-1 of every setting); got {seeds}")
     result = sweep(args.optimizer, grid, _problem(s, [args.optimizer]), budget, seeds, out,
                    base_options=options, extend=dict(args.extend), coordinate=args.coordinate,
+                   concurrent_runs=concurrent_runs,
                    progress=_progress(args), trust_checkpoint=args.trust_checkpoint,
                    suite_episodes=s.get("suite_episodes", SWEEP_SUITE_EPISODES), **_evaluator(s))
     say(read_text(out / "sweep.md"), end="")

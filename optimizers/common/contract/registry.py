@@ -129,6 +129,13 @@ def registered(name: str, cls: OptimizerClass) -> Iterator[OptimizerClass]:
         unregister(name)
 
 
+def found_by_name(name: str) -> bool:
+    """Whether a new Python process finds ``name`` as this one does: a built-in or an entry
+    point, not a class registered in code (a script's or a test's, known to its process only)."""
+    entry = entries().get(name)
+    return entry is not None and entry.origin != "registered in code"
+
+
 def get(name: str) -> OptimizerClass:
     """The optimiser class called ``name``, importing only its module. An unknown name, a
     name claimed twice, an import that fails, or a class that is not a valid optimiser is

@@ -14,6 +14,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from ..contract import registry
 from ..contract.controllers import JsonController
 from ..contract.problem import Budget, Problem, check_env_id
 from ..graphs.controller_files import files_read, load_controller
@@ -23,10 +24,11 @@ from ..storage.results import write_json
 from ..storage.run_files import (RunFileError, exists, printable, is_regular, read_bytes, read_comparison, read_final, read_json, read_result,
                                  read_run_spec, run_dirs as listed_run_dirs)
 from ..trials.cross_engine_final import final_across_engines
-from ..trials.evaluation import Evaluator, RayEvaluator, SerialEvaluator, make_evaluator
+from ..trials.evaluation import Evaluator, RayEvaluator, SerialEvaluator, default_workers, make_evaluator
 from ..trials.robustness import (DEFAULT_SUITE_EPISODES, FINAL_SEED_BASE, SUITE, SUITE_SEED_BASE, diverged_of, run_suite,
                                  suite_trials)
 from ..trials.scenarios import TRAINING_SEED_LIMIT
+from .concurrent import Lost, check_concurrent_runs, run_in_children
 from .runner import (Plan, RunFailed, RunRefused, RunSpec, budget_too_small, check_run_dir, jsonable, mark_failed,
                      parse_entry, plan, run_planned, smallest_budget)
 
@@ -184,7 +186,8 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
             out_dir: str | Path, *, options: Mapping[str, Mapping[str, Any]] | None = None,
             evaluator: str = "process", workers: int | None = None, ray_address: str | None = None,
             final_episodes: int | None = None, progress: bool = False, trust_checkpoint: bool = False,
-            suite_episodes: int | None = None, final_seed_base: int = FINAL_SEED_BASE) -> Comparison:
+            suite_episodes: int | None = None, final_seed_base: int = FINAL_SEED_BASE,
+            concurrent_runs: int = 1) -> Comparison:
     """Every entry (``"ga"``, ``"ga:annealed"``, ``"cma"``, ...) x every seed on one problem and
     budget, each into ``out_dir/<entry>-seed<seed>``; then the final evaluation of every best, a
     summary table (Markdown + CSV) and a curve plot. Finished runs are reused on a rerun, and so
@@ -196,9 +199,22 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
 
     Every run is checked before any starts (the optimiser, preset and options, its folder, and
     that one generation fits the budget); a bad one is refused with one line naming it. A run
-    that fails once started is marked failed (``failed.txt``) and the others go on."""
-    from tqdm.auto import tqdm
+    that fails once started is marked failed (``failed.txt``) and the others go on.
 
+    ``concurrent_runs``: 1 (the default) runs one run after another in this process, on one
+    evaluator shared by the runs and their final evaluations. N > 1 runs N at a time, each in a
+    child process of its own (:mod:`.concurrent`; for runs that use one core each, such as SAC's
+    and PPO's), with an evaluator of its own of ``workers`` workers (default ``max(1, cores //
+    N)``), its run and final evaluation as above, per-run progress bars off; the results, the
+    files and the report are the same as one at a time, bit for bit. Such runs need the
+    optimiser found by name in a new process (a built-in or an entry point, not one registered
+    in code) and the ``process`` or ``serial`` evaluator; a script that calls this, as one that
+    uses the ``process`` evaluator, does so under ``if __name__ == "__main__":`` (a child
+    process imports the script's module)."""
+    check_concurrent_runs(concurrent_runs)
+    if concurrent_runs > 1 and evaluator == "ray":
+        raise ValueError("concurrent_runs > 1 gives each run an evaluator of its own: use evaluator 'process' or "
+                         "'serial' (a Ray cluster already spreads one run's trials over its machines); got 'ray'")
     if final_episodes is not None:
         _check_final_episodes(final_episodes)
     _check_final_seed_base(final_seed_base, "final_seed_base")
@@ -219,6 +235,39 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
         if needed is not None and needed > budget.sim_seconds + 1e-9:
             too_small = budget_too_small(p.spec, needed, "its first generation")
             raise ValueError(f"run {run_folder_name(p.spec)}: {too_small}")
+    if concurrent_runs > 1:
+        for p in plans:  # a child process finds its optimiser by name, as a new command would
+            if not registry.found_by_name(p.spec.optimizer):
+                raise ValueError(f"run {run_folder_name(p.spec)}: optimizer {p.spec.optimizer!r} is registered in "
+                                 f"code, in this process only; concurrent runs need an installed or importable "
+                                 f"plugin (a built-in or an entry point), or concurrent_runs 1")
+    protocol = {"final_episodes": final_episodes, "suite_episodes": suite_episodes, "final_seed_base": final_seed_base}
+    if concurrent_runs > 1:
+        runs, final = _run_concurrently(plans, out_dir, problem, protocol, concurrent_runs,
+                                        {"evaluator": evaluator, "workers": workers, "ray_address": ray_address,
+                                         "trust": trust_checkpoint}, progress)
+    else:
+        runs, final = _run_one_at_a_time(plans, out_dir, problem, protocol, evaluator, workers, ray_address,
+                                         progress, trust_checkpoint)
+    comparison = Comparison(runs, final, out_dir)
+    write_json(out_dir / "comparison.json", {
+        "entries": list(entries), "seeds": list(seeds),
+        "budget": {"sim_seconds": budget.sim_seconds, "preset": budget.preset},
+        "problem": problem.to_dict(), "options": jsonable(dict(options or {})),
+        "evaluator": evaluator, "workers": workers, "ray_address": ray_address, "concurrent_runs": concurrent_runs,
+        "final_episodes": final_episodes, "suite_episodes": suite_episodes, "final_seed_base": final_seed_base,
+        "provenance": provenance()})
+    _report(comparison, f"{problem.fitness} over simulated time, {len(seeds)} seed(s)", (problem.env_id,))
+    return comparison
+
+
+def _run_one_at_a_time(plans: list[Plan], out_dir: Path, problem: Problem, protocol: dict[str, Any], evaluator: str,
+                       workers: int | None, ray_address: str | None, progress: bool, trust_checkpoint: bool
+                       ) -> tuple[list[RunResult], dict[str, dict[str, Any]]]:
+    """The plans one after another in this process, on one shared evaluator; their results and
+    the final evaluation of each finished run (by run folder name)."""
+    from tqdm.auto import tqdm
+
     # one evaluator for the ask/tell runs and every final evaluation (a trainer's too), opened
     # before the first run: an evaluator that cannot start stops the comparison before any run
     shared: Evaluator | None = None
@@ -228,26 +277,10 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
             run_dir = out_dir / run_folder_name(p.spec)
             if shared is None:
                 shared = make_evaluator(evaluator, problem, workers, ray_address)
-            try:
-                result = run_planned(p, run_dir, shared, workers, ray_address, progress, trust_checkpoint)
-                if (run_dir / "best.json").exists():
-                    episodes = _episodes_of(problem, final_episodes)
-                    reused = None if evaluator == "ray" else _reusable_final(  # a cluster's machines: not known here
-                        run_dir, final_protocol(run_dir, problem, episodes, suite_episodes, final_seed_base))
-                    if reused is not None:  # a resumed comparison: this run's best was evaluated so already
-                        final[run_dir.name] = reused
-                    else:
-                        final[run_dir.name] = final_evaluation(  # its own problem's env id: the caller's
-                            run_dir, problem, episodes, evaluator=shared, allow_env_ids=(problem.env_id,),
-                            suite_episodes=suite_episodes, seed_base=final_seed_base)
-                        write_json(run_dir / "final.json", final[run_dir.name])
-            except RunFailed as e:
-                result = e.result
-            except RunRefused as e:  # a folder in use, a checkpoint refused: its files are left as they are
-                result = RunResult(p.spec.label, p.spec.seed, run_dir, "failed", error=str(e))
-                print(printable(f"run {run_dir.name} refused: {e}"), file=sys.stderr)
-            except Exception as e:  # the harness's own side of the run (e.g. its final evaluation)
-                result = mark_failed(p.spec, run_dir, e)
+            result, evaluated = _run_and_evaluate(p, run_dir, problem, protocol, shared, evaluator, workers,
+                                                  ray_address, progress, trust_checkpoint)
+            if evaluated is not None:
+                final[run_dir.name] = evaluated
             if result.status != "done":
                 final.pop(run_dir.name, None)
                 if shared is not None:  # a broken worker must not fail the runs after this one
@@ -257,16 +290,105 @@ def compare(entries: Sequence[str], problem: Problem, budget: Budget, seeds: Seq
     finally:
         if shared is not None:
             shared.close()
-    comparison = Comparison(runs, final, out_dir)
-    write_json(out_dir / "comparison.json", {
-        "entries": list(entries), "seeds": list(seeds),
-        "budget": {"sim_seconds": budget.sim_seconds, "preset": budget.preset},
-        "problem": problem.to_dict(), "options": jsonable(dict(options or {})),
-        "evaluator": evaluator, "workers": workers, "ray_address": ray_address,
-        "final_episodes": final_episodes, "suite_episodes": suite_episodes, "final_seed_base": final_seed_base,
-        "provenance": provenance()})
-    _report(comparison, f"{problem.fitness} over simulated time, {len(seeds)} seed(s)", (problem.env_id,))
-    return comparison
+    return runs, final
+
+
+def _run_and_evaluate(p: Plan, run_dir: Path, problem: Problem, protocol: dict[str, Any], ev: Evaluator,
+                      evaluator: str, workers: int | None, ray_address: str | None, progress: bool,
+                      trust_checkpoint: bool) -> tuple[RunResult, dict[str, Any] | None]:
+    """One run of a comparison on ``ev`` (``evaluator`` is its kind), then the final evaluation
+    of its best (a ``final.json`` made by the same protocol is reused): its result, and its
+    final evaluation if it finished (else None). A run that fails or is refused is recorded so
+    and returned; only an interrupt goes up."""
+    final_episodes, suite_episodes, final_seed_base = (protocol["final_episodes"], protocol["suite_episodes"],
+                                                       protocol["final_seed_base"])
+    final = None
+    try:
+        result = run_planned(p, run_dir, ev, workers, ray_address, progress, trust_checkpoint)
+        if (run_dir / "best.json").exists():
+            episodes = _episodes_of(problem, final_episodes)
+            reused = None if evaluator == "ray" else _reusable_final(  # a cluster's machines: not known here
+                run_dir, final_protocol(run_dir, problem, episodes, suite_episodes, final_seed_base))
+            if reused is not None:  # a resumed comparison: this run's best was evaluated so already
+                final = reused
+            else:
+                final = final_evaluation(  # its own problem's env id: the caller's
+                    run_dir, problem, episodes, evaluator=ev, allow_env_ids=(problem.env_id,),
+                    suite_episodes=suite_episodes, seed_base=final_seed_base)
+                write_json(run_dir / "final.json", final)
+    except RunFailed as e:
+        result = e.result
+    except RunRefused as e:  # a folder in use, a checkpoint refused: its files are left as they are
+        result = RunResult(p.spec.label, p.spec.seed, run_dir, "failed", error=str(e))
+        print(printable(f"run {run_dir.name} refused: {e}"), file=sys.stderr)
+    except Exception as e:  # the harness's own side of the run (e.g. its final evaluation)
+        result = mark_failed(p.spec, run_dir, e)
+    return result, (final if result.status == "done" else None)
+
+
+def _run_concurrently(plans: list[Plan], out_dir: Path, problem: Problem, protocol: dict[str, Any],
+                      concurrent_runs: int, where: dict[str, Any], progress: bool
+                      ) -> tuple[list[RunResult], dict[str, dict[str, Any]]]:
+    """The plans ``concurrent_runs`` at a time, each in a child process (:func:`_child_run`),
+    their results gathered in the plans' order. ``where``: the children's ``evaluator``,
+    ``workers`` (None: ``max(1, cores // concurrent_runs)``), ``ray_address`` and ``trust``. A
+    plan named twice (one folder) runs once. A child that dies is its run's failure."""
+    from tqdm.auto import tqdm
+
+    workers = where["workers"] if where["workers"] is not None else max(1, default_workers() // concurrent_runs)
+    folders = list(dict.fromkeys(run_folder_name(p.spec) for p in plans))
+    first = {name: next(p for p in plans if run_folder_name(p.spec) == name) for name in folders}
+    jobs = [{"spec": _spec_data(first[name].spec), "doc": first[name].doc, "run_dir": str(out_dir / name),
+             "problem": problem.to_dict(), "protocol": protocol, **where, "workers": workers} for name in folders]
+    with tqdm(total=len(jobs), desc="runs", disable=not progress, dynamic_ncols=True) as bar:
+        values = run_in_children(_child_run, jobs, concurrent_runs, on_finished=lambda i: bar.update(1))
+    outcome: dict[str, tuple[RunResult, dict[str, Any] | None]] = {}
+    for name, value in zip(folders, values):
+        run_dir, spec = out_dir / name, first[name].spec
+        if isinstance(value, Lost):
+            if not exists(run_dir / "run.json"):  # it died before claiming its folder: claimed for it, as checked
+                write_json(run_dir / "run.json", first[name].doc)
+            outcome[name] = (mark_failed(spec, run_dir, RuntimeError(value.reason)), None)
+        else:
+            result = dataclasses.replace(RunResult.from_dict(value["result"]), run_dir=run_dir)
+            outcome[name] = (result, value["final"])
+    runs = [outcome[run_folder_name(p.spec)][0] for p in plans]
+    final = {name: f for name, (_, f) in outcome.items() if f is not None}
+    return runs, final
+
+
+def _spec_data(spec: RunSpec) -> dict[str, Any]:
+    """A run's spec as plain data, for a child process to plan it again (its optimiser found by name)."""
+    return {"optimizer": spec.optimizer, "problem": spec.problem.to_dict(), "sim_seconds": spec.budget.sim_seconds,
+            "budget_preset": spec.budget.preset, "seed": spec.seed, "preset": spec.preset,
+            "options": dict(spec.options)}
+
+
+def _child_run(job: dict[str, Any]) -> dict[str, Any]:
+    """In a child process: plan the run again from its data (the same ``run.json`` as the
+    parent's, or it is refused), open its own evaluator, :func:`_run_and_evaluate`, and return
+    its result (as ``result.json`` holds it) and final evaluation (or None)."""
+    data = job["spec"]
+    spec = RunSpec(data["optimizer"], Problem.from_dict(data["problem"]), Budget(data["sim_seconds"], data["budget_preset"]),
+                   data["seed"], data["preset"], data["options"])
+    run_dir = Path(job["run_dir"])
+    problem = Problem.from_dict(job["problem"])
+    p = plan(spec)
+    if jsonable(p.doc) != jsonable(job["doc"]):
+        raise RunRefused(f"run {run_dir.name}: its process planned another run than the comparison's (an optimiser "
+                         f"that differs between processes); run it with concurrent_runs 1")
+    ev = None
+    try:
+        try:
+            ev = make_evaluator(job["evaluator"], problem, job["workers"], job["ray_address"])
+        except Exception as e:  # as a run that fails: the others go on
+            return {"result": mark_failed(spec, run_dir, e).to_dict(), "final": None}
+        result, final = _run_and_evaluate(p, run_dir, problem, job["protocol"], ev, job["evaluator"], job["workers"],
+                                          job["ray_address"], False, job["trust"])
+    finally:
+        if ev is not None:
+            ev.close()
+    return {"result": result.to_dict(), "final": final}
 
 
 def summarize(out_dir: str | Path, allow_env_ids: tuple[str, ...] = (),

@@ -55,6 +55,7 @@ from ..storage.records import Comparison
 from ..storage.results import write_json, write_text
 from ..storage.run_files import check_real_dir, read_json
 from ..trials.robustness import VALIDATION_SEED_BASE
+from .concurrent import check_concurrent_runs
 from .runner import RunSpec, parse_entry, plan
 
 SWEEP_SEED_BASE = 100
@@ -220,12 +221,16 @@ def sweep(entry: str, grid: Mapping[str, Sequence[Any]], problem: Problem, budge
           out_dir: str | Path, *, base_options: Mapping[str, Any] | None = None,
           extend: Mapping[str, Bounds] | None = None, coordinate: bool = False, evaluator: str = "process",
           workers: int | None = None, ray_address: str | None = None, progress: bool = False,
-          suite_episodes: int = SWEEP_SUITE_EPISODES, trust_checkpoint: bool = False) -> SweepResult:
+          suite_episodes: int = SWEEP_SUITE_EPISODES, trust_checkpoint: bool = False,
+          concurrent_runs: int = 1) -> SweepResult:
     """Run ``entry`` with the settings of ``grid`` (on top of ``base_options``; every combination,
     or with ``coordinate`` one knob at a time), extended past a chosen edge value for the knobs of
     ``extend`` within their bounds, for ``seeds`` seeds from :data:`SWEEP_SEED_BASE`, and choose
     by the module's rule. Every setting of the grid is checked before any runs (an unknown
-    option, a bad value: one line), and every added one before it runs."""
+    option, a bad value: one line), and every added one before it runs. ``concurrent_runs``: a
+    setting's seeds run that many at a time (:func:`~.comparison.compare`'s); the settings still
+    run one after another, each next one decided from complete settings only."""
+    check_concurrent_runs(concurrent_runs)
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
         raise ValueError(f"a sweep needs seeds >= 1; got {seeds!r}")
     settings = grid_settings(grid)
@@ -234,7 +239,8 @@ def sweep(entry: str, grid: Mapping[str, Sequence[Any]], problem: Problem, budge
     runs = _Runs(entry, problem, budget, [SWEEP_SEED_BASE + i for i in range(seeds)], Path(out_dir),
                  dict(base_options or {}),
                  {"evaluator": evaluator, "workers": workers, "ray_address": ray_address, "progress": progress,
-                  "trust_checkpoint": trust_checkpoint, "suite_episodes": suite_episodes})
+                  "trust_checkpoint": trust_checkpoint, "suite_episodes": suite_episodes,
+                  "concurrent_runs": concurrent_runs})
     for setting in settings:  # every setting of the grid parses before anything runs
         runs.check(setting)
     passes: list[dict[str, Any]] = []
