@@ -157,6 +157,28 @@ def test_a_run_whose_process_dies_fails_alone_and_its_rerun_finishes_it(tmp_path
     assert not (tmp_path / "c" / "ga-seed0" / "failed.txt").exists()
 
 
+@pytest.mark.slow
+def test_the_runs_stop_when_the_command_is_killed_and_the_rerun_finishes_them(tmp_path):
+    """SIGKILL of the command alone (no forward): each run's process stops itself within
+    seconds, as on SIGTERM (its folder unlocked), and the same command finishes both."""
+    args = [*_ga_args(150), "--out", str(tmp_path / "c"), "--concurrent-runs", "2"]
+    proc = subprocess.Popen(CLI + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONPATH": str(ROOT)})
+    runs = [tmp_path / "c" / f"ga-seed{s}" for s in (0, 1)]
+    _wait_until(lambda: all((r / "checkpoint.pkl").exists() and (r / "run.lock").exists()
+                            and (r / "run.lock").read_text().strip() for r in runs), 120)
+    children = [int((r / "run.lock").read_text()) for r in runs]
+    proc.kill()
+    proc.communicate(timeout=60)
+    _wait_until(lambda: not any((r / "run.lock").exists() for r in runs), 30)  # each left its run as a stopped one
+    for pid in children:
+        _wait_until(lambda: not Path(f"/proc/{pid}").exists() or "zombie" in Path(f"/proc/{pid}/status").read_text(), 30)
+    assert not any((r / "result.json").exists() for r in runs), "killed too late: a run had finished"
+    again = _cli(*args)
+    assert again.returncode == 0, again.stderr
+    assert all(json.loads((r / "result.json").read_text())["status"] == "done" for r in runs)
+
+
 @pytest.mark.parametrize("value", ["0", "x", "-1", "1.5"])
 def test_a_bad_number_of_concurrent_runs_is_one_line(tmp_path, value):
     for command in (["compare", "ga"], ["sweep", "ga", "--grid", "survivors=[2,3]"]):

@@ -11,7 +11,9 @@ Stopping: SIGTERM or SIGINT (a :class:`KeyboardInterrupt` in the parent, as the 
 raises for SIGTERM and SIGHUP too) is forwarded to every child as SIGTERM; each child's job
 stops there as a run in one process does on SIGTERM (a :class:`KeyboardInterrupt` where it
 is: its last checkpoint stands), the parent waits for every child to end, then raises the
-interrupt again. A second interrupt while it waits kills the children that are left.
+interrupt again. A second interrupt while it waits kills the children that are left. A
+child whose parent is gone, however it died (SIGKILL), stops itself so at once: no orphan goes
+on holding its run folder.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -148,7 +151,8 @@ def _stop_signals_held() -> Iterator[None]:
 
 def _child(target: Callable[[Any], Any], job: Any, send: Connection) -> None:
     """A child's life: SIGTERM and SIGINT raise KeyboardInterrupt (once: a second signal, the
-    parent's forward after a terminal's Ctrl-C reached both, is ignored), the job, its value sent."""
+    parent's forward after a terminal's Ctrl-C reached both, is ignored), the job, its value
+    sent; the parent watched meanwhile (gone, the child stops)."""
 
     def stop(signum: int, frame: Any) -> None:
         for sig in (signal.SIGTERM, signal.SIGINT):
@@ -158,6 +162,7 @@ def _child(target: Callable[[Any], Any], job: Any, send: Connection) -> None:
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, stop)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)  # a spawned child inherits the parent's mask
+    threading.Thread(target=_stop_when_gone, daemon=True, name="parent-watchdog").start()
     try:
         message: tuple[str, Any] = ("done", target(job))
     except KeyboardInterrupt:
@@ -166,5 +171,20 @@ def _child(target: Callable[[Any], Any], job: Any, send: Connection) -> None:
         message = ("lost", " ".join(f"{type(e).__name__}: {e}".split()))
     for sig in (signal.SIGTERM, signal.SIGINT):  # the job is over: a late stop must not cut its message
         signal.signal(sig, signal.SIG_IGN)
-    send.send(message)
-    send.close()
+    try:
+        send.send(message)
+        send.close()
+    except OSError:  # the parent is gone: nobody is waiting for the value (the run's files hold it)
+        pass
+
+
+def _stop_when_gone() -> None:
+    """SIGTERM to this process once its parent is gone, the job then stopping as on the parent's
+    forward. multiprocessing's parent sentinel (a pipe the parent holds open while it keeps this
+    child's process object) ends the moment the parent dies, before anyone reaps it (a polled
+    pid would still answer for a zombie)."""
+    parent = multiprocessing.parent_process()
+    if parent is None:
+        return
+    parent.join()
+    os.kill(os.getpid(), signal.SIGTERM)
