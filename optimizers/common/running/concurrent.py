@@ -84,11 +84,12 @@ def run_in_children(target: Callable[[Any], Any], jobs: Sequence[Any], at_once: 
                 try:
                     kind, value = receive.recv()
                 except EOFError:  # the child died before it could say anything
-                    child.join()
-                    kind, value = "lost", f"its process ended without a result ({_exit_reason(child.exitcode)})"
+                    kind, value = "lost", None
+                del running[i]  # before its pipe is closed: a stop from here on has nothing of it to wait for
                 child.join()
                 receive.close()
-                del running[i]
+                if value is None and kind == "lost":
+                    value = f"its process ended without a result ({_exit_reason(child.exitcode)})"
                 if kind == "interrupted":
                     raise Interrupted(f"job {i} was stopped by a signal")
                 values[i] = value if kind == "done" else Lost(value)
@@ -101,25 +102,29 @@ def run_in_children(target: Callable[[Any], Any], jobs: Sequence[Any], at_once: 
 
 
 def _stop(running: dict[int, tuple[Any, Connection]]) -> None:
-    """SIGTERM to every child still running, then wait for all to end (a second interrupt:
-    SIGKILL to those left, then wait)."""
-    children = [child for child, _ in running.values()]
-    for child in children:
+    """SIGTERM to every child still running, then wait for all to end, reading (and dropping)
+    what they still send, so that none blocks on a full pipe; a second interrupt: SIGKILL to
+    those left, then wait."""
+    for child, _ in running.values():
         _signal(child, signal.SIGTERM)
-    killed = False
-    while True:
+    left, killed = dict(running), False
+    while left:
         try:
-            for child in children:
-                child.join()
-            break
+            ready = wait([receive for _, receive in left.values()])
+            for i, (child, receive) in list(left.items()):
+                if receive not in ready:
+                    continue
+                try:
+                    receive.recv()  # a value sent before the stop: its run's files hold it
+                except (EOFError, OSError):  # the child has ended
+                    child.join()
+                    receive.close()
+                    del left[i]
         except KeyboardInterrupt:
-            if killed:
-                continue
-            killed = True
-            for child in children:
-                _signal(child, signal.SIGKILL)
-    for _, receive in running.values():
-        receive.close()
+            if not killed:
+                killed = True
+                for child, _ in left.values():
+                    _signal(child, signal.SIGKILL)
 
 
 def _signal(child: Any, signum: int) -> None:
