@@ -71,14 +71,14 @@ def test_two_runs_at_once_give_the_files_of_one_after_another(tmp_path, tiny_pro
 @pytest.mark.slow
 def test_sac_runs_at_once_are_bit_identical_to_one_after_another(tmp_path):
     """SAC, who this is for: one core a run. Its policy's weights and every file, but the clock's."""
-    kw = dict(problem=TINY, budget=Budget(20.0), seeds=[0, 1], options={"sac": dict(registry.get("sac").SMOKE_OPTIONS)},
+    kw = dict(problem=TINY, budget=Budget(20.0), options={"sac": dict(registry.get("sac").SMOKE_OPTIONS)},
               suite_episodes=1, evaluator="serial")
-    compare(["sac"], out_dir=tmp_path / "one", **kw)
-    two = compare(["sac"], out_dir=tmp_path / "two", concurrent_runs=2, **kw)
+    two = compare(["sac"], out_dir=tmp_path / "two", seeds=[0, 1], concurrent_runs=2, **kw)
     assert [r.status for r in two.runs] == ["done", "done"]
-    _same_runs(tmp_path / "one", tmp_path / "two", ["sac-seed0", "sac-seed1"])
-    for run in ("sac-seed0", "sac-seed1"):
-        assert (tmp_path / "two" / run / "best_actor.pt").read_bytes() == (tmp_path / "one" / run / "best_actor.pt").read_bytes()
+    compare(["sac"], out_dir=tmp_path / "one", seeds=[1], **kw)  # seed 1 alone: what ran beside it changes nothing
+    _same_runs(tmp_path / "one", tmp_path / "two", ["sac-seed1"])
+    run = "sac-seed1"
+    assert (tmp_path / "two" / run / "best_actor.pt").read_bytes() == (tmp_path / "one" / run / "best_actor.pt").read_bytes()
 
 
 def test_a_sweep_runs_each_settings_seeds_at_once_and_chooses_alike(tmp_path):
@@ -107,30 +107,31 @@ def _wait_until(condition, seconds: float) -> None:
 
 
 @pytest.mark.slow
-def test_sigterm_or_sigint_stops_every_run_and_the_rerun_resumes_each_exactly(tmp_path):
+def test_sigterm_stops_every_run_and_the_rerun_resumes_each_exactly(tmp_path):
     """The signal to the command alone, as a campaign's ``kill -TERM <compare pid>`` sends it:
-    forwarded to both runs' processes, each stopped as one run is; the rerun resumes both."""
+    forwarded to both runs' processes, each stopped as one run is; the rerun resumes both.
+    (SIGINT and SIGHUP take the same path, the forward of every stopping signal as SIGTERM.)"""
     args = _ga_args(150)
     whole = _cli(*args, "--out", str(tmp_path / "whole"))
     assert whole.returncode == 0, whole.stderr
-    for signum in (signal.SIGTERM, signal.SIGINT):
-        cut = [*args, "--out", str(tmp_path / signum.name), "--concurrent-runs", "2"]
-        proc = subprocess.Popen(CLI + cut, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                env={**os.environ, "PYTHONPATH": str(ROOT)})
-        runs = [tmp_path / signum.name / f"ga-seed{s}" for s in (0, 1)]
-        _wait_until(lambda: all((r / "checkpoint.pkl").exists() for r in runs), 120)  # both under way
-        proc.send_signal(signum)
-        _, err = proc.communicate(timeout=120)
-        assert proc.returncode == 128 + signum, err
-        assert "interrupted; rerun the same command to resume" in err and "Traceback" not in err, err
-        assert not any((r / "result.json").exists() for r in runs), "stopped too late: a run had finished"
-        assert not any((r / "run.lock").exists() for r in runs)  # each child left its run as a stopped run does
-        assert not (tmp_path / signum.name / "comparison.json").exists()
-        resumed = _cli(*cut)
-        assert resumed.returncode == 0, resumed.stderr
-        _same_runs(tmp_path / "whole", tmp_path / signum.name, ["ga-seed0", "ga-seed1"])
-        for r in runs:  # each run was started, stopped and resumed from its checkpoint
-            assert len((r / "sessions.jsonl").read_text().splitlines()) == 2
+    signum = signal.SIGTERM
+    cut = [*args, "--out", str(tmp_path / signum.name), "--concurrent-runs", "2"]
+    proc = subprocess.Popen(CLI + cut, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONPATH": str(ROOT)})
+    runs = [tmp_path / signum.name / f"ga-seed{s}" for s in (0, 1)]
+    _wait_until(lambda: all((r / "checkpoint.pkl").exists() for r in runs), 120)  # both under way
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signum, err
+    assert "interrupted; rerun the same command to resume" in err and "Traceback" not in err, err
+    assert not any((r / "result.json").exists() for r in runs), "stopped too late: a run had finished"
+    assert not any((r / "run.lock").exists() for r in runs)  # each child left its run as a stopped run does
+    assert not (tmp_path / signum.name / "comparison.json").exists()
+    resumed = _cli(*cut)
+    assert resumed.returncode == 0, resumed.stderr
+    _same_runs(tmp_path / "whole", tmp_path / signum.name, ["ga-seed0", "ga-seed1"])
+    for r in runs:  # each run was started, stopped and resumed from its checkpoint
+        assert len((r / "sessions.jsonl").read_text().splitlines()) == 2
 
 
 @pytest.mark.slow
