@@ -50,7 +50,7 @@ mv $V2/tuned.toml.tmp $V2/tuned.toml
 
 "$PY" $V2/reuse_runs.py compare experiments/paper-budget $V2 $V2/tuned.toml ga:integral cma ppo --seeds 0 1 2 || exit 1
 step go $V2 "${HC[@]}" compare ga:integral cma ppo --budget paper --seeds 5 --config experiments/paper-budget-v2/tuned.toml --out experiments/paper-budget-v2 \
-    --no-progress ${EXTRA[@]+"${EXTRA[@]}"}
+    --concurrent-runs 2 --no-progress ${EXTRA[@]+"${EXTRA[@]}"}
 # Every best replayed in the MuJoCo twin (transfer.md, each summary's MuJoCo column), once every
 # run is finished and evaluated: issue 46 item 3, as experiments/paper-budget/transfer.md.
 if [ -f "$V2/.step-done" ]; then

@@ -73,10 +73,10 @@ step stop "$SE/sweep-cma" "${HC[@]}" sweep cma --grid 'sigma0=[0.3,0.15,0.6]' --
     ${INTO[@]+"${INTO[@]}"} --no-progress ${EXTRA[@]+"${EXTRA[@]}"}
 into "$SE/sweep-ppo"
 step stop "$SE/sweep-ppo" "${HC[@]}" sweep ppo --grid 'learning_rate=[0.00025,0.000125,0.0005]' --grid 'reward_energy_weight=[0.0001,5e-05,0.0002]' --extend 'learning_rate=[1.5625e-05,0.002]' --extend 'reward_energy_weight=[1.25e-05,0.0064]' --coordinate --budget 12000 --seeds 2 --out experiments/sample-efficiency/sweep-ppo \
-    ${INTO[@]+"${INTO[@]}"} --no-progress ${EXTRA[@]+"${EXTRA[@]}"}
+    ${INTO[@]+"${INTO[@]}"} --concurrent-runs 2 --no-progress ${EXTRA[@]+"${EXTRA[@]}"}
 into "$SE/sweep-sac"
 step stop "$SE/sweep-sac" "${HC[@]}" sweep sac --grid 'learning_rate=[0.0003,0.00015,0.0006]' --grid 'reward_energy_weight=[0.0001,5e-05,0.0002]' --extend 'learning_rate=[1.875e-05,0.0012]' --extend 'reward_energy_weight=[1.25e-05,0.0064]' --coordinate --budget 12000 --seeds 2 --out experiments/sample-efficiency/sweep-sac \
-    ${INTO[@]+"${INTO[@]}"} --no-progress ${EXTRA[@]+"${EXTRA[@]}"}
+    ${INTO[@]+"${INTO[@]}"} --concurrent-runs 2 --no-progress ${EXTRA[@]+"${EXTRA[@]}"}
 
 # The sweeps' choices, written anew each time (instant) and only whole.
 "$PY" -m optimizers.common.running.sweep "$SE/sweep-ga/sweep.json" "$SE/sweep-cma/sweep.json" \
@@ -85,7 +85,7 @@ mv "$SE/tuned.toml.tmp" "$SE/tuned.toml"
 
 into "$SE" "$SE/tuned.toml"
 step go "$SE" "${HC[@]}" compare ga:integral cma ppo sac --budget 12000 --seeds 5 --config experiments/sample-efficiency/tuned.toml --out experiments/sample-efficiency \
-    ${INTO[@]+"${INTO[@]}"} --no-progress ${EXTRA[@]+"${EXTRA[@]}"}
+    ${INTO[@]+"${INTO[@]}"} --concurrent-runs 2 --no-progress ${EXTRA[@]+"${EXTRA[@]}"}
 # The transfer only once every run is finished (the comparison's step done), so no best is missed.
 if [ -f "$SE/.step-done" ]; then
     step go "$SE/.steps/transfer" "${HC[@]}" transfer "$SE" --engine mujoco
