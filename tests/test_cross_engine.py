@@ -195,10 +195,12 @@ RUN = ("run", "cma", "--problem", "cross-engine", "--budget", 8, "--evaluator", 
 @pytest.mark.parametrize("env_kw, says", [
     ("engine=mujoco", "plays every world in each of pybullet, mujoco: drop the env keyword engine='mujoco'"),
     ("render_mode=human", "needs env keywords every engine has (pybullet, mujoco); engine 'mujoco' refuses"),
+    ("colour=3", "'colour': 3}: HumanoidCrawlBodyEnv.__init__() got an unexpected keyword argument 'colour'"),
 ])
 def test_an_env_keyword_one_engine_lacks_ends_in_one_line(tmp_path, env_kw, says):
     out = _cli(*RUN, "--env-kw", env_kw, "--out", tmp_path / "r")
     assert out.returncode == 2 and out.stderr.count("\n") == 1 and says in out.stderr, out.stderr
+    assert "environment creator" not in out.stderr  # no engine has it: named once, not as one engine's lack
     assert not (tmp_path / "r").exists()
 
 

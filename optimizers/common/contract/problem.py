@@ -169,7 +169,10 @@ class Problem:
                 except ImportError as e:  # the twin's says how to install it
                     raise ValueError(f"the cross-engine problem needs every engine of {', '.join(self.engines)}, "
                                      f"and {engine!r} is not installed: {e}") from None
-                except (TypeError, ValueError, RuntimeError) as e:
+                except TypeError as e:  # a keyword no engine has: the body's own __init__ refused it
+                    raise ValueError(f"bad environment keywords {dict(self.env_kwargs)}: {_keyword_refusal(e)}") \
+                        from None
+                except (ValueError, RuntimeError) as e:
                     first = " ".join(str(e).split())
                     raise ValueError(f"the cross-engine problem needs env keywords every engine has "
                                      f"({', '.join(self.engines)}); engine {engine!r} refuses "
@@ -178,7 +181,7 @@ class Problem:
         try:
             self.make_env().close()
         except TypeError as e:
-            raise ValueError(f"bad environment keywords {dict(self.env_kwargs)}: {e}") from None
+            raise ValueError(f"bad environment keywords {dict(self.env_kwargs)}: {_keyword_refusal(e)}") from None
 
     @property
     def worlds(self) -> int:
@@ -406,3 +409,10 @@ class EpisodeResult:
         if not d["reason"]:
             del d["reason"]
         return d
+
+
+def _keyword_refusal(error: TypeError) -> str:
+    """The env's refusal of a keyword in one line, without what Gymnasium's registry appends
+    (`... was raised from the environment creator for ID with kwargs (...)`, the keywords again)."""
+    return " ".join(str(error).split()).split(" was raised from the environment creator")[0]
+
