@@ -22,6 +22,8 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from optimizers.common.storage.results import write_bytes
+
 ROOT = Path(__file__).resolve().parent.parent
 EXPERIMENTS = ROOT / "experiments"
 RESULTS = ROOT / "docs" / "results"
@@ -244,10 +246,7 @@ def main(argv: list[str] | None = None) -> int:
         if not path.exists() or path.read_bytes() != data:
             stale.append(path)
             if not args.check:
-                path.parent.mkdir(parents=True, exist_ok=True)
-                partial = path.with_name(path.name + ".tmp")
-                partial.write_bytes(data)
-                partial.replace(path)  # atomic: a reader sees the old page or the new one
+                write_bytes(path, data)  # atomic: a reader sees the old page or the new one
     known = set(outputs)
     for path in sorted((RESULTS / "media").rglob("*")) if (RESULTS / "media").is_dir() else []:
         if path.is_file() and path not in known:  # a figure its campaign no longer names

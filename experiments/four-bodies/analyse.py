@@ -32,6 +32,7 @@ from humanoid_crawl_env import MOTOR_NAMES
 from humanoid_crawl_env.body_env import CONTACT_GROUPS, OBS_SIZE
 from humanoid_crawl_env.human_strength import HUMAN_PEAK_TORQUES
 from optimizers.common import OpenLoopController, load_controller
+from optimizers.common.storage.results import write_text
 
 BODIES = ("paper", "human", "human-springs", "muscles")
 """The four bodies, in the README's order (each a folder of runs)."""
@@ -121,8 +122,8 @@ def main(folder: str) -> None:
     counts = {body: sum(r["human_like"] for r in runs) for body, runs in rows.items()}
     lines += ["", "human-like bests per body: " + ", ".join(f"{b} {n} of {len(rows[b])}" for b, n in counts.items()),
               "", *reading(counts, {body: len(runs) for body, runs in rows.items()})]
-    write_atomically(root / "bodies.json", json.dumps(rows, indent=1) + "\n")
-    write_atomically(root / "bodies.md", "\n".join(lines) + "\n")
+    write_text(root / "bodies.json", json.dumps(rows, indent=1) + "\n")
+    write_text(root / "bodies.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
@@ -141,12 +142,6 @@ def reading(counts: dict[str, int], runs: dict[str, int]) -> list[str]:
                    f"{runs.get('paper', 0)}; the rule: at least {MORE_HUMAN_LIKE} and more than `paper`'s)")
     return out
 
-
-def write_atomically(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a file beside it, so a reader sees the old file or the new."""
-    partial = path.with_name(path.name + ".tmp")
-    partial.write_text(text)
-    partial.replace(path)
 
 
 if __name__ == "__main__":

@@ -336,10 +336,12 @@ def _run_concurrently(plans: list[Plan], out_dir: Path, problem: Problem, protoc
     from tqdm.auto import tqdm
 
     workers = where["workers"] if where["workers"] is not None else max(1, default_workers() // concurrent_runs)
-    folders = list(dict.fromkeys(run_folder_name(p.spec) for p in plans))
-    first = {name: next(p for p in plans if run_folder_name(p.spec) == name) for name in folders}
-    jobs = [{"spec": _spec_data(first[name].spec), "doc": first[name].doc, "run_dir": str(out_dir / name),
-             "problem": problem.to_dict(), "protocol": protocol, **where, "workers": workers} for name in folders]
+    first: dict[str, Plan] = {}
+    for p in plans:
+        first.setdefault(run_folder_name(p.spec), p)
+    folders = list(first)
+    jobs = [{"spec": first[name].spec, "doc": first[name].doc, "run_dir": str(out_dir / name),
+             "problem": problem, "protocol": protocol, **where, "workers": workers} for name in folders]
     with tqdm(total=len(jobs), desc="runs", disable=not progress, dynamic_ncols=True) as bar:
         values = run_in_children(_child_run, jobs, concurrent_runs, on_finished=lambda i: bar.update(1))
     outcome: dict[str, tuple[RunResult, dict[str, Any] | None]] = {}
@@ -357,22 +359,12 @@ def _run_concurrently(plans: list[Plan], out_dir: Path, problem: Problem, protoc
     return runs, final
 
 
-def _spec_data(spec: RunSpec) -> dict[str, Any]:
-    """A run's spec as plain data, for a child process to plan it again (its optimiser found by name)."""
-    return {"optimizer": spec.optimizer, "problem": spec.problem.to_dict(), "sim_seconds": spec.budget.sim_seconds,
-            "budget_preset": spec.budget.preset, "seed": spec.seed, "preset": spec.preset,
-            "options": dict(spec.options)}
-
-
 def _child_run(job: dict[str, Any]) -> dict[str, Any]:
-    """In a child process: plan the run again from its data (the same ``run.json`` as the
-    parent's, or it is refused), open its own evaluator, :func:`_run_and_evaluate`, and return
-    its result (as ``result.json`` holds it) and final evaluation (or None)."""
-    data = job["spec"]
-    spec = RunSpec(data["optimizer"], Problem.from_dict(data["problem"]), Budget(data["sim_seconds"], data["budget_preset"]),
-                   data["seed"], data["preset"], data["options"])
-    run_dir = Path(job["run_dir"])
-    problem = Problem.from_dict(job["problem"])
+    """In a child process: plan the run again from its spec, plain data whose optimiser is found
+    by name (the same ``run.json`` as the parent's, or it is refused), open its own evaluator,
+    :func:`_run_and_evaluate`, and return its result (as ``result.json`` holds it) and final
+    evaluation (or None)."""
+    spec, problem, run_dir = job["spec"], job["problem"], Path(job["run_dir"])
     p = plan(spec)
     if jsonable(p.doc) != jsonable(job["doc"]):
         raise RunRefused(f"run {run_dir.name}: its process planned another run than the comparison's (an optimiser "
