@@ -134,50 +134,55 @@ def test_sigterm_stops_every_run_and_the_rerun_resumes_each_exactly(tmp_path):
         assert len((r / "sessions.jsonl").read_text().splitlines()) == 2
 
 
+def _lock_holder(run: Path) -> int | None:
+    """The pid in a run's lock once its process holds it and has checkpointed, else None."""
+    lock = run / "run.lock"
+    try:
+        text = lock.read_text().strip() if (run / "checkpoint.pkl").exists() else ""
+    except FileNotFoundError:
+        return None
+    return int(text) if text else None
+
+
 @pytest.mark.slow
-def test_a_run_whose_process_dies_fails_alone_and_its_rerun_finishes_it(tmp_path):
-    """SIGKILL to one run's process (the kernel's answer to memory running out): that run is
-    marked failed in one line, the other finishes, and the same command finishes the first."""
+def test_a_killed_run_fails_alone_a_killed_command_stops_its_runs_and_reruns_finish(tmp_path):
+    """Two SIGKILLs, one after the other, and nothing is lost:
+
+    1. to one run's process (the kernel's answer to memory running out): that run is marked
+       failed in one line, the other finishes;
+    2. to the command alone (no forward), while the rerun resumes the failed run: the run's
+       process stops itself within seconds, as on SIGTERM, its folder unlocked;
+    3. the same command once more finishes it.
+    """
     args = [*_ga_args(150), "--out", str(tmp_path / "c"), "--concurrent-runs", "2"]
-    proc = subprocess.Popen(CLI + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "PYTHONPATH": str(ROOT)})
-    lock = tmp_path / "c" / "ga-seed0" / "run.lock"
-    _wait_until(lambda: (tmp_path / "c" / "ga-seed0" / "checkpoint.pkl").exists() and lock.exists()
-                and lock.read_text().strip(), 120)
-    child = int(lock.read_text())  # the process that holds the run: a child, not the command
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    first, second = (tmp_path / "c" / f"ga-seed{s}" for s in (0, 1))
+    proc = subprocess.Popen(CLI + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    _wait_until(lambda: _lock_holder(first) is not None, 120)
+    child = _lock_holder(first)  # the process that holds the run: a child, not the command
     assert child != proc.pid
     os.kill(child, signal.SIGKILL)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 1, err
     assert "run ga-seed0 failed: RuntimeError: its process ended without a result (killed by SIGKILL)" \
         in err and "1 run(s) failed: ga-seed0" in err
-    assert json.loads((tmp_path / "c" / "ga-seed1" / "result.json").read_text())["status"] == "done"
-    again = _cli(*args)
-    assert again.returncode == 0, again.stderr
-    assert json.loads((tmp_path / "c" / "ga-seed0" / "result.json").read_text())["status"] == "done"
-    assert not (tmp_path / "c" / "ga-seed0" / "failed.txt").exists()
+    assert json.loads((second / "result.json").read_text())["status"] == "done"
+    status = lambda: json.loads((first / "result.json").read_text())["status"]  # noqa: E731
+    assert status() == "failed"
 
-
-@pytest.mark.slow
-def test_the_runs_stop_when_the_command_is_killed_and_the_rerun_finishes_them(tmp_path):
-    """SIGKILL of the command alone (no forward): each run's process stops itself within
-    seconds, as on SIGTERM (its folder unlocked), and the same command finishes both."""
-    args = [*_ga_args(150), "--out", str(tmp_path / "c"), "--concurrent-runs", "2"]
-    proc = subprocess.Popen(CLI + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "PYTHONPATH": str(ROOT)})
-    runs = [tmp_path / "c" / f"ga-seed{s}" for s in (0, 1)]
-    _wait_until(lambda: all((r / "checkpoint.pkl").exists() and (r / "run.lock").exists()
-                            and (r / "run.lock").read_text().strip() for r in runs), 120)
-    children = [int((r / "run.lock").read_text()) for r in runs]
+    proc = subprocess.Popen(CLI + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    _wait_until(lambda: _lock_holder(first) not in (None, child), 120)  # the rerun's own process holds it
+    child = _lock_holder(first)
     proc.kill()
     proc.communicate(timeout=60)
-    _wait_until(lambda: not any((r / "run.lock").exists() for r in runs), 30)  # each left its run as a stopped one
-    for pid in children:
-        _wait_until(lambda: not Path(f"/proc/{pid}").exists() or "zombie" in Path(f"/proc/{pid}/status").read_text(), 30)
-    assert not any((r / "result.json").exists() for r in runs), "killed too late: a run had finished"
+    _wait_until(lambda: not (first / "run.lock").exists(), 30)  # it left its run as a stopped one
+    _wait_until(lambda: not Path(f"/proc/{child}").exists() or "zombie" in Path(f"/proc/{child}/status").read_text(), 30)
+    assert status() == "failed", "killed too late: the run had finished"
+
     again = _cli(*args)
     assert again.returncode == 0, again.stderr
-    assert all(json.loads((r / "result.json").read_text())["status"] == "done" for r in runs)
+    assert all(json.loads((r / "result.json").read_text())["status"] == "done" for r in (first, second))
+    assert not (first / "failed.txt").exists()
 
 
 @pytest.mark.parametrize("value", ["0", "x", "-1", "1.5"])
