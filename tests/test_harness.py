@@ -158,6 +158,27 @@ def test_compare_marks_a_failing_plugin_and_goes_on(tmp_path, tiny_problem, caps
     assert (tmp_path / "curves.png").read_bytes()[:4] == b"\x89PNG"
 
 
+def test_a_run_refused_before_it_claimed_its_folder_fails_alone_and_is_reported(tmp_path, tiny_problem, capsys):
+    """A run folder held by another command (its run.lock locked, no run.json yet): that run is
+    refused in one line, the others finish, and the comparison's report shows all of them."""
+    import fcntl
+
+    (tmp_path / "random_search-seed0").mkdir()
+    held = os.open(tmp_path / "random_search-seed0" / "run.lock", os.O_RDWR | os.O_CREAT)
+    try:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        os.write(held, b"4242\n")
+        result = compare(["random_search"], tiny_problem, Budget(8.0), seeds=[0, 1], out_dir=tmp_path,
+                         options={"random_search": {"batch_size": 4}}, evaluator="serial", suite_episodes=1)
+    finally:
+        os.close(held)
+    assert [r.status for r in result.runs] == ["failed", "done"]
+    assert "run random_search-seed0 refused: run folder" in capsys.readouterr().err
+    assert "| random_search | 2 (1) |" in (tmp_path / "summary.md").read_text()
+    page = (tmp_path / "report.html").read_text()
+    assert "random_search-seed0" in page and "is in use by process 4242" in page
+
+
 def test_compare_rerun_reuses_finished_runs(tmp_path, tiny_problem):
     kw = dict(problem=tiny_problem, budget=Budget(8.0), seeds=[0], out_dir=tmp_path,
               options={"random_search": {"batch_size": 4}}, evaluator="serial", suite_episodes=1)

@@ -151,7 +151,9 @@ def report_context(comparison: Comparison, rows: Sequence[dict[str, Any]], title
                    gaits: bool = True, allow_env_ids: tuple[str, ...] = ()) -> dict[str, Any]:
     """Everything the template shows, as plain data (strings and numbers)."""
     out = comparison.out_dir
-    specs = {r.run_dir.name: read_run_spec(r.run_dir) for r in comparison.runs}
+    # a run refused before it claimed its folder (one in use by another command) has no run.json
+    specs = {r.run_dir.name: read_run_spec(r.run_dir) if exists(r.run_dir / "run.json") else {}
+             for r in comparison.runs}
     first = next((s for s in specs.values() if s), {})
     media = out / MEDIA_DIR
     best_gaits = []
