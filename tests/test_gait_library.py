@@ -15,7 +15,7 @@ from humanoid_crawl_env import ENV_ID
 from optimizers.common import Budget
 from optimizers.library import (LeadIn, LibrarySettings, evolve_library, load_library, measure_cycles,
                                 save_library)
-from optimizers.library.evolution import GA_DEFAULTS
+from optimizers.library.evolution import GA_DEFAULTS, gait_seed
 
 TINY = {"population_size": 4, "survivors": 2, "offspring_per_survivor": 1}
 """A GA of 4: one generation of each gait fits the tiny budgets below."""
@@ -54,6 +54,15 @@ def test_the_same_seed_evolves_the_same_library_and_it_survives_its_file(library
     assert doc["format"] == "humanoid-crawl gait library" and doc["format_version"] == 2
     assert doc["body"]["actuation"] == "torque" and doc["body"]["joint_strength"] == [50.0] * 20  # §2.1's motors
     assert load_library(tmp_path / "library.json").to_dict() == library.to_dict()
+
+
+def test_no_two_gaits_of_a_campaigns_libraries_share_their_optimisers_seed():
+    """Libraries of seeds 0 to 4 (a verdict's five), four gaits each: twenty distinct seeds, so
+    that no gait starts from the population of another library's gait (seed + index did: library
+    1's first gait was library 0's second gait's start) and the libraries are independent samples."""
+    seeds = [gait_seed(seed, i) for seed in range(5) for i in range(4)]
+    assert len(set(seeds)) == len(seeds)
+    assert seeds == [gait_seed(seed, i) for seed in range(5) for i in range(4)]  # and the same every time
 
 
 def test_a_lead_in_plays_the_lead_then_the_gait_on_one_clock(library):

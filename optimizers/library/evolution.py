@@ -190,6 +190,14 @@ def measure_library(library: GaitLibrary, settings: LibrarySettings) -> float:
     return spent
 
 
+def gait_seed(seed: int, index: int) -> int:
+    """The optimiser's seed for a library's ``index``-th gait: a 32-bit draw of NumPy's
+    ``SeedSequence([seed, index])``, so that no gait of one library starts from the population
+    and random stream of another library's gait (``seed + index`` gave library 1's first gait
+    library 0's second gait's start), and libraries of different seeds are independent samples."""
+    return int(np.random.SeedSequence([seed, index]).generate_state(1)[0])
+
+
 def evolve_library(settings: LibrarySettings, progress: Callable[[str], None] | None = None) -> GaitLibrary:
     """One gait per command of ``settings`` (module docstring), measured; deterministic for a seed."""
     first = _problem(settings, settings.commands[0], START_SECONDS)
@@ -198,7 +206,8 @@ def evolve_library(settings: LibrarySettings, progress: Callable[[str], None] | 
     with make_evaluator(settings.evaluator, first, settings.workers) as evaluator:
         for i, command in enumerate(settings.commands):
             leads = [g.controller for g in gaits]
-            controller, fitness, spent = evolve_gait(settings, command, leads, evaluator, settings.seed + i, progress)
+            controller, fitness, spent = evolve_gait(settings, command, leads, evaluator, gait_seed(settings.seed, i),
+                                                     progress)
             gaits.append(Gait(command, controller, [g.command for g in gaits] or ["standing"], fitness, spent))
     library = GaitLibrary(gaits, dict(settings.env_kwargs), CYCLE_SECONDS,
                           {"name": settings.optimizer, "options": dict(settings.options)}, settings.seed)
