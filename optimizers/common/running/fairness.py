@@ -166,7 +166,7 @@ CAMPAIGNS: dict[str, Campaign] = {
         "the comparison's own budget: a setting's worth depends on the budget it is given (SAC's learning rate "
         "decays to 0 over it; CMA-ES's step size and the GA's mutation trade exploration for generations), and the "
         "comparison asks what each method reaches at 12,000 s, so it is tuned for 12,000 s; quick (30,000 s) "
-        "would also cost SAC 3.3 hours a sweep run instead of 1.3"),
+        "would also cost SAC 5.2 hours a sweep run instead of 2.1 at the slowest SAC rate measured here"),
 }
 """The campaigns tuned by the rule, by name: paper-budget-v2 tunes exactly its three methods at
 ``quick``; sample-efficiency (issue 47) its four at its own 12,000 simulated s."""
