@@ -7,22 +7,26 @@
 #     bash experiments/robust-paper-scale/run.sh                     # on this machine
 #     bash experiments/robust-paper-scale/run.sh --trust-checkpoint  # on another (see experiments/README.md)
 #
-# Stop it with SIGTERM or Ctrl-C: the run being made writes its checkpoint first.
-#   1. the committed flat paper-budget runs' bests (experiments/paper-budget: ga:integral and cma,
-#      seeds 0 to 2) copied into flat-mujoco/ (their files, not their checkpoints; the committed
-#      folder is left as it is) and replayed in MuJoCo with the whole robustness suite
-#      (`transfer --suite-episodes 10`), one step a run;
-#   2. the robust problem: ga:integral, ga:sensory, cma, 3 seeds, the paper budget (robust.toml);
-#   3. its bests replayed in MuJoCo with the suite, as in 1;
-#   4. the cross-engine problem: ga:integral, ga:sensory, 3 seeds, the paper budget
+# Stop it with SIGTERM or Ctrl-C: the run being made writes its checkpoint first. A run folder is
+# finished when its result.json says done and its final.json is written; each is taken on as soon
+# as it is, so one run that fails (and is tried again by the next call) holds up no other.
+#   1. each finished flat run of experiments/paper-budget-v2 (ga:integral and cma, seeds 0 to 4,
+#      made by that campaign, which this one is queued after) copied into flat-mujoco/ (its files,
+#      not its checkpoint; the folder is left as it is; a copy is made again if its source's files
+#      change) and replayed in MuJoCo with the whole robustness suite (`transfer --suite-episodes
+#      10`), one step a run; a flat run not finished yet is named as missing in verdict.md;
+#   2. the robust problem: ga:integral, ga:sensory, cma, 5 seeds (0 to 4), the paper budget
+#      (robust.toml);
+#   3. each of its finished runs replayed in MuJoCo with the suite, as in 1, one step a run;
+#   4. the cross-engine problem: ga:integral, ga:sensory, 5 seeds, the paper budget
 #      (cross-engine.toml); its final evaluations hold both engines' suites already;
 #   5. verdict.md (verdict.py: the six rows stated in the README, exact two-sided permutation
 #      tests, Holm's correction over them), written anew each time from the runs' files;
-#   6. survivor.md and survivor.png (survivor.py): the gait of the highest lower engine's robust
-#      fitness, its strip in each engine and its suite table (two trials, seconds).
+#   6. survivor.md and survivor.png (survivor.py): the moonshot's gait, its strip in each engine
+#      and its suite table (two trials, seconds).
 # Arguments go to both compares (flags win over the TOML files): e.g. `--workers 2`. For a dry run
-# of the whole pipeline at a toy size into another folder (not the campaign; about 6 minutes):
-#     OUT=/tmp/rps SUITE_EPISODES=1 bash experiments/robust-paper-scale/run.sh --budget 480 --seeds 1 \
+# of the whole pipeline at a toy size into another folder (not the campaign; about 10 minutes):
+#     OUT=/tmp/rps SUITE_EPISODES=1 bash experiments/robust-paper-scale/run.sh --budget 480 --seeds 2 \
 #         --episode-seconds 4 --option ga:integral.population_size=4 --option ga:integral.survivors=2 \
 #         --option ga:integral.offspring_per_survivor=1 --option ga:sensory.population_size=4 \
 #         --option ga:sensory.survivors=2 --option ga:sensory.offspring_per_survivor=1
@@ -35,7 +39,7 @@ PY=${PYTHON:-.venv/bin/python}
 HC=("$PY" -m optimizers.common.cli)
 HERE=experiments/robust-paper-scale
 OUT=${OUT:-$HERE}
-FLAT=${FLAT:-experiments/paper-budget}
+FLAT=${FLAT:-experiments/paper-budget-v2}
 SUITE_EPISODES=${SUITE_EPISODES:-10}
 EXTRA=("$@")
 
@@ -46,30 +50,41 @@ source experiments/campaign_steps.sh  # step stop|go DIR COMMAND...
     echo "$CAMPAIGN: MuJoCo is not installed (pip install 'humanoid-crawl[mujoco]'): the campaign needs both engines" >&2
     exit 1
 }
-mkdir -p "$OUT/flat-mujoco" "$OUT/.steps/robust-mujoco" || exit 1
+mkdir -p "$OUT/flat-mujoco" || exit 1
+
+# Whether run folder $1 is finished: its result.json says done and its final.json is written.
+finished() {
+    [ -f "$1/final.json" ] && "$PY" -c 'import json, sys; sys.exit(json.load(open(sys.argv[1])).get("status") != "done")' \
+        "$1/result.json" 2>/dev/null
+}
 
 # 1. The flat runs' bests in MuJoCo, suite included, from copies of their files.
-[ -f "$FLAT/comparison.json" ] && cp -n "$FLAT/comparison.json" "$OUT/flat-mujoco/"
+if [ -f "$FLAT/comparison.json" ] && ! cmp -s "$FLAT/comparison.json" "$OUT/flat-mujoco/comparison.json"; then
+    cp "$FLAT/comparison.json" "$OUT/flat-mujoco/" || exit 1
+fi
 for src in "$FLAT"/ga-integral-seed* "$FLAT"/cma-seed*; do
-    [ -f "$src/result.json" ] || continue
+    finished "$src" || continue  # not yet: verdict.md names it
     dst=$OUT/flat-mujoco/$(basename "$src")
-    if [ ! -f "$dst/best.json" ]; then
-        mkdir -p "$dst.tmp" || exit 1
-        for f in run.json best.json result.json final.json curve.jsonl sessions.jsonl; do
-            [ -f "$src/$f" ] && cp "$src/$f" "$dst.tmp/"
-        done
-        rm -rf "$dst" && mv "$dst.tmp" "$dst" || exit 1
-    fi
+    for f in run.json best.json result.json final.json; do
+        if ! cmp -s "$src/$f" "$dst/$f"; then  # new, or its source made again: copied anew, replayed anew
+            rm -rf "$dst.tmp" && mkdir -p "$dst.tmp" || exit 1
+            for g in run.json best.json result.json final.json curve.jsonl sessions.jsonl; do
+                if [ -f "$src/$g" ]; then cp "$src/$g" "$dst.tmp/" || exit 1; fi
+            done
+            rm -rf "$dst" && mv "$dst.tmp" "$dst" || exit 1
+            break
+        fi
+    done
     step go "$dst" "${HC[@]}" transfer "$dst" --engine mujoco --suite-episodes "$SUITE_EPISODES" --evaluator process
 done
 
-# 2. and 3. The robust problem, then its bests in MuJoCo, suite included.
+# 2. and 3. The robust problem, then each of its finished runs' bests in MuJoCo, suite included.
 step go "$OUT/robust" "${HC[@]}" compare --config $HERE/robust.toml --out "$OUT/robust" --suite-episodes "$SUITE_EPISODES" \
     --no-progress ${EXTRA[@]+"${EXTRA[@]}"}
-if [ -f "$OUT/robust/.step-done" ]; then  # only once every run is finished and evaluated
-    step go "$OUT/.steps/robust-mujoco" "${HC[@]}" transfer "$OUT/robust" --engine mujoco \
-        --suite-episodes "$SUITE_EPISODES" --evaluator process
-fi
+for run in "$OUT"/robust/*-seed*; do
+    finished "$run" || continue  # failed or unfinished: tried again by the compare above on the next call
+    step go "$run" "${HC[@]}" transfer "$run" --engine mujoco --suite-episodes "$SUITE_EPISODES" --evaluator process
+done
 
 # 4. The cross-engine problem.
 step go "$OUT/cross-engine" "${HC[@]}" compare --config $HERE/cross-engine.toml --out "$OUT/cross-engine" \

@@ -1,19 +1,23 @@
-"""What a surviving gait looks like (issue 51, item 4): the campaign's best gait by robust
-fitness, a strip of it in each engine side by side, and its suite table.
+"""What a surviving gait looks like (issue 51, item 4): the moonshot's gait (``verdict.py``), a
+strip of it in each engine side by side, and its suite table.
 
     python experiments/robust-paper-scale/survivor.py            # from the repository's root
     python experiments/robust-paper-scale/survivor.py --flat F --flat-mujoco M --robust R --cross C --out DIR
 
-It reads the gaits ``verdict.py`` reads (every measured run of the three folders, each with the
-robustness suite in both engines; of any method there, not only the verdict's) and writes ``survivor.md`` and ``survivor.png`` into ``--out`` (default:
-this folder). Unlike ``verdict.py`` it simulates: two trials, one in each engine, to draw them.
+It reads the gaits ``verdict.py`` reads (every finished run of the three folders, of any method
+there, not only the verdict's; a candidate has the robustness suite in both engines) and writes
+``survivor.md`` and ``survivor.png`` into ``--out`` (default: this folder). Unlike ``verdict.py``
+it simulates: two trials, one in each engine, to draw them.
 
-**Which gait.** The highest *lower engine's* robust fitness: for each gait the lesser of its
-robust fitness in PyBullet and in MuJoCo (the suite's median over its eight varied conditions),
-so the gait chosen is the one that walks best in whichever engine treats it worse. The issue
-asks what a gait that survives looks like; a gait robust in one engine only does not survive the
-change of engine, and ranking by PyBullet's number alone would pick it. Ties keep the first in
-the groups' order (flat, robust, cross-engine; seeds ascending).
+**Which gait**: the moonshot's, by the one rule ``verdict.py`` reports it by
+(:func:`verdict.moonshot_gait`): of the gaits that walk in both engines (robust fitness in each at
+least the floor, :data:`verdict.FLOOR_FRACTION` of the flat ``ga:integral`` runs' median nominal
+fitness), the one that keeps the most of its nominal efficiency in its worse engine (the
+lower engine's robust fitness / its PyBullet nominal fitness); if none walks, the one of the
+highest lower engine's robust fitness, said to be below the floor. The issue asks what a gait
+that survives looks like: one that walks in whichever engine treats it worse, and keeps its
+walk across the suite's worlds and the change of engine; a gait robust in one engine only, or
+one that keeps its fitness only because it had little, is not it.
 
 **The strips.** Its best.json replayed on its problem's nominal world (``replay --nominal``: the
 suite's ``nominal`` condition, the paper's exact start on the flat plane, where the robust
@@ -26,7 +30,6 @@ trial the table scores.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import tempfile
 from collections.abc import Sequence
@@ -39,23 +42,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from optimizers.common.gaits.replay import replay, write_png  # noqa: E402
 from optimizers.common.storage.results import write_text  # noqa: E402
 from optimizers.common.trials.robustness import CONDITIONS  # noqa: E402
-from verdict import HERE, Gait, add_folder_arguments, campaign_gaits  # noqa: E402
+from verdict import (ENGINES, HERE, MOONSHOT, Gait, add_folder_arguments, campaign_gaits, floor_of,  # noqa: E402
+                     moonshot_gait)
 
-ENGINES = ("pybullet", "mujoco")
 STRIP_FRAMES = 6
 """Frames a strip, start to end (the report's and ``replay --strip``'s default)."""
-
-
-def survivor(groups: dict[str, dict[str, list[Gait]]]) -> tuple[str, str, Gait] | None:
-    """(group, method, gait) of the highest lower engine's robust fitness; None without a gait."""
-    best: tuple[str, str, Gait] | None = None
-    for group, methods in groups.items():
-        for method, found in methods.items():
-            for g in found:
-                score = min(g.robust[e] for e in ENGINES)
-                if math.isfinite(score) and (best is None or score > min(best[2].robust[e] for e in ENGINES)):
-                    best = (group, method, g)
-    return best
 
 
 def _cell(condition: dict) -> str:
@@ -65,15 +56,22 @@ def _cell(condition: dict) -> str:
     return text + (f" ({condition['diverged']} diverged)" if condition.get("diverged") else "")
 
 
-def survivor_markdown(group: str, method: str, g: Gait, png: str, seen: dict[str, dict]) -> str:
+def survivor_markdown(group: str, method: str, g: Gait, png: str, seen: dict[str, dict], floor: float) -> str:
     """The page: which gait and why, the strips, its suite table in both engines."""
-    lower = min(g.robust[e] for e in ENGINES)
-    lines = [f"# The surviving gait: {group} `{method}`, {g.run}", "",
+    lower = g.lower
+    why = (f"the moonshot's measure, the lower engine's robust fitness over the PyBullet nominal one, "
+           f"{g.survival:.3f} against its {MOONSHOT:g}, the highest of the gaits that walk in both engines (robust "
+           f"fitness in each at least the floor, {floor:.4g})") if g.walks(floor) else (
+        f"no gait walks in both engines (robust fitness in each at least the floor, "
+        + (f"{floor:.4g}" if floor == floor else "not known yet: no flat `ga:integral` run")
+        + f"): this is the one of the highest lower engine's robust fitness, below the floor; its moonshot "
+        f"measure {g.survival:.3f}")
+    title = "The surviving gait" if g.walks(floor) else "No gait walks in both engines; the nearest"
+    lines = [f"# {title}: {group} `{method}`, {g.run}", "",
              "Written by `python experiments/robust-paper-scale/survivor.py` from the runs' files (README, "
-             "*Files*): the campaign's gait of the highest lower engine's robust fitness, "
-             f"{lower:.4g} (PyBullet {g.robust['pybullet']:.4g}, MuJoCo {g.robust['mujoco']:.4g}; transfer "
-             f"retention both ways {g.both_ways:.3f}; the moonshot's measure, the lower engine's robust fitness "
-             f"over the PyBullet nominal one, {g.survival:.3f}, against its 0.9).", "",
+             f"*Files*), the moonshot's gait: {why}. Lower engine's robust fitness {lower:.4g} (PyBullet "
+             f"{g.robust['pybullet']:.4g}, MuJoCo {g.robust['mujoco']:.4g}); transfer retention both ways "
+             f"{g.both_ways:.3f}.", "",
              f"![{g.run} in PyBullet (top) and MuJoCo (bottom)]({png})", "",
              f"Top: PyBullet; bottom: the MuJoCo twin. Each the nominal trial (the paper's exact start on the flat "
              f"plane, {seen[ENGINES[0]]['time']:.0f} s), {STRIP_FRAMES} frames from start to end: efficiency "
@@ -116,7 +114,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         groups, _ = campaign_gaits(args.flat, args.flat_mujoco, args.robust, args.cross, every_method=True)
-        found = survivor(groups)
+        floor, _ = floor_of(groups)
+        found = moonshot_gait(groups, floor)
         if found is None:
             print("survivor: no gait is measured in both engines yet; nothing written")
             return 0
@@ -125,7 +124,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         seen = draw(g, args.out / "survivor.png")
     except ValueError as e:  # a malformed file, or runs of other code: one line naming it
         parser.error(str(e))
-    write_text(args.out / "survivor.md", survivor_markdown(group, method, g, "survivor.png", seen))
+    write_text(args.out / "survivor.md", survivor_markdown(group, method, g, "survivor.png", seen, floor))
     print(f"wrote {args.out / 'survivor.md'} and survivor.png: {group} {method} {g.run}")
     return 0
 
