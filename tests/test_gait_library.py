@@ -143,15 +143,22 @@ def test_an_optimiser_whose_gaits_do_not_share_the_cycle_is_refused():
 
 def test_library_evolve_and_show_from_the_command_line(tmp_path):
     cli = [sys.executable, "-m", "optimizers.common.cli", "library"]
-    out = subprocess.run(cli + ["evolve", "--out", str(tmp_path / "lib.json"), "--budget", "20", "--commands",
+    written = tmp_path / "new" / "folder" / "lib.json"  # as the docs' /tmp/courses-smoke/library.json: made for it
+    out = subprocess.run(cli + ["evolve", "--out", str(written), "--budget", "20", "--commands",
                                 "backwards,turn_right", *[f"--option={k}={v}" for k, v in TINY.items()]],
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
-    shown = subprocess.run(cli + ["show", str(tmp_path / "lib.json")], capture_output=True, text=True)
+    assert [f.name for f in written.parent.iterdir()] == ["lib.json"]  # no temporary file left beside it
+    shown = subprocess.run(cli + ["show", str(written)], capture_output=True, text=True)
     assert shown.returncode == 0 and "turn_right" in shown.stdout and "backwards -> turn_right" in shown.stdout
     bad = subprocess.run(cli + ["evolve", "--out", str(tmp_path / "x.json"), "--commands", "forwards,fly"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "commands must be distinct, from" in bad.stderr
+    (tmp_path / "file").write_text("")
+    blocked = subprocess.run(cli + ["evolve", "--out", str(tmp_path / "file" / "lib.json"), "--budget", "20"],
+                             capture_output=True, text=True)  # refused before any trial, not after the evolution
+    assert blocked.returncode == 2 and blocked.stderr.count("\n") == 1, blocked.stderr
+    assert "its folder cannot be made" in blocked.stderr and "generation" not in blocked.stderr
 
 
 def test_a_library_evolves_measures_and_follows_a_course_on_mujoco_too():

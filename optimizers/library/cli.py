@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -66,6 +67,12 @@ def cmd_library(args: argparse.Namespace) -> int:
                                seed=args.seed, evaluator=args.evaluator, workers=args.workers)
     if args.out.exists() and not args.out.is_file():
         raise ValueError(f"--out {args.out} exists and is not a file")
+    try:  # before the evolution, not after it: its folder is made now, or the command is refused
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ValueError(f"--out {args.out}: its folder cannot be made ({e.strerror})") from None
+    if not os.access(args.out.parent, os.W_OK):
+        raise ValueError(f"--out {args.out}: its folder {args.out.parent} is not writable")
     library = evolve_library(settings, progress=lambda line: print(line, file=sys.stderr))
     save_library(library, args.out)
     print(describe(library))

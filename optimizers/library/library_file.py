@@ -226,14 +226,13 @@ def gait_from_dict(doc: Any, where: str) -> Gait:
 
 
 def save_library(library: GaitLibrary, path: str | Path) -> None:
-    """Write ``library`` as JSON, atomically (a temporary file renamed over ``path``)."""
+    """Write ``library`` as JSON, atomically (the harness's writer: a temporary file in the same
+    folder, synced and renamed over ``path``; the folder made if it is missing)."""
     import json
-    import os
 
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(library.to_dict(), indent=1) + "\n")
-    os.replace(tmp, path)
+    from optimizers.common.storage.results import write_text
+
+    write_text(Path(path), json.dumps(library.to_dict(), indent=1) + "\n")
 
 
 def load_library(path: str | Path) -> GaitLibrary:
