@@ -49,8 +49,8 @@ of 5 runs against 5 all hold after Holm; a fourth claim (eight rows) could not h
 0.0079 > 0.05 / 8, which is why ``cma`` is in the comparison and its curves but not in the family."""
 CLAIM_SETS = {"paper-budget": PAPER_BUDGET_CLAIMS, "sample-efficiency": SAMPLE_EFFICIENCY_CLAIMS}
 """The claim sets stated before their campaigns' runs, by name (``--claims``)."""
-STATED = {PAPER_BUDGET_CLAIMS: "The claims stated before the baselines' paper-budget runs (`PAPER_BUDGET_CLAIMS`; "
-                               "README, *Tuning*)",
+STATED = {PAPER_BUDGET_CLAIMS: "The claims stated before the baselines' paper-budget runs (`PAPER_BUDGET_CLAIMS` in "
+                               "`examples/campaign_verdict.py`; then the README's *Tuning*, now docs/fairness.md)",
           SAMPLE_EFFICIENCY_CLAIMS: "The claims stated before the sample-efficiency campaign's runs "
                                     "(`SAMPLE_EFFICIENCY_CLAIMS`; its README, *The verdict, stated before any run*)"}
 """How ``verdict.md`` names each claim set's origin."""
