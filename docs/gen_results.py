@@ -62,6 +62,9 @@ def figure_copy(campaign: Campaign, name: str) -> Path:
     return RESULTS / "media" / campaign.slug / inside.replace("/", "--")
 
 
+FOUR_BODIES = {"paper": 0, "human": 2, "human-springs": 2, "muscles": 0}
+"""four-bodies' bodies, each with the seed of its best run by final fitness (bodies.md): its strip is shown."""
+
 CAMPAIGNS = (
     Campaign("quick-paper", "quick-paper: GA versus CMA-ES versus PPO at the quick budget",
              readme="quick-paper/README.md", summaries=("quick-paper/summary.json",),
@@ -94,8 +97,9 @@ CAMPAIGNS = (
              readme="robust-paper-scale/README.md"),
     Campaign("four-bodies", "four-bodies: what the body changes (muscles, human strengths, springs)",
              readme="four-bodies/README.md",
-             summaries=("four-bodies/paper/summary.json", "four-bodies/human/summary.json"),
-             files=("four-bodies/paper/summary.md", "four-bodies/human/summary.md")),
+             summaries=tuple(f"four-bodies/{b}/summary.json" for b in FOUR_BODIES),
+             files=("four-bodies/bodies.md", *(f"four-bodies/{b}/summary.md" for b in FOUR_BODIES)),
+             figures=tuple(f"four-bodies/{b}/ga-integral-seed{s}/strip.png" for b, s in FOUR_BODIES.items())),
     Campaign("steer-vs-rl", "steer-vs-rl: a steered gait library against PPO on held-out courses",
              readme="steer-vs-rl/README.md"),
     Campaign("paper-figures", "paper-figures: the paper's figures at its scale",
