@@ -68,16 +68,20 @@ def measure(best: Path) -> dict:
     steps, dt = problem.episode_steps, 1.0 / problem.control_hz
     times = np.arange(steps) / problem.control_hz  # as replay and the harness: i * dt differs in the last bit
     planned = controller.actions(times) if isinstance(controller, OpenLoopController) else None
+    limits = np.array([[HUMAN_PEAK_TORQUES[n].positive, HUMAN_PEAK_TORQUES[n].negative] for n in MOTOR_NAMES])
     angles, back, peak = [], [], np.zeros((20, 2))  # peak |torque| turning each motor positive, negative
+    above, played = np.zeros(20, dtype=int), 0  # control steps in which each motor exceeds a person's peak
     for i in range(steps):
         action = planned[i] if planned is not None else controller.act(obs, float(times[i]))
         obs, _, terminated, _, info = env.step(action)
-        if base.actuation == "muscle":
-            torque = np.array(base._data.qfrc_actuator[6:26])
-        else:
-            torque = np.minimum(np.maximum(np.asarray(action, dtype=np.float64), -1.0), 1.0) * base.strength
-        peak[:, 0] = np.maximum(peak[:, 0], np.maximum(torque, 0.0))
-        peak[:, 1] = np.maximum(peak[:, 1], np.maximum(-torque, 0.0))
+        if base.actuation == "muscle":  # every physics step's joint torques (the env's own rows), not the last one's
+            rows = np.array(base._muscle_rows[2], dtype=np.float64)
+        else:  # a torque motor holds its torque over the control step
+            rows = (np.minimum(np.maximum(np.asarray(action, dtype=np.float64), -1.0), 1.0) * base.strength)[None, :]
+        step_peak = np.stack([np.maximum(rows, 0.0).max(axis=0), np.maximum(-rows, 0.0).max(axis=0)], axis=1)
+        peak = np.maximum(peak, step_peak)
+        above += (step_peak > limits).any(axis=1)
+        played += 1
         if (i + 1) * dt >= base.start_time:
             angles.append(obs[:20].copy())
             back.append(obs[BACK])
@@ -88,10 +92,12 @@ def measure(best: Path) -> dict:
            "distance": info["distance"], "energy": info["energy"],
            "mechanical_energy": info.get("mechanical_energy", info["energy"]), "efficiency": info["efficiency"],
            "injury_head": info["injury_head"], "injury_back": info["injury_back"], "injury": info["injury"]}
-    limits = np.array([[HUMAN_PEAK_TORQUES[n].positive, HUMAN_PEAK_TORQUES[n].negative] for n in MOTOR_NAMES])
     ratio = peak / limits
     out["peak_torque_over_human"] = float(ratio.max())
     out["motors_above_human"] = [MOTOR_NAMES[i] for i in np.flatnonzero(ratio.max(axis=1) > 1.0)]
+    # how often: the share of control steps in which any motor (and each, by name) asks for more than a person has
+    out["steps_above_human"] = float(above.max() / played) if played else 0.0
+    out["steps_above_human_by_motor"] = {MOTOR_NAMES[i]: float(above[i] / played) for i in np.flatnonzero(above)}
     q = np.array(angles)
     if len(q) >= 2 * problem.control_hz:  # at least 2 s to find a phase in
         phase, frequency = hip_phase_degrees(q[:, LEFT_HIP], q[:, RIGHT_HIP], dt)
@@ -111,17 +117,23 @@ def main(folder: str) -> None:
     root = Path(folder)
     rows = {body: [measure(b) for b in sorted((root / body).glob("*/best.json"))] for body in BODIES}
     lines = ["| body | run | distance m | energy | mechanical N·m·s | efficiency | injury | peak / human | "
-             "hip phase ° | stride ° | back | human-like |", "|" + "---|" * 12]
+             "steps above human | hip phase ° | hip Hz | stride ° | back | human-like |", "|" + "---|" * 14]
     for body, runs in rows.items():
         for r in runs:
             lines.append(f"| {body} | {Path(r['run']).name} | {r['distance']:.2f} | {r['energy']:.4g} | "
                          f"{r['mechanical_energy']:.4g} | {r['efficiency']:.3g} | {r['injury']:.3g} | "
-                         f"{r['peak_torque_over_human']:.2f} | {r.get('hip_phase_degrees', float('nan')):.0f} | "
+                         f"{r['peak_torque_over_human']:.2f} | {r['steps_above_human']:.2f} | "
+                         f"{r.get('hip_phase_degrees', float('nan')):.0f} | {r.get('hip_frequency_hz', float('nan')):.3g} | "
                          f"{r.get('hip_stride_degrees', float('nan')):.0f} | {r.get('back_fraction', float('nan')):.2f} | "
                          f"{'yes' if r['human_like'] else 'no'}{' (diverged)' if r['diverged'] else ''} |")
     counts = {body: sum(r["human_like"] for r in runs) for body, runs in rows.items()}
     lines += ["", "human-like bests per body: " + ", ".join(f"{b} {n} of {len(rows[b])}" for b, n in counts.items()),
-              "", *reading(counts, {body: len(runs) for body, runs in rows.items()})]
+              "", *reading(counts, {body: len(runs) for body, runs in rows.items()}), "",
+              "Energy: N·m·s on the torque bodies, metabolic J on `muscles` (its mechanical work beside it). "
+              "Peak / human: the largest over the motors of a best's peak torque over the human peak of that "
+              "joint direction; steps above human: the largest share of control steps in which one motor "
+              "exceeds it (the muscles' torques at every physics step). Hip Hz: the common frequency C1's "
+              "phase is taken at."]
     write_text(root / "bodies.json", json.dumps(rows, indent=1) + "\n")
     write_text(root / "bodies.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
