@@ -85,6 +85,13 @@ for run in "$OUT"/robust/*-seed*; do
     finished "$run" || continue  # failed or unfinished: tried again by the compare above on the next call
     step go "$run" "${HC[@]}" transfer "$run" --engine mujoco --suite-episodes "$SUITE_EPISODES" --evaluator process
 done
+# A run folder's transfer leaves the comparison's summary.md and report as compare wrote them: once
+# every run is done, written again with the MuJoCo columns (from each run's transfer.json).
+if [ -f "$OUT/robust/.step-done" ]; then
+    "${HC[@]}" summary "$OUT/robust" > /dev/null
+    rc=$?
+    case $rc in 0) ;; 130|143) exit "$rc" ;; *) echo "$CAMPAIGN: $OUT/robust/summary.md not written again" >&2 ;; esac
+fi
 
 # 4. The cross-engine problem.
 step go "$OUT/cross-engine" "${HC[@]}" compare --config $HERE/cross-engine.toml --out "$OUT/cross-engine" \

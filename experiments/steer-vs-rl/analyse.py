@@ -45,8 +45,11 @@ def _runs(folder: Path, prefix: str) -> dict[int, dict[str, Any]]:
     return out
 
 
-def _median_ratio(a: float | None, b: float | None) -> float | None:
-    return a / b if a is not None and b else None
+def _median_ratio(a: float | None, b: float | None) -> float | str | None:
+    """A's median over B's; "undefined" when B's is 0 (a method that reaches no waypoint)."""
+    if a is None or b is None:
+        return None
+    return a / b if b else "undefined (B's median is 0)"
 
 
 def _plain(value: Any) -> Any:
@@ -144,6 +147,10 @@ def analyse(folder: Path, seeds: tuple[int, ...] = SEEDS) -> dict[str, Any]:
 COMMAND_DONE = {True: ", does its command", False: ", **does not do its command**", None: ""}
 
 
+def _ratio(value: float | str | None) -> str:
+    return value if isinstance(value, str) else _num(value, 2)
+
+
 def _pct(value: float | None) -> str:
     return "-" if value is None else f"{100 * value:.0f} %"
 
@@ -163,7 +170,7 @@ def markdown(result: dict[str, Any]) -> str:
         pi = r["p_a_above_b"]
         pab = "-" if pi is None else f"{pi['value']:.2f} [{pi['low']:.2f}, {pi['high']:.2f}]"
         lines.append(f"| {r['a']} > {r['b']} | {r['engine']} | {r['runs'][0]} v {r['runs'][1]} | {_pct(r['median_a'])} "
-                     f"| {_pct(r['median_b'])} | {_num(r['ratio_of_medians'], 2)} | {pab} | {_num(r['p'], 3)} | {_num(r['p_adjusted'], 3)} | {r['reading']} |")
+                     f"| {_pct(r['median_b'])} | {_ratio(r['ratio_of_medians'])} | {pab} | {_num(r['p'], 3)} | {_num(r['p_adjusted'], 3)} | {r['reading']} |")
     if result["left_out"]:
         lines += ["", "Left out, not scored (unfinished, failed or not run): "
                   + ", ".join(f"`{name}`" for name in result["left_out"]) + "."]

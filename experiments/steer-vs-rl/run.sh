@@ -59,14 +59,16 @@ for seed in "${SEEDS[@]}"; do
     # (library.json records none).
     lib=$D/library-seed$seed
     mkdir -p "$lib"
-    if [ ! -f "$lib/.step-done" ]; then
-        t0=$(date +%s)
-        step go "$lib" "${HC[@]}" library evolve --out "$lib/library.json" --budget "$GAIT_BUDGET" --seed "$seed" \
-            "${GA_OPTIONS[@]}" --evaluator process
-        [ -f "$lib/.step-done" ] && "$PY" -c "import sys; from pathlib import Path
+    t0=$(date +%s) ran=0
+    [ -f "$lib/.step-done" ] || ran=1
+    step go "$lib" "${HC[@]}" library evolve --out "$lib/library.json" --budget "$GAIT_BUDGET" --seed "$seed" \
+        "${GA_OPTIONS[@]}" --evaluator process
+    if [ -f "$lib/.step-done" ] && [ ! -f "$lib/provenance.json" ]; then  # its wall time only if it ran in this call
+        wall=$([ "$ran" = 1 ] && echo $(( $(date +%s) - t0 )) || echo None)
+        "$PY" -c "import sys; from pathlib import Path
 from optimizers.common.storage.provenance import provenance
 from optimizers.common.storage.results import write_json
-write_json(Path(sys.argv[1]), {**provenance(), 'wall_seconds': int(sys.argv[2])})" "$lib/provenance.json" "$(( $(date +%s) - t0 ))"
+write_json(Path(sys.argv[1]), {**provenance(), 'wall_seconds': None if sys.argv[2] == 'None' else int(sys.argv[2])})" "$lib/provenance.json" "$wall" || exit 1
     fi
 done
 # PPO on the navigation env, two runs at a time: 60 s episodes (the course limit), its best chosen by
@@ -78,21 +80,29 @@ step go "$D/ppo" "${HC[@]}" compare ppo --env HumanoidCrawlNavigate-v0 --fitness
 
 # The held-out suite, both engines, each controller once it has finished: courses.json (written at
 # its end, atomically) marks a scored controller.
+score() {  # score NAME SOURCE OUT: a controller on the suite; interrupted (130, 143): the script stops
+    "${HC[@]}" courses "$2" "${COURSES[@]}" --out "$3"
+    local rc=$?
+    case $rc in 0) ;; 130|143) exit "$rc" ;; *) echo "$CAMPAIGN: $1 not scored" >&2 ;; esac
+}
 for seed in "${SEEDS[@]}"; do
     lib=$D/library-seed$seed ppo=$D/ppo/ppo-seed$seed
-    [ -f "$lib/courses.json" ] || [ ! -f "$lib/.step-done" ] ||
-        "${HC[@]}" courses "$lib/library.json" "${COURSES[@]}" --out "$lib/courses.json" ||
-        echo "$CAMPAIGN: library seed $seed not scored" >&2
-    [ -f "$ppo/courses.json" ] || ! finished "$ppo" ||
-        "${HC[@]}" courses "$ppo" "${COURSES[@]}" --out "$ppo/courses.json" ||
-        echo "$CAMPAIGN: ppo seed $seed not scored" >&2
+    [ -f "$lib/courses.json" ] || [ ! -f "$lib/.step-done" ] || score "library seed $seed" "$lib/library.json" "$lib/courses.json"
+    [ -f "$ppo/courses.json" ] || ! finished "$ppo" || score "ppo seed $seed" "$ppo" "$ppo/courses.json"
 done
 "$PY" experiments/steer-vs-rl/analyse.py "$D" --seeds "${SEEDS[@]}" || exit 1
 
 # The GIF: the library of the highest share of suite waypoints reached in PyBullet (analyse.py's
 # "shown"), following the suite's first course (reset seed 2,000,000,000), its waypoints drawn.
 shown=$("$PY" -c "import json, sys; print(json.load(open(sys.argv[1]))['shown'] or '')" "$D/verdict.json") || exit 1
-if [ -n "$shown" ] && [ ! -f "$D/course_followed.gif" ]; then
+# Made again whenever the library it shows changes (a library scored later may reach more).
+if [ -n "$shown" ] && { [ ! -f "$D/course_followed.gif" ] || [ "$(cat "$D/course_followed.txt" 2>/dev/null)" != "$shown" ]; }; then
     "${HC[@]}" library follow "$D/$shown/library.json" --seed 2000000000 --gif "$D/course_followed.gif.tmp.gif" \
-        --fps "$GIF_FPS" && mv "$D/course_followed.gif.tmp.gif" "$D/course_followed.gif" && echo "$shown" > "$D/course_followed.txt"
+        --fps "$GIF_FPS"
+    rc=$?
+    case $rc in
+        0) mv "$D/course_followed.gif.tmp.gif" "$D/course_followed.gif" && echo "$shown" > "$D/course_followed.txt" ;;
+        130|143) exit "$rc" ;;
+        *) echo "$CAMPAIGN: no GIF of $shown" >&2 ;;
+    esac
 fi
