@@ -15,6 +15,7 @@ from humanoid_crawl_env import ENV_ID
 from optimizers.common import Budget
 from optimizers.library import (LeadIn, LibrarySettings, evolve_library, load_library, measure_cycles,
                                 save_library)
+from optimizers.common.trials.scenarios import MAX_RUN_SEED
 from optimizers.library.evolution import GA_DEFAULTS, gait_seed
 
 TINY = {"population_size": 4, "survivors": 2, "offspring_per_survivor": 1}
@@ -62,6 +63,7 @@ def test_no_two_gaits_of_a_campaigns_libraries_share_their_optimisers_seed():
     1's first gait was library 0's second gait's start) and the libraries are independent samples."""
     seeds = [gait_seed(seed, i) for seed in range(5) for i in range(4)]
     assert len(set(seeds)) == len(seeds)
+    assert all(0 <= s <= MAX_RUN_SEED for s in seeds)  # training seeds, below every held-out range
     assert seeds == [gait_seed(seed, i) for seed in range(5) for i in range(4)]  # and the same every time
 
 

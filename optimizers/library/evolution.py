@@ -42,6 +42,7 @@ import numpy as np
 from optimizers.common import AskTellOptimizer, Budget, OpenLoopController, Problem, config_from_dict
 from optimizers.common.contract import registry
 from optimizers.common.trials.evaluation import make_evaluator
+from optimizers.common.trials.scenarios import MAX_RUN_SEED
 
 from .cycles import CYCLE_SECONDS, Cycle, measure_cycles
 from .lead_in import LeadIn
@@ -191,11 +192,13 @@ def measure_library(library: GaitLibrary, settings: LibrarySettings) -> float:
 
 
 def gait_seed(seed: int, index: int) -> int:
-    """The optimiser's seed for a library's ``index``-th gait: a 32-bit draw of NumPy's
+    """The optimiser's seed for a library's ``index``-th gait: a draw of NumPy's
     ``SeedSequence([seed, index])``, so that no gait of one library starts from the population
     and random stream of another library's gait (``seed + index`` gave library 1's first gait
-    library 0's second gait's start), and libraries of different seeds are independent samples."""
-    return int(np.random.SeedSequence([seed, index]).generate_state(1)[0])
+    library 0's second gait's start), and libraries of different seeds are independent samples;
+    within the harness's run seeds (0 to ``MAX_RUN_SEED``), as every training seed is, so that no
+    seed an optimiser derives from it reaches the held-out ranges."""
+    return int(np.random.SeedSequence([seed, index]).generate_state(1, np.uint64)[0] % (MAX_RUN_SEED + 1))
 
 
 def evolve_library(settings: LibrarySettings, progress: Callable[[str], None] | None = None) -> GaitLibrary:
