@@ -134,6 +134,14 @@ def test_sigterm_stops_every_run_and_the_rerun_resumes_each_exactly(tmp_path):
         assert len((r / "sessions.jsonl").read_text().splitlines()) == 2
 
 
+def _gone(pid: int) -> bool:
+    """Whether process ``pid`` has ended (gone, or a zombie not yet reaped)."""
+    try:
+        return "zombie" in Path(f"/proc/{pid}/status").read_text()
+    except FileNotFoundError:
+        return True
+
+
 def _lock_holder(run: Path) -> int | None:
     """The pid in a run's lock once its process holds it and has checkpointed, else None."""
     lock = run / "run.lock"
@@ -176,7 +184,7 @@ def test_a_killed_run_fails_alone_a_killed_command_stops_its_runs_and_reruns_fin
     proc.kill()
     proc.communicate(timeout=60)
     _wait_until(lambda: not (first / "run.lock").exists(), 30)  # it left its run as a stopped one
-    _wait_until(lambda: not Path(f"/proc/{child}").exists() or "zombie" in Path(f"/proc/{child}/status").read_text(), 30)
+    _wait_until(lambda: _gone(child), 30)
     assert status() == "failed", "killed too late: the run had finished"
 
     again = _cli(*args)
