@@ -62,8 +62,16 @@ def figure_copy(campaign: Campaign, name: str) -> Path:
     return RESULTS / "media" / campaign.slug / inside.replace("/", "--")
 
 
-FOUR_BODIES = {"paper": 0, "human": 2, "human-springs": 2, "muscles": 0}
-"""four-bodies' bodies, each with the seed of its best run by final fitness (bodies.md): its strip is shown."""
+FOUR_BODIES = ("paper", "human", "human-springs", "muscles")
+"""four-bodies' bodies, in its README's order."""
+
+
+def best_strip(body: str) -> str:
+    """The strip of a four-bodies body's best run, the one of the highest final fitness (its
+    committed ``final.json``): the one strip of the body the campaign commits."""
+    finals = sorted((EXPERIMENTS / "four-bodies" / body).glob("*-seed*/final.json"))
+    best = max(finals, key=lambda f: json.loads(f.read_text())["fitness"])
+    return f"four-bodies/{body}/{best.parent.name}/strip.png"
 
 CAMPAIGNS = (
     Campaign("quick-paper", "quick-paper: GA versus CMA-ES versus PPO at the quick budget",
@@ -99,7 +107,7 @@ CAMPAIGNS = (
              readme="four-bodies/README.md",
              summaries=tuple(f"four-bodies/{b}/summary.json" for b in FOUR_BODIES),
              files=("four-bodies/bodies.md", *(f"four-bodies/{b}/summary.md" for b in FOUR_BODIES)),
-             figures=tuple(f"four-bodies/{b}/ga-integral-seed{s}/strip.png" for b, s in FOUR_BODIES.items())),
+             figures=tuple(best_strip(b) for b in FOUR_BODIES)),
     Campaign("steer-vs-rl", "steer-vs-rl: a steered gait library against PPO on held-out courses",
              readme="steer-vs-rl/README.md"),
     Campaign("paper-figures", "paper-figures: the paper's figures at its scale",

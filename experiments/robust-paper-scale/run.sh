@@ -53,10 +53,7 @@ source experiments/campaign_steps.sh  # step stop|go DIR COMMAND...
 mkdir -p "$OUT/flat-mujoco" || exit 1
 
 # Whether run folder $1 is finished: its result.json says done and its final.json is written.
-finished() {
-    [ -f "$1/final.json" ] && "$PY" -c 'import json, sys; sys.exit(json.load(open(sys.argv[1])).get("status") != "done")' \
-        "$1/result.json" 2>/dev/null
-}
+finished() { [ -f "$1/final.json" ] && run_done "$1"; }
 
 # 1. The flat runs' bests in MuJoCo, suite included, from copies of their files.
 if [ -f "$FLAT/comparison.json" ] && ! cmp -s "$FLAT/comparison.json" "$OUT/flat-mujoco/comparison.json"; then
@@ -88,9 +85,7 @@ done
 # A run folder's transfer leaves the comparison's summary.md and report as compare wrote them: once
 # every run is done, written again with the MuJoCo columns (from each run's transfer.json).
 if [ -f "$OUT/robust/.step-done" ]; then
-    "${HC[@]}" summary "$OUT/robust" > /dev/null
-    rc=$?
-    case $rc in 0) ;; 130|143) exit "$rc" ;; *) echo "$CAMPAIGN: $OUT/robust/summary.md not written again" >&2 ;; esac
+    attempt "$OUT/robust/summary.md not written again" "${HC[@]}" summary "$OUT/robust" > /dev/null
 fi
 
 # 4. The cross-engine problem.

@@ -97,11 +97,11 @@ def analyse(folder: Path, seeds: tuple[int, ...] = SEEDS) -> dict[str, Any]:
         judged = len(x) >= 2 and len(y) >= 2
         p = permutation_p(x, y) if judged else math.nan
         interval = improvement_intervals({a: x, b: y}).get((a, b)) if judged else None
+        median_a, median_b = (statistics.median(v) if v else None for v in (x, y))
         rows.append({"a": a, "b": b, "engine": engine, "runs": [len(x), len(y)],
-                     "median_a": statistics.median(x) if x else None, "median_b": statistics.median(y) if y else None,
+                     "median_a": median_a, "median_b": median_b,
                      "p_a_above_b": None if interval is None else interval.to_dict(), "p": p,
-                     "ratio_of_medians": _median_ratio(statistics.median(x) if x else None,
-                                                       statistics.median(y) if y else None),
+                     "ratio_of_medians": _median_ratio(median_a, median_b),
                      "smallest_p": smallest_p(len(x), len(y)) if judged else None})
         p_values.append(p)
     for row, adjusted in zip(rows, holm(p_values)):

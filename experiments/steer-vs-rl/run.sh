@@ -48,11 +48,6 @@ grep -q "^weight_sigma = 0.4$" $TUNED && grep -q "^parameter_change_probability 
     grep -q "^learning_rate = 0.000125$" $TUNED && ! grep -q "reward_energy_weight" $TUNED ||
     { echo "$CAMPAIGN: $TUNED no longer holds the settings GA_OPTIONS and PPO_TUNED repeat; update run.sh" >&2; exit 2; }
 
-finished() {  # a PPO run that finished: its result.json says done (a failed run's says failed)
-    [ -f "$1/result.json" ] && "$PY" -c "import json, sys; sys.exit(json.load(open(sys.argv[1]))['status'] != 'done')" \
-        "$1/result.json"
-}
-
 for seed in "${SEEDS[@]}"; do
     # The GA's library: its integral preset on a 1 Hz base (the library's defaults), the second
     # edition's settings, every core; provenance.json records its commit, machine and wall time
@@ -80,15 +75,12 @@ step go "$D/ppo" "${HC[@]}" compare ppo --env HumanoidCrawlNavigate-v0 --fitness
 
 # The held-out suite, both engines, each controller once it has finished: courses.json (written at
 # its end, atomically) marks a scored controller.
-score() {  # score NAME SOURCE OUT: a controller on the suite; interrupted (130, 143): the script stops
-    "${HC[@]}" courses "$2" "${COURSES[@]}" --out "$3"
-    local rc=$?
-    case $rc in 0) ;; 130|143) exit "$rc" ;; *) echo "$CAMPAIGN: $1 not scored" >&2 ;; esac
-}
 for seed in "${SEEDS[@]}"; do
     lib=$D/library-seed$seed ppo=$D/ppo/ppo-seed$seed
-    [ -f "$lib/courses.json" ] || [ ! -f "$lib/.step-done" ] || score "library seed $seed" "$lib/library.json" "$lib/courses.json"
-    [ -f "$ppo/courses.json" ] || ! finished "$ppo" || score "ppo seed $seed" "$ppo" "$ppo/courses.json"
+    [ -f "$lib/courses.json" ] || [ ! -f "$lib/.step-done" ] ||
+        attempt "library seed $seed not scored" "${HC[@]}" courses "$lib/library.json" "${COURSES[@]}" --out "$lib/courses.json"
+    [ -f "$ppo/courses.json" ] || ! run_done "$ppo" ||
+        attempt "ppo seed $seed not scored" "${HC[@]}" courses "$ppo" "${COURSES[@]}" --out "$ppo/courses.json"
 done
 "$PY" experiments/steer-vs-rl/analyse.py "$D" --seeds "${SEEDS[@]}" || exit 1
 
@@ -97,12 +89,7 @@ done
 shown=$("$PY" -c "import json, sys; print(json.load(open(sys.argv[1]))['shown'] or '')" "$D/verdict.json") || exit 1
 # Made again whenever the library it shows changes (a library scored later may reach more).
 if [ -n "$shown" ] && { [ ! -f "$D/course_followed.gif" ] || [ "$(cat "$D/course_followed.txt" 2>/dev/null)" != "$shown" ]; }; then
-    "${HC[@]}" library follow "$D/$shown/library.json" --seed 2000000000 --gif "$D/course_followed.gif.tmp.gif" \
-        --fps "$GIF_FPS"
-    rc=$?
-    case $rc in
-        0) mv "$D/course_followed.gif.tmp.gif" "$D/course_followed.gif" && echo "$shown" > "$D/course_followed.txt" ;;
-        130|143) exit "$rc" ;;
-        *) echo "$CAMPAIGN: no GIF of $shown" >&2 ;;
-    esac
+    attempt "no GIF of $shown" "${HC[@]}" library follow "$D/$shown/library.json" --seed 2000000000 \
+        --gif "$D/course_followed.gif.tmp.gif" --fps "$GIF_FPS" &&
+        mv "$D/course_followed.gif.tmp.gif" "$D/course_followed.gif" && echo "$shown" > "$D/course_followed.txt"
 fi
