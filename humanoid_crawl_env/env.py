@@ -59,7 +59,9 @@ class HumanoidCrawlEnv(HumanoidCrawlBodyEnv):
     ## Rendering
     ``render_mode="rgb_array"``: frames from PyBullet's ``ER_TINY_RENDERER`` (no display or
     GPU). ``render_mode="human"``: the PyBullet GUI at real time; it needs a display
-    (``DISPLAY``; a virtual one such as ``xvfb-run`` will do), else a clear ``RuntimeError``.
+    (``DISPLAY``; a virtual one such as ``xvfb-run -s -noreset`` will do: without ``-noreset``
+    Xvfb resets when the last window closes, and a window opened during the reset hangs
+    PyBullet), else a clear ``RuntimeError``.
     PyBullet allows **one GUI window per process**: a ``human`` env made while another one holds
     the window runs its physics without a window, with a warning naming the limit (this is
     what lets Gymnasium's ``check_env`` pass for a ``human`` env: it makes a second env per

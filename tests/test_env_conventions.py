@@ -5,8 +5,10 @@ reset after close, and ``dt`` against one step's simulated time."""
 
 from __future__ import annotations
 
+import os
 import pickle
 import shutil
+import signal
 import subprocess
 import sys
 import textwrap
@@ -134,9 +136,21 @@ GUI_SCRIPT = textwrap.dedent("""
 @pytest.mark.slow
 @pytest.mark.skipif(XVFB is None, reason="xvfb-run is missing (apt-get install xvfb): the PyBullet GUI needs a display")
 def test_the_gui_opens_and_check_env_passes_for_every_render_mode_under_xvfb(tmp_path):
-    out = subprocess.run([XVFB, "-a", sys.executable, "-c", GUI_SCRIPT], capture_output=True, text=True,
-                         cwd=tmp_path, timeout=300)
-    assert out.returncode == 0 and "GUI OK" in out.stdout, out.stdout[-3000:] + out.stderr[-3000:]
+    # -noreset: by default an X server resets when its last client leaves, and a window opened
+    # during the reset fails ("cannot connect to X server"), which PyBullet's window thread
+    # answers by exiting while the main thread waits for it: a hang. The script closes its only
+    # window and opens another, so without -noreset it raced the reset (seen once in CI).
+    # Its own session, so a timeout kills Xvfb and the script too, not xvfb-run alone.
+    run = subprocess.Popen([XVFB, "-a", "-s", "-screen 0 1024x768x24 -noreset", sys.executable, "-c", GUI_SCRIPT],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+                           start_new_session=True)
+    try:
+        stdout, stderr = run.communicate(timeout=240)
+    except subprocess.TimeoutExpired:
+        os.killpg(run.pid, signal.SIGKILL)
+        stdout, stderr = run.communicate()
+        pytest.fail("the GUI script hung for 240 s under xvfb-run:\n" + stdout[-3000:] + stderr[-3000:])
+    assert run.returncode == 0 and "GUI OK" in stdout, stdout[-3000:] + stderr[-3000:]
 
 
 def test_a_reset_with_the_window_draws_again_after_building_the_world(monkeypatch):
