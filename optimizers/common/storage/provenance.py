@@ -63,11 +63,20 @@ def code_sha256() -> str:
     return digest.hexdigest()
 
 
+@functools.lru_cache(maxsize=1)
+def _packages_distributions() -> dict[str, list[str]]:
+    """``importlib.metadata.packages_distributions()``, read once a process: it parses every
+    installed distribution's file list (0.56 s a call here, called once a finished run by the
+    final evaluation's protocol), and what is installed is read once a process anyway (the
+    plugin registry's entry points)."""
+    return metadata.packages_distributions()
+
+
 def distribution_versions(module: str) -> dict[str, str]:
     """The installed distributions that provide the top-level ``module`` (a plugin's), with
     their versions; empty for a module no distribution provides (e.g. one on ``sys.path``)."""
     out = {}
-    for dist in metadata.packages_distributions().get(module.partition(".")[0], []):
+    for dist in _packages_distributions().get(module.partition(".")[0], []):
         try:
             out[dist] = metadata.version(dist)
         except metadata.PackageNotFoundError:
