@@ -1,5 +1,5 @@
 """A plugin in its own package, installed by pip as a user installs it, with a controller kind of
-its own: it lists, runs on the smoke budget, compares, and replays in a fresh shell."""
+its own: it lists, compares beside a built-in on the smoke budget, and replays in a fresh shell."""
 
 import json
 import os
@@ -29,19 +29,17 @@ def test_an_installed_plugin_package_lists_runs_compares_and_replays(tmp_path):
     out = cli("list")
     assert out.returncode == 0 and "sine_es  (1 + lambda) evolution strategy" in out.stdout, out.stdout + out.stderr
     assert "(entry point of humanoid-crawl-sine-es)" in out.stdout
-    out = cli("run", "sine_es", "--budget", "smoke", "--out", "run", "--no-progress")
-    assert out.returncode == 0, out.stderr
-    best = json.loads((tmp_path / "run" / "best.json").read_text())
+    out = cli("compare", "sine_es", "cma", "--budget", "smoke", "--seeds", "1", "--out", "cmp", "--no-progress")
+    assert out.returncode == 0, out.stderr  # it runs beside a built-in
+    assert "| sine_es | 1 (0) |" in out.stdout and "| cma | 1 (0) |" in out.stdout
+    best = json.loads((tmp_path / "cmp" / "sine_es-seed0" / "best.json").read_text())
     assert best["kind"] == "sine_es_gait"
     assert best["optimizer"] == {"name": "sine_es", "entry_point": "sine_plugin:SineES"}
-    out = cli("compare", "sine_es", "cma", "--budget", "smoke", "--seeds", "1", "--out", "cmp", "--no-progress")
-    assert out.returncode == 0, out.stderr
-    assert "| sine_es | 1 (0) |" in out.stdout and "| cma | 1 (0) |" in out.stdout
-    out = cli("replay", "run/best.json", "--strip", "strip.png", "--strip-frames", "2")
+    out = cli("replay", "cmp/sine_es-seed0/best.json", "--strip", "strip.png", "--strip-frames", "2")
     assert out.returncode == 0, out.stderr
     assert f"distance {best['result']['distance']:.3f} m" in out.stdout
     # uninstalled, the same file says what is missing, in one line
     env["PYTHONPATH"] = ""
-    out = cli("replay", "run/best.json", "--strip", "strip.png")
+    out = cli("replay", "cmp/sine_es-seed0/best.json", "--strip", "strip.png")
     assert out.returncode == 2 and out.stderr.count("\n") == 1
     assert "made by optimizer 'sine_es' ('sine_plugin:SineES'), which is not installed here" in out.stderr

@@ -290,18 +290,6 @@ def test_the_paper_budget_campaigns_ppo_runs_are_still_the_runs_its_command_plan
     assert native.doc["config"]["compile_kernels"] == "native"
 
 
-@pytest.mark.slow
-@NEEDS_COMPILER
-def test_compiled_update_gives_one_result_for_one_seed(tmp_path):
-    runs = [harness.run("ppo", PROBLEM, BUDGET, seed=0, run_dir=tmp_path / f"run{i}",
-                        options={**TINY, **COMPILED}) for i in (1, 2)]
-    assert [p["batch_best"] for p in curve(runs[0])] == [p["batch_best"] for p in curve(runs[1])]
-    assert runs[0].best == runs[1].best and (tmp_path / "run1" / "best.json").read_text() == \
-        (tmp_path / "run2" / "best.json").read_text()
-    params = [PPO.load(r.run_dir / "best_model.zip", device="cpu").policy.state_dict() for r in runs]
-    assert all(torch.equal(params[0][k], params[1][k]) for k in params[0])
-
-
 RUN_SCRIPT = """
 import json, sys
 from optimizers import Budget, Problem, run
@@ -317,7 +305,8 @@ run("ppo", Problem(episode_seconds=2.0, env_kwargs={"start_time": 0.5}), Budget(
 def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path, options):
     """Killed mid-run (process group, env workers too), a PPO run resumes from its last
     checkpoint, environments mid-episode, and ends with the uninterrupted run's curve and policy
-    (with the compiled update too: the resumed process compiles its kernels again)."""
+    (with the compiled update too: the resumed process compiles its kernels again, so one seed
+    gives one result across processes; this is that test for the compiled update)."""
     budget = "40"
     script = [sys.executable, "-c", RUN_SCRIPT]
     subprocess.run([*script, str(tmp_path / "whole"), budget, json.dumps(options)], check=True)

@@ -1,5 +1,5 @@
 """The documented smoke budget: `humanoid-crawl run ga --budget smoke` and `compare ga cma ppo
---budget smoke --seeds 2` succeed (each built-in optimiser with its SMOKE_OPTIONS).
+--budget smoke` succeed (each built-in optimiser with its SMOKE_OPTIONS).
 
 Two tests, so that the run and the comparison can go to different test workers."""
 
@@ -21,9 +21,11 @@ def test_the_smoke_budget_runs_ga_with_its_smoke_options(tmp_path):
 
 @pytest.mark.slow
 def test_the_smoke_budget_compares_the_default_optimizers(tmp_path):
-    """`compare ga cma ppo --budget smoke --seeds 2` finishes all six runs."""
-    out = cli("compare", "ga", "cma", "ppo", "--budget", "smoke", "--seeds", "2", "--out", str(tmp_path / "cmp"),
+    """`compare ga cma ppo --budget smoke` finishes a run of each and its report. (One seed: the
+    statistics over seeds are the report tests'; each smoke run of PPO costs 20 s here.)"""
+    out = cli("compare", "ga", "cma", "ppo", "--budget", "smoke", "--seeds", "1", "--out", str(tmp_path / "cmp"),
               "--no-progress")
     assert out.returncode == 0, out.stderr
-    for name in ("| ga | 2 (0) |", "| cma | 2 (0) |", "| ppo | 2 (0) |"):
+    for name in ("| ga | 1 (0) |", "| cma | 1 (0) |", "| ppo | 1 (0) |"):
         assert name in out.stdout
+    assert (tmp_path / "cmp" / "report.html").stat().st_size > 0
