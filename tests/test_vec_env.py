@@ -103,6 +103,28 @@ def test_layout_gives_each_core_at_most_an_equal_share_and_the_trainer_one_of_th
     assert harness.vec_env_layout(3, 8) == (0, 3)
 
 
+def test_a_trainer_lays_its_environments_out_on_the_share_of_the_cores_it_is_given(tmp_path):
+    """A comparison's child that runs beside others (compare --concurrent-runs N) gives its
+    trainer cores // N: on one core, rl-zoo3's 8 environments all step in the trainer's own
+    process, no worker competing with the other run for its core."""
+    budget = Budget(5.0)
+    ctx = harness.HarnessTrainingContext(harness.RunSpec("ppo", PROBLEM, budget, 0), tmp_path, harness.BudgetMeter(budget))
+    try:
+        for share, layout in ((1, (8, 0)), (2, harness.vec_env_layout(8, 2)), (None, harness.vec_env_layout(
+                8, harness.default_workers()))):
+            harness.share_trainer_cores(share)
+            vec = ctx.make_vec_env(8)
+            try:
+                assert (vec.venv.in_process, len(vec.venv.processes)) == layout
+            finally:
+                vec.close()
+    finally:
+        harness.share_trainer_cores(None)
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(ValueError, match="trainer cores must be None or an integer >= 1"):
+            harness.share_trainer_cores(bad)
+
+
 @pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="reads the worker's /proc/PID/maps (Linux)")
 def test_a_worker_runs_without_torch_or_stable_baselines3():
     """A worker loads only what its environments need (a PPO run's start-up waits for it): its

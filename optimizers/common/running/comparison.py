@@ -30,7 +30,7 @@ from ..trials.robustness import (DEFAULT_SUITE_EPISODES, FINAL_SEED_BASE, SUITE,
 from ..trials.scenarios import TRAINING_SEED_LIMIT
 from .concurrent import Lost, check_concurrent_runs, run_in_children
 from .runner import (Plan, RunFailed, RunRefused, RunSpec, budget_too_small, check_run_dir, jsonable, mark_failed,
-                     parse_entry, plan, run_planned, smallest_budget)
+                     parse_entry, plan, run_planned, share_trainer_cores, smallest_budget)
 
 FINAL_EPISODES_STOCHASTIC = 10
 """Trials of the problem itself in a final evaluation when its trials differ by seed (on the
@@ -331,8 +331,10 @@ def _run_concurrently(plans: list[Plan], out_dir: Path, problem: Problem, protoc
                       ) -> tuple[list[RunResult], dict[str, dict[str, Any]]]:
     """The plans ``concurrent_runs`` at a time, each in a child process (:func:`_child_run`),
     their results gathered in the plans' order. ``where``: the children's ``evaluator``,
-    ``workers`` (None: ``max(1, cores // concurrent_runs)``), ``ray_address`` and ``trust``. A
-    plan named twice (one folder) runs once. A child that dies is its run's failure."""
+    ``workers`` (None: ``max(1, cores // concurrent_runs)``), ``ray_address`` and ``trust``; a
+    trainer's environments are laid out on ``max(1, cores // concurrent_runs)`` cores
+    (:func:`~.runner.share_trainer_cores`). A plan named twice (one folder) runs once. A child
+    that dies is its run's failure."""
     from tqdm.auto import tqdm
 
     workers = where["workers"] if where["workers"] is not None else max(1, default_workers() // concurrent_runs)
@@ -341,7 +343,8 @@ def _run_concurrently(plans: list[Plan], out_dir: Path, problem: Problem, protoc
         first.setdefault(run_folder_name(p.spec), p)
     folders = list(first)
     jobs = [{"spec": first[name].spec, "doc": first[name].doc, "run_dir": str(out_dir / name),
-             "problem": problem, "protocol": protocol, **where, "workers": workers} for name in folders]
+             "problem": problem, "protocol": protocol, **where, "workers": workers,
+             "trainer_cores": max(1, default_workers() // concurrent_runs)} for name in folders]
     with tqdm(total=len(jobs), desc="runs", disable=not progress, dynamic_ncols=True) as bar:
         values = run_in_children(_child_run, jobs, concurrent_runs, on_finished=lambda i: bar.update(1))
     outcome: dict[str, tuple[RunResult, dict[str, Any] | None]] = {}
@@ -363,8 +366,10 @@ def _child_run(job: dict[str, Any]) -> dict[str, Any]:
     """In a child process: plan the run again from its spec, plain data whose optimiser is found
     by name (the same ``run.json`` as the parent's, or it is refused), open its own evaluator,
     :func:`_run_and_evaluate`, and return its result (as ``result.json`` holds it) and final
-    evaluation (or None)."""
+    evaluation (or None). A trainer's environments are laid out on the child's share of the
+    cores, ``job["trainer_cores"]``."""
     spec, problem, run_dir = job["spec"], job["problem"], Path(job["run_dir"])
+    share_trainer_cores(job["trainer_cores"])
     p = plan(spec)
     if jsonable(p.doc) != jsonable(job["doc"]):
         raise RunRefused(f"run {run_dir.name}: its process planned another run than the comparison's (an optimiser "

@@ -648,6 +648,22 @@ def _make_env(problem: dict[str, Any]) -> gym.Env:
     return JournaledEnv(Problem.from_dict(problem).make_env())
 
 
+_trainer_cores: int | None = None
+
+
+def share_trainer_cores(cores: int | None) -> None:
+    """The cores this process's trainers lay their environments out on (:func:`vec_env_layout`):
+    ``None``, the default, every core the process may use; a comparison's child that runs beside
+    N - 1 others sets its share, ``cores // N`` (``compare --concurrent-runs N``), so that two
+    PPO runs at once on 2 cores step their environments in their own processes instead of each
+    starting a worker for a core the other run is using. Speed only: a layout changes no result
+    (:func:`vec_env_layout`)."""
+    global _trainer_cores
+    if cores is not None and (isinstance(cores, bool) or not isinstance(cores, int) or cores < 1):
+        raise ValueError(f"trainer cores must be None or an integer >= 1; got {cores!r}")
+    _trainer_cores = cores
+
+
 def vec_env_layout(n_envs: int, cores: int) -> tuple[int, int]:
     """Where a trainer's ``n_envs`` environments step: ``(in_process, processes)``, how many in
     the trainer's own process and in how many worker processes the rest.
@@ -716,7 +732,7 @@ class HarnessTrainingContext(TrainingContext):
         if n_envs == 1:
             vec = DummyVecEnv(fns)
         else:  # each environment's steps bit-identical to SubprocVecEnv's process of its own
-            in_process, processes = vec_env_layout(n_envs, default_workers())
+            in_process, processes = vec_env_layout(n_envs, _trainer_cores or default_workers())
             vec = GroupedSubprocVecEnv(fns, processes=processes, start_method=process_start_method(),
                                        in_process=in_process)
         return ChargedVecEnv(vec, self.meter, 1.0 / self.problem.control_hz)
