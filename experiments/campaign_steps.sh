@@ -1,10 +1,11 @@
 # The steps of a campaign script (experiments/evidence_at_scale.sh, experiments/paper-budget-v2/run.sh),
 # sourced by each: `step stop|go DIR COMMAND...` runs COMMAND unless DIR/.step-done exists, and marks
-# DIR done if it exits 0. `attempt WHAT COMMAND...` runs a command that leaves its own mark (a file
-# it writes at its end): interrupted, the script stops; failed, it says WHAT was not done and goes
-# on. `run_done RUN_DIR`: whether a run's result.json says done (a failed run's says failed). Interrupted (exit 130 or 143): the script stops, and its next call resumes
+# DIR done if it exits 0. Interrupted (exit 130 or 143): the script stops, and its next call resumes
 # there. Failed: `stop` ends the script (a sweep whose choice decides the rest), `go` goes on (a
-# comparison with a failed run, tried again on the next call). Messages start with $CAMPAIGN.
+# comparison with a failed run, tried again on the next call). `attempt WHAT COMMAND...` runs a
+# command that leaves its own mark (a file it writes at its end): interrupted, the script stops;
+# failed, it says WHAT was not done and goes on. `run_done RUN_DIR`: whether a run's result.json
+# says done (a failed run's says failed). Messages start with $CAMPAIGN.
 #
 # Sourced from the repository's root, it also puts that root first on PYTHONPATH: a campaign runs
 # its own checkout's code, examples/*.py included, even when the virtual environment's editable

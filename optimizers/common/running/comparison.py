@@ -337,14 +337,15 @@ def _run_concurrently(plans: list[Plan], out_dir: Path, problem: Problem, protoc
     that dies is its run's failure."""
     from tqdm.auto import tqdm
 
-    workers = where["workers"] if where["workers"] is not None else max(1, default_workers() // concurrent_runs)
+    share = max(1, default_workers() // concurrent_runs)  # of the cores, a child's
+    workers = where["workers"] if where["workers"] is not None else share
     first: dict[str, Plan] = {}
     for p in plans:
         first.setdefault(run_folder_name(p.spec), p)
     folders = list(first)
     jobs = [{"spec": first[name].spec, "doc": first[name].doc, "run_dir": str(out_dir / name),
              "problem": problem, "protocol": protocol, **where, "workers": workers,
-             "trainer_cores": max(1, default_workers() // concurrent_runs)} for name in folders]
+             "trainer_cores": share} for name in folders]
     with tqdm(total=len(jobs), desc="runs", disable=not progress, dynamic_ncols=True) as bar:
         values = run_in_children(_child_run, jobs, concurrent_runs, on_finished=lambda i: bar.update(1))
     outcome: dict[str, tuple[RunResult, dict[str, Any] | None]] = {}
