@@ -16,6 +16,7 @@ from optimizers.common import Budget
 from optimizers.library import (LeadIn, LibrarySettings, evolve_library, load_library, measure_cycles,
                                 save_library)
 from optimizers.common.trials.scenarios import MAX_RUN_SEED
+from optimizers.library.checkpoint import LibraryCheckpoint
 from optimizers.library.evolution import GA_DEFAULTS, gait_seed
 
 TINY = {"population_size": 4, "survivors": 2, "offspring_per_survivor": 1}
@@ -143,6 +144,30 @@ def test_an_optimiser_whose_gaits_do_not_share_the_cycle_is_refused():
     assert GA_DEFAULTS["integral_frequencies"]
 
 
+def test_an_interrupted_library_evolution_resumes_to_the_very_same_library(tmp_path):
+    settings = _tiny(budget=Budget(40.0))  # four generations of the first gait, three of the second
+    whole = evolve_library(settings)
+    path, lines = tmp_path / "lib.checkpoint.pkl", []
+
+    def stop_at(n):
+        def progress(line):
+            lines.append(line)
+            if len(lines) == n:
+                raise KeyboardInterrupt
+        return progress
+
+    for n in (2, 6):  # after the first gait's second generation; after the second gait's first
+        with pytest.raises(KeyboardInterrupt):
+            evolve_library(settings, stop_at(n), LibraryCheckpoint.open(path, settings))
+    assert lines[2].startswith(f"resuming from {path}: 0 gait(s) done, at generation 2 of forwards")
+    with pytest.raises(ValueError, match="is of another library .* delete it to start this one anew"):
+        LibraryCheckpoint.open(path, _tiny(budget=Budget(40.0), seed=1))
+    resumed = LibraryCheckpoint.open(path, settings)
+    assert len(resumed.gaits) == 1 and resumed.search.optimizer.generation == 1
+    assert [s["from_gait"] for s in resumed.sessions] == [0, 0, 1]
+    assert evolve_library(settings, checkpoint=resumed).to_dict() == whole.to_dict()
+
+
 def test_library_evolve_and_show_from_the_command_line(tmp_path):
     cli = [sys.executable, "-m", "optimizers.common.cli", "library"]
     written = tmp_path / "new" / "folder" / "lib.json"  # as the docs' /tmp/courses-smoke/library.json: made for it
@@ -153,6 +178,12 @@ def test_library_evolve_and_show_from_the_command_line(tmp_path):
     assert [f.name for f in written.parent.iterdir()] == ["lib.json"]  # no temporary file left beside it
     shown = subprocess.run(cli + ["show", str(written)], capture_output=True, text=True)
     assert shown.returncode == 0 and "turn_right" in shown.stdout and "backwards -> turn_right" in shown.stdout
+    foreign = tmp_path / "x.checkpoint.pkl"  # a checkpoint someone sent: a pickle, never loaded unsigned
+    foreign.write_bytes(b"not a signed checkpoint")
+    sent = subprocess.run(cli + ["evolve", "--out", str(tmp_path / "x.json"), "--budget", "20"],
+                          capture_output=True, text=True)
+    assert sent.returncode == 2 and sent.stderr.count("\n") == 1 and "is not signed, so it is not loaded" in sent.stderr
+    assert foreign.read_bytes() == b"not a signed checkpoint" and not (tmp_path / "x.json").exists()
     bad = subprocess.run(cli + ["evolve", "--out", str(tmp_path / "x.json"), "--commands", "forwards,fly"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "commands must be distinct, from" in bad.stderr

@@ -6,14 +6,14 @@
 # runs at a time), each scored on the held-out course suite in PyBullet and MuJoCo (humanoid-crawl
 # courses) once it has finished, then analyse.py -> verdict.md, verdict.json, and a GIF of the best
 # library following the suite's first course. Each step is resumable: run it again and it goes on
-# where it stopped (a PPO run from its checkpoint; a library evolution, which keeps no checkpoint,
-# from its start). From the repository's root, on an otherwise idle machine:
+# where it stopped (a PPO run from its checkpoint, a library evolution from the generation its
+# library.checkpoint.pkl kept). From the repository's root, on an otherwise idle machine:
 #
 #     bash experiments/steer-vs-rl/run.sh                     # on this machine
 #     bash experiments/steer-vs-rl/run.sh --trust-checkpoint  # on another (see experiments/README.md)
 #
 # Stop it with SIGTERM to the compare (`kill -TERM <pid>`: both PPO runs checkpoint first) or to a
-# library evolve (it starts again). SMOKE=1 OUT=/tmp/steer-vs-rl bash experiments/steer-vs-rl/run.sh
+# library evolve (its checkpoint holds the last generation). SMOKE=1 OUT=/tmp/steer-vs-rl bash experiments/steer-vs-rl/run.sh
 # checks the script end to end at a tiny budget (two seeds, the smoke library, 480 sim s of PPO, one
 # course of 5 s; several minutes), never into this folder.
 set -uo pipefail
@@ -22,6 +22,8 @@ PY=${PYTHON:-.venv/bin/python}
 HC=("$PY" -m optimizers.common.cli)
 D=${OUT:-experiments/steer-vs-rl}
 EXTRA=("$@")
+TRUST=()  # library evolve takes --trust-checkpoint too, and no other flag of compare's
+for a in "$@"; do [ "$a" = --trust-checkpoint ] && TRUST=(--trust-checkpoint); done
 
 CAMPAIGN=steer-vs-rl
 source experiments/campaign_steps.sh  # step stop|go DIR COMMAND...
@@ -50,21 +52,12 @@ grep -q "^weight_sigma = 0.4$" $TUNED && grep -q "^parameter_change_probability 
 
 for seed in "${SEEDS[@]}"; do
     # The GA's library: its integral preset on a 1 Hz base (the library's defaults), the second
-    # edition's settings, every core; provenance.json records its commit, machine and wall time
-    # (library.json records none).
+    # edition's settings, every core; provenance.json records its commit, machine, wall time and
+    # sessions (library.json records none).
     lib=$D/library-seed$seed
     mkdir -p "$lib"
-    t0=$(date +%s) ran=0
-    [ -f "$lib/.step-done" ] || ran=1
     step go "$lib" "${HC[@]}" library evolve --out "$lib/library.json" --budget "$GAIT_BUDGET" --seed "$seed" \
-        "${GA_OPTIONS[@]}" --evaluator process
-    if [ -f "$lib/.step-done" ] && [ ! -f "$lib/provenance.json" ]; then  # its wall time only if it ran in this call
-        wall=$([ "$ran" = 1 ] && echo $(( $(date +%s) - t0 )) || echo None)
-        "$PY" -c "import sys; from pathlib import Path
-from optimizers.common.storage.provenance import provenance
-from optimizers.common.storage.results import write_json
-write_json(Path(sys.argv[1]), {**provenance(), 'wall_seconds': None if sys.argv[2] == 'None' else int(sys.argv[2])})" "$lib/provenance.json" "$wall" || exit 1
-    fi
+        "${GA_OPTIONS[@]}" --evaluator process --provenance "$lib/provenance.json" ${TRUST[@]+"${TRUST[@]}"}
 done
 # PPO on the navigation env, two runs at a time: 60 s episodes (the course limit), its best chosen by
 # course_progress over 5 courses an evaluation (one course alone would reward an easy draw).

@@ -1,6 +1,7 @@
 """``humanoid-crawl library``: evolve a gait library into one JSON file, and show one.
 
     humanoid-crawl library evolve --out library.json [--budget smoke] [--optimizer ga] [--commands ...]
+        (interrupted, the same command resumes it from library.checkpoint.pkl beside --out)
     humanoid-crawl library show library.json
     humanoid-crawl library follow library.json [--seed 0] [--courses 3] [--gif course.gif]
 """
@@ -16,6 +17,7 @@ from typing import Any
 
 from optimizers.common import Budget
 
+from .checkpoint import LibraryCheckpoint, checkpoint_path
 from .evolution import DEFAULT_COMMANDS, LibrarySettings, evolve_library
 from .library_file import load_library, save_library
 
@@ -41,6 +43,10 @@ def add_parser(sub: Any, key_value: Callable[[str], tuple[str, Any]]) -> None:
                    help="environment keyword (repeatable)")
     e.add_argument("--evaluator", choices=("serial", "process"), default="serial")
     e.add_argument("--workers", type=int)
+    e.add_argument("--provenance", type=Path, help="also write this JSON file: the commit, machine and packages, "
+                                                   "the wall seconds of every session and each session's start")
+    e.add_argument("--trust-checkpoint", action="store_true",
+                   help="resume from a library checkpoint signed with another key (one you made on another machine)")
     s = lib.add_parser("show", help="a library's gaits: velocity, yaw rate and energy per cycle, and switching")
     s.add_argument("library", type=Path)
     f = lib.add_parser("follow", help="steer a library along HumanoidCrawlNavigate-v0 courses and score them")
@@ -65,19 +71,35 @@ def cmd_library(args: argparse.Namespace) -> int:
     settings = LibrarySettings(commands=tuple(args.commands.split(",")), optimizer=args.optimizer,
                                options=dict(args.option), budget=Budget.parse(args.budget), env_kwargs=env_kwargs,
                                seed=args.seed, evaluator=args.evaluator, workers=args.workers)
-    if args.out.exists() and not args.out.is_file():
-        raise ValueError(f"--out {args.out} exists and is not a file")
-    try:  # before the evolution, not after it: its folder is made now, or the command is refused
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise ValueError(f"--out {args.out}: its folder cannot be made ({e.strerror})") from None
-    if not os.access(args.out.parent, os.W_OK):
-        raise ValueError(f"--out {args.out}: its folder {args.out.parent} is not writable")
-    library = evolve_library(settings, progress=lambda line: print(line, file=sys.stderr))
+    for flag, path in (("--out", args.out), ("--provenance", args.provenance)):
+        if path is not None:
+            _check_writable(flag, path)
+    # kept after every generation beside --out, so that the same command resumes an interrupted evolution
+    checkpoint = LibraryCheckpoint.open(checkpoint_path(args.out), settings, args.trust_checkpoint)
+    library = evolve_library(settings, progress=lambda line: print(line, file=sys.stderr), checkpoint=checkpoint)
     save_library(library, args.out)
+    if args.provenance is not None:
+        from optimizers.common.storage.provenance import provenance
+        from optimizers.common.storage.results import write_json
+
+        write_json(args.provenance, {**provenance(), "wall_seconds": round(checkpoint.wall_seconds),
+                                     "sessions": checkpoint.sessions})
+    checkpoint.remove()
     print(describe(library))
-    print(f"wrote {args.out}")
+    print(f"wrote {args.out}" + (f" and {args.provenance}" if args.provenance is not None else ""))
     return 0
+
+
+def _check_writable(flag: str, path: Path) -> None:
+    """Refuse, before the evolution and not after it, a file that cannot be written; its folder is made now."""
+    if path.exists() and not path.is_file():
+        raise ValueError(f"{flag} {path} exists and is not a file")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ValueError(f"{flag} {path}: its folder cannot be made ({e.strerror})") from None
+    if not os.access(path.parent, os.W_OK):
+        raise ValueError(f"{flag} {path}: its folder {path.parent} is not writable")
 
 
 def follow(args: argparse.Namespace) -> int:

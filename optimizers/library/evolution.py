@@ -27,12 +27,16 @@ evolved from, once ``switch_cycles`` cycles have settled it (``measured_after``)
 from one gait to another: the progress the new gait makes in its first ``switch_cycles`` cycles
 after the switch against its steady progress per cycle (``retained``, 1.0 = switching costs
 nothing).
+
+An evolution may keep its state after every generation in a :class:`~.checkpoint.LibraryCheckpoint`
+(``library evolve`` does, beside its ``--out``) and go on from it after an interruption: the
+library is the same bit for bit, interrupted or not.
 """
 
 from __future__ import annotations
 
-import math
 import statistics
+import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -44,6 +48,7 @@ from optimizers.common.contract import registry
 from optimizers.common.trials.evaluation import make_evaluator
 from optimizers.common.trials.scenarios import MAX_RUN_SEED
 
+from .checkpoint import GaitSearch, LibraryCheckpoint
 from .cycles import CYCLE_SECONDS, Cycle, measure_cycles
 from .lead_in import LeadIn
 from .library_file import LIBRARY_KINDS, Gait, GaitLibrary, check_torque_body, commands_of
@@ -113,26 +118,22 @@ def _check_gait(controller: Any, optimizer: str) -> None:
 
 
 def evolve_gait(settings: LibrarySettings, command: str, leads: Sequence[OpenLoopController], evaluator: Any,
-                seed: int, progress: Callable[[str], None] | None = None) -> tuple[OpenLoopController, float, float]:
+                seed: int, progress: Callable[[str], None] | None = None, search: GaitSearch | None = None,
+                on_generation: Callable[[GaitSearch], None] | None = None) -> tuple[OpenLoopController, float, float]:
     """The best gait for ``command`` an optimiser finds within ``settings.budget``, scored from the
     standing start (no ``leads``) or from each of ``leads``' states; returns it, its fitness and
-    the simulated seconds spent."""
+    the simulated seconds spent. ``search``: the state a checkpoint kept, to go on from (else a
+    new optimiser of ``seed``); ``on_generation`` is given the state after every ``tell``."""
     lead_seconds = START_SECONDS + (settings.lead_cycles * CYCLE_SECONDS if leads else 0.0)
     problem = _problem(settings, command, lead_seconds)
-    cls = registry.get(settings.optimizer)
-    if not issubclass(cls, AskTellOptimizer):
-        raise ValueError(f"optimizer {settings.optimizer!r} is not an ask/tell optimiser; a library evolves with one "
-                         f"(ga, cma, ...)")
-    defaults = GA_DEFAULTS if settings.optimizer == "ga" else {}
-    smoke = dict(cls.SMOKE_OPTIONS) if settings.budget.smoke else {}
-    config = config_from_dict(cls.Config, {**defaults, **smoke, **dict(settings.options)})
     scenarios = max(1, len(leads))
-    optimizer = cls(config, problem, seed, Budget(settings.budget.sim_seconds / scenarios))
-    spent, best, best_fitness = 0.0, None, -math.inf
+    if search is None:
+        search = GaitSearch(_optimizer(settings, problem, seed, scenarios))
+    optimizer = search.optimizer
     while not optimizer.done:
         batch = optimizer.ask()
         cost = len(batch) * scenarios * problem.episode_seconds
-        if spent > 0 and spent + cost > settings.budget.sim_seconds:
+        if search.spent > 0 and search.spent + cost > settings.budget.sim_seconds:
             break
         for c in batch:
             _check_gait(c, settings.optimizer)
@@ -141,15 +142,28 @@ def evolve_gait(settings: LibrarySettings, command: str, leads: Sequence[OpenLoo
         fitness = [statistics.fmean(r.fitness for r in results[i * scenarios:(i + 1) * scenarios])
                    for i in range(len(batch))]
         optimizer.tell(batch, fitness)
-        spent += cost
+        search.spent += cost
         top = max(range(len(batch)), key=lambda i: (fitness[i], -i))
-        if fitness[top] > best_fitness:
-            best, best_fitness = batch[top], fitness[top]
+        if fitness[top] > search.best_fitness:
+            search.best, search.best_fitness = batch[top], fitness[top]
+        if on_generation is not None:
+            on_generation(search)
         if progress is not None:
-            progress(f"{command}: generation {optimizer.generation}, best {best_fitness:.3g}, "
-                     f"{spent:,.0f} of {settings.budget.sim_seconds:,.0f} sim s")
-    assert best is not None
-    return best, best_fitness, spent
+            progress(f"{command}: generation {optimizer.generation}, best {search.best_fitness:.3g}, "
+                     f"{search.spent:,.0f} of {settings.budget.sim_seconds:,.0f} sim s")
+    assert search.best is not None
+    return search.best, search.best_fitness, search.spent
+
+
+def _optimizer(settings: LibrarySettings, problem: Problem, seed: int, scenarios: int) -> AskTellOptimizer:
+    cls = registry.get(settings.optimizer)
+    if not issubclass(cls, AskTellOptimizer):
+        raise ValueError(f"optimizer {settings.optimizer!r} is not an ask/tell optimiser; a library evolves with one "
+                         f"(ga, cma, ...)")
+    defaults = GA_DEFAULTS if settings.optimizer == "ga" else {}
+    smoke = dict(cls.SMOKE_OPTIONS) if settings.budget.smoke else {}
+    config = config_from_dict(cls.Config, {**defaults, **smoke, **dict(settings.options)})
+    return cls(config, problem, seed, Budget(settings.budget.sim_seconds / scenarios))
 
 
 def _cycles(cycles: list[Cycle]) -> list[dict[str, float]]:
@@ -201,19 +215,37 @@ def gait_seed(seed: int, index: int) -> int:
     return int(np.random.SeedSequence([seed, index]).generate_state(1, np.uint64)[0] % (MAX_RUN_SEED + 1))
 
 
-def evolve_library(settings: LibrarySettings, progress: Callable[[str], None] | None = None) -> GaitLibrary:
-    """One gait per command of ``settings`` (module docstring), measured; deterministic for a seed."""
+def evolve_library(settings: LibrarySettings, progress: Callable[[str], None] | None = None,
+                   checkpoint: LibraryCheckpoint | None = None) -> GaitLibrary:
+    """One gait per command of ``settings`` (module docstring), measured; deterministic for a seed.
+    ``checkpoint``: go on from its state, and keep the state in it after every generation
+    (:mod:`.checkpoint`); the library is the same, interrupted or not."""
     first = _problem(settings, settings.commands[0], START_SECONDS)
     first.check()
-    gaits: list[Gait] = []
+    gaits: list[Gait] = list(checkpoint.gaits) if checkpoint is not None else []
+    search = checkpoint.search if checkpoint is not None else None
+    started = time.perf_counter() - (checkpoint.wall_seconds if checkpoint is not None else 0.0)
+
+    def save(state: GaitSearch | None) -> None:
+        if checkpoint is not None:
+            checkpoint.save(gaits, state, time.perf_counter() - started)
+
+    if progress is not None and checkpoint is not None and checkpoint.resumed:
+        where = f"generation {search.optimizer.generation} of " if search is not None else "the start of "
+        progress(f"resuming from {checkpoint.path}: {len(gaits)} gait(s) done, at {where}"
+                 f"{settings.commands[len(gaits)] if len(gaits) < len(settings.commands) else 'the measurement'}")
     with make_evaluator(settings.evaluator, first, settings.workers) as evaluator:
-        for i, command in enumerate(settings.commands):
-            leads = [g.controller for g in gaits]
+        for i in range(len(gaits), len(settings.commands)):
+            command, leads = settings.commands[i], [g.controller for g in gaits]
             controller, fitness, spent = evolve_gait(settings, command, leads, evaluator, gait_seed(settings.seed, i),
-                                                     progress)
+                                                     progress, search, on_generation=save)
+            search = None
             gaits.append(Gait(command, controller, [g.command for g in gaits] or ["standing"], fitness, spent))
+            save(None)
     library = GaitLibrary(gaits, dict(settings.env_kwargs), CYCLE_SECONDS,
                           {"name": settings.optimizer, "options": dict(settings.options)}, settings.seed)
     measurement = measure_library(library, settings)
     library.budget_sim_seconds = {"evolution": sum(g.budget_sim_seconds for g in gaits), "measurement": measurement}
+    if checkpoint is not None:  # the whole wall time, every session's and the measurement's (not saved: it is done)
+        checkpoint.wall_seconds = time.perf_counter() - started
     return library

@@ -1,0 +1,134 @@
+"""A library's evolution, checkpointed after every generation, so that an interrupted
+``library evolve`` resumes exactly where it stopped.
+
+The file lies beside the library (:func:`checkpoint_path`: ``library.json`` ->
+``library.checkpoint.pkl``) and is removed once the library is written. It holds the gaits
+evolved so far, the live state of the gait being evolved (its optimiser after its last ``tell``,
+the simulated seconds it spent, its best gait so far), the wall seconds of every session before
+this one and each session's start (machine and commit). A resumed library is the uninterrupted
+one bit for bit: the optimiser goes on from the very state it had, and every trial is
+deterministic (the same on the process pool as serial).
+
+It is a pickle (an optimiser's whole state, as a run's ``checkpoint.pkl``), so it is signed
+with this user's key (:mod:`optimizers.common.storage.signing`) and read back only if the
+signature holds, or with ``trust`` (``--trust-checkpoint``: a checkpoint of your own from
+another machine). It resumes only the library it was written for: a checkpoint of other
+settings (commands, optimiser, options, budget, cycles, world, seed) is refused in one line,
+before anything is evolved. The evaluator and its workers are not part of that: they change
+no result.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pickle
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from optimizers.common.storage.results import write_bytes
+from optimizers.common.storage.run_files import exists, read_bytes
+from optimizers.common.storage.signing import sign, verify
+
+if TYPE_CHECKING:
+    from optimizers.common import AskTellOptimizer, OpenLoopController
+
+    from .evolution import LibrarySettings
+    from .library_file import Gait
+
+CHECKPOINT_VERSION = 1
+"""The layout of the state a library checkpoint pickles; another version is refused by name."""
+MAX_CHECKPOINT_BYTES = 256 * 1024 * 1024
+"""The largest library checkpoint read (a GA's population of oscillator graphs is far smaller)."""
+
+
+def checkpoint_path(library: Path) -> Path:
+    """Where the checkpoint of the library written to ``library`` lies: beside it, ``NAME.checkpoint.pkl``."""
+    return library.with_name(f"{library.stem}.checkpoint.pkl")
+
+
+def settings_fingerprint(settings: LibrarySettings) -> str:
+    """What a checkpoint must match to resume: every setting that changes the library (not the
+    evaluator nor its workers), as canonical JSON."""
+    doc = {"commands": list(settings.commands), "optimizer": settings.optimizer, "options": dict(settings.options),
+           "budget": [settings.budget.sim_seconds, settings.budget.preset], "gait_cycles": settings.gait_cycles,
+           "lead_cycles": settings.lead_cycles, "measure_cycles": settings.measure_cycles,
+           "switch_cycles": settings.switch_cycles, "env_kwargs": dict(settings.env_kwargs), "seed": settings.seed}
+    return json.dumps(doc, sort_keys=True, default=repr)
+
+
+@dataclass
+class GaitSearch:
+    """The live state of one gait's evolution, between two generations."""
+
+    optimizer: AskTellOptimizer
+    spent: float = 0.0
+    """Simulated seconds this gait's evolution has spent."""
+    best: OpenLoopController | None = None
+    best_fitness: float = -math.inf
+
+
+@dataclass
+class LibraryCheckpoint:
+    """A library's evolution so far, and the file it is kept in (module docstring)."""
+
+    path: Path
+    fingerprint: str
+    gaits: list[Gait] = field(default_factory=list)
+    """The gaits evolved so far, in command order."""
+    search: GaitSearch | None = None
+    """The next gait's evolution, if it has begun."""
+    wall_seconds: float = 0.0
+    """Wall seconds of evolution up to the last save, every session's."""
+    sessions: list[dict[str, Any]] = field(default_factory=list)
+    """Each start of this library's evolution: when, from which gait and generation, the commit and the machine."""
+
+    @classmethod
+    def open(cls, path: Path, settings: LibrarySettings, trust: bool = False) -> LibraryCheckpoint:
+        """The checkpoint at ``path`` if there is one (signed, of these very settings), else an
+        empty one; this start is added to its sessions."""
+        from optimizers.common.storage.provenance import code_commit, machine
+
+        checkpoint = cls(path, settings_fingerprint(settings))
+        if exists(path):
+            checkpoint._load(trust)
+        generation = checkpoint.search.optimizer.generation if checkpoint.search is not None else 0
+        checkpoint.sessions.append({"session": len(checkpoint.sessions) + 1,
+                                    "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+                                    "from_gait": len(checkpoint.gaits), "from_generation": generation,
+                                    **code_commit(), "machine": machine()})
+        return checkpoint
+
+    @property
+    def resumed(self) -> bool:
+        """Whether it goes on from an earlier session's state."""
+        return bool(self.gaits) or self.search is not None
+
+    def _load(self, trust: bool) -> None:
+        try:
+            data = verify(read_bytes(self.path, MAX_CHECKPOINT_BYTES), f"library checkpoint {self.path}", trust)
+            state = pickle.loads(data)  # signed by this user's key (or trusted): see the module docstring
+        except (pickle.UnpicklingError, EOFError, ModuleNotFoundError, AttributeError, ImportError, TypeError) as e:
+            raise ValueError(f"library checkpoint {self.path} is corrupt or from another version "
+                             f"({type(e).__name__}); delete it to start the library anew") from None
+        if not isinstance(state, dict) or state.get("version") != CHECKPOINT_VERSION:
+            raise ValueError(f"library checkpoint {self.path} is from another version; delete it to start the "
+                             f"library anew")
+        if state.get("settings") != self.fingerprint:
+            raise ValueError(f"library checkpoint {self.path} is of another library (other commands, options, "
+                             f"budget, world or seed); rerun its own command, or delete it to start this one anew")
+        self.gaits, self.search = state["gaits"], state["search"]
+        self.wall_seconds, self.sessions = state["wall_seconds"], state["sessions"]
+
+    def save(self, gaits: list[Gait], search: GaitSearch | None, wall_seconds: float) -> None:
+        """Keep this state in the file, atomically (a kill leaves the last whole one)."""
+        self.gaits, self.search, self.wall_seconds = list(gaits), search, wall_seconds
+        state = {"version": CHECKPOINT_VERSION, "settings": self.fingerprint, "gaits": self.gaits,
+                 "search": search, "wall_seconds": wall_seconds, "sessions": self.sessions}
+        write_bytes(self.path, sign(pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)))
+
+    def remove(self) -> None:
+        """Delete the file (the library it was for is written)."""
+        self.path.unlink(missing_ok=True)
