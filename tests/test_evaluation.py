@@ -55,30 +55,31 @@ def test_bad_evaluator_settings_are_clear(tiny_problem, kind, workers, message):
         make_evaluator(kind, tiny_problem, workers=workers)
 
 
-class DiesOnce(SineGait):
-    """A gait whose first trial kills the worker process running it (as an OOM kill or a crash
-    would); every later trial runs normally."""
+class KillsItsWorker(SineGait):
+    """A gait whose trials kill the worker process running them (as an OOM kill or a crash would)
+    once for each of ``markers``, each made as it dies; then its trials run normally."""
 
-    kind = "dies_once_sine_gait"
+    kind = "kills_its_worker_sine_gait"
 
-    def __init__(self, amplitude, phase, marker: str) -> None:
+    def __init__(self, amplitude, phase, *markers: str) -> None:
         super().__init__(amplitude, phase)
-        self.marker = marker
+        self.markers = markers
 
     def actions(self, times):
         import os
 
-        if not os.path.exists(self.marker):
-            open(self.marker, "w").close()
-            os._exit(1)
+        for marker in self.markers:
+            if not os.path.exists(marker):
+                open(marker, "w").close()
+                os._exit(1)
         return super().actions(times)
 
     def to_dict(self) -> dict:
-        return super().to_dict() | {"marker": self.marker}
+        return super().to_dict() | {"markers": list(self.markers)}
 
     @classmethod
     def from_dict(cls, d):
-        return cls(d["amplitude"], d["phase"], d["marker"])
+        return cls(d["amplitude"], d["phase"], *d["markers"])
 
 
 @pytest.mark.slow
@@ -91,11 +92,11 @@ def test_a_dead_worker_gets_the_generation_run_again_on_fresh_workers(kind, tiny
     with make_evaluator("serial", tiny_problem) as serial:
         expected = serial.evaluate(gaits)
     with make_evaluator(kind, tiny_problem, workers=2) as ev:
-        dying = [DiesOnce(g.amplitude, g.phase, str(tmp_path / "first")) for g in gaits]
+        dying = [KillsItsWorker(g.amplitude, g.phase, str(tmp_path / "first")) for g in gaits]
         spec = RunSpec("test", tiny_problem, Budget(100.0), 0)
         assert _evaluate_batch(spec, ev, dying, 0) == expected  # a worker died: the batch ran again, identically
         assert "test: a worker died" in capsys.readouterr().err
-    with make_evaluator(kind, tiny_problem, workers=1) as ev:  # one worker: the deaths come one attempt each
-        twice = [DiesOnce(g.amplitude, g.phase, str(tmp_path / f"second-{i}")) for i, g in enumerate(gaits[:2])]
+        # on the same (fresh) workers: a gait that kills its worker at each of two attempts fails the run
+        twice = KillsItsWorker(gaits[0].amplitude, gaits[0].phase, str(tmp_path / "second-a"), str(tmp_path / "second-b"))
         with pytest.raises(WorkersDied, match="died twice in generation 1"):
-            _evaluate_batch(spec, ev, twice, 0)
+            _evaluate_batch(spec, ev, [twice], 0)
