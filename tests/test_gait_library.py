@@ -166,6 +166,8 @@ def test_an_interrupted_library_evolution_resumes_to_the_very_same_library(tmp_p
     assert len(resumed.gaits) == 1 and resumed.search.optimizer.generation == 1
     assert [s["from_gait"] for s in resumed.sessions] == [0, 0, 1]
     assert evolve_library(settings, checkpoint=resumed).to_dict() == whole.to_dict()
+    same = _tiny(budget=Budget(40), options={**TINY, "annealing": True, "weight_sigma": 0.2})  # the defaults, said
+    assert LibraryCheckpoint.open(path, same).resumed
 
 
 def test_library_evolve_and_show_from_the_command_line(tmp_path):

@@ -5,9 +5,10 @@ The file lies beside the library (:func:`checkpoint_path`: ``library.json`` ->
 ``library.checkpoint.pkl``) and is removed once the library is written. It holds the gaits
 evolved so far, the live state of the gait being evolved (its optimiser after its last ``tell``,
 the simulated seconds it spent, its best gait so far), the wall seconds of every session before
-this one and each session's start (machine and commit). A resumed library is the uninterrupted
-one bit for bit: the optimiser goes on from the very state it had, and every trial is
-deterministic (the same on the process pool as serial).
+this one and each session's start (machine and commit). With the same code, a resumed library
+is the uninterrupted one bit for bit: the optimiser goes on from the very state it had, and
+every trial is deterministic (the same on the process pool as serial). A session resumed by
+other code goes on, as a run's does; its commit is in ``sessions``.
 
 It is a pickle (an optimiser's whole state, as a run's ``checkpoint.pkl``), so it is signed
 with this user's key (:mod:`optimizers.common.storage.signing`) and read back only if the
@@ -30,7 +31,7 @@ from typing import TYPE_CHECKING, Any
 
 from optimizers.common.storage.results import write_bytes
 from optimizers.common.storage.run_files import exists, read_bytes
-from optimizers.common.storage.signing import sign, verify
+from optimizers.common.storage.signing import check_key, sign, verify
 
 if TYPE_CHECKING:
     from optimizers.common import AskTellOptimizer, OpenLoopController
@@ -51,12 +52,31 @@ def checkpoint_path(library: Path) -> Path:
 
 def settings_fingerprint(settings: LibrarySettings) -> str:
     """What a checkpoint must match to resume: every setting that changes the library (not the
-    evaluator nor its workers), as canonical JSON."""
-    doc = {"commands": list(settings.commands), "optimizer": settings.optimizer, "options": dict(settings.options),
-           "budget": [settings.budget.sim_seconds, settings.budget.preset], "gait_cycles": settings.gait_cycles,
-           "lead_cycles": settings.lead_cycles, "measure_cycles": settings.measure_cycles,
-           "switch_cycles": settings.switch_cycles, "env_kwargs": dict(settings.env_kwargs), "seed": settings.seed}
-    return json.dumps(doc, sort_keys=True, default=repr)
+    evaluator nor its workers), as canonical JSON. The optimiser's is its whole configuration as
+    the library builds it (:func:`~.evolution.optimizer_config`: defaults, ``smoke``'s options and
+    ``--option`` merged and typed), so ``weight_sigma=1`` and ``1.0``, or ``quick`` and ``30000``,
+    are one library, and a default that changed between sessions is refused."""
+    from optimizers.common.contract.plugin import recorded_config
+    from optimizers.common.running.runner import jsonable
+
+    from .evolution import optimizer_config
+
+    _, config = optimizer_config(settings)
+    doc = {"commands": list(settings.commands), "optimizer": settings.optimizer,
+           "config": jsonable(recorded_config(config)), "budget_sim_seconds": settings.budget.sim_seconds,
+           "gait_cycles": settings.gait_cycles, "lead_cycles": settings.lead_cycles,
+           "measure_cycles": settings.measure_cycles, "switch_cycles": settings.switch_cycles,
+           "env_kwargs": jsonable(dict(settings.env_kwargs)), "seed": settings.seed}
+    return json.dumps(_numbers_as_floats(doc), sort_keys=True)
+
+
+def _numbers_as_floats(x: Any) -> Any:
+    """``x`` with every number a float (``1`` and ``1.0`` are one setting); booleans stay."""
+    if isinstance(x, dict):
+        return {k: _numbers_as_floats(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_numbers_as_floats(v) for v in x]
+    return float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else x
 
 
 @dataclass
@@ -81,16 +101,19 @@ class LibraryCheckpoint:
     search: GaitSearch | None = None
     """The next gait's evolution, if it has begun."""
     wall_seconds: float = 0.0
-    """Wall seconds of evolution up to the last save, every session's."""
+    """Wall seconds of evolution, every session's up to its last save (a session's time after
+    its last generation is lost with it, so after an interruption this is a lower bound)."""
     sessions: list[dict[str, Any]] = field(default_factory=list)
     """Each start of this library's evolution: when, from which gait and generation, the commit and the machine."""
 
     @classmethod
     def open(cls, path: Path, settings: LibrarySettings, trust: bool = False) -> LibraryCheckpoint:
         """The checkpoint at ``path`` if there is one (signed, of these very settings), else an
-        empty one; this start is added to its sessions."""
+        empty one; this start is added to its sessions (and, when it resumes, kept in the file at
+        once, so that a session stopped before its first generation is still recorded)."""
         from optimizers.common.storage.provenance import code_commit, machine
 
+        check_key()  # a broken key refuses the evolution before any work, not at its first save
         checkpoint = cls(path, settings_fingerprint(settings))
         if exists(path):
             checkpoint._load(trust)
@@ -99,6 +122,8 @@ class LibraryCheckpoint:
                                     "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
                                     "from_gait": len(checkpoint.gaits), "from_generation": generation,
                                     **code_commit(), "machine": machine()})
+        if checkpoint.resumed:
+            checkpoint.save(checkpoint.gaits, checkpoint.search, checkpoint.wall_seconds)
         return checkpoint
 
     @property
@@ -107,20 +132,25 @@ class LibraryCheckpoint:
         return bool(self.gaits) or self.search is not None
 
     def _load(self, trust: bool) -> None:
+        anew = "delete it to start the library anew"
+        data = verify(read_bytes(self.path, MAX_CHECKPOINT_BYTES), f"library checkpoint {self.path}", trust,
+                      restart="start the library anew")  # before anything is unpickled
         try:
-            data = verify(read_bytes(self.path, MAX_CHECKPOINT_BYTES), f"library checkpoint {self.path}", trust)
             state = pickle.loads(data)  # signed by this user's key (or trusted): see the module docstring
-        except (pickle.UnpicklingError, EOFError, ModuleNotFoundError, AttributeError, ImportError, TypeError) as e:
+        except Exception as e:  # a truncated file, or classes that moved: one line
             raise ValueError(f"library checkpoint {self.path} is corrupt or from another version "
-                             f"({type(e).__name__}); delete it to start the library anew") from None
+                             f"({type(e).__name__}); {anew}") from None
         if not isinstance(state, dict) or state.get("version") != CHECKPOINT_VERSION:
-            raise ValueError(f"library checkpoint {self.path} is from another version; delete it to start the "
-                             f"library anew")
+            raise ValueError(f"library checkpoint {self.path} is from another version; {anew}")
         if state.get("settings") != self.fingerprint:
-            raise ValueError(f"library checkpoint {self.path} is of another library (other commands, options, "
-                             f"budget, world or seed); rerun its own command, or delete it to start this one anew")
-        self.gaits, self.search = state["gaits"], state["search"]
-        self.wall_seconds, self.sessions = state["wall_seconds"], state["sessions"]
+            raise ValueError(f"library checkpoint {self.path} is of another library (other commands, optimiser "
+                             f"settings, budget, cycles, world or seed); rerun its own command, or delete it to "
+                             f"start this one anew")
+        try:
+            self.gaits, self.search = list(state["gaits"]), state["search"]
+            self.wall_seconds, self.sessions = float(state["wall_seconds"]), list(state["sessions"])
+        except (KeyError, TypeError, ValueError) as e:
+            raise ValueError(f"library checkpoint {self.path} is corrupt ({type(e).__name__}); {anew}") from None
 
     def save(self, gaits: list[Gait], search: GaitSearch | None, wall_seconds: float) -> None:
         """Keep this state in the file, atomically (a kill leaves the last whole one)."""

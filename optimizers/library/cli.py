@@ -44,7 +44,8 @@ def add_parser(sub: Any, key_value: Callable[[str], tuple[str, Any]]) -> None:
     e.add_argument("--evaluator", choices=("serial", "process"), default="serial")
     e.add_argument("--workers", type=int)
     e.add_argument("--provenance", type=Path, help="also write this JSON file: the commit, machine and packages, "
-                                                   "the wall seconds of every session and each session's start")
+                                                   "the wall seconds (all sessions', each up to its last "
+                                                   "generation) and each session's start")
     e.add_argument("--trust-checkpoint", action="store_true",
                    help="resume from a library checkpoint signed with another key (one you made on another machine)")
     s = lib.add_parser("show", help="a library's gaits: velocity, yaw rate and energy per cycle, and switching")

@@ -29,8 +29,8 @@ after the switch against its steady progress per cycle (``retained``, 1.0 = swit
 nothing).
 
 An evolution may keep its state after every generation in a :class:`~.checkpoint.LibraryCheckpoint`
-(``library evolve`` does, beside its ``--out``) and go on from it after an interruption: the
-library is the same bit for bit, interrupted or not.
+(``library evolve`` does, beside its ``--out``) and go on from it after an interruption: with
+the same code, the library is the same bit for bit, interrupted or not.
 """
 
 from __future__ import annotations
@@ -43,7 +43,8 @@ from typing import Any
 
 import numpy as np
 
-from optimizers.common import AskTellOptimizer, Budget, OpenLoopController, Problem, config_from_dict
+from optimizers.common import (AskTellOptimizer, Budget, OpenLoopController, OptimizerConfig, Problem,
+                               config_from_dict)
 from optimizers.common.contract import registry
 from optimizers.common.trials.evaluation import make_evaluator
 from optimizers.common.trials.scenarios import MAX_RUN_SEED
@@ -155,14 +156,20 @@ def evolve_gait(settings: LibrarySettings, command: str, leads: Sequence[OpenLoo
     return search.best, search.best_fitness, search.spent
 
 
-def _optimizer(settings: LibrarySettings, problem: Problem, seed: int, scenarios: int) -> AskTellOptimizer:
+def optimizer_config(settings: LibrarySettings) -> tuple[type[AskTellOptimizer], OptimizerConfig]:
+    """The optimiser class and the whole configuration every gait of a library is evolved with:
+    :data:`GA_DEFAULTS` for the GA, its ``SMOKE_OPTIONS`` on ``smoke``, then ``settings.options``."""
     cls = registry.get(settings.optimizer)
     if not issubclass(cls, AskTellOptimizer):
         raise ValueError(f"optimizer {settings.optimizer!r} is not an ask/tell optimiser; a library evolves with one "
                          f"(ga, cma, ...)")
     defaults = GA_DEFAULTS if settings.optimizer == "ga" else {}
     smoke = dict(cls.SMOKE_OPTIONS) if settings.budget.smoke else {}
-    config = config_from_dict(cls.Config, {**defaults, **smoke, **dict(settings.options)})
+    return cls, config_from_dict(cls.Config, {**defaults, **smoke, **dict(settings.options)})
+
+
+def _optimizer(settings: LibrarySettings, problem: Problem, seed: int, scenarios: int) -> AskTellOptimizer:
+    cls, config = optimizer_config(settings)
     return cls(config, problem, seed, Budget(settings.budget.sim_seconds / scenarios))
 
 
@@ -219,7 +226,7 @@ def evolve_library(settings: LibrarySettings, progress: Callable[[str], None] | 
                    checkpoint: LibraryCheckpoint | None = None) -> GaitLibrary:
     """One gait per command of ``settings`` (module docstring), measured; deterministic for a seed.
     ``checkpoint``: go on from its state, and keep the state in it after every generation
-    (:mod:`.checkpoint`); the library is the same, interrupted or not."""
+    (:mod:`.checkpoint`); with the same code the library is the same, interrupted or not."""
     first = _problem(settings, settings.commands[0], START_SECONDS)
     first.check()
     gaits: list[Gait] = list(checkpoint.gaits) if checkpoint is not None else []

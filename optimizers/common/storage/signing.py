@@ -86,8 +86,9 @@ class UntrustedFile(ValueError):
     """A signed file whose signature is missing, foreign or broken."""
 
 
-def verify(blob: bytes, what: str, trust: bool = False) -> bytes:
-    """The data of a signed ``blob``, or :class:`UntrustedFile` naming ``what`` and the way out."""
+def verify(blob: bytes, what: str, trust: bool = False, restart: str = "restart the run") -> bytes:
+    """The data of a signed ``blob``, or :class:`UntrustedFile` naming ``what`` and the way out
+    (deleting it does ``restart``)."""
     if blob.startswith(MAGIC) and len(blob) >= len(MAGIC) + DIGEST:
         signature, data = blob[len(MAGIC):len(MAGIC) + DIGEST], blob[len(MAGIC) + DIGEST:]
         if trust or hmac.compare_digest(signature, hmac.new(_key(), data, hashlib.sha256).digest()):
@@ -98,4 +99,4 @@ def verify(blob: bytes, what: str, trust: bool = False) -> bytes:
             return blob
         reason = "is not signed"
     raise UntrustedFile(f"{what} {reason}, so it is not loaded (a checkpoint is a pickle, and unpickling runs "
-                        f"code); delete it to restart the run, or pass --trust-checkpoint if you made it yourself")
+                        f"code); delete it to {restart}, or pass --trust-checkpoint if you made it yourself")
