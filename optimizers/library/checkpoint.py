@@ -144,8 +144,8 @@ class LibraryCheckpoint:
             raise ValueError(f"library checkpoint {self.path} is from another version; {anew}")
         if state.get("settings") != self.fingerprint:
             raise ValueError(f"library checkpoint {self.path} is of another library (other commands, optimiser "
-                             f"settings, budget, cycles, world or seed); rerun its own command, or delete it to "
-                             f"start this one anew")
+                             f"settings, budget, cycles, world or seed, or defaults that changed since it was "
+                             f"written); rerun its own command, or delete it to start this one anew")
         try:
             self.gaits, self.search = list(state["gaits"]), state["search"]
             self.wall_seconds, self.sessions = float(state["wall_seconds"]), list(state["sessions"])
