@@ -5,7 +5,7 @@
 #     bash experiments/quick-robust/finish.sh                     # on this machine
 #     bash experiments/quick-robust/finish.sh --trust-checkpoint  # on another (experiments/README.md)
 #
-# The campaign runs with commit 69f03c4's code (experiments/README.md says why), from a worktree
+# The campaign runs with commit 69f03c4's code (its README.md, "How it was run", says why), from a worktree
 # of that commit beside this checkout, made here when missing, with this checkout's .venv:
 #   1. the three PPO runs at once, each into its folder (a finished one is reused, an unfinished
 #      one resumes from its checkpoint; three at once make the most of 2 cores, see the README);
