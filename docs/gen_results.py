@@ -3,7 +3,8 @@
 Every table on a results page is generated here from files under ``experiments/``: a headline
 table from each ``summary.json``, then the campaign's own ``summary.md``, ``verdict.md``,
 ``claims.md``, ``paper_table.md``, ``transfer.md``, ``sweep.md`` ... included as they are, after
-the campaign's narrative (``experiments/<campaign>/README.md``), then its committed figures,
+the campaign's narrative (``experiments/<campaign>/README.md``), for a campaign under way a
+table of its runs so far (each run folder's state, from its own files), then its committed figures,
 shown from copies under ``docs/results/media/<campaign>/`` that this script writes (the site
 cannot reach ``experiments/``). Nothing on those pages is typed or copied by hand, so a page
 cannot drift from its campaign: ``tests/test_docs.py`` regenerates every page and compares, the
@@ -48,11 +49,26 @@ class Campaign:
     figures: tuple[str, ...] = field(default=())
     """Committed images (PNG), paths under ``experiments/``, shown last, each captioned with its
     path; the page shows the copy :func:`media` names."""
+    progress: tuple[str, ...] = field(default=())
+    """Globs of run folders under ``experiments/`` (a campaign under way): one row each in a table
+    of the runs so far (:func:`progress_table`), from their own files."""
+
+    def run_folders(self) -> list[Path]:
+        """The run folders :attr:`progress` names, in order, each once."""
+        found: list[Path] = []
+        for pattern in self.progress:
+            found += [d for d in sorted(EXPERIMENTS.glob(pattern)) if (d / "run.json").is_file() and d not in found]
+        return found
 
     def sources(self) -> list[Path]:
         """Every committed text file the page is made from (its figures are :func:`media`'s)."""
         names = ([self.readme] if self.readme else []) + list(self.summaries) + list(self.files) + list(self.code)
-        return [EXPERIMENTS / name for name in names]
+        runs = [d / f for d in self.run_folders() for f in RUN_PROGRESS_FILES if (d / f).is_file()]
+        return [EXPERIMENTS / name for name in names] + runs
+
+
+RUN_PROGRESS_FILES = ("run.json", "result.json", "final.json", "curve.jsonl")
+"""What a row of the runs-so-far table is read from: the plan, the end, the final evaluation, the curve."""
 
 
 def figure_copy(campaign: Campaign, name: str) -> Path:
@@ -98,7 +114,9 @@ CAMPAIGNS = (
              readme="paper-budget/README.md", summaries=("paper-budget/summary.json",),
              files=("paper-budget/verdict.md", "paper-budget/summary.md", "paper-budget/runs.md")),
     Campaign("paper-budget-v2", "paper-budget-v2: the paper-budget verdict by the fairness rule's second edition",
-             readme="paper-budget-v2/README.md"),
+             readme="paper-budget-v2/README.md", progress=("paper-budget-v2/*-seed*",),
+             files=("paper-budget-v2/sweep-ga/sweep.md", "paper-budget-v2/sweep-cma/sweep.md",
+                    "paper-budget-v2/sweep-ppo/sweep.md"), code=("paper-budget-v2/tuned.toml",)),
     Campaign("sample-efficiency", "sample-efficiency: GA, CMA-ES, PPO and SAC where RL's sample efficiency should show",
              readme="sample-efficiency/README.md"),
     Campaign("robust-paper-scale", "robust-paper-scale: robust and cross-engine training at the paper budget",
@@ -116,7 +134,8 @@ CAMPAIGNS = (
              files=("paper-figures/paper_table.md", "paper-figures/claims.md", "paper-figures/direction.md",
                     "paper-figures/runs-paper/fig4/summary.md", "paper-figures/runs-paper/fig4/transfer.md",
                     "paper-figures/runs-paper/fig7/summary.md", "paper-figures/runs-paper/fig7/transfer.md",
-                    "paper-figures/runs.md")),
+                    "paper-figures/runs.md"),
+             progress=("paper-figures/runs-paper/fig4/*-seed[3-9]", "paper-figures/runs-paper/fig7/*-seed[3-5]")),
     Campaign("flail-100nm", "flail-100nm: the 100 N·m gaits that exploit the integrator",
              summaries=("flail-100nm/summary.json", "flail-100nm-distance/summary.json"),
              files=("flail-100nm/summary.md", "flail-100nm/transfer.md",
@@ -157,6 +176,37 @@ def headline_table(path: Path) -> str:
     return "\n".join(lines)
 
 
+def progress_table(campaign: Campaign) -> str:
+    """One row per run folder of a campaign under way: finished (its ``result.json`` says done:
+    the final and robust fitness of its ``final.json``), failed, or under way (the last line of
+    its ``curve.jsonl``: the simulated seconds spent and the best so far), against the budget of
+    its ``run.json``. Runs not yet begun have no folder, so no row."""
+    lines = ["| run | state | simulated s of budget | best so far | final fitness | robust fitness |",
+             "|---|---|---|---|---|---|"]
+    for run in campaign.run_folders():
+        budget = json.loads((run / "run.json").read_text())["budget_sim_seconds"]
+        result = json.loads((run / "result.json").read_text()) if (run / "result.json").is_file() else None
+        final = json.loads((run / "final.json").read_text()) if (run / "final.json").is_file() else None
+        curve = (run / "curve.jsonl").read_text().splitlines() if (run / "curve.jsonl").is_file() else []
+        last = json.loads(curve[-1]) if curve else {}
+        if result is not None and result.get("status") == "done":
+            state, spent, best = "finished", result["sim_seconds_used"], result["best_fitness"]
+        elif result is not None:
+            state, spent, best = result.get("status", "failed"), result.get("sim_seconds_used"), result.get("best_fitness")
+        else:
+            state, spent, best = "under way", last.get("sim_seconds"), last.get("best")
+        if state == "under way" and "generation" in last:
+            state = f"under way, generation {last['generation']}"
+        done = final is not None and state == "finished"
+        cells = [f"`{run.relative_to(EXPERIMENTS).as_posix()}`", state,
+                 "-" if spent is None else f"{spent:,.0f} of {budget:,.0f}",
+                 "-" if best is None else number(best),
+                 number(final["fitness"]) if done else "-",
+                 number(final["robust_fitness"]) if done and final.get("robust_fitness") is not None else "-"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def demoted(text: str, by: int = 2) -> str:
     """A committed file's Markdown with its headings pushed below the page's own."""
     return re.sub(r"^(#+) ", lambda m: "#" * min(6, len(m.group(1)) + by) + " ", text, flags=re.M)
@@ -187,6 +237,12 @@ def render(campaign: Campaign) -> str:
         for name in campaign.summaries:
             parts.append(f"From {source_link(name)}:")
             parts.append(headline_table(EXPERIMENTS / name))
+    if campaign.progress:
+        parts.append("## Runs so far (generated from each run's files)")
+        parts.append("Each run folder's state as committed: a finished run's final evaluation "
+                     "(`final.json`), an unfinished one's last generation (`curve.jsonl`). A run not "
+                     "yet begun has no folder and no row.")
+        parts.append(progress_table(campaign))
     for name in campaign.files:
         parts.append(f"## {source_link(name)}")
         parts.append(demoted((EXPERIMENTS / name).read_text()).rstrip())

@@ -57,7 +57,8 @@ def _significant_digits(token: str) -> int:
 
 def numbers_not_in_sources(page: str, sources: list[Path]) -> list[str]:
     """The numbers of a page found in none of its sources: neither written in a source's text,
-    nor a source's JSON value rounded to as many significant digits as the page shows."""
+    nor a source's JSON value (of a ``.json`` file, or of a ``.jsonl`` file's lines) rounded to as
+    many significant digits as the page shows."""
     written = set()
     rounded: dict[int, set[float]] = {}
     json_values = []
@@ -66,6 +67,8 @@ def numbers_not_in_sources(page: str, sources: list[Path]) -> list[str]:
         written.update(numbers_in(text))
         if path.suffix == ".json":
             json_values += _json_numbers(json.loads(text))
+        elif path.suffix == ".jsonl":  # a run's curve: one JSON object a line
+            json_values += [x for line in text.splitlines() if line.strip() for x in _json_numbers(json.loads(line))]
     missing = []
     for token in numbers_in(page):
         if token in written:
@@ -123,6 +126,31 @@ def test_generated_tables_round_summary_json_to_four_digits(tmp_path):
     assert gen_results.headline_table(summary).splitlines() == [
         "| optimizer | runs (failed) | final fitness |", "|---|---|---|",
         "| `ga` | 3 (0) | 0.001563 [0.001332, 0.001735] |"]
+
+
+def test_a_campaign_under_way_shows_each_runs_state_from_its_own_files(tmp_path, monkeypatch):
+    experiments = tmp_path / "experiments"
+    monkeypatch.setattr(gen_results, "EXPERIMENTS", experiments)
+    files = {"ga-seed0": {"result.json": {"status": "done", "sim_seconds_used": 160400.0, "best_fitness": 0.0026461},
+                          "final.json": {"fitness": 0.0026461, "robust_fitness": 0.0017786}},
+             "ga-seed1": {"curve.jsonl": [{"generation": 1, "sim_seconds": 2000.0, "best": 0.0005},
+                                          {"generation": 42, "sim_seconds": 67600.0, "best": 0.00163908}]},
+             "ga-seed2": {"result.json": {"status": "failed", "sim_seconds_used": 400.0, "best_fitness": None}}}
+    for run, docs in files.items():
+        (experiments / "c" / run).mkdir(parents=True)
+        (experiments / "c" / run / "run.json").write_text(json.dumps({"budget_sim_seconds": 200000.0}))
+        for name, doc in docs.items():
+            text = "\n".join(map(json.dumps, doc)) + "\n" if name.endswith(".jsonl") else json.dumps(doc)
+            (experiments / "c" / run / name).write_text(text)
+    (experiments / "c" / "ga-seed9").mkdir()  # no run.json: not a run folder
+    campaign = gen_results.Campaign("c", "c: a test", progress=("c/*-seed*",))
+    assert gen_results.progress_table(campaign).splitlines()[2:] == [
+        "| `c/ga-seed0` | finished | 160,400 of 200,000 | 0.002646 | 0.002646 | 0.001779 |",
+        "| `c/ga-seed1` | under way, generation 42 | 67,600 of 200,000 | 0.001639 | - | - |",
+        "| `c/ga-seed2` | failed | 400 of 200,000 | - | - | - |"]
+    page = gen_results.render(campaign)
+    assert numbers_not_in_sources(page, campaign.sources()) == []  # the curve's numbers, rounded, are its own
+    assert numbers_not_in_sources(page.replace("0.001639", "0.001640"), campaign.sources()) == ["0.001640"]
 
 
 def test_a_campaigns_figures_are_shown_from_copies_the_generator_keeps_equal(tmp_path, monkeypatch):
