@@ -100,7 +100,7 @@ CAMPAIGNS = (
              readme="quick-sensory/README.md", summaries=("quick-sensory/summary.json",),
              files=("quick-sensory/summary.md",)),
     Campaign("flat-5-generations", "flat-5-generations: the flat problem at the robust runs' generations (a control)",
-             summaries=("flat-5-generations/summary.json",), files=("flat-5-generations/summary.md",)),
+             readme="flat-5-generations/README.md", summaries=("flat-5-generations/summary.json",), files=("flat-5-generations/summary.md",)),
     Campaign("paper-figures-small", "paper-figures-small: the paper's figures at small scale",
              readme="paper-figures-small/README.md",
              summaries=("paper-figures-small/runs-small/fig4/summary.json",
@@ -137,12 +137,12 @@ CAMPAIGNS = (
                     "paper-figures/runs.md"),
              progress=("paper-figures/runs-paper/fig4/*-seed[3-9]", "paper-figures/runs-paper/fig7/*-seed[3-5]")),
     Campaign("flail-100nm", "flail-100nm: the 100 N·m gaits that exploit the integrator",
-             summaries=("flail-100nm/summary.json", "flail-100nm-distance/summary.json"),
+             readme="flail-100nm/README.md", summaries=("flail-100nm/summary.json", "flail-100nm-distance/summary.json"),
              files=("flail-100nm/summary.md", "flail-100nm/transfer.md",
                     "flail-100nm-distance/summary.md", "flail-100nm-distance/transfer.md"),
              code=("flail-100nm/physics_rates.txt",)),
     Campaign("sensor-scales", "sensor-scales: the scales of the sensor channels",
-             files=("sensor-scales/sensor_scales.md",)),
+             readme="sensor-scales/README.md", files=("sensor-scales/sensor_scales.md",)),
 )
 
 HEADLINE = (  # (column heading, summary.json key prefix); a column shows median [q1, q3]
