@@ -52,6 +52,23 @@ def test_the_dead_band_widens_to_half_a_turn_cycle_so_a_turn_cannot_overshoot():
     assert steer.choose_for_bearing(0.5) == "forwards"
 
 
+def test_the_lookahead_rule_steers_by_what_the_gaits_were_measured_to_do():
+    steer = SteeringController(_gaits(), rule="lookahead")
+    assert steer.choose_for_target((2.0, 0.0)) == "forwards"
+    assert steer.choose_for_target((-2.0, 0.0)) == "backwards"
+    assert steer.choose_for_target((0.0, 2.0)) == "turn_left" and steer.choose_for_target((0.3, -2.0)) == "turn_right"
+    # a "backwards" gait that was measured to walk forwards, faster than the forwards gait, and to drift left
+    mislabelled = _gaits()
+    mislabelled[1]["cycles"] = [{"forward": 0.4, "left": 0.1, "yaw": 0.0, "energy": 200.0}]
+    assert SteeringController(mislabelled, rule="lookahead").choose_for_target((2.0, 0.4)) == "backwards"
+    assert SteeringController(mislabelled).choose_for_bearing(math.atan2(0.4, 2.0)) == "forwards"  # by its name
+    doc = SteeringController(mislabelled, waypoints=[[2.0, 0.0]], rule="lookahead", horizon_cycles=2).to_dict()
+    again = SteeringController.from_dict(json.loads(json.dumps(doc)))
+    assert (again.rule, again.horizon_cycles) == ("lookahead", 2) and again.to_dict() == doc
+    older = {k: v for k, v in doc.items() if k not in ("rule", "horizon_cycles")}  # a file of before the rule
+    assert SteeringController.from_dict(older).rule == "bearing"
+
+
 def _drive(env, steer, seconds, seed=0):
     obs, info = env.reset(seed=seed)
     actions, infos = [], []
@@ -192,6 +209,8 @@ def test_the_navigation_env_draws_a_course_per_seed_so_it_takes_several_scenario
     (lambda d: d.update(commands=[[0.0, 0.3, 0.0]]), r"commands must be a list of \[seconds > 0"),
     (lambda d: d.update(commands="north"), "commands must be a list"),
     (lambda d: d.update(turbo=True), "unknown steering controller field"),
+    (lambda d: d.update(rule="astar"), "rule must be one of bearing, lookahead"),
+    (lambda d: d.update(rule="lookahead", horizon_cycles=9), r"horizon_cycles must be an integer in 1..6"),
 ])
 def test_a_bad_steering_controller_is_one_clear_line(change, message):
     doc = SteeringController(_gaits()).to_dict()
@@ -225,6 +244,9 @@ def test_a_library_follows_a_course_scored_as_the_issue_scores_one():
     assert r.waypoints == 3 and 0 <= r.reached <= 3 and (r.time is None) == (r.reached < 3)
     assert r.path_ratio > 0 and r.energy_per_metre > 0 and not r.diverged
     assert r.gaits[0] == (0.0, "forwards") and len(r.gaits) > 1
+    ahead = follow_course(_library(), seed=5, seconds=8.0, rule="lookahead")  # the other rule closes the loop too
+    assert ahead.gaits[0] == (0.0, "forwards") and not ahead.diverged
+    assert ahead == follow_course(_library(), seed=5, seconds=8.0, rule="lookahead")
 
 
 def test_library_follow_from_the_command_line(tmp_path):

@@ -20,6 +20,7 @@ from optimizers.common import Budget
 from .checkpoint import LibraryCheckpoint, checkpoint_path
 from .evolution import DEFAULT_COMMANDS, LibrarySettings, evolve_library
 from .library_file import load_library, save_library
+from .steering import RULES
 
 
 def add_parser(sub: Any, key_value: Callable[[str], tuple[str, Any]]) -> None:
@@ -55,6 +56,9 @@ def add_parser(sub: Any, key_value: Callable[[str], tuple[str, Any]]) -> None:
     f.add_argument("--seed", type=int, default=0, help="the first course's reset seed (default 0)")
     f.add_argument("--courses", type=int, default=1, help="courses, of seeds seed, seed + 1, ... (default 1)")
     f.add_argument("--blend", action="store_true", help="crossfade over one cycle at each switch")
+    f.add_argument("--rule", choices=RULES, default="bearing",
+                   help="how a gait is chosen for the target: by its bearing and the gaits' names (default), or "
+                        "lookahead, by the gaits' measured cycles over a short horizon")
     f.add_argument("--env-kw", action="append", type=key_value, default=[], metavar="KEY=VALUE",
                    help="environment keyword over the library's world (repeatable), e.g. engine=mujoco")
     f.add_argument("--gif", type=Path, help="also write an animated GIF of the first course followed, its "
@@ -118,7 +122,8 @@ def follow(args: argparse.Namespace) -> int:
         frames = []
     every = max(1, 60 // args.fps)
     results = [follow_course(library, args.seed + i, args.blend, dict(args.env_kw),
-                             frames=frames if i == 0 else None, frame_every=every) for i in range(args.courses)]
+                             frames=frames if i == 0 else None, frame_every=every, rule=args.rule)
+               for i in range(args.courses)]
     if frames is not None:
         from optimizers.common.gaits.replay import write_video
 

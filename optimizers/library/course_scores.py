@@ -98,12 +98,12 @@ def _score(player: Player, engines: Sequence[str], size: int,
 
 def score_library(library: GaitLibrary, engines: Sequence[str] = ENGINES, size: int = COURSE_SUITE_SIZE,
                   seconds: float | None = None, blend: bool = False,
-                  progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+                  progress: Callable[[str], None] | None = None, rule: str = "bearing") -> dict[str, Any]:
     """``library`` steered along the suite's first ``size`` courses in each of ``engines``:
     ``{engine: {"courses": [...], "summary": {...}}}`` (module docstring)."""
     _check_seconds(seconds)
     return _score(lambda engine, seed, course: follow_course(library, seed, blend, {"engine": engine}, seconds,
-                                                             waypoints=course), engines, size, progress)
+                                                             waypoints=course, rule=rule), engines, size, progress)
 
 
 def score_saved(path: str | Path, engines: Sequence[str] = ENGINES, size: int = COURSE_SUITE_SIZE,
@@ -150,7 +150,7 @@ def controller_kind_of(path: Path) -> str:
 
 def score_controller(path: str | Path, engines: Sequence[str] = ENGINES, size: int = COURSE_SUITE_SIZE,
                      seconds: float | None = None, blend: bool = False, allow_env_ids: tuple[str, ...] = (),
-                     progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+                     progress: Callable[[str], None] | None = None, rule: str = "bearing") -> dict[str, Any]:
     """The scores document of the library or saved controller at ``path`` on the suite:
     ``{"format", "format_version", "suite": suite_record, "controller": {"path", "kind", and what
     made it: a library's optimizer, seed, commands and budget, a best.json's controller_kind, optimizer and
@@ -160,7 +160,7 @@ def score_controller(path: str | Path, engines: Sequence[str] = ENGINES, size: i
     kind = controller_kind_of(path)
     if kind == "library":
         library = load_library(path)
-        engines_doc = score_library(library, engines, size, seconds, blend, progress)
+        engines_doc = score_library(library, engines, size, seconds, blend, progress, rule)
         made = {"optimizer": library.optimizer, "seed": library.seed, "commands": library.commands,
                 "budget_sim_seconds": library.budget_sim_seconds}
     else:
@@ -170,7 +170,8 @@ def score_controller(path: str | Path, engines: Sequence[str] = ENGINES, size: i
         made = {"controller_kind": doc.get("kind"), "optimizer": doc.get("optimizer"), "problem": doc.get("problem")}
     return {"format": SCORES_FORMAT, "format_version": SCORES_VERSION, "suite": suite_record(size),
             "controller": {"path": str(path), "kind": kind, **made},
-            "settings": {"seconds": seconds, "blend": blend if kind == "library" else None},
+            "settings": {"seconds": seconds, "blend": blend if kind == "library" else None,
+                         "rule": rule if kind == "library" else None},
             "engines": engines_doc}
 
 

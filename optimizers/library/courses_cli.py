@@ -17,6 +17,7 @@ from typing import Any
 from humanoid_crawl_env.course_suite import COURSE_SUITE_NAME, COURSE_SUITE_SIZE
 
 from .course_scores import ENGINES, markdown_table, score_controller, write_scores
+from .steering import RULES
 
 
 def add_parser(sub: Any) -> None:
@@ -30,6 +31,8 @@ def add_parser(sub: Any) -> None:
                    help=f"the suite's first N courses (default all {COURSE_SUITE_SIZE})")
     p.add_argument("--seconds", type=float, help="time limit of a course (default the env's, 60 s)")
     p.add_argument("--blend", action="store_true", help="a library: crossfade over one cycle at each switch")
+    p.add_argument("--rule", choices=RULES, default="bearing",
+                   help="a library: how the steering controller chooses a gait for the target (default bearing)")
     p.add_argument("--out", type=Path, help="the scores file (JSON; the table beside it as .md); default "
                                             "RUN/courses.json, or LIBRARY.courses.json")
     p.add_argument("--allow-env-id", action="append", default=[], metavar="ID", help="as replay's")
@@ -52,7 +55,8 @@ def cmd_courses(args: argparse.Namespace) -> int:
         raise ValueError(f"--out must be a .json file (the table goes beside it as .md); got {out}")
     engines = ENGINES if args.engine == "both" else (args.engine,)
     doc = score_controller(args.controller, engines, args.courses, args.seconds, args.blend,
-                           tuple(args.allow_env_id), progress=lambda line: print(line, file=sys.stderr))
+                           tuple(args.allow_env_id), progress=lambda line: print(line, file=sys.stderr),
+                           rule=args.rule)
     table = write_scores(doc, out)
     print(markdown_table(doc), end="")
     print(f"wrote {out} and {table}")

@@ -33,6 +33,19 @@ The dead band is ``deadband_degrees`` (20) or half the turn gait's measured yaw 
 larger: a turn cycle that turns 60 degrees would overshoot a bearing of less than 30, so the rule
 goes straight there instead of oscillating between the turns.
 
+**The lookahead rule** (``rule="lookahead"``, for waypoints and the navigation env's target; a
+command stream is followed by the rule above) chooses by what the gaits were measured to do, not
+by their names: each gait's mean displacement per cycle in the body's frame (``forward``,
+``left``) and its yaw per cycle, from the library, are composed over every sequence of
+``horizon_cycles`` gaits (3 by default: a turn of 90 degrees at 30 to 60 degrees a cycle, then a
+step towards the target, fits in it), and the first gait of the sequence whose path comes nearest
+the target (its least distance over the horizon; ties to the earlier, then to the library's
+order) is played. So a gait that drifts or turns while it walks is steered by its drift, and one
+that does not do its command is used for what it does. The paper has no steering rule; the
+bearing rule stays the default, since the campaign of issue 48 (``experiments/steer-vs-rl``) was
+stated with it. The sequences' paths are fixed by the library, so they are composed once, when
+the controller is made, and a choice costs one array operation.
+
 **One cycle of each gait** is sampled at the control rate once and played from that table, so every
 gait repeats exactly and a step costs one table look-up, whatever the gait's size.
 """
@@ -64,6 +77,13 @@ START_SECONDS = 2.0
 """s, the first cycle the rule chooses at: the start time after the start-up fall (§2.4)."""
 MAX_COMMAND_SECONDS = 3600.0
 """s, the longest command stream accepted (an hour of commands; a longer one is a typo)."""
+RULES = ("bearing", "lookahead")
+"""How a target's gait is chosen (module docstring): by its bearing and the gaits' names, or by
+the gaits' measured cycles over a short horizon."""
+DEFAULT_HORIZON_CYCLES = 3
+"""Cycles the lookahead rule plans over (module docstring: a 90 degree turn and a step fit)."""
+MAX_HORIZON_CYCLES = 6
+"""The longest horizon accepted: 4 gaits make 4^6 = 4,096 sequences, composed once."""
 
 
 class SteeringController(JsonController):
@@ -71,13 +91,15 @@ class SteeringController(JsonController):
 
     ``gaits`` maps commands to (controller document, measured yaw per cycle in rad, measured
     forward speed in m/s), in library order; give ``waypoints`` ((n, 2) m) or ``commands`` (rows
-    of seconds, m/s, rad/s), or neither to follow ``HumanoidCrawlNavigate-v0``'s target."""
+    of seconds, m/s, rad/s), or neither to follow ``HumanoidCrawlNavigate-v0``'s target;
+    ``rule`` and ``horizon_cycles`` choose how a target's gait is chosen (:data:`RULES`)."""
 
     kind = "steering"
 
     def __init__(self, gaits: Sequence[Mapping[str, Any]], waypoints: Sequence[Sequence[float]] | None = None,
                  commands: Sequence[Sequence[float]] | None = None, reach_radius: float = DEFAULT_REACH_RADIUS,
-                 deadband_degrees: float = DEFAULT_DEADBAND_DEGREES, blend: bool = False, control_hz: int = 60) -> None:
+                 deadband_degrees: float = DEFAULT_DEADBAND_DEGREES, blend: bool = False, control_hz: int = 60,
+                 rule: str = "bearing", horizon_cycles: int = DEFAULT_HORIZON_CYCLES) -> None:
         if not isinstance(gaits, (list, tuple)) or not gaits:
             raise ValueError("a steering controller needs a library of at least one gait; got none")
         self._gaits = [gait_from_dict(g, f"steering gait {i}") for i, g in enumerate(gaits)]
@@ -97,6 +119,12 @@ class SteeringController(JsonController):
             raise ValueError(f"blend must be true or false; got {blend!r}")
         if isinstance(control_hz, bool) or not isinstance(control_hz, int) or not 10 <= control_hz <= 2400:
             raise ValueError(f"control_hz must be an integer in 10..2400; got {control_hz!r}")
+        if rule not in RULES:
+            raise ValueError(f"rule must be one of {', '.join(RULES)}; got {rule!r}")
+        if isinstance(horizon_cycles, bool) or not isinstance(horizon_cycles, int) \
+                or not 1 <= horizon_cycles <= MAX_HORIZON_CYCLES:
+            raise ValueError(f"horizon_cycles must be an integer in 1..{MAX_HORIZON_CYCLES}; got {horizon_cycles!r}")
+        self.rule, self.horizon_cycles = rule, horizon_cycles
         self.reach_radius, self.blend, self.control_hz = float(reach_radius), blend, control_hz
         self.deadband_degrees = float(deadband_degrees)
         self._per_cycle = int(round(CYCLE_SECONDS * control_hz))
@@ -108,6 +136,8 @@ class SteeringController(JsonController):
         self.deadband = max(math.radians(self.deadband_degrees), 0.5 * max(turns, default=0.0))
         """rad, the dead band the rule uses (module docstring)."""
         self._speeds = {g.command: math.hypot(*g.velocity_m_per_s) for g in self._gaits}
+        self._first_gaits, self._paths = _sequence_paths(self._gaits, horizon_cycles) if rule == "lookahead" \
+            else (np.zeros(0, dtype=int), np.zeros((0, 0, 2)))
         self._reset(None)
 
     @property
@@ -190,6 +220,9 @@ class SteeringController(JsonController):
         bearing = math.atan2(target[1], target[0])
         if self.waypoints is None:  # the env's target is in the instant's frame: turn it into the cycle's
             bearing = wrap_angle(bearing + now - heading)
+        if self.rule == "lookahead":
+            distance = math.hypot(target[0], target[1])
+            return self.choose_for_target((distance * math.cos(bearing), distance * math.sin(bearing)))
         return self.choose_for_bearing(bearing)
 
     def _target(self, observation: np.ndarray, heading: float) -> tuple[float, float] | None:
@@ -220,6 +253,16 @@ class SteeringController(JsonController):
         if turn in have:
             return turn
         return "forwards" if "forwards" in have else self.commands_by_gait[0]
+
+    def choose_for_target(self, target: tuple[float, float]) -> str:
+        """The lookahead rule's gait for a target at ``target`` (m, forward and left in the body's
+        frame): the first of the sequence whose measured path comes nearest it (module docstring)."""
+        gaps = np.hypot(self._paths[:, :, 0] - target[0], self._paths[:, :, 1] - target[1])  # (sequences, cycles)
+        nearest = gaps.min(axis=1)
+        best = np.flatnonzero(nearest == nearest.min())  # ties: the one that gets there first, then the order
+        first_there = [int(np.argmax(gaps[i] == nearest[i])) for i in best]
+        chosen = best[int(np.argmin(first_there))]
+        return self.commands_by_gait[int(self._first_gaits[chosen])]
 
     def _follow_commands(self, heading: float, time: float) -> str | None:
         assert self.commands is not None
@@ -257,18 +300,40 @@ class SteeringController(JsonController):
                 "waypoints": None if self.waypoints is None else self.waypoints.tolist(),
                 "commands": None if self.commands is None else self.commands.tolist(),
                 "reach_radius": self.reach_radius, "deadband_degrees": self.deadband_degrees, "blend": self.blend,
-                "control_hz": self.control_hz}
+                "control_hz": self.control_hz, "rule": self.rule, "horizon_cycles": self.horizon_cycles}
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> SteeringController:
         if not isinstance(d, Mapping):
             raise ValueError(f"a steering controller is an object; got {type(d).__name__}")
         unknown = sorted(set(d) - {"gaits", "waypoints", "commands", "reach_radius", "deadband_degrees", "blend",
-                                   "control_hz"})
+                                   "control_hz", "rule", "horizon_cycles"})
         if unknown:
             raise ValueError(f"unknown steering controller field(s) {unknown}")
         return cls(d.get("gaits"), d.get("waypoints"), d.get("commands"), d.get("reach_radius", DEFAULT_REACH_RADIUS),
-                   d.get("deadband_degrees", DEFAULT_DEADBAND_DEGREES), d.get("blend", False), d.get("control_hz", 60))
+                   d.get("deadband_degrees", DEFAULT_DEADBAND_DEGREES), d.get("blend", False), d.get("control_hz", 60),
+                   d.get("rule", "bearing"), d.get("horizon_cycles", DEFAULT_HORIZON_CYCLES))
+
+
+def _sequence_paths(gaits: Sequence[Any], horizon: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every sequence of ``horizon`` gaits, as the index of its first gait and its path: the body's
+    position (m, in its frame at the sequence's start) after each cycle, each gait moving it by its
+    measured mean displacement per cycle in its own frame at the cycle's start and turning it by
+    its measured yaw per cycle. Shapes (sequences,) and (sequences, horizon, 2); sequences in
+    lexicographic order of the gaits' library order."""
+    step = np.array([[g.velocity_m_per_s[0] * CYCLE_SECONDS, g.velocity_m_per_s[1] * CYCLE_SECONDS,
+                      g.yaw_rate_rad_per_s * CYCLE_SECONDS] for g in gaits])
+    sequences = np.array(np.meshgrid(*[np.arange(len(gaits))] * horizon, indexing="ij")).reshape(horizon, -1).T
+    x = np.zeros(len(sequences))
+    y = np.zeros(len(sequences))
+    heading = np.zeros(len(sequences))
+    paths = np.zeros((len(sequences), horizon, 2))
+    for k in range(horizon):
+        forward, left, yaw = step[sequences[:, k]].T
+        c, s = np.cos(heading), np.sin(heading)
+        x, y, heading = x + c * forward - s * left, y + s * forward + c * left, heading + yaw
+        paths[:, k, 0], paths[:, k, 1] = x, y
+    return sequences[:, 0], paths
 
 
 def _check_commands(commands: Any) -> np.ndarray:
