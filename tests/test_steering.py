@@ -67,6 +67,13 @@ def test_the_lookahead_rule_steers_by_what_the_gaits_were_measured_to_do():
     assert (again.rule, again.horizon_cycles) == ("lookahead", 2) and again.to_dict() == doc
     older = {k: v for k, v in doc.items() if k not in ("rule", "horizon_cycles")}  # a file of before the rule
     assert SteeringController.from_dict(older).rule == "bearing"
+    unmeasured = _gaits()
+    unmeasured[2]["cycles"] = []
+    with pytest.raises(ValueError, match="gait 'turn_left' has none"):
+        SteeringController(unmeasured, rule="lookahead")
+    unmeasured[2]["cycles"] = [{"forward": float("nan"), "left": 0.0, "yaw": 0.1, "energy": 200.0}]
+    with pytest.raises(ValueError, match="gait 'turn_left' has a non-finite"):
+        SteeringController(unmeasured, rule="lookahead")
 
 
 def _drive(env, steer, seconds, seed=0):

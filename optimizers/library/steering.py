@@ -83,7 +83,8 @@ the gaits' measured cycles over a short horizon."""
 DEFAULT_HORIZON_CYCLES = 3
 """Cycles the lookahead rule plans over (module docstring: a 90 degree turn and a step fit)."""
 MAX_HORIZON_CYCLES = 6
-"""The longest horizon accepted: 4 gaits make 4^6 = 4,096 sequences, composed once."""
+"""The longest horizon accepted: 4 gaits make 4^6 = 4,096 sequences, a library of every directed
+command's gait (6) 6^6 = 46,656 (4.5 MB of paths, composed once)."""
 
 
 class SteeringController(JsonController):
@@ -258,10 +259,8 @@ class SteeringController(JsonController):
         """The lookahead rule's gait for a target at ``target`` (m, forward and left in the body's
         frame): the first of the sequence whose measured path comes nearest it (module docstring)."""
         gaps = np.hypot(self._paths[:, :, 0] - target[0], self._paths[:, :, 1] - target[1])  # (sequences, cycles)
-        nearest = gaps.min(axis=1)
-        best = np.flatnonzero(nearest == nearest.min())  # ties: the one that gets there first, then the order
-        first_there = [int(np.argmax(gaps[i] == nearest[i])) for i in best]
-        chosen = best[int(np.argmin(first_there))]
+        # the nearest approach; ties to the one that gets there first, then to the sequences' order (a stable sort)
+        chosen = np.lexsort((gaps.argmin(axis=1), gaps.min(axis=1)))[0]
         return self.commands_by_gait[int(self._first_gaits[chosen])]
 
     def _follow_commands(self, heading: float, time: float) -> str | None:
@@ -321,6 +320,12 @@ def _sequence_paths(gaits: Sequence[Any], horizon: int) -> tuple[np.ndarray, np.
     measured mean displacement per cycle in its own frame at the cycle's start and turning it by
     its measured yaw per cycle. Shapes (sequences,) and (sequences, horizon, 2); sequences in
     lexicographic order of the gaits' library order."""
+    for g in gaits:  # the rule steers by these numbers: without them it would play the first gait, always
+        numbers = [v for c in g.cycles for v in (c.get("forward"), c.get("left"), c.get("yaw"))]
+        if not g.cycles or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in numbers):
+            raise ValueError(f"the lookahead rule steers by each gait's measured cycles; gait {g.command!r} has "
+                             f"{'none' if not g.cycles else 'a non-finite or missing forward, left or yaw'} "
+                             f"(measure the library, or use rule='bearing')")
     step = np.array([[g.velocity_m_per_s[0] * CYCLE_SECONDS, g.velocity_m_per_s[1] * CYCLE_SECONDS,
                       g.yaw_rate_rad_per_s * CYCLE_SECONDS] for g in gaits])
     sequences = np.array(np.meshgrid(*[np.arange(len(gaits))] * horizon, indexing="ij")).reshape(horizon, -1).T
