@@ -22,7 +22,6 @@ no result.
 from __future__ import annotations
 
 import json
-import math
 import pickle
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -33,9 +32,9 @@ from optimizers.common.storage.results import write_bytes
 from optimizers.common.storage.run_files import exists, read_bytes
 from optimizers.common.storage.signing import check_key, sign, verify
 
-if TYPE_CHECKING:
-    from optimizers.common import AskTellOptimizer, OpenLoopController
+from .evolution import GaitSearch  # also the name checkpoints of 2026-12-25 (commit e044a52) pickled it by
 
+if TYPE_CHECKING:
     from .evolution import LibrarySettings
     from .library_file import Gait
 
@@ -80,19 +79,9 @@ def _numbers_as_floats(x: Any) -> Any:
 
 
 @dataclass
-class GaitSearch:
-    """The live state of one gait's evolution, between two generations."""
-
-    optimizer: AskTellOptimizer
-    spent: float = 0.0
-    """Simulated seconds this gait's evolution has spent."""
-    best: OpenLoopController | None = None
-    best_fitness: float = -math.inf
-
-
-@dataclass
 class LibraryCheckpoint:
-    """A library's evolution so far, and the file it is kept in (module docstring)."""
+    """A library's evolution so far, and the file it is kept in (module docstring); the
+    :class:`~.evolution.EvolutionState` that :func:`~.evolution.evolve_library` goes on from."""
 
     path: Path
     fingerprint: str

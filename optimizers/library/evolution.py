@@ -28,18 +28,21 @@ from one gait to another: the progress the new gait makes in its first ``switch_
 after the switch against its steady progress per cycle (``retained``, 1.0 = switching costs
 nothing).
 
-An evolution may keep its state after every generation in a :class:`~.checkpoint.LibraryCheckpoint`
-(``library evolve`` does, beside its ``--out``) and go on from it after an interruption: with
-the same code, the library is the same bit for bit, interrupted or not.
+An evolution may keep its state after every generation in an :class:`EvolutionState` (a
+:class:`~.checkpoint.LibraryCheckpoint`, as ``library evolve`` keeps beside its ``--out``) and go
+on from it after an interruption: with the same code, the library is the same bit for bit,
+interrupted or not.
 """
 
 from __future__ import annotations
 
+import math
 import statistics
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from pathlib import Path
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -49,7 +52,6 @@ from optimizers.common.contract import registry
 from optimizers.common.trials.evaluation import make_evaluator
 from optimizers.common.trials.scenarios import MAX_RUN_SEED
 
-from .checkpoint import GaitSearch, LibraryCheckpoint
 from .cycles import CYCLE_SECONDS, Cycle, measure_cycles
 from .lead_in import LeadIn
 from .library_file import LIBRARY_KINDS, Gait, GaitLibrary, check_torque_body, commands_of
@@ -100,6 +102,31 @@ class LibrarySettings:
         if "start_time" in self.env_kwargs:
             raise ValueError("env_kwargs may not set start_time: a library sets it per trial (2 s, or the switch)")
         check_torque_body(self.env_kwargs)
+
+
+@dataclass
+class GaitSearch:
+    """The live state of one gait's evolution, between two generations."""
+
+    optimizer: AskTellOptimizer
+    spent: float = 0.0
+    """Simulated seconds this gait's evolution has spent."""
+    best: OpenLoopController | None = None
+    best_fitness: float = -math.inf
+
+
+class EvolutionState(Protocol):
+    """Where an evolution keeps its state and goes on from (:class:`~.checkpoint.LibraryCheckpoint`)."""
+
+    path: Path
+    gaits: list[Gait]
+    search: GaitSearch | None
+    wall_seconds: float
+
+    @property
+    def resumed(self) -> bool: ...
+
+    def save(self, gaits: list[Gait], search: GaitSearch | None, wall_seconds: float) -> None: ...
 
 
 def _problem(settings: LibrarySettings, command: str, lead_seconds: float) -> Problem:
@@ -223,7 +250,7 @@ def gait_seed(seed: int, index: int) -> int:
 
 
 def evolve_library(settings: LibrarySettings, progress: Callable[[str], None] | None = None,
-                   checkpoint: LibraryCheckpoint | None = None) -> GaitLibrary:
+                   checkpoint: EvolutionState | None = None) -> GaitLibrary:
     """One gait per command of ``settings`` (module docstring), measured; deterministic for a seed.
     ``checkpoint``: go on from its state, and keep the state in it after every generation
     (:mod:`.checkpoint`); with the same code the library is the same, interrupted or not."""
