@@ -24,7 +24,6 @@ from __future__ import annotations
 import json
 import pickle
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -32,7 +31,7 @@ from optimizers.common.storage.results import write_bytes
 from optimizers.common.storage.run_files import exists, read_bytes
 from optimizers.common.storage.signing import check_key, sign, verify
 
-from .evolution import GaitSearch  # also the name checkpoints of 2026-12-25 (commit e044a52) pickled it by
+from .evolution import GaitSearch  # importable here too: the first library checkpoints pickled it by this module
 
 if TYPE_CHECKING:
     from .evolution import LibrarySettings
@@ -100,17 +99,15 @@ class LibraryCheckpoint:
         """The checkpoint at ``path`` if there is one (signed, of these very settings), else an
         empty one; this start is added to its sessions (and, when it resumes, kept in the file at
         once, so that a session stopped before its first generation is still recorded)."""
-        from optimizers.common.storage.provenance import code_commit, machine
+        from optimizers.common.storage.provenance import session_record
 
         check_key()  # a broken key refuses the evolution before any work, not at its first save
         checkpoint = cls(path, settings_fingerprint(settings))
         if exists(path):
             checkpoint._load(trust)
         generation = checkpoint.search.optimizer.generation if checkpoint.search is not None else 0
-        checkpoint.sessions.append({"session": len(checkpoint.sessions) + 1,
-                                    "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-                                    "from_gait": len(checkpoint.gaits), "from_generation": generation,
-                                    **code_commit(), "machine": machine()})
+        checkpoint.sessions.append(session_record(len(checkpoint.sessions) + 1, from_gait=len(checkpoint.gaits),
+                                                  from_generation=generation))
         if checkpoint.resumed:
             checkpoint.save(checkpoint.gaits, checkpoint.search, checkpoint.wall_seconds)
         return checkpoint

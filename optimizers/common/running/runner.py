@@ -38,7 +38,6 @@ import time
 import traceback
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
@@ -51,7 +50,7 @@ from ..contract.plugin import (AskTellOptimizer, BudgetSpent, OptimizerConfig, P
                                check_statistics, config_from_dict, contract_warning, recorded_config)
 from ..contract.problem import Budget, EpisodeResult, Problem
 from ..graphs.controller_files import SCHEMA_VERSION, body_of, controller_document, optimizer_record
-from ..storage.provenance import code_commit, machine
+from ..storage.provenance import session_record
 from ..storage.records import SESSIONS_FILE, RunResult, read_sessions
 from ..storage.results import write_bytes, write_json, write_jsonl
 from ..storage.run_files import (RunFileError, exists, printable, read_bytes, read_json, read_jsonl, read_result,
@@ -564,9 +563,7 @@ def record_session(run_dir: Path, from_sim_seconds: float) -> None:
         sessions = read_sessions(path)
     except ValueError:
         raise RunRefused(f"{path} is corrupt; delete it to go on (it only records where the run was made)") from None
-    sessions.append({"session": len(sessions) + 1, "from_sim_seconds": from_sim_seconds,
-                     "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-                     **code_commit(), "machine": machine()})
+    sessions.append(session_record(len(sessions) + 1, from_sim_seconds=from_sim_seconds))
     write_jsonl(path, sessions)
 
 

@@ -134,6 +134,13 @@ def machine() -> dict[str, Any]:
             "python": sys.version.split()[0]}
 
 
+def session_record(number: int, **where: Any) -> dict[str, Any]:
+    """One start of a long job (a run, a library's evolution), as its sessions list keeps it: its
+    ``number``, where it went on from (``where``), the time, the code's commit and the machine."""
+    return {"session": number, **where, "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            **code_commit(), "machine": machine()}
+
+
 def provenance() -> dict[str, Any]:
     """Commit, package versions, machine and the time, as plain JSON data."""
     return {**code_commit(), "packages": package_versions(), "machine": machine(),
