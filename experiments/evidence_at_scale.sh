@@ -14,7 +14,8 @@
 #   3. GA vs CMA-ES vs PPO at the paper budget with them: about 13 h; then its verdict.md, the
 #      claims stated before the baselines' runs judged by their rule (examples/campaign_verdict.py);
 #   4. the paper's Fig. 4 and Fig. 7 at the paper's scale (100 x 100, 3 runs a variant): about 13 h.
-# (On the 2-core machines of 2026-12-15 to 12-19; experiments/README.md has the estimates' sources.)
+# (Estimates made on the 2-core machines of 2026-12-15 to 12-19 from docs/benchmarks.md's rates; each
+# campaign's README, experiments/<campaign>/README.md, records what it took.)
 #
 # A step that exits cleanly leaves DIR/.step-done. A sweep with a failed or refused run stops the
 # campaign: its choice decides every later step, so fix the cause and rerun (the sweep tries that

@@ -100,10 +100,30 @@ def test_bad_input_is_one_line_naming_the_problem(library, library_file, tmp_pat
     (tmp_path / "muscle.json").write_text(json.dumps(doc))
     _one_line_error(capsys, ["courses", str(tmp_path / "muscle.json")], "actuation='muscle' is not supported")
     _one_line_error(capsys, ["courses", str(library_file), "--courses", "0"], "--courses must be in 1..20")
+    for steering in (["--rule", "bearing"], ["--blend"], ["--rule", "lookahead", "--horizon-cycles", "2"]):
+        _one_line_error(capsys, ["courses", str(crawl.parent)] + steering, "steer a gait library only")
+    _one_line_error(capsys, ["courses", str(library_file), "--horizon-cycles", "2"], "with rule 'lookahead'")
+    _one_line_error(capsys, ["courses", str(library_file), "--rule", "lookahead", "--horizon-cycles", "0"],
+                    "horizon_cycles must be an integer in 1..6")
+    _one_line_error(capsys, ["library", "follow", str(library_file), "--horizon-cycles", "2"],
+                    "give it with --rule lookahead")
     (tmp_path / "scores.json").write_text(json.dumps({"format": "humanoid-crawl course scores", "format_version": 1,
                                                       "suite": {"name": "held-out-courses-v0", "size": 20}}))
     with pytest.raises(ValueError, match="another course suite"):
         read_scores(tmp_path / "scores.json")
+
+
+def test_a_library_scored_under_another_rule_keeps_its_scores_apart(library_file, tmp_path, capsys):
+    lib = tmp_path / "library.json"
+    lib.write_bytes(library_file.read_bytes())
+    quick = ["--engine", "pybullet", "--courses", "1", "--seconds", str(SECONDS)]
+    assert main(["courses", str(lib)] + quick) == 0
+    assert main(["courses", str(lib), "--rule", "lookahead", "--horizon-cycles", "2"] + quick) == 0
+    bearing, ahead = read_scores(tmp_path / "library.courses.json"), read_scores(tmp_path / "library.courses-lookahead2.json")
+    assert bearing["settings"] == {"seconds": SECONDS, "blend": False, "rule": "bearing", "horizon_cycles": None}
+    assert ahead["settings"] == {"seconds": SECONDS, "blend": False, "rule": "lookahead", "horizon_cycles": 2}
+    assert (tmp_path / "library.courses-lookahead2.md").is_file()
+    capsys.readouterr()
 
 
 @pytest.mark.parametrize("engine", ENGINES)

@@ -20,7 +20,7 @@ from optimizers.common import Budget
 from .checkpoint import LibraryCheckpoint, checkpoint_path
 from .evolution import DEFAULT_COMMANDS, LibrarySettings, evolve_library
 from .library_file import load_library, save_library
-from .steering import RULES
+from .steering import DEFAULT_HORIZON_CYCLES, MAX_HORIZON_CYCLES, RULES
 
 
 def add_parser(sub: Any, key_value: Callable[[str], tuple[str, Any]]) -> None:
@@ -59,6 +59,9 @@ def add_parser(sub: Any, key_value: Callable[[str], tuple[str, Any]]) -> None:
     f.add_argument("--rule", choices=RULES, default="bearing",
                    help="how a gait is chosen for the target: by its bearing and the gaits' names (default), or "
                         "lookahead, by the gaits' measured cycles over a short horizon")
+    f.add_argument("--horizon-cycles", type=int, metavar="N",
+                   help=f"--rule lookahead: the cycles it plans over, 1..{MAX_HORIZON_CYCLES} "
+                        f"(default {DEFAULT_HORIZON_CYCLES})")
     f.add_argument("--env-kw", action="append", type=key_value, default=[], metavar="KEY=VALUE",
                    help="environment keyword over the library's world (repeatable), e.g. engine=mujoco")
     f.add_argument("--gif", type=Path, help="also write an animated GIF of the first course followed, its "
@@ -112,6 +115,10 @@ def follow(args: argparse.Namespace) -> int:
 
     if not 1 <= args.courses <= 1000:
         raise ValueError(f"--courses must be in 1..1000; got {args.courses}")
+    if args.horizon_cycles is not None and args.rule != "lookahead":
+        raise ValueError(f"--horizon-cycles is the lookahead rule's; give it with --rule lookahead (got --rule "
+                         f"{args.rule})")
+    horizon = DEFAULT_HORIZON_CYCLES if args.horizon_cycles is None else args.horizon_cycles
     library = load_library(args.library)
     frames: list[Any] | None = None
     if args.gif is not None:
@@ -122,7 +129,8 @@ def follow(args: argparse.Namespace) -> int:
         frames = []
     every = max(1, 60 // args.fps)
     results = [follow_course(library, args.seed + i, args.blend, dict(args.env_kw),
-                             frames=frames if i == 0 else None, frame_every=every, rule=args.rule)
+                             frames=frames if i == 0 else None, frame_every=every, rule=args.rule,
+                             horizon_cycles=horizon)
                for i in range(args.courses)]
     if frames is not None:
         from optimizers.common.gaits.replay import write_video

@@ -38,6 +38,7 @@ from optimizers.common.storage.run_files import RunFileError, read_json
 
 from .following import CourseResult, follow_course, play_course
 from .library_file import FORMAT as LIBRARY_FORMAT, GaitLibrary, load_library
+from .steering import DEFAULT_HORIZON_CYCLES
 
 SCORES_FORMAT = "humanoid-crawl course scores"
 SCORES_VERSION = 1
@@ -98,12 +99,14 @@ def _score(player: Player, engines: Sequence[str], size: int,
 
 def score_library(library: GaitLibrary, engines: Sequence[str] = ENGINES, size: int = COURSE_SUITE_SIZE,
                   seconds: float | None = None, blend: bool = False,
-                  progress: Callable[[str], None] | None = None, rule: str = "bearing") -> dict[str, Any]:
+                  progress: Callable[[str], None] | None = None, rule: str = "bearing",
+                  horizon_cycles: int = DEFAULT_HORIZON_CYCLES) -> dict[str, Any]:
     """``library`` steered along the suite's first ``size`` courses in each of ``engines``:
     ``{engine: {"courses": [...], "summary": {...}}}`` (module docstring)."""
     _check_seconds(seconds)
     return _score(lambda engine, seed, course: follow_course(library, seed, blend, {"engine": engine}, seconds,
-                                                             waypoints=course, rule=rule), engines, size, progress)
+                                                             waypoints=course, rule=rule,
+                                                             horizon_cycles=horizon_cycles), engines, size, progress)
 
 
 def score_saved(path: str | Path, engines: Sequence[str] = ENGINES, size: int = COURSE_SUITE_SIZE,
@@ -150,28 +153,45 @@ def controller_kind_of(path: Path) -> str:
 
 def score_controller(path: str | Path, engines: Sequence[str] = ENGINES, size: int = COURSE_SUITE_SIZE,
                      seconds: float | None = None, blend: bool = False, allow_env_ids: tuple[str, ...] = (),
-                     progress: Callable[[str], None] | None = None, rule: str = "bearing") -> dict[str, Any]:
+                     progress: Callable[[str], None] | None = None, rule: str | None = None,
+                     horizon_cycles: int | None = None) -> dict[str, Any]:
     """The scores document of the library or saved controller at ``path`` on the suite:
     ``{"format", "format_version", "suite": suite_record, "controller": {"path", "kind", and what
     made it: a library's optimizer, seed, commands and budget, a best.json's controller_kind, optimizer and
     problem},
-    "settings": {...}, "engines": {engine: {"courses", "summary"}}}``."""
+    "settings": {...}, "engines": {engine: {"courses", "summary"}}}``.
+
+    ``blend``, ``rule`` (default ``"bearing"``) and ``horizon_cycles`` (the lookahead rule's,
+    default :data:`~.steering.DEFAULT_HORIZON_CYCLES`) steer a library; a saved controller
+    carries its own, so giving any of them with one is a ValueError of one line, not a setting
+    silently ignored."""
     path = Path(path)
     kind = controller_kind_of(path)
+    if horizon_cycles is not None and rule != "lookahead":
+        raise ValueError(f"horizon_cycles is the lookahead rule's; give it with rule 'lookahead' (got rule "
+                         f"{rule or 'bearing'!r})")
     if kind == "library":
         library = load_library(path)
-        engines_doc = score_library(library, engines, size, seconds, blend, progress, rule)
+        rule = rule or "bearing"
+        horizon = DEFAULT_HORIZON_CYCLES if horizon_cycles is None else horizon_cycles
+        engines_doc = score_library(library, engines, size, seconds, blend, progress, rule, horizon)
         made = {"optimizer": library.optimizer, "seed": library.seed, "commands": library.commands,
                 "budget_sim_seconds": library.budget_sim_seconds}
+        steering = {"blend": blend, "rule": rule, "horizon_cycles": horizon if rule == "lookahead" else None}
     else:
+        given = [name for name, value in (("blend", blend or None), ("rule", rule), ("horizon_cycles", horizon_cycles))
+                 if value is not None]
+        if given:
+            raise ValueError(f"{path} is a saved controller: {', '.join(given)} steer a gait library only (a saved "
+                             f"controller chooses its actions itself); drop them, or score a library")
         best = path / "best.json" if path.is_dir() else path
         engines_doc = score_saved(best, engines, size, seconds, allow_env_ids, progress)
         doc = read_json(best, follow=True)  # read and checked by score_saved's load_controller
         made = {"controller_kind": doc.get("kind"), "optimizer": doc.get("optimizer"), "problem": doc.get("problem")}
+        steering = {"blend": None, "rule": None, "horizon_cycles": None}
     return {"format": SCORES_FORMAT, "format_version": SCORES_VERSION, "suite": suite_record(size),
             "controller": {"path": str(path), "kind": kind, **made},
-            "settings": {"seconds": seconds, "blend": blend if kind == "library" else None,
-                         "rule": rule if kind == "library" else None},
+            "settings": {"seconds": seconds, **steering},
             "engines": engines_doc}
 
 

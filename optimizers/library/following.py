@@ -29,7 +29,7 @@ from humanoid_crawl_env import NAVIGATE_ENV_ID
 from humanoid_crawl_env.course import check_course, course_length
 
 from .library_file import GaitLibrary, check_torque_body
-from .steering import SteeringController
+from .steering import DEFAULT_HORIZON_CYCLES, SteeringController
 
 
 @dataclass(frozen=True)
@@ -114,12 +114,12 @@ def follow_course(library: GaitLibrary, seed: int, blend: bool = False,
                   env_kwargs: dict[str, Any] | None = None, seconds: float | None = None,
                   waypoints: Any = None, frames: list[np.ndarray] | None = None,
                   frame_every: int = 4, camera_metres: float = COURSE_CAMERA_METRES,
-                  rule: str = "bearing") -> CourseResult:
+                  rule: str = "bearing", horizon_cycles: int = DEFAULT_HORIZON_CYCLES) -> CourseResult:
     """``library`` steered along the course ``HumanoidCrawlNavigate-v0`` draws for ``seed`` (or
     along ``waypoints``, ``(n, 2)`` m, the seed drawing the rest of the world), in the world of
     the library's ``env_kwargs`` (its engine among them) updated by ``env_kwargs``, for at most
     ``seconds`` (default: the env's time limit, 60 s); ``frames`` as :func:`play_course`'s; ``rule``
-    the steering controller's (:data:`~.steering.RULES`).
+    and ``horizon_cycles`` the steering controller's (:data:`~.steering.RULES`).
     ``env_kwargs`` that change the body (:data:`~humanoid_crawl_env.body_record.BODY_KEYS`:
     strengths, springs, actuation) are refused in one line naming what differs
     (:meth:`~.library_file.GaitLibrary.check_body`)."""
@@ -127,6 +127,6 @@ def follow_course(library: GaitLibrary, seed: int, blend: bool = False,
     check_torque_body(kwargs)
     library.check_body(env_kwargs or {})  # its gaits on the body they were evolved on, or refused by name
     steer = SteeringController.from_library(library, blend=blend, control_hz=int(kwargs.get("control_hz", 60)),
-                                            rule=rule)
+                                            rule=rule, horizon_cycles=horizon_cycles)
     result, _ = play_course(kwargs, steer.act, seed, waypoints, seconds, frames, frame_every, camera_metres)
     return CourseResult(**{**result.to_dict(), "gaits": list(steer.switches)})
