@@ -103,6 +103,7 @@ def test_bad_input_is_one_line_naming_the_problem(library, library_file, tmp_pat
     for steering in (["--rule", "bearing"], ["--blend"], ["--rule", "lookahead", "--horizon-cycles", "2"]):
         _one_line_error(capsys, ["courses", str(crawl.parent)] + steering, "steer a gait library only")
     _one_line_error(capsys, ["courses", str(library_file), "--horizon-cycles", "2"], "with rule 'lookahead'")
+    _one_line_error(capsys, ["courses", str(library_file), "--seconds", "1"], "longer than the steering's start, 2 s")
     _one_line_error(capsys, ["courses", str(library_file), "--rule", "lookahead", "--horizon-cycles", "0"],
                     "horizon_cycles must be an integer in 1..6")
     _one_line_error(capsys, ["library", "follow", str(library_file), "--horizon-cycles", "2"],

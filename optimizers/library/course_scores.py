@@ -38,7 +38,7 @@ from optimizers.common.storage.run_files import RunFileError, read_json
 
 from .following import CourseResult, follow_course, play_course
 from .library_file import FORMAT as LIBRARY_FORMAT, GaitLibrary, load_library
-from .steering import DEFAULT_HORIZON_CYCLES
+from .steering import DEFAULT_HORIZON_CYCLES, START_SECONDS
 
 SCORES_FORMAT = "humanoid-crawl course scores"
 SCORES_VERSION = 1
@@ -102,8 +102,12 @@ def score_library(library: GaitLibrary, engines: Sequence[str] = ENGINES, size: 
                   progress: Callable[[str], None] | None = None, rule: str = "bearing",
                   horizon_cycles: int = DEFAULT_HORIZON_CYCLES) -> dict[str, Any]:
     """``library`` steered along the suite's first ``size`` courses in each of ``engines``:
-    ``{engine: {"courses": [...], "summary": {...}}}`` (module docstring)."""
+    ``{engine: {"courses": [...], "summary": {...}}}`` (module docstring). ``seconds`` must be
+    longer than the steering's start (:data:`~.steering.START_SECONDS`): before it nothing is steered."""
     _check_seconds(seconds)
+    if seconds is not None and seconds <= START_SECONDS:
+        raise ValueError(f"seconds must be longer than the steering's start, {START_SECONDS:g} s (before it the "
+                         f"first gait plays unsteered, so no course could be followed); got {seconds:g}")
     return _score(lambda engine, seed, course: follow_course(library, seed, blend, {"engine": engine}, seconds,
                                                              waypoints=course, rule=rule,
                                                              horizon_cycles=horizon_cycles), engines, size, progress)

@@ -148,7 +148,8 @@ def _parsed(text: str, where: str) -> Any:
     try:
         return json.loads(text)
     except json.JSONDecodeError as e:
-        raise RunFileError(f"{where} is not valid JSON ({e.msg} at line {e.lineno} column {e.colno})") from None
+        raise RunFileError(f"{where} is not valid JSON ({e.msg.removesuffix(' at')} at line {e.lineno} "
+                           f"column {e.colno})") from None
     except RecursionError:
         raise RunFileError(f"{where} nests too deep to be a file of this tool") from None
     except ValueError as e:  # an integer of thousands of digits
