@@ -67,7 +67,7 @@ def test_stops_within_its_budget_and_trains(finished):
     assert finished.sim_seconds_used > BUDGET.sim_seconds - 1 / PROBLEM.control_hz
     curve = harness.load_curve(finished.run_dir)
     assert curve[-1]["sim_seconds"] == finished.sim_seconds_used
-    saved = harness._load_checkpoint(finished.run_dir / "checkpoint.pkl")
+    saved = harness._load_checkpoint(finished.run_dir / "checkpoint.npz", plain=True)
     assert saved["trainer"]["sac"]["format"] == FORMAT
     assert saved["trainer"]["sac"]["numbers"]["n_updates"] > 0  # past learning_starts: it updated
 
@@ -76,7 +76,7 @@ def test_stops_within_its_budget_and_trains(finished):
 def test_best_json_replays_from_plain_files_to_the_logged_fitness(finished):
     doc = json.loads((finished.run_dir / "best.json").read_text())
     assert doc["kind"] == KIND and doc["policy"] == POLICY_FILE and doc["normalization"] == "best_normalization.npz"
-    assert [p.name for p in finished.run_dir.glob("*.pkl")] == ["checkpoint.pkl"]  # no other pickle, no SB3 zip
+    assert not list(finished.run_dir.glob("*.pkl"))  # no pickle at all, the checkpoint neither (plain .npz)
     assert not list(finished.run_dir.glob("*.zip"))
     controller, problem = load_controller(finished.run_dir / "best.json")
     assert problem == PROBLEM
@@ -124,7 +124,7 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
 
     def mid_training_checkpoint() -> dict | None:
         try:
-            saved = harness._load_checkpoint(tmp_path / "cut" / "checkpoint.pkl")
+            saved = harness._load_checkpoint(tmp_path / "cut" / "checkpoint.npz", plain=True)
         except (FileNotFoundError, ValueError):
             return None
         trainer = saved["trainer"]
@@ -148,7 +148,8 @@ def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path):
     a, b = _actor(tmp_path / "whole"), _actor(tmp_path / "cut")
     assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
     # ... and the whole training state at the end, the buffer and the critics included
-    ends = [harness._load_checkpoint(tmp_path / d / "checkpoint.pkl")["trainer"]["sac"] for d in ("whole", "cut")]
+    ends = [harness._load_checkpoint(tmp_path / d / "checkpoint.npz", plain=True)["trainer"]["sac"]
+            for d in ("whole", "cut")]
     assert ends[0]["arrays"] == ends[1]["arrays"] and ends[0]["numbers"] == ends[1]["numbers"]
     sessions = harness.read_sessions(tmp_path / "cut" / harness.SESSIONS_FILE)
     assert [s["from_sim_seconds"] for s in sessions] == [0.0, saved["sim_seconds_used"]]
@@ -277,7 +278,7 @@ def test_a_buffer_larger_than_memory_is_refused_before_it_is_allocated(tmp_path)
     assert out.returncode == 1 and "buffer_size=10000000000 needs 25.8 TB of memory (10,000,000,000 transitions " \
         "of 516 bytes, and the 4 copies checkpoints hold)" in line and "GB is available: lower buffer_size to at " \
         "most" in line
-    assert not (tmp_path / "run" / "curve.jsonl").exists() and not (tmp_path / "run" / "checkpoint.pkl").exists()
+    assert not (tmp_path / "run" / "curve.jsonl").exists() and not (tmp_path / "run" / "checkpoint.npz").exists()
     # the line's advice taken in the same folder: refused, saying that this folder's run failed
     again = _cli("run", "sac", "--budget", "1e9", "--out", str(tmp_path / "run"), "--option", "buffer_size=1000",
                  cwd=tmp_path)
@@ -296,6 +297,14 @@ def test_the_memory_check_counts_sb3s_arrays_and_the_checkpoints_copies():
                                          r"to at most 999"):
         buffer.check_memory(1000, per, 1000, available=1000 * per * (1 + buffer.CHECKPOINT_COPIES) - 1)
     assert buffer.capacity(1_000_000, 3601, 2) == 3602 and buffer.capacity(100, 3600, 1) == 100
+    # and a checkpoint it could not read back (checkpoint.npz's limit) is refused before the run starts
+    from optimizers.common import CHECKPOINT_NPZ_LIMIT
+
+    buffer.check_checkpoint_size(1_000_000, per, 1_000_000, CHECKPOINT_NPZ_LIMIT)  # rl-zoo3's buffer fits
+    with pytest.raises(ValueError, match=r"buffer_size=10000000 makes a checkpoint of 5.2 GB \(10,000,000 "
+                                         r"transitions of 516 bytes\), over the 4.3 GB a checkpoint is read back: "
+                                         r"lower buffer_size to at most 8,193,524"):
+        buffer.check_checkpoint_size(10_000_000, per, 10_000_000, CHECKPOINT_NPZ_LIMIT)
 
 
 @pytest.mark.slow
@@ -324,25 +333,33 @@ def test_a_checkpoint_of_another_run_is_refused_in_one_line_and_kept(tmp_path, m
     with pytest.raises(Stop):
         harness.run("sac", PROBLEM, BUDGET, seed=0, run_dir=sac, options=SMOKE)
     monkeypatch.setattr(HarnessTrainingContext, "save_checkpoint", save)
-    own, curve = (sac / "checkpoint.pkl").read_bytes(), (sac / "curve.jsonl").read_bytes()
+    ckpt = sac / "checkpoint.npz"
+    own, curve = ckpt.read_bytes(), (sac / "curve.jsonl").read_bytes()
 
     def refused(match: str) -> None:
-        before = (sac / "checkpoint.pkl").read_bytes()
+        before = ckpt.read_bytes() if ckpt.exists() else None
         with pytest.raises((ValueError, harness.RunFailed), match=match) as e:
             harness.run("sac", PROBLEM, BUDGET, seed=0, run_dir=sac, options=SMOKE)
         assert "\n" not in str(e.value)
-        assert (sac / "checkpoint.pkl").read_bytes() == before and (sac / "curve.jsonl").read_bytes() == curve
+        assert (ckpt.read_bytes() if ckpt.exists() else None) == before
+        assert (sac / "curve.jsonl").read_bytes() == curve
 
+    ckpt.write_bytes((tmp_path / "ppo" / "checkpoint.pkl").read_bytes())  # a pickle, signed by this user
+    refused(r"checkpoint .*checkpoint.npz is not a plain state \(not a zip archive")
+    ckpt.unlink()
     (sac / "checkpoint.pkl").write_bytes((tmp_path / "ppo" / "checkpoint.pkl").read_bytes())
+    refused(r"checkpoint.pkl is a pickle, and sac's checkpoints are plain data \(checkpoint.npz\)")
+    (sac / "checkpoint.pkl").unlink()
+    ckpt.write_bytes((tmp_path / "other" / "checkpoint.npz").read_bytes())
     refused("is of another run")
     # a state of other networks, in a checkpoint signed by this user for this very run
-    state = harness._load_checkpoint(tmp_path / "other" / "checkpoint.pkl")["trainer"]["sac"]
-    (sac / "checkpoint.pkl").write_bytes(own)
-    saved = harness._load_checkpoint(sac / "checkpoint.pkl")
+    state = harness._load_checkpoint(tmp_path / "other" / "checkpoint.npz", plain=True)["trainer"]["sac"]
+    ckpt.write_bytes(own)
+    saved = harness._load_checkpoint(ckpt, plain=True)
     saved["trainer"]["sac"] = state
-    harness._save_checkpoint(sac / "checkpoint.pkl", {k: v for k, v in saved.items() if k != "version"})
+    harness._save_checkpoint(ckpt, {k: v for k, v in saved.items() if k != "version"}, plain=True)
     refused(r"does not hold a state of this SAC run \(.*\); delete it to restart the run")
     # ... and one whose trainer state lacks what a resumed run needs
     saved["trainer"] = {"episodes": saved["trainer"]["episodes"]}
-    harness._save_checkpoint(sac / "checkpoint.pkl", {k: v for k, v in saved.items() if k != "version"})
+    harness._save_checkpoint(ckpt, {k: v for k, v in saved.items() if k != "version"}, plain=True)
     refused(r"does not hold a state of this SAC run \(it lacks \['last_evaluated_at', .*'total_timesteps'\]\)")

@@ -50,7 +50,7 @@ def same_run(run_dir: Path, options: Mapping[str, Any]) -> bool:
 
 def copy_run(source: Path, dest: Path) -> None:
     dest.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copytree(source, dest, ignore=shutil.ignore_patterns("checkpoint.pkl", "*.tmp"))
+    shutil.copytree(source, dest, ignore=shutil.ignore_patterns("checkpoint.pkl", "checkpoint.npz", "*.tmp"))
     print(f"reuse_runs: {source} -> {dest}")
 
 

@@ -35,8 +35,8 @@ from .contract.controllers import (Controller, JsonController, OpenLoopControlle
                                    register_controller_kind, rollout)
 from .contract.observation_normalizer import ObservationNormalizer
 from .contract.policy_controller import PolicyController
-from .contract.plugin import (RESERVED_STATISTICS, AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError, Trainer,
-                              TrainingContext, config_from_dict)
+from .contract.plugin import (CHECKPOINT_FILES, RESERVED_STATISTICS, AskTellOptimizer, BudgetSpent, OptimizerConfig,
+                              PluginError, Trainer, TrainingContext, config_from_dict)
 from .contract.problem import BUDGET_PRESETS, FITNESSES, Budget, EpisodeResult, Problem
 from .contract.registry import available, get, register
 from .contract.timed_methods import timed_calls, timed_methods
@@ -49,10 +49,10 @@ from .graphs.sensory_graph import SensorLayer, SensoryGraphController
 from .running.comparison import compare, final_evaluation, summarize
 from .running.runner import RunFailed, load_curve, run
 from .storage.records import Comparison, RunResult
-from .storage.run_files import RunFileError, check_npz, check_torch_archive, exists, is_regular
+from .storage.run_files import CHECKPOINT_NPZ_LIMIT, RunFileError, check_npz, check_torch_archive, exists, is_regular
 
 __all__ = [
-    "AskTellOptimizer", "BUDGET_PRESETS", "BenchPlan", "BenchRatio", "BenchSetting", "Budget", "BudgetSpent",
+    "AskTellOptimizer", "BUDGET_PRESETS", "CHECKPOINT_FILES", "CHECKPOINT_NPZ_LIMIT", "BenchPlan", "BenchRatio", "BenchSetting", "Budget", "BudgetSpent",
     "Comparison", "Constraints", "Controller", "PhaseTimer", "TRAINING_PHASE", "UPDATE_PHASE",
     "EpisodeResult", "FITNESSES", "JsonController", "ObservationNormalizer", "OpenLoopController", "OptimizerConfig", "OscillatorBank",
     "OscillatorGraph", "OscillatorGraphController", "PluginError", "PolicyController", "Problem", "RESERVED_STATISTICS", "RunFailed",

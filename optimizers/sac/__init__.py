@@ -21,8 +21,10 @@ and the observation statistics (``best_normalization.npz``), so that ``load_cont
 ``humanoid-crawl replay``) replays it in a fresh process and unpickles nothing.
 
 Every ``checkpoint_seconds`` of the budget the trainer saves its whole state as plain arrays
-and tensors (:mod:`optimizers.sac.checkpoint`), the replay buffer included; a killed run
-resumes from the last one to the very result an uninterrupted run gives.
+and tensors (:mod:`optimizers.sac.checkpoint`), the replay buffer included, in the run's
+``checkpoint.npz`` (``CHECKPOINT_FORMAT = "plain"``: signed, and read without unpickling, even
+with ``--trust-checkpoint``); a killed run resumes from the last one to the very result an
+uninterrupted run gives.
 
 Reference: T. Haarnoja et al., "Soft Actor-Critic Algorithms and Applications",
 arXiv:1812.05905 (2018), the version with the learned entropy coefficient SB3 implements;
@@ -54,10 +56,11 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.logger import HumanOutputFormat, Logger
 from stable_baselines3.common.vec_env import VecNormalize
 
-from optimizers.common import (BenchPlan, BudgetCallback, EpisodeResult, ObservationNormalizer, Trainer,
+from optimizers.common import (CHECKPOINT_NPZ_LIMIT, BenchPlan, BudgetCallback, EpisodeResult, ObservationNormalizer, Trainer,
                                TrainingContext, check_one_step_fits, normalization_files, require_cpp_compiler,
                                timesteps_left, vector_step_seconds, weights_file)
 from . import buffer, checkpoint
+from .checkpoint import CHECKPOINT_FILE
 from .config import SACConfig
 from .policy import KIND, NORMALIZATION_FILE, POLICY_FILE, SACActorController, load_sb3_sac
 
@@ -92,6 +95,8 @@ class SACTrainer(Trainer):
     PRESETS: ClassVar[dict[str, dict[str, Any]]] = {"compiled": {"compile_update": True}}
     """``sac:compiled``: the update's gradient step compiled (:attr:`SACConfig.compile_update`)."""
     CONTROLLER_KINDS: ClassVar[tuple[str, ...]] = (KIND,)
+    CHECKPOINT_FORMAT: ClassVar[str] = "plain"
+    """Its state is arrays, tensors of numbers and counters: kept as plain data, never a pickle."""
     SMOKE_OPTIONS: ClassVar[dict[str, Any]] = {"net_arch": (32, 32), "batch_size": 32, "learning_starts": 120,
                                                "train_freq": 4, "gradient_steps": 1, "n_evaluations": 2,
                                                "checkpoint_seconds": 10.0}
@@ -122,7 +127,7 @@ class SACTrainer(Trainer):
         saved = ctx.load_checkpoint()
         if saved is not None and not (isinstance(saved, Mapping) and _STATE_KEYS <= set(saved)):
             raise checkpoint.CheckpointMismatch(
-                f"checkpoint {ctx.run_dir / 'checkpoint.pkl'} does not hold a state of this SAC run (it lacks "
+                f"checkpoint {ctx.run_dir / CHECKPOINT_FILE} does not hold a state of this SAC run (it lacks "
                 f"{sorted(_STATE_KEYS - set(saved)) if isinstance(saved, Mapping) else 'everything'}); delete it "
                 f"to restart the run")
         reward = None if cfg.reward_energy_weight is None else {"energy_weight": cfg.reward_energy_weight}
@@ -131,8 +136,9 @@ class SACTrainer(Trainer):
             # The buffer for every step the whole budget could pay for, at most: the same on resume.
             capacity = buffer.capacity(cfg.buffer_size, math.ceil(ctx.budget.sim_seconds * ctx.problem.control_hz),
                                        cfg.n_envs)
-            buffer.check_memory(capacity, buffer.transition_bytes(vec.observation_space, vec.action_space),
-                                cfg.buffer_size, buffer.available_memory_bytes())
+            per_transition = buffer.transition_bytes(vec.observation_space, vec.action_space)
+            buffer.check_memory(capacity, per_transition, cfg.buffer_size, buffer.available_memory_bytes())
+            buffer.check_checkpoint_size(capacity, per_transition, cfg.buffer_size, CHECKPOINT_NPZ_LIMIT)
             if saved is not None:
                 observations = vec.restore_episodes(saved["episodes"])
             env = VecNormalize(vec, norm_obs=True, norm_reward=False, clip_obs=cfg.clip_obs, gamma=cfg.gamma) \
@@ -143,11 +149,11 @@ class SACTrainer(Trainer):
                 total_timesteps = timesteps_left(ctx)
             else:
                 total_timesteps = int(saved["total_timesteps"])
-                checkpoint.restore(saved["sac"], model, vec_normalize, ctx.run_dir / "checkpoint.pkl")
+                checkpoint.restore(saved["sac"], model, vec_normalize, ctx.run_dir / CHECKPOINT_FILE)
                 raw = model._last_original_obs if vec_normalize is not None else model._last_obs
                 if not np.array_equal(observations, raw):
                     raise RuntimeError("the environments did not replay to their checkpointed state (another "
-                                       "PyBullet build or platform?); delete checkpoint.pkl to restart the run")
+                                       f"PyBullet build or platform?); delete {CHECKPOINT_FILE} to restart the run")
             model.set_logger(Logger(None, [HumanOutputFormat(sys.stdout)] if cfg.verbose >= 1 else []))
             # a checkpoint at the start of a rollout (after the last update) every checkpoint_seconds, and before the first
             callback = BudgetCallback(ctx, step_cost, ctx.budget.sim_seconds / cfg.n_evaluations, total_timesteps,

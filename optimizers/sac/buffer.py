@@ -11,7 +11,8 @@ from gymnasium import spaces
 
 CHECKPOINT_COPIES = 4
 """Copies of the buffer's filled part that checkpoints hold besides the buffer itself, at most:
-while one is saved, its ``.npz`` bytes, the harness's pickle of the checkpoint and its signed copy
+while one is saved, its ``.npz`` bytes, the harness's plain archive of the checkpoint
+(optimizers.common.storage.plain_state) and its signed copy
 (optimizers.common.storage.signing); in a resumed run, one more, the state of the checkpoint it started
 from, which the harness keeps (resuming itself holds no more: the file's content, its state, the
 arrays read from it)."""
@@ -70,3 +71,19 @@ def check_memory(transitions: int, per_transition: int, buffer_size: int, availa
             f"{per_transition} bytes, and the {CHECKPOINT_COPIES} copies checkpoints hold), but "
             f"{_size(available)} is available: lower buffer_size to at most "
             f"{available // (per_transition * (1 + CHECKPOINT_COPIES)):,}")
+
+
+CHECKPOINT_MARGIN = 64 * 2**20
+"""Bytes a checkpoint holds besides the buffer, at most counted: networks, Adam's moments, the
+environments' journals, the best's files (a few MB at rl-zoo3's 256 x 256)."""
+
+
+def check_checkpoint_size(transitions: int, per_transition: int, buffer_size: int, limit: int) -> None:
+    """Refuse (ValueError, one line) a buffer of ``transitions`` whose checkpoint could exceed
+    ``limit`` bytes, the most a checkpoint is read (``checkpoint.npz``'s): a run must not write a
+    checkpoint it cannot resume from."""
+    if transitions * per_transition + CHECKPOINT_MARGIN > limit:
+        raise ValueError(
+            f"buffer_size={buffer_size} makes a checkpoint of {_size(transitions * per_transition)} "
+            f"({transitions:,} transitions of {per_transition} bytes), over the {_size(limit)} a checkpoint is "
+            f"read back: lower buffer_size to at most {(limit - CHECKPOINT_MARGIN) // per_transition:,}")

@@ -33,8 +33,10 @@ import torch
 from stable_baselines3 import SAC
 from stable_baselines3.common.vec_env import VecNormalize
 
-from optimizers.common import check_npz, check_torch_archive
+from optimizers.common import CHECKPOINT_FILES, check_npz, check_torch_archive
 
+CHECKPOINT_FILE = CHECKPOINT_FILES["plain"]
+"""The run folder's checkpoint of a SAC run (the harness writes it: SAC's format is plain)."""
 FORMAT = "humanoid-crawl sac state 1"
 """The ``format`` of a state this module writes; a state of another is refused."""
 BUFFER_ARRAYS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")

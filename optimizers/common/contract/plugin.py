@@ -414,13 +414,29 @@ class TrainingContext(ABC):
         """The state of this run's last ``save_checkpoint``, or None on a fresh start."""
 
 
+CHECKPOINT_FORMATS = ("pickle", "plain")
+"""How a trainer's checkpoint is kept (:attr:`Trainer.CHECKPOINT_FORMAT`)."""
+CHECKPOINT_FILES = {"pickle": "checkpoint.pkl", "plain": "checkpoint.npz"}
+"""A run folder's checkpoint file by format: an ask/tell optimiser's is always ``checkpoint.pkl``."""
+
+
 class Trainer(Optimizer):
     """A method that drives environments itself (PPO). Stops when ``ctx.sim_seconds_left`` is spent.
 
     To resume after a kill, it saves its state with ``ctx.save_checkpoint`` at points it can
     continue from (PPO: after every update), and starts from ``ctx.load_checkpoint()`` when
     that is not None; the harness restores the budget used, the curve and the best. A trainer
-    that never saves starts again from the beginning."""
+    that never saves starts again from the beginning.
+
+    ``CHECKPOINT_FORMAT``: ``"pickle"`` (the default) keeps any picklable state in a signed
+    ``checkpoint.pkl``; ``"plain"`` promises a state of plain data only (numbers, strings, bytes,
+    numeric arrays, lists, tuples, dicts, :class:`~optimizers.common.storage.journal.EpisodeJournal`:
+    :mod:`~optimizers.common.storage.plain_state`), kept in a signed ``checkpoint.npz`` that is
+    read without unpickling, even with ``--trust-checkpoint``, so a checkpoint that came from
+    another machine runs no code. A state that is not plain fails the run at its first
+    checkpoint, in one line naming what is not."""
+
+    CHECKPOINT_FORMAT: ClassVar[str] = "pickle"
 
     @abstractmethod
     def train(self, ctx: TrainingContext) -> None: ...

@@ -5,7 +5,8 @@ A run folder holds::
     run.json          everything needed to reproduce the run (optimiser, preset, options, config, problem, budget, seed)
     curve.jsonl       one line per generation: simulated and wall seconds, best-so-far, batch best and median, plugin stats
     best.json         the best controller (JSON; a trainer's manifest pointing at its policy files)
-    checkpoint.pkl    the whole state after the last generation or update (the optimiser's + the harness's counters)
+    checkpoint.pkl    the whole state after the last generation or update (the optimiser's + the harness's counters);
+                      checkpoint.npz instead for a trainer whose state is plain data (Trainer.CHECKPOINT_FORMAT)
     sessions.jsonl    one line per start of the run, first or resumed: the simulated seconds it went on
                       from, the time, the code's commit, the machine (a run resumed elsewhere says so)
     result.json       written last: status, best result, budget used, wall time
@@ -46,16 +47,19 @@ import hashlib
 
 from ..contract import moved, registry
 from ..contract.controllers import Controller, controller_kind
-from ..contract.plugin import (AskTellOptimizer, BudgetSpent, OptimizerConfig, PluginError, Trainer, TrainingContext,
-                               check_statistics, config_from_dict, contract_warning, recorded_config)
+from ..contract.plugin import (CHECKPOINT_FILES, CHECKPOINT_FORMATS, AskTellOptimizer, BudgetSpent, OptimizerConfig,
+                               PluginError, Trainer, TrainingContext, check_statistics, config_from_dict,
+                               contract_warning, recorded_config)
 from ..contract.problem import Budget, EpisodeResult, Problem
 from ..graphs.controller_files import SCHEMA_VERSION, body_of, controller_document, optimizer_record
+from ..storage import plain_state
+from ..storage.journal import EpisodeJournal
 from ..storage.provenance import session_record
 from ..storage.records import SESSIONS_FILE, RunResult, read_sessions
 from ..storage.results import write_bytes, write_json, write_jsonl
 from ..storage.run_files import (RunFileError, exists, printable, read_bytes, read_json, read_jsonl, read_result,
                                  run_dirs as listed_run_dirs)
-from ..storage.signing import UntrustedFile, check_key, sign, verify
+from ..storage.signing import PICKLE_RISK, PLAIN_RISK, UntrustedFile, check_key, sign, verify
 from ..trials.evaluation import Evaluator, SerialEvaluator, default_workers, make_evaluator, process_start_method
 from ..trials.scenarios import MAX_RUN_SEED, TRAINING_SEED_LIMIT, evaluate_on_scenarios, scenario_seeds
 
@@ -382,7 +386,7 @@ def _run_locked(p: Plan, run_dir: Path, evaluator: str | Evaluator, workers: int
             ev = make_evaluator(evaluator, spec.problem, workers, ray_address) if own_evaluator else evaluator
             result = _run_ask_tell(p, run_dir, evaluator=ev, progress=progress, trust=trust)
     except (KeyboardInterrupt, RunRefused):
-        if created and not any((run_dir / f).exists() for f in ("checkpoint.pkl", "curve.jsonl")):
+        if created and not any((run_dir / f).exists() for f in (*CHECKPOINT_FILES.values(), "curve.jsonl")):
             (run_dir / "run.json").unlink()  # nothing was done: leave the folder free for another run
             (run_dir / SESSIONS_FILE).unlink(missing_ok=True)
         raise
@@ -494,7 +498,7 @@ def _evaluate_batch(spec: RunSpec, evaluator: Evaluator, controllers: list, gene
 
 def _run_ask_tell(p: Plan, run_dir: Path, *, evaluator: Evaluator, progress: bool, trust: bool = False) -> RunResult:
     spec, label = p.spec, p.spec.label
-    checkpoint = run_dir / "checkpoint.pkl"
+    checkpoint = run_dir / CHECKPOINT_FILES["pickle"]
     state = _load_checkpoint(checkpoint, p, trust) if exists(checkpoint) else None
     if state is None:
         optimizer = p.build()
@@ -591,27 +595,44 @@ def _pickle_state(state: dict[str, Any]) -> bytes:
     return pickle.dumps({"version": CHECKPOINT_VERSION, **state}, protocol=pickle.HIGHEST_PROTOCOL)
 
 
-def _save_checkpoint(path: Path, state: dict[str, Any] | bytes) -> None:
+PLAIN_TYPES = {"EpisodeJournal": EpisodeJournal, "EpisodeResult": EpisodeResult}
+"""The dataclasses a plain checkpoint may hold: the environments' journals, the best's result."""
+
+
+def _save_checkpoint(path: Path, state: dict[str, Any] | bytes, plain: bool = False) -> None:
     # pickle: a checkpoint is the optimiser's whole live state, signed with this user's key
     # (optimizers.common.storage.signing) and read back only when the signature holds. Controllers for
-    # people to share are plain data (best.json), never pickles.
-    write_bytes(path, sign(state if isinstance(state, bytes) else _pickle_state(state)))
+    # people to share are plain data (best.json), never pickles. A plain trainer's state is
+    # plain data (storage.plain_state), signed the same way and read without unpickling.
+    if plain:
+        assert isinstance(state, dict)
+        data = plain_state.encode({"version": CHECKPOINT_VERSION, **state})
+    else:
+        data = state if isinstance(state, bytes) else _pickle_state(state)
+    write_bytes(path, sign(data))
 
 
-def _load_checkpoint(path: Path, plan: Plan | None = None, trust: bool = False) -> dict[str, Any]:
+def _load_checkpoint(path: Path, plan: Plan | None = None, trust: bool = False, plain: bool = False) -> dict[str, Any]:
     """The state in a checkpoint, once its signature holds (or ``trust``), and only if it is of
-    this very run (``plan``): its run.json fingerprint and optimiser class."""
+    this very run (``plan``): its run.json fingerprint and optimiser class. ``plain``: the
+    checkpoint of a plain trainer, read as plain data (storage.plain_state), never unpickled."""
     try:
-        data = verify(read_bytes(path), f"checkpoint {path}", trust)
+        data = verify(read_bytes(path), f"checkpoint {path}", trust, risk=PLAIN_RISK if plain else PICKLE_RISK)
     except (UntrustedFile, RunFileError) as e:
         raise RunRefused(str(e)) from None
-    try:
-        with moved.silenced():  # a 0.2.0 checkpoint names its classes by their former modules
-            state = pickle.loads(data)
-    except (ModuleNotFoundError, AttributeError):  # classes that moved: an older layout's checkpoint
-        raise RunRefused(f"checkpoint {path} is from another version; delete it to restart the run") from None
-    except Exception as e:  # a truncated or foreign file: say so in one line
-        raise RunRefused(f"checkpoint {path} is corrupt ({type(e).__name__}); delete it to restart the run") from None
+    if plain:
+        try:
+            state = plain_state.decode(data, f"checkpoint {path}", PLAIN_TYPES)
+        except plain_state.PlainStateError as e:
+            raise RunRefused(f"{e}; delete it to restart the run") from None
+    else:
+        try:
+            with moved.silenced():  # a 0.2.0 checkpoint names its classes by their former modules
+                state = pickle.loads(data)
+        except (ModuleNotFoundError, AttributeError):  # classes that moved: an older layout's checkpoint
+            raise RunRefused(f"checkpoint {path} is from another version; delete it to restart the run") from None
+        except Exception as e:  # a truncated or foreign file: say so in one line
+            raise RunRefused(f"checkpoint {path} is corrupt ({type(e).__name__}); delete it to restart the run") from None
     version = state.get("version") if isinstance(state, dict) else None
     # Version 3 trained every trial on reset seed 0; 4 draws each generation's scenario seeds. On a
     # deterministic problem the two are the same trials, so a version-3 checkpoint of one resumes.
@@ -634,7 +655,7 @@ def _class_path(cls: type) -> str:
 
 # -- trainers ---------------------------------------------------------------------------------------
 
-RUN_FILES = frozenset({"run.json", "curve.jsonl", "best.json", "checkpoint.pkl", "result.json", "final.json",
+RUN_FILES = frozenset({"run.json", "curve.jsonl", "best.json", *CHECKPOINT_FILES.values(), "result.json", "final.json",
                        "failed.txt", "run.lock", SESSIONS_FILE})
 """The harness's own files in a run folder; a trainer's best files must have other names."""
 
@@ -685,8 +706,10 @@ class HarnessTrainingContext(TrainingContext):
     """The harness's side of a :class:`Trainer` run: charged envs and evaluations, the curve, the best."""
 
     def __init__(self, spec: RunSpec, run_dir: Path, meter: BudgetMeter,
-                 checkpoint: Mapping[str, Any] | None = None, fingerprint: tuple[str, str] | None = None) -> None:
+                 checkpoint: Mapping[str, Any] | None = None, fingerprint: tuple[str, str] | None = None,
+                 checkpoint_format: str = "pickle") -> None:
         self.problem, self.budget, self.seed, self.run_dir = spec.problem, spec.budget, spec.seed, run_dir
+        self._checkpoint_format = checkpoint_format
         self._fingerprint = fingerprint or (None, None)
         self.label, self.meter = spec.label, meter
         self._record = optimizer_record(spec.optimizer)
@@ -799,10 +822,10 @@ class HarnessTrainingContext(TrainingContext):
             write_json(self.run_dir / "best.json", self.best_doc)
 
     def save_checkpoint(self, state: Any) -> None:
-        _save_checkpoint(self.run_dir / "checkpoint.pkl", {
+        _save_checkpoint(self.run_dir / CHECKPOINT_FILES[self._checkpoint_format], {
             "run": self._fingerprint[0], "optimizer_class": self._fingerprint[1], "trainer": state, "curve": self.curve, "best_result": self.best.result, "best_doc": self.best_doc,
             "best_files": self.best_files, "sim_seconds_used": self.meter.used, "wall_seconds": self.wall_seconds,
-            "evaluations": self.evaluations})
+            "evaluations": self.evaluations}, plain=self._checkpoint_format == "plain")
 
     def load_checkpoint(self) -> Any | None:
         return self._trainer_state
@@ -817,8 +840,17 @@ def _run_trainer(p: Plan, run_dir: Path, *, progress: bool, trust: bool = False)
     killed run resumes from the last one, with the harness's counters (budget used, curve,
     best) as they were then, and ends as an uninterrupted run would."""
     spec = p.spec
-    checkpoint = run_dir / "checkpoint.pkl"
-    state = _load_checkpoint(checkpoint, p, trust) if exists(checkpoint) else None
+    checkpoint_format = getattr(p.cls, "CHECKPOINT_FORMAT", "pickle")
+    if checkpoint_format not in CHECKPOINT_FORMATS:
+        raise PluginError(f"{spec.label}: CHECKPOINT_FORMAT must be one of {', '.join(CHECKPOINT_FORMATS)}; got "
+                          f"{checkpoint_format!r}")
+    plain = checkpoint_format == "plain"
+    checkpoint = run_dir / CHECKPOINT_FILES[checkpoint_format]
+    pickled = run_dir / CHECKPOINT_FILES["pickle"]
+    if plain and exists(pickled) and not exists(checkpoint):
+        raise RunRefused(f"checkpoint {pickled} is a pickle, and {spec.optimizer}'s checkpoints are plain data "
+                         f"({checkpoint.name}), read without unpickling; delete it to restart the run")
+    state = _load_checkpoint(checkpoint, p, trust, plain) if exists(checkpoint) else None
     trainer = p.build()
     assert isinstance(trainer, Trainer)
     if state is None:
@@ -830,7 +862,8 @@ def _run_trainer(p: Plan, run_dir: Path, *, progress: bool, trust: bool = False)
     bar = _progress_bar(spec, progress)
     bar.update(used)
     ctx = HarnessTrainingContext(spec, run_dir, BudgetMeter(spec.budget, used, bar.update), state,
-                                 fingerprint=(run_fingerprint(p.doc), _class_path(p.cls)))
+                                 fingerprint=(run_fingerprint(p.doc), _class_path(p.cls)),
+                                 checkpoint_format=checkpoint_format)
     try:
         _plugin(spec.label, "train()", trainer.train, ctx)
     except BudgetSpent:

@@ -32,6 +32,12 @@ from typing import Any
 KiB = 1024
 MiB = 1024 * KiB
 
+GiB = 1024 * MiB
+CHECKPOINT_NPZ_LIMIT = 4 * GiB
+"""Bytes, the most read of a plain checkpoint (``checkpoint.npz``): a SAC run's holds its replay
+buffer, 516 bytes a transition, so rl-zoo3's million transitions take about 0.5 GB; SAC refuses
+a buffer whose checkpoint could not be read back under this limit before it starts."""
+
 LIMITS: dict[str, int] = {
     "run.json": 1 * MiB,
     "result.json": 1 * MiB,
@@ -43,6 +49,7 @@ LIMITS: dict[str, int] = {
     "curve.jsonl": 16 * MiB,
     "sessions.jsonl": 1 * MiB,
     "checkpoint.pkl": 256 * MiB,
+    "checkpoint.npz": CHECKPOINT_NPZ_LIMIT,
     "config.toml": 1 * MiB,
     ".pt": 64 * MiB,
     ".npz": 4 * MiB,
@@ -433,6 +440,20 @@ def _zip_entries(path: Path, data: bytes) -> dict[str, zipfile.ZipInfo]:
     return entries
 
 
+def read_npy_header(f: Any, what: str) -> tuple[tuple[int, ...], bool, Any]:
+    """The (shape, fortran order, dtype) of the ``.npy`` array whose file ``f`` is at its start,
+    read from its header alone (at most 4 KiB of it), or :class:`RunFileError` naming ``what``."""
+    import numpy as np
+
+    try:
+        version = np.lib.format.read_magic(f)
+        read_header = np.lib.format.read_array_header_1_0 if version == (1, 0) \
+            else np.lib.format.read_array_header_2_0
+        return read_header(f, max_header_size=4 * KiB)
+    except (ValueError, SyntaxError) as e:
+        raise RunFileError(f"{what} has no valid .npy header ({printable(e)})") from None
+
+
 def check_npz(path: Path, expected: Mapping[str, tuple[tuple[int, ...], Sequence[str]]], *,
               data: bytes | None = None) -> bytes:
     """The bytes of the ``.npz`` file ``path`` once its arrays, read from their headers, are
@@ -454,13 +475,7 @@ def check_npz(path: Path, expected: Mapping[str, tuple[tuple[int, ...], Sequence
         if info.file_size > 4 * KiB + itemsize * math.prod(shape):
             raise RunFileError(f"{path}: array {name!r} declares {info.file_size:,} bytes, more than shape {shape} holds")
         with archive.open(info) as f:
-            try:
-                version = np.lib.format.read_magic(f)
-                read_header = np.lib.format.read_array_header_1_0 if version == (1, 0) \
-                    else np.lib.format.read_array_header_2_0
-                header = read_header(f, max_header_size=4 * KiB)
-            except (ValueError, SyntaxError) as e:
-                raise RunFileError(f"{path}: array {name!r} has no valid .npy header ({printable(e)})") from None
+            header = read_npy_header(f, f"{path}: array {name!r}")
         got_shape, _, dtype = header
         if tuple(got_shape) != tuple(shape) or dtype.str.lstrip("<>=|") not in {np.dtype(d).str.lstrip("<>=|")
                                                                                for d in dtypes}:

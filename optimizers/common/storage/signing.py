@@ -1,5 +1,7 @@
 """Signed checkpoints: a checkpoint is a pickle (an optimiser's whole live state), so it is
-read back only if this user's own key signed it.
+read back only if this user's own key signed it. A plain trainer's checkpoint
+(:mod:`.plain_state`) is signed the same way, though reading it runs no code: the signature
+still says whose run it is.
 
 The key is 32 random bytes in ``$XDG_CONFIG_HOME/humanoid-crawl/checkpoint.key`` (default
 ``~/.config/humanoid-crawl/checkpoint.key``, or ``$HUMANOID_CRAWL_KEY_FILE``), created on first
@@ -86,9 +88,14 @@ class UntrustedFile(ValueError):
     """A signed file whose signature is missing, foreign or broken."""
 
 
-def verify(blob: bytes, what: str, trust: bool = False, restart: str = "restart the run") -> bytes:
-    """The data of a signed ``blob``, or :class:`UntrustedFile` naming ``what`` and the way out
-    (deleting it does ``restart``)."""
+PICKLE_RISK = "a checkpoint is a pickle, and unpickling runs code"
+PLAIN_RISK = "it is plain data, but of a run this key did not make"
+
+
+def verify(blob: bytes, what: str, trust: bool = False, restart: str = "restart the run",
+           risk: str = PICKLE_RISK) -> bytes:
+    """The data of a signed ``blob``, or :class:`UntrustedFile` naming ``what``, the ``risk`` of
+    loading it anyway and the way out (deleting it does ``restart``)."""
     if blob.startswith(MAGIC) and len(blob) >= len(MAGIC) + DIGEST:
         signature, data = blob[len(MAGIC):len(MAGIC) + DIGEST], blob[len(MAGIC) + DIGEST:]
         if trust or hmac.compare_digest(signature, hmac.new(_key(), data, hashlib.sha256).digest()):
@@ -98,5 +105,5 @@ def verify(blob: bytes, what: str, trust: bool = False, restart: str = "restart 
         if trust:
             return blob
         reason = "is not signed"
-    raise UntrustedFile(f"{what} {reason}, so it is not loaded (a checkpoint is a pickle, and unpickling runs "
-                        f"code); delete it to {restart}, or pass --trust-checkpoint if you made it yourself")
+    raise UntrustedFile(f"{what} {reason}, so it is not loaded ({risk}); delete it to {restart}, or pass "
+                        f"--trust-checkpoint if you made it yourself")
