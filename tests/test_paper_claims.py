@@ -5,6 +5,7 @@ figures is what the rules give for its runs."""
 from __future__ import annotations
 
 import math
+import re
 import shutil
 from pathlib import Path
 
@@ -166,3 +167,27 @@ def test_the_campaign_readme_quotes_the_committed_claims_row_for_row(folder):
         if line.startswith("| ") and not line.startswith("| claim"):
             c = [cell.strip() for cell in line.strip().strip("|").split("|")]
             assert f"| {c[0]} | {c[1]} | {c[4]} | {c[6]} | {c[7]} | {c[8]} |" in readme, c
+
+
+def _claims_rows(folder: Path) -> list[list[str]]:
+    return [[cell.strip() for cell in line.strip().strip("|").split("|")]
+            for line in (folder / "claims.md").read_text().splitlines()
+            if line.startswith("| ") and not line.startswith("| claim")]
+
+
+def test_the_readme_brief_of_the_paper_figures_says_what_their_claims_md_says():
+    """The results in brief (README and the site's home) on the paper-scale figures: the runs a
+    variant, whether any claim is separated, and the integral-frequency ratios, each as the
+    committed claims.md has them."""
+    rows = _claims_rows(SMALL.parent / "paper-figures")
+    runs = {int(n) for c in rows for n in re.findall(r"\(n=(\d+)\)", c[2] + c[3])}
+    twice = [float(c[4]) for c in rows if c[0].startswith("Fig. 7: integral frequencies about twice")]
+    root = SMALL.parent.parent
+    for page in (root / "README.md", root / "docs" / "index.md"):
+        text = page.read_text()
+        brief = text[text.index("- **The paper's figures at its scale**"):]
+        brief = " ".join(brief[:brief.index("\n- **", 1)].split())
+        assert runs == {3} and "3 runs a variant" in brief, (page, runs)
+        if not any(c[8].startswith("holds") for c in rows):
+            assert "none of the paper's claims" in brief and "is separated after Holm's correction" in brief
+        assert f"{min(twice):.2f}x to {max(twice):.2f}x higher" in brief, (page, twice)
