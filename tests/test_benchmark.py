@@ -69,3 +69,20 @@ def test_a_timed_run_reads_the_trainers_own_phases_and_leaves_nothing_patched(tm
     assert phases.count(TRAINING_PHASE) == 1 and phases.count(UPDATE_PHASE) >= 2
     assert set(phases) == {TRAINING_PHASE, UPDATE_PHASE}
     assert whole > 0 and 0 < training <= steady  # steady: the first update's excess left out
+
+
+def test_the_cross_engine_section_times_each_half_of_the_same_trials():
+    """Issue 51's section: the cross-engine batch, its two halves on the same pool and the MuJoCo
+    half on a MuJoCo-only pool, each a rate of the trials it ran (short trials; the rates' sizes
+    are for `make bench`, not for a test)."""
+    pytest.importorskip("mujoco")
+    from optimizers.common import Problem
+    from optimizers.common.running.benchmark import cross_engine_rates
+
+    problem = Problem.preset("cross-engine", episode_seconds=1.0, env_kwargs={"start_time": 0.2})
+    x = cross_engine_rates(controllers=2, workers=1, repeats=1, problem=problem)
+    assert x["trials"] == 2 * problem.scenarios  # each controller in each world of each engine
+    for name in ("mixed batch", "PyBullet half", "MuJoCo half", "MuJoCo half, MuJoCo-only pool"):
+        share = 1.0 if name == "mixed batch" else 0.5
+        assert x[name] == pytest.approx(x["trials"] * share * problem.episode_seconds / x[f"{name} s"])
+        assert x[name] > 0

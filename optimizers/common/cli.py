@@ -256,12 +256,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per env timing")
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--trials", type=int, default=24, help="trials of 20 s per evaluator timing")
-    p.add_argument("--only", choices=["env", "ppo", "sac", "export", "steering", "muscles"], default=None,
+    p.add_argument("--only", choices=["env", "ppo", "sac", "export", "steering", "muscles", "cross-engine"],
+                   default=None,
                    help="one section alone: env, the environments' steps (the navigation env's beside "
                         "HumanoidCrawl-v0's); ppo, PPO training beside the raw physics of 2 processes (about 6 min); "
                         "sac, SB3's SAC and its compiled update beside it; export, exporting a 20 s gait in each "
                         "format; steering, the gait library's steering controller against a physics step; muscles, "
-                        "the MuJoCo muscle body against its torque motors")
+                        "the MuJoCo muscle body against its torque motors; cross-engine, the cross-engine "
+                        "problem's PyBullet and MuJoCo halves on one pool, the MuJoCo half against a MuJoCo-only pool")
 
     from optimizers.library.cli import add_parser as add_library_parser  # issue 48's gait library
     from optimizers.library.courses_cli import add_parser as add_courses_parser  # and its held-out courses

@@ -21,6 +21,9 @@
    (today's defaults), and with its update compiled.
 7. Exporting a 20 s gait (``humanoid-crawl export``): the whole command's work for each format
    (the trial, the loop cut, the file), and the trial and the encoding apart, in one process.
+8. The steering controller's cost per control step; the MuJoCo twin against PyBullet on the
+   same trials; the cross-engine problem's two halves on one pool, the MuJoCo half against a
+   MuJoCo-only pool (:func:`cross_engine_rates`); the muscle body against its torque motors.
 """
 
 from __future__ import annotations
@@ -192,6 +195,71 @@ def engine_rates(trials: int = 24, workers: int = 2, repeats: int = 2) -> dict[s
         ev.close()
     env.close()
     return {name: trials * problem.episode_seconds / seconds for name, seconds in best.items()}
+
+
+def cross_engine_rates(controllers: int = 6, workers: int = 2, repeats: int = 2,
+                       problem: Problem | None = None) -> dict[str, float] | None:
+    """Simulated seconds per wall second of the cross-engine problem's trials (``--problem
+    cross-engine``: the robust worlds, K / E of them in each engine) for ``controllers`` of the
+    GA's first generation, on one process pool of that problem: the whole batch as an evaluation
+    runs it (its engines' trials mixed), its PyBullet half alone and its MuJoCo half alone on the
+    same warm pool, and the MuJoCo half on a pool of the MuJoCo twin's problem alone, the rate
+    issue 51 asks the MuJoCo half to keep (``problem``: another cross-engine problem, shorter
+    trials in a test). None without the mujoco package."""
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        return None
+    from ..trials.cross_engine import engine_trials
+
+    problem = problem or Problem.preset("cross-engine")
+    ga = registry.get("ga")
+    batch = ga(ga.Config(), problem, seed=0).ask()[:controllers]
+    seeds = scenario_seeds(0, 0, problem.worlds)
+    trials = engine_trials(batch, problem, seeds)
+    pybullet, twin = problem.engine_problems()
+    halves = {one.env_kwargs["engine"]: [t for t in trials if t[1] == one] for one in (pybullet, twin)}
+    shared = make_evaluator("process", problem, workers=workers)
+    alone = make_evaluator("process", twin, workers=workers)
+    try:
+        shared.evaluate_trials(trials[:2 * workers])  # every worker up, with both engines' envs built
+        alone.evaluate_trials(halves["mujoco"][:workers])
+        timings = {"mixed batch": functools.partial(_timed, shared.evaluate_trials, trials),
+                   "PyBullet half": functools.partial(_timed, shared.evaluate_trials, halves["pybullet"]),
+                   "MuJoCo half": functools.partial(_timed, shared.evaluate_trials, halves["mujoco"]),
+                   "MuJoCo half, MuJoCo-only pool": functools.partial(_timed, alone.evaluate_trials, halves["mujoco"])}
+        best = {name: float("inf") for name in timings}
+        for _ in range(repeats):  # interleaved; the fastest of each is the least disturbed
+            for name, fn in timings.items():
+                best[name] = min(best[name], fn())
+    finally:
+        shared.close()
+        alone.close()
+    trial = problem.episode_seconds
+    sizes = {"mixed batch": len(trials), "PyBullet half": len(halves["pybullet"]),
+             "MuJoCo half": len(halves["mujoco"]), "MuJoCo half, MuJoCo-only pool": len(halves["mujoco"])}
+    return {name: sizes[name] * trial / seconds for name, seconds in best.items()} | \
+        {f"{name} s": seconds for name, seconds in best.items()} | {"trials": float(len(trials)), "trial s": trial}
+
+
+def print_cross_engine(workers: int = 2) -> None:
+    """The cross-engine section of the bench (:func:`cross_engine_rates`), printed."""
+    x = cross_engine_rates(workers=workers)
+    if x is None:
+        print("\nthe cross-engine problem: not measured (the mujoco package is not installed)")
+        return
+    print(f"\nthe cross-engine problem (issue 51): {int(x['trials'])} GA trials of {x['trial s']:g} s, robust worlds, "
+          f"each world in "
+          f"both engines, process pool of {workers}; simulated s per wall s")
+    for name in ("mixed batch", "PyBullet half", "MuJoCo half", "MuJoCo half, MuJoCo-only pool"):
+        print(f"{name:34s} {x[name]:10.1f}")
+    print("ratios")
+    halves = x["PyBullet half s"] + x["MuJoCo half s"]
+    print(f"  mixed / its halves one after the other, wall  {x['mixed batch s'] / halves:6.3f}   (goal <= 1.05: "
+          f"nothing lost mixing the engines)")
+    print(f"  MuJoCo half: shared pool / MuJoCo-only pool   {x['MuJoCo half'] / x['MuJoCo half, MuJoCo-only pool']:6.3f}"
+          f"   (goal >= 0.95: the MuJoCo half at the MuJoCo pool's rate)")
+    print(f"  MuJoCo half / PyBullet half, per sim s        {x['MuJoCo half'] / x['PyBullet half']:6.3f}")
 
 
 def loop_rates(trials: int = 12, repeats: int = 2) -> dict[str, float]:
@@ -446,6 +514,9 @@ def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int
 
         print_steering()
         return
+    if only == "cross-engine":  # the cross-engine problem's halves alone
+        print_cross_engine(workers)
+        return
     if only == "muscles":  # the MuJoCo muscle body against its torque motors alone
         from humanoid_crawl_env.muscle_bench import print_muscles
 
@@ -522,3 +593,4 @@ def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int
     from humanoid_crawl_env.muscle_bench import print_muscles
 
     print_muscles(seconds, repeats)
+    print_cross_engine(workers)
