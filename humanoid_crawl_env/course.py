@@ -34,11 +34,13 @@ COURSE_SECONDS = 60.0
 """s, the time limit of a course (the registration's ``max_episode_steps`` at 60 Hz): three
 legs of at most 3 m, 9 m, take the fastest gait measured here (10 m in 18 s, 0.6 m/s) 15 s and
 a gait of a quarter of its speed the whole minute, after the 2 s start."""
-MAX_COURSE_METRES = 36.0
-"""m, the longest accepted course (the summed length of its legs): 0.6 m/s, the speed of the
-fastest gait measured here (ga-integral, 10 m in 18 s), times :data:`COURSE_SECONDS`. A longer
-course could not be finished within the time limit by any gait this body is known to have, so
-its waypoints are out of reach."""
+MAX_GAIT_SPEED = 0.6
+"""m/s, the speed of the fastest gait measured here (ga-integral, 10 m in 18 s): what a course's
+length is judged against, for the time it has."""
+MAX_COURSE_METRES = MAX_GAIT_SPEED * COURSE_SECONDS
+"""m, the longest accepted course (the summed length of its legs), 36 m: :data:`MAX_GAIT_SPEED`
+times :data:`COURSE_SECONDS`. A longer course could not be finished within the time limit by
+any gait this body is known to have, so its waypoints are out of reach."""
 MAX_WAYPOINTS = 100
 """The most waypoints a course may have (each costs a few floats a step; a longer list is a typo)."""
 
@@ -93,9 +95,17 @@ def check_course(waypoints: Any, what: str = "waypoints") -> np.ndarray:
     if not np.isfinite(course).all():
         raise ValueError(f"{what} must be finite numbers (m); waypoint {int(np.flatnonzero(~np.isfinite(course).all(1))[0])} "
                          f"is {course[~np.isfinite(course).all(1)][0].tolist()}")
-    length = course_length(course)
-    if length > MAX_COURSE_METRES:
-        raise ValueError(f"{what} are out of reach: the course is {length:.1f} m long, and at most "
-                         f"{MAX_COURSE_METRES:g} m can be walked in the {COURSE_SECONDS:g} s limit (0.6 m/s, the "
-                         f"fastest gait measured)")
+    check_reach(course, COURSE_SECONDS, what)
     return course
+
+
+def check_reach(course: np.ndarray, seconds: float, what: str = "waypoints", limit: str = "limit",
+                advice: str = "") -> None:
+    """ValueError of one line when ``course`` is longer than the fastest gait measured walks in
+    ``seconds`` (:data:`MAX_GAIT_SPEED`): its waypoints are out of reach in that time (``limit``
+    names it: the course's time limit, a trial; ``advice``, the way out, ends the line)."""
+    length, reach = course_length(course), MAX_GAIT_SPEED * seconds
+    if length > reach + 1e-9:
+        raise ValueError(f"{what} are out of reach: the course is {length:.1f} m long, and at most {reach:g} m can "
+                         f"be walked in the {seconds:g} s {limit} ({MAX_GAIT_SPEED:g} m/s, the fastest gait measured)"
+                         + (f"; {advice}" if advice else ""))

@@ -207,6 +207,16 @@ def test_the_navigation_env_draws_a_course_per_seed_so_it_takes_several_scenario
     assert not Problem(env_id=NAVIGATE_ENV_ID, env_kwargs={"waypoints": [[2.0, 0.0]]}).stochastic
 
 
+def test_a_fixed_course_out_of_reach_in_the_trial_is_refused_naming_the_trial_it_needs():
+    """20 m in a 5 s trial: the fastest gait measured (0.6 m/s) walks 3 m; the line says how long a
+    trial the course needs. 3 m fits a 5 s trial exactly."""
+    with pytest.raises(ValueError, match=r"^env keyword waypoints are out of reach: the course is 20.0 m long, and "
+                                         r"at most 3 m can be walked in the 5 s trial .*; lengthen the trial "
+                                         r"\(episode_seconds\) to at least 34 s, or shorten the course$"):
+        Problem(env_id=NAVIGATE_ENV_ID, episode_seconds=5.0, env_kwargs={"waypoints": [[20.0, 0.0]]})
+    Problem(env_id=NAVIGATE_ENV_ID, episode_seconds=5.0, env_kwargs={"waypoints": [[3.0, 0.0]]})
+
+
 @pytest.mark.parametrize("change, message", [
     (lambda d: d.update(gaits=[]), "needs a library of at least one gait"),
     (lambda d: d["gaits"][0]["controller"]["edges"][0].update(target="tail"), "malformed oscillator_graph"),
