@@ -100,7 +100,8 @@ def test_bad_input_is_one_line_naming_the_problem(library, library_file, tmp_pat
     (tmp_path / "muscle.json").write_text(json.dumps(doc))
     _one_line_error(capsys, ["courses", str(tmp_path / "muscle.json")], "actuation='muscle' is not supported")
     _one_line_error(capsys, ["courses", str(library_file), "--courses", "0"], "--courses must be in 1..20")
-    for steering in (["--rule", "bearing"], ["--blend"], ["--rule", "lookahead", "--horizon-cycles", "2"]):
+    for steering in (["--rule", "bearing"], ["--blend"], ["--rule", "lookahead", "--horizon-cycles", "2"],
+                     ["--horizon-cycles", "2"]):
         _one_line_error(capsys, ["courses", str(crawl.parent)] + steering, "steer a gait library only")
     _one_line_error(capsys, ["courses", str(library_file), "--horizon-cycles", "2"], "with rule 'lookahead'")
     _one_line_error(capsys, ["courses", str(library_file), "--seconds", "1"], "longer than the steering's start, 2 s")

@@ -8,6 +8,7 @@ import io
 import math
 import pickle
 import re
+import struct
 import zipfile
 
 import numpy as np
@@ -62,11 +63,11 @@ def _equal(a, b) -> bool:
 def test_a_state_comes_back_exactly_types_and_order_included():
     state = _state()
     state["nan"] = float("nan")
-    data = plain_state.encode(state)
+    data = plain_state.encode(state, TYPES)
     assert plain_state.is_plain(data) and not plain_state.is_plain(pickle.dumps(state))
     back = plain_state.decode(data, "test", TYPES)
     assert _equal(state, back)
-    assert plain_state.encode(back) == data  # and encodes to the same bytes again
+    assert plain_state.encode(back, TYPES) == data  # and encodes to the same bytes again
 
 
 @pytest.mark.parametrize("value, where", [
@@ -80,10 +81,18 @@ def test_what_is_not_plain_is_refused_when_written_naming_where(value, where):
         plain_state.encode({"x": value})
 
 
-def test_a_dataclass_not_named_by_the_reader_is_refused():
-    data = plain_state.encode({"r": EpisodeResult(0.0, 0.0, 0.0, 0.0, 0.0)})
+def test_a_dataclass_not_named_is_refused_when_written_and_when_read():
+    result = {"r": EpisodeResult(0.0, 0.0, 0.0, 0.0, 0.0)}
+    with pytest.raises(plain_state.NotPlain, match=r"the state\['r'\] is a .*EpisodeResult, a dataclass not among"):
+        plain_state.encode(result, {"EpisodeJournal": EpisodeJournal})
+    data = plain_state.encode(result, TYPES)
     with pytest.raises(plain_state.PlainStateError, match="holds a 'EpisodeResult', not one of"):
         plain_state.decode(data, "test", {"EpisodeJournal": EpisodeJournal})
+
+
+def test_a_subclass_of_ndarray_is_refused_rather_than_losing_what_it_adds():
+    with pytest.raises(plain_state.NotPlain, match="is a numpy.ma.*MaskedArray, not a plain ndarray"):
+        plain_state.encode({"m": np.ma.masked_array([1.0, 2.0], mask=[True, False])})
 
 
 def _archive(entries: dict[str, bytes], compress: int = zipfile.ZIP_STORED) -> bytes:
@@ -159,16 +168,23 @@ def test_a_plain_checkpoint_round_trips_through_the_harness_signed(tmp_path):
         harness._load_checkpoint(path, plain=True)
 
 
-class _PlainButNot(Trainer):
-    """Promises a plain state and saves an object: what a plugin author may get wrong."""
+class _PlainCounter(Trainer):
+    """A plain trainer: one evaluation, then one checkpoint of :attr:`STATE`."""
 
-    description = "Saves a state that is not plain data (for tests)."
+    description = "One evaluation and a plain checkpoint (for tests)."
     CHECKPOINT_FORMAT = "plain"
     Config = RandomSearch.Config
+    STATE: dict = {"steps": np.int64(1)}
 
     def train(self, ctx):
         ctx.log(ctx.evaluate(SineGait(np.full(20, 0.3), np.zeros(20))))
-        ctx.save_checkpoint({"steps": 1, "model": object()})
+        ctx.save_checkpoint(self.STATE)
+
+
+class _PlainButNot(_PlainCounter):
+    """Promises a plain state and saves an object: what a plugin author may get wrong."""
+
+    STATE = {"steps": 1, "model": object()}
 
 
 def test_a_plain_trainer_saving_an_object_fails_its_run_in_one_line_naming_it(tmp_path, tiny_problem):
@@ -177,3 +193,61 @@ def test_a_plain_trainer_saving_an_object_fails_its_run_in_one_line_naming_it(tm
                                             r"data") as e:
             run("plain_but_not", tiny_problem, Budget(8.0), seed=0, run_dir=tmp_path / "run", evaluator="serial")
     assert "\n" not in str(e.value) and not (tmp_path / "run" / "checkpoint.npz").exists()
+
+
+def test_an_array_named_twice_is_refused_rather_than_copied_again():
+    """A tree naming one byte blob many times would decode to many copies of it (found on review)."""
+    data = plain_state.encode({"b": b"x" * 1000})
+    header = np.frombuffer(b'{"format": "humanoid-crawl plain state 1", "state": [{"$": "bytes", "i": 0}, '
+                           b'{"$": "bytes", "i": 0}]}', np.uint8)
+    with zipfile.ZipFile(io.BytesIO(data)) as z:
+        blob = z.read("a0.npy")
+    with pytest.raises(plain_state.PlainStateError, match="names its array 0 twice"):
+        plain_state.decode(_archive({"state.npy": _npy(header), "a0.npy": blob}), "checkpoint x")
+
+
+def _central_records(data: bytes) -> dict[str, int]:
+    """Where each entry's central directory record starts in ``data``, by name."""
+    out, at = {}, zipfile.ZipFile(io.BytesIO(data)).start_dir
+    while data[at:at + 4] == b"PK\x01\x02":
+        name_len, extra_len, comment_len = struct.unpack("<3H", data[at + 28:at + 34])
+        out[data[at + 46:at + 46 + name_len].decode()] = at
+        at += 46 + name_len + extra_len + comment_len
+    return out
+
+
+def test_entries_that_overlap_or_claim_more_than_they_hold_are_refused_before_reading():
+    """Stored zip entries may share bytes (each then "quotes" the next), or an entry may claim
+    more bytes than it stores: neither may make the reader allocate more than the file holds."""
+    data = plain_state.encode({"a": np.zeros(64), "b": np.zeros(64)})
+    records = _central_records(data)
+    a0 = zipfile.ZipFile(io.BytesIO(data)).getinfo("a0.npy").header_offset
+    shared = bytearray(data)  # a1.npy's record pointing at a0.npy's bytes
+    shared[records["a1.npy"] + 42:records["a1.npy"] + 46] = struct.pack("<I", a0)
+    claims = bytearray(data)  # a1.npy's uncompressed size a gigabyte, its stored bytes as they were
+    claims[records["a1.npy"] + 24:records["a1.npy"] + 28] = struct.pack("<I", 2**30)
+    for broken, match in ((shared, "its entries overlap"), (claims, "not an uncompressed .npy array")):
+        with pytest.raises(plain_state.PlainStateError, match=match) as e:
+            plain_state.decode(bytes(broken), "checkpoint x")
+        assert "\n" not in str(e.value)
+
+
+def test_a_checkpoints_best_files_are_named_as_save_bests_must_be(tmp_path, tiny_problem):
+    """On resume a trainer's best files are written back from its checkpoint: a checkpoint (one
+    trusted from another machine, say) naming a path outside the run folder is refused in one
+    line, and nothing is written there (found on review)."""
+    run_dir, outside = tmp_path / "run", tmp_path / "outside.txt"
+    with registry.registered("plain_counter", _PlainCounter):
+        assert run("plain_counter", tiny_problem, Budget(8.0), seed=0, run_dir=run_dir,
+                   evaluator="serial").status == "done"
+        (run_dir / "result.json").unlink()  # as if killed after its checkpoint: the next run resumes
+        state = harness._load_checkpoint(run_dir / "checkpoint.npz", plain=True)
+        assert state["trainer"] == {"steps": np.int64(1)} and type(state["trainer"]["steps"]) is np.int64
+        for name in (str(outside), "../outside.txt", "run.json"):
+            harness._save_checkpoint(run_dir / "checkpoint.npz", {**{k: v for k, v in state.items() if k != "version"},
+                                                                  "best_files": {name: b"pwned"}}, plain=True)
+            with pytest.raises(harness.RunRefused, match="a best file needs a plain file name") as e:
+                run("plain_counter", tiny_problem, Budget(8.0), seed=0, run_dir=run_dir, evaluator="serial",
+                    trust_checkpoint=True)
+            assert "\n" not in str(e.value) and not outside.exists()
+            assert (run_dir / "run.json").read_text().startswith("{")

@@ -171,10 +171,10 @@ def score_controller(path: str | Path, engines: Sequence[str] = ENGINES, size: i
     silently ignored."""
     path = Path(path)
     kind = controller_kind_of(path)
-    if horizon_cycles is not None and rule != "lookahead":
-        raise ValueError(f"horizon_cycles is the lookahead rule's; give it with rule 'lookahead' (got rule "
-                         f"{rule or 'bearing'!r})")
     if kind == "library":
+        if horizon_cycles is not None and rule != "lookahead":
+            raise ValueError(f"horizon_cycles is the lookahead rule's; give it with rule 'lookahead' (got rule "
+                             f"{rule or 'bearing'!r})")
         library = load_library(path)
         rule = rule or "bearing"
         horizon = DEFAULT_HORIZON_CYCLES if horizon_cycles is None else horizon_cycles

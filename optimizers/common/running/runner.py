@@ -606,7 +606,7 @@ def _save_checkpoint(path: Path, state: dict[str, Any] | bytes, plain: bool = Fa
     # plain data (storage.plain_state), signed the same way and read without unpickling.
     if plain:
         assert isinstance(state, dict)
-        data = plain_state.encode({"version": CHECKPOINT_VERSION, **state})
+        data = plain_state.encode({"version": CHECKPOINT_VERSION, **state}, PLAIN_TYPES)
     else:
         data = state if isinstance(state, bytes) else _pickle_state(state)
     write_bytes(path, sign(data))
@@ -700,6 +700,18 @@ def vec_env_layout(n_envs: int, cores: int) -> tuple[int, int]:
         return 0, n_envs
     in_process = n_envs // cores
     return in_process, min(n_envs - in_process, cores - 1)
+
+
+def _best_files_problem(files: Mapping[Any, Any]) -> str | None:
+    """What is wrong with a best's files (plain file names beside ``best.json``, bytes each), or
+    None: checked where a plugin offers them and where a checkpoint brings them back."""
+    for name, data in files.items():
+        if not isinstance(name, str) or Path(name).name != name or name in RUN_FILES or name.startswith(".") \
+                or "\\" in name:
+            return f"a best file needs a plain file name, not one of {sorted(RUN_FILES)}; got {printable(repr(name))[:80]}"
+        if not isinstance(data, bytes):
+            return f"file {name!r} must be bytes; got {type(data).__name__}"
+    return None
 
 
 class HarnessTrainingContext(TrainingContext):
@@ -796,12 +808,9 @@ class HarnessTrainingContext(TrainingContext):
         if not isinstance(result, EpisodeResult):
             raise PluginError(f"{owner} needs the EpisodeResult of ctx.evaluate(); got {type(result).__name__}")
         files = dict(files or {})
-        for name, data in files.items():
-            if not isinstance(name, str) or Path(name).name != name or name in RUN_FILES or name.startswith("."):
-                raise PluginError(f"{owner}: a best file needs a plain file name, not one of {sorted(RUN_FILES)}; "
-                                  f"got {name!r}")
-            if not isinstance(data, bytes):
-                raise PluginError(f"{owner}: file {name!r} must be bytes; got {type(data).__name__}")
+        problem = _best_files_problem(files)
+        if problem is not None:
+            raise PluginError(f"{owner}: {problem}")
         reserved = sorted(set(manifest) & {"schema_version", "kind", "optimizer", "problem", "result", "body"})
         if reserved:
             raise PluginError(f"{owner}: the manifest may not set {reserved}: the harness writes them")
@@ -851,6 +860,11 @@ def _run_trainer(p: Plan, run_dir: Path, *, progress: bool, trust: bool = False)
         raise RunRefused(f"checkpoint {pickled} is a pickle, and {spec.optimizer}'s checkpoints are plain data "
                          f"({checkpoint.name}), read without unpickling; delete it to restart the run")
     state = _load_checkpoint(checkpoint, p, trust, plain) if exists(checkpoint) else None
+    if state is not None:  # its best files are written into the run folder on resume: named as save_best's must be
+        files = state.get("best_files", {})
+        problem = _best_files_problem(files) if isinstance(files, Mapping) else "its best files are not a mapping"
+        if problem is not None:
+            raise RunRefused(f"checkpoint {checkpoint}: {problem}; delete it to restart the run")
     trainer = p.build()
     assert isinstance(trainer, Trainer)
     if state is None:
