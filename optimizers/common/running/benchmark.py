@@ -242,9 +242,10 @@ def cross_engine_rates(controllers: int = 6, workers: int = 2, repeats: int = 2,
         {f"{name} s": seconds for name, seconds in best.items()} | {"trials": float(len(trials)), "trial s": trial}
 
 
-def print_cross_engine(workers: int = 2) -> None:
-    """The cross-engine section of the bench (:func:`cross_engine_rates`), printed."""
-    x = cross_engine_rates(workers=workers)
+def print_cross_engine(workers: int = 2, repeats: int = 5) -> None:
+    """The cross-engine section of the bench (:func:`cross_engine_rates`, the fastest of
+    ``repeats``: its batches are short, and this shared host's rates scatter), printed."""
+    x = cross_engine_rates(workers=workers, repeats=repeats)
     if x is None:
         print("\nthe cross-engine problem: not measured (the mujoco package is not installed)")
         return
@@ -515,7 +516,7 @@ def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int
         print_steering()
         return
     if only == "cross-engine":  # the cross-engine problem's halves alone
-        print_cross_engine(workers)
+        print_cross_engine(workers, repeats)
         return
     if only == "muscles":  # the MuJoCo muscle body against its torque motors alone
         from humanoid_crawl_env.muscle_bench import print_muscles
@@ -593,4 +594,4 @@ def main(seconds: float = 20.0, repeats: int = 5, trials: int = 24, workers: int
     from humanoid_crawl_env.muscle_bench import print_muscles
 
     print_muscles(seconds, repeats)
-    print_cross_engine(workers)
+    print_cross_engine(workers, repeats)
