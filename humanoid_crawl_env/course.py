@@ -100,12 +100,15 @@ def check_course(waypoints: Any, what: str = "waypoints") -> np.ndarray:
 
 
 def check_reach(course: np.ndarray, seconds: float, what: str = "waypoints", limit: str = "limit",
-                advice: str = "") -> None:
+                knob: str | None = None) -> None:
     """ValueError of one line when ``course`` is longer than the fastest gait measured walks in
     ``seconds`` (:data:`MAX_GAIT_SPEED`): its waypoints are out of reach in that time (``limit``
-    names it: the course's time limit, a trial; ``advice``, the way out, ends the line)."""
+    names it: the course's time limit, a trial; ``knob``, what sets that time, ends the line with
+    the seconds the course needs)."""
     length, reach = course_length(course), MAX_GAIT_SPEED * seconds
     if length > reach + 1e-9:
+        way_out = "" if knob is None else (f"; lengthen the {limit} ({knob}) to at least "
+                                           f"{math.ceil(length / MAX_GAIT_SPEED):g} s, or shorten the course")
         raise ValueError(f"{what} are out of reach: the course is {length:.1f} m long, and at most {reach:g} m can "
                          f"be walked in the {seconds:g} s {limit} ({MAX_GAIT_SPEED:g} m/s, the fastest gait measured)"
-                         + (f"; {advice}" if advice else ""))
+                         + way_out)

@@ -183,8 +183,8 @@ def score_controller(path: str | Path, engines: Sequence[str] = ENGINES, size: i
                 "budget_sim_seconds": library.budget_sim_seconds}
         steering = {"blend": blend, "rule": rule, "horizon_cycles": horizon if rule == "lookahead" else None}
     else:
-        given = [name for name, value in (("blend", blend or None), ("rule", rule), ("horizon_cycles", horizon_cycles))
-                 if value is not None]
+        given = [name for name, is_set in (("blend", blend), ("rule", rule is not None),
+                                           ("horizon_cycles", horizon_cycles is not None)) if is_set]
         if given:
             raise ValueError(f"{path} is a saved controller: {', '.join(given)} steer a gait library only (a saved "
                              f"controller chooses its actions itself); drop them, or score a library")

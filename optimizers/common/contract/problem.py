@@ -132,12 +132,10 @@ class Problem:
                              f"start point is taken, §2.4): a shorter trial scores every controller 0; got "
                              f"{self.episode_seconds!r}")
         if self.env_id in NAVIGATE_ENV_IDS and self.env_kwargs.get("waypoints") is not None:
-            from humanoid_crawl_env.course import MAX_GAIT_SPEED, check_course, check_reach, course_length
+            from humanoid_crawl_env.course import check_course, check_reach
 
             course = check_course(self.env_kwargs["waypoints"], "env keyword waypoints")
-            check_reach(course, self.episode_seconds, "env keyword waypoints", "trial",
-                        f"lengthen the trial (episode_seconds) to at least "
-                        f"{math.ceil(course_length(course) / MAX_GAIT_SPEED):g} s, or shorten the course")
+            check_reach(course, self.episode_seconds, "env keyword waypoints", "trial", knob="episode_seconds")
 
     def _check_engines(self) -> None:
         if not self.engines and self.engine_aggregate == "mean":

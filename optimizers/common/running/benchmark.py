@@ -250,8 +250,7 @@ def print_cross_engine(workers: int = 2, repeats: int = 5) -> None:
         print("\nthe cross-engine problem: not measured (the mujoco package is not installed)")
         return
     print(f"\nthe cross-engine problem (issue 51): {int(x['trials'])} GA trials of {x['trial s']:g} s, robust worlds, "
-          f"each world in "
-          f"both engines, process pool of {workers}; simulated s per wall s")
+          f"each world in both engines, process pool of {workers}; simulated s per wall s")
     for name in ("mixed batch", "PyBullet half", "MuJoCo half", "MuJoCo half, MuJoCo-only pool"):
         print(f"{name:34s} {x[name]:10.1f}")
     print("ratios")

@@ -849,7 +849,7 @@ def _run_trainer(p: Plan, run_dir: Path, *, progress: bool, trust: bool = False)
     killed run resumes from the last one, with the harness's counters (budget used, curve,
     best) as they were then, and ends as an uninterrupted run would."""
     spec = p.spec
-    checkpoint_format = getattr(p.cls, "CHECKPOINT_FORMAT", "pickle")
+    checkpoint_format = p.cls.CHECKPOINT_FORMAT
     if checkpoint_format not in CHECKPOINT_FORMATS:
         raise PluginError(f"{spec.label}: CHECKPOINT_FORMAT must be one of {', '.join(CHECKPOINT_FORMATS)}; got "
                           f"{checkpoint_format!r}")
